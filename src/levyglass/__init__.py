@@ -1,0 +1,63 @@
+"""levyglass: light transport in two-dimensional Lévy glasses.
+
+Data flows one way: parameters -> radii -> packing -> spatial index -> transport kernels
+-> tallies -> analysis -> report.  The public API is re-exported here; heavy modules are
+imported on first use so that ``import levyglass`` stays fast.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+try:
+    from importlib.metadata import version as _v
+
+    __version__ = _v("levyglass")
+except Exception:  # pragma: no cover
+    __version__ = "0+unknown"
+
+_LAZY = {
+    # geometry
+    "radii": "levyglass.geometry.radii",
+    "beta_of": "levyglass.geometry.radii",
+    "pack": "levyglass.geometry.packing",
+    "Packing": "levyglass.geometry.packing",
+    "load_packing": "levyglass.geometry.packing",
+    "build_index": "levyglass.geometry.index",
+    "va_analytic": "levyglass.geometry.analysis",
+    "alpha_eff": "levyglass.geometry.analysis",
+    "va_sampled": "levyglass.geometry.analysis",
+    "epsilon": "levyglass.geometry.analysis",
+    "turbid_series": "levyglass.geometry.analysis",
+    "fit_alpha_exp": "levyglass.geometry.analysis",
+    # transport
+    "transmit": "levyglass.transport.observables",
+    "Transmission": "levyglass.transport.observables",
+    "spread": "levyglass.transport.observables",
+    "Spread": "levyglass.transport.observables",
+    "steps": "levyglass.transport.observables",
+    "trajectories": "levyglass.transport.observables",
+    # analysis
+    "fit_power_law": "levyglass.analysis.fits",
+    "fit_z": "levyglass.analysis.fits",
+    "z_windows": "levyglass.analysis.fits",
+    # experiments
+    "run_sweep": "levyglass.experiments.sweep",
+    "reproduce": "levyglass.experiments.reproduce",
+    "PRESETS": "levyglass.experiments.presets",
+}
+
+__all__ = sorted(_LAZY) + ["__version__"]
+
+
+def __getattr__(name):
+    mod = _LAZY.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'levyglass' has no attribute {name!r}")
+    value = getattr(importlib.import_module(mod), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return __all__

@@ -1,0 +1,87 @@
+"""The ``levyglass`` command line.
+
+Why this module exists: it is the thin shell around the API.  It owns logging, the
+``-q/-v`` flags and error reporting: a bad argument or a refused file prints one line
+``levyglass: error: ...`` on stderr and exits with status 2, never a traceback.  The
+commands themselves live in :mod:`levyglass.commands`, one module per part of the
+package, each with a ``register(cli, plot)`` function.
+"""
+
+from __future__ import annotations
+
+import importlib
+import logging
+import sys
+
+import click
+
+__all__ = ["cli", "main"]
+
+_COMMAND_MODULES = (
+    "levyglass.commands.geometry",
+    "levyglass.commands.transport",
+    "levyglass.commands.sweep",
+    "levyglass.commands.reproduce",
+)
+
+
+class CliError(click.ClickException):
+    """An error to show as one line, exit status 2."""
+
+    exit_code = 2
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.option("-v", "--verbose", count=True, help="More logging (-vv for debug).")
+@click.option("-q", "--quiet", is_flag=True, help="Only errors; no progress bars.")
+@click.version_option(package_name="levyglass")
+@click.pass_context
+def cli(ctx, verbose, quiet):
+    """levyglass: light transport in 2d Lévy glasses (packings, rays, fits, the paper's study)."""
+    level = logging.ERROR if quiet else (logging.WARNING, logging.INFO, logging.DEBUG)[min(verbose, 2)]
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
+    ctx.ensure_object(dict)
+    ctx.obj["quiet"] = quiet
+    ctx.obj["verbose"] = verbose
+
+
+@cli.group()
+def plot():
+    """Draw packings, trajectories and analysis curves to image files."""
+
+
+for _m in _COMMAND_MODULES:
+    try:
+        _mod = importlib.import_module(_m)
+    except ModuleNotFoundError as _e:  # a part not built yet
+        if _e.name != _m:
+            raise
+        continue
+    _mod.register(cli, plot)
+
+
+def main(argv=None) -> int:
+    """Entry point: run the CLI, turning every expected error into one line + exit 2."""
+    try:
+        rv = cli.main(args=argv, prog_name="levyglass", standalone_mode=False)
+    except click.exceptions.Exit as e:
+        return int(e.exit_code)
+    except click.exceptions.Abort:
+        click.echo("levyglass: aborted", err=True)
+        return 130
+    except click.ClickException as e:
+        msg = e.format_message().replace("\n", " ")
+        click.echo(f"levyglass: error: {msg}", err=True)
+        return 2
+    except (ValueError, FileNotFoundError, PermissionError, IsADirectoryError) as e:
+        msg = str(e).replace("\n", " ")
+        click.echo(f"levyglass: error: {msg}", err=True)
+        return 2
+    except KeyboardInterrupt:
+        click.echo("levyglass: interrupted", err=True)
+        return 130
+    return int(rv) if isinstance(rv, int) else 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Experiments: presets for each figure and table, sweeps on Dask, and the results store."""

@@ -1,0 +1,402 @@
+"""Packings of Lévy-distributed disks: the ``Packing`` container, its files, and ``pack``.
+
+Why this module exists: everything downstream (rays, walkers, analysis, sweeps) takes a
+``Packing``.  It holds plain float64 arrays ``x, y, r`` and the box, knows how it was
+made (parameters and seed), checks itself, and round-trips through a self-describing
+HDF5 file that is never unpickled.  The placement algorithms themselves live in
+:mod:`levyglass.geometry.placement`; :func:`pack` validates and dispatches to them.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from .._validation import check_choice, check_int, check_real
+from .index import DiskIndex, build_index, image_shift
+
+__all__ = ["Packing", "load_packing", "pack", "BOUNDARIES", "METHODS", "STRATEGIES",
+           "FORMAT_NAME", "FORMAT_VERSION", "OVERLAP_TOL"]
+
+BOUNDARIES = ("slab", "periodic")
+METHODS = ("random", "close", "roll")
+#: "free": sample only the region still free (exact, no wasted trials);
+#: "trials": the paper's uniform trials with a cap of ``attempts`` per disk.
+STRATEGIES = ("free", "trials")
+FORMAT_NAME = "levyglass-packing"
+FORMAT_VERSION = 1
+#: Two disks overlap when their centres are closer than r_i + r_j - OVERLAP_TOL.
+OVERLAP_TOL = 1e-9
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("levyglass")
+    except Exception:  # pragma: no cover - not installed
+        return "0+unknown"
+
+
+@njit(cache=True, nogil=True)
+def _overlaps_kernel(x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly, periodic_x, tol, out):
+    """Write into ``out`` pairs (i, j), i < j, of overlapping disks; return how many
+    (``out`` may be too short: the count is still exact)."""
+    n = x.shape[0]
+    m = 0
+    perx = lx if periodic_x else 0.0
+    stamp = np.full(n, -1, dtype=np.int64)  # stamp[j] == i: pair (i, j) already looked at
+    for i in range(n):
+        ix0 = int(np.floor((x[i] - r[i]) / cx))
+        ix1 = int(np.floor((x[i] + r[i]) / cx))
+        if not periodic_x:
+            ix0 = max(ix0, 0)
+            ix1 = min(ix1, nx - 1)
+        iy0 = int(np.floor((y[i] - r[i]) / cy))
+        iy1 = int(np.floor((y[i] + r[i]) / cy))
+        for iy in range(iy0, iy1 + 1):
+            jy = iy % ny
+            for ix in range(ix0, ix1 + 1):
+                c = jy * nx + (ix % nx)
+                # a disk covering a cell that disk i reaches is a candidate too
+                jc = cover[c]
+                for k in range(start[c] - 1, start[c + 1]):
+                    j = jc if k < start[c] else items[k]
+                    if j < 0 or j == i or stamp[j] == i:
+                        continue
+                    stamp[j] = i
+                    if j < i:
+                        continue  # counted when i was j
+                    dx = x[j] + image_shift(x[j], x[i], perx) - x[i]
+                    dy = y[j] + image_shift(y[j], y[i], ly) - y[i]
+                    s = r[i] + r[j] - tol
+                    if s > 0.0 and dx * dx + dy * dy < s * s:
+                        if m < out.shape[0]:
+                            out[m, 0] = i
+                            out[m, 1] = j
+                        m += 1
+    return m
+
+
+@dataclass(eq=False)
+class Packing:
+    """Disks in a box: a slab (walls at x = 0 and x = lx, periodic in y) or a periodic box.
+
+    Attributes
+    ----------
+    x, y, r : ndarray of float64, shape (n,)
+        Centres and radii (units of r_min). Centres lie in ``[0, lx) x [0, ly)``.
+    lx, ly : float
+        Box size: thickness ``lx`` and width ``ly``.
+    boundary : {"slab", "periodic"}
+    params : dict
+        The resolved parameters the packing was built from (empty if built from arrays).
+    seed : int or None
+        The root seed it was built from.
+    stats : dict
+        Placement statistics (``placed``, ``skipped``, ``trials``, ``seconds``, ...).
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    r: np.ndarray
+    lx: float
+    ly: float
+    boundary: str = "slab"
+    params: dict = field(default_factory=dict)
+    seed: int | None = None
+    stats: dict = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def from_arrays(cls, x, y, r, lx, ly, boundary="slab", *, params=None, seed=None,
+                    stats=None) -> "Packing":
+        """Build a packing from arrays, checking shapes, finite values and containment.
+
+        In a slab every disk must satisfy ``0 <= x - r`` and ``x + r <= lx`` and
+        ``0 <= y < ly``; in a periodic box ``0 <= x < lx`` and ``0 <= y < ly``.  A disk may
+        not be wider than a periodic period.  Overlaps are checked by :meth:`validate`.
+        """
+        boundary = check_choice("boundary", boundary, BOUNDARIES)
+        lx = check_real("lx", lx, lo=0.0, lo_open=True)
+        ly = check_real("ly", ly, lo=0.0, lo_open=True)
+        arrs = []
+        for name, a in (("x", x), ("y", y), ("r", r)):
+            a = np.array(a, dtype=np.float64, copy=True)
+            if a.ndim != 1:
+                raise ValueError(f"{name} must be one-dimensional, got shape {a.shape}")
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"{name} must hold finite values only")
+            arrs.append(a)
+        x, y, r = arrs
+        if not (x.shape == y.shape == r.shape):
+            raise ValueError(f"x, y and r must have the same length, got {x.size}, {y.size}, {r.size}")
+        if r.size and r.min() <= 0:
+            raise ValueError("r must be > 0 for every disk")
+        if y.size and (y.min() < 0 or y.max() >= ly):
+            raise ValueError(f"every y must be in [0, ly) = [0, {ly}); wrap centres first")
+        if r.size and 2 * r.max() > ly:
+            raise ValueError(f"a disk of diameter {2 * r.max()} does not fit the period ly = {ly}")
+        if boundary == "slab":
+            if x.size and ((x - r).min() < 0 or (x + r).max() > lx):
+                bad = int(np.argmax((x - r < 0) | (x + r > lx)))
+                raise ValueError(
+                    f"disk {bad} (x={x[bad]}, r={r[bad]}) is not inside the slab: need 0 <= x - r and x + r <= lx = {lx}")
+        else:
+            if x.size and (x.min() < 0 or x.max() >= lx):
+                raise ValueError(f"every x must be in [0, lx) = [0, {lx}) in a periodic box")
+            if r.size and 2 * r.max() > lx:
+                raise ValueError(f"a disk of diameter {2 * r.max()} does not fit the period lx = {lx}")
+        return cls(x=x, y=y, r=r, lx=lx, ly=ly, boundary=boundary, params=dict(params or {}),
+                   seed=seed, stats=dict(stats or {}))
+
+    # ------------------------------------------------------------------ derived
+    @property
+    def n(self) -> int:
+        """Number of disks."""
+        return int(self.r.size)
+
+    def __len__(self) -> int:
+        return self.n
+
+    @property
+    def periodic_x(self) -> bool:
+        return self.boundary == "periodic"
+
+    @property
+    def area(self) -> float:
+        """Box area lx * ly."""
+        return self.lx * self.ly
+
+    @property
+    def disk_area(self) -> float:
+        """Total disk area, sum of pi r^2 (disks do not overlap, so this is the covered area)."""
+        return float(math.pi * np.sum(self.r * self.r))
+
+    @property
+    def filling_fraction(self) -> float:
+        """f = V_D / V, the disk area over the box area (paper eq. 2)."""
+        return self.disk_area / self.area
+
+    @property
+    def turbid_fraction(self) -> float:
+        """phi = 1 - f, the fraction of the box where rays scatter."""
+        return 1.0 - self.filling_fraction
+
+    @cached_property
+    def index(self) -> DiskIndex:
+        """The spatial index (built on first use; see :mod:`levyglass.geometry.index`)."""
+        return build_index(self.x, self.y, self.r, self.lx, self.ly, self.periodic_x)
+
+    def overlaps(self, max_pairs: int = 1000) -> tuple[int, np.ndarray]:
+        """Count overlapping pairs with the package's own index.
+
+        Returns ``(count, pairs)`` with at most ``max_pairs`` pairs ``(i, j)``, ``i < j``.
+        """
+        ix = self.index
+        out = np.empty((max_pairs, 2), dtype=np.int64)
+        m = _overlaps_kernel(self.x, self.y, self.r, ix.start, ix.items, ix.cover, ix.nx, ix.ny,
+                             ix.cx, ix.cy, ix.lx, ix.ly, ix.periodic_x, OVERLAP_TOL, out)
+        return int(m), out[: min(m, max_pairs)]
+
+    def validate(self) -> "Packing":
+        """Check containment and that no two disks overlap; raise ``ValueError`` if not."""
+        Packing.from_arrays(self.x, self.y, self.r, self.lx, self.ly, self.boundary)
+        m, pairs = self.overlaps(max_pairs=5)
+        if m:
+            i, j = pairs[0]
+            raise ValueError(f"{m} overlapping disk pair(s), e.g. disks {i} and {j}")
+        return self
+
+    def summary(self) -> dict:
+        """A JSON-ready summary (counts, box, filling)."""
+        out = {
+            "n": self.n,
+            "lx": self.lx,
+            "ly": self.ly,
+            "boundary": self.boundary,
+            "filling_fraction": self.filling_fraction,
+            "turbid_fraction": self.turbid_fraction,
+            "r_max": float(self.r.max()) if self.n else None,
+            "r_min": float(self.r.min()) if self.n else None,
+            "seed": self.seed,
+        }
+        out.update({k: v for k, v in self.stats.items()})
+        return out
+
+    def shifted(self, dy: float) -> "Packing":
+        """The same packing translated by ``dy`` along the periodic y direction."""
+        y = np.mod(self.y + dy, self.ly)
+        y[y >= self.ly] = 0.0
+        return Packing.from_arrays(self.x, y, self.r, self.lx, self.ly, self.boundary,
+                                   params=self.params, seed=self.seed, stats=self.stats)
+
+    def __repr__(self) -> str:
+        return (f"Packing(n={self.n}, lx={self.lx:g}, ly={self.ly:g}, boundary={self.boundary!r}, "
+                f"filling_fraction={self.filling_fraction:.4f})")
+
+    # ------------------------------------------------------------------ files
+    def save(self, path) -> Path:
+        """Write the packing to an HDF5 file (atomically: a temporary file is renamed).
+
+        The file holds datasets ``x``, ``y``, ``r`` and attributes ``format``,
+        ``format_version``, ``lx``, ``ly``, ``boundary``, ``seed``, ``params`` (JSON),
+        ``stats`` (JSON) and ``levyglass_version``.
+        """
+        import h5py
+
+        path = Path(path)
+        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+        try:
+            with h5py.File(tmp, "w") as f:
+                f.attrs["format"] = FORMAT_NAME
+                f.attrs["format_version"] = FORMAT_VERSION
+                f.attrs["levyglass_version"] = _version()
+                f.attrs["lx"] = self.lx
+                f.attrs["ly"] = self.ly
+                f.attrs["boundary"] = self.boundary
+                f.attrs["n"] = self.n
+                f.attrs["seed"] = -1 if self.seed is None else int(self.seed)
+                f.attrs["params"] = json.dumps(self.params, sort_keys=True, default=_json_default)
+                f.attrs["stats"] = json.dumps(self.stats, sort_keys=True, default=_json_default)
+                for name in ("x", "y", "r"):
+                    f.create_dataset(name, data=getattr(self, name))
+            os.replace(tmp, path)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+        return path
+
+
+def _json_default(o):
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def load_packing(path) -> Packing:
+    """Read a packing written by :meth:`Packing.save`.
+
+    A file that is missing, not HDF5, of another format or version, truncated or
+    inconsistent is refused with a ``ValueError`` naming the file.
+    """
+    import h5py
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path}: no such packing file")
+    try:
+        f = h5py.File(path, "r")
+    except Exception as e:  # noqa: BLE001 - h5py raises OSError and friends
+        raise ValueError(f"{path}: not a levyglass packing (not a readable HDF5 file: {e})") from None
+    try:
+        with f:
+            fmt = f.attrs.get("format")
+            if isinstance(fmt, bytes):
+                fmt = fmt.decode()
+            if fmt != FORMAT_NAME:
+                raise ValueError(f"{path}: not a levyglass packing (format attribute is {fmt!r})")
+            ver = int(f.attrs.get("format_version", -1))
+            if ver != FORMAT_VERSION:
+                raise ValueError(f"{path}: packing format version {ver} is not supported (this is {FORMAT_VERSION})")
+            try:
+                lx = float(f.attrs["lx"])
+                ly = float(f.attrs["ly"])
+                boundary = str(f.attrs["boundary"])
+                n = int(f.attrs["n"])
+                seed = int(f.attrs["seed"])
+                params = json.loads(str(f.attrs["params"]))
+                stats = json.loads(str(f.attrs["stats"]))
+                x = np.asarray(f["x"][...], dtype=np.float64)
+                y = np.asarray(f["y"][...], dtype=np.float64)
+                r = np.asarray(f["r"][...], dtype=np.float64)
+            except (KeyError, OSError, TypeError, json.JSONDecodeError) as e:
+                raise ValueError(f"{path}: damaged or incomplete packing file ({e})") from None
+    except ValueError:
+        raise
+    except Exception as e:  # noqa: BLE001
+        raise ValueError(f"{path}: damaged packing file ({e})") from None
+    if not (x.size == y.size == r.size == n):
+        raise ValueError(f"{path}: inconsistent packing file (n = {n} but arrays of length "
+                         f"{x.size}, {y.size}, {r.size})")
+    try:
+        return Packing.from_arrays(x, y, r, lx, ly, boundary, params=params,
+                                   seed=None if seed < 0 else seed, stats=stats)
+    except ValueError as e:
+        raise ValueError(f"{path}: inconsistent packing file ({e})") from None
+
+
+def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method="random",
+         n=None, coverage=1.0, seed=None, strategy="free", attempts=10_000, cell=None,
+         progress=False) -> Packing:
+    """Pack Lévy-distributed disks, largest first (paper §II, §V).
+
+    Parameters
+    ----------
+    alpha : float
+        Lévy exponent (> 0); radii follow eq. (1) with beta = alpha + 1.
+    r_max : float
+        Largest radius (>= 1, units of r_min).
+    rs : float
+        R_S = lx / r_max (> 0; >= 2 so that the largest disk fits a slab, > 2 periodic).
+    aspect : float
+        ly / lx (> 0).
+    boundary : {"slab", "periodic"}
+    fill : float in (0, 1), optional
+        Fixed filling: disks are added in radius order until the filling fraction
+        reaches ``fill``.  ``None`` (default) is maximal filling.
+    method : {"random", "close", "roll"}
+        Plain random placement, the close-packing prescription (move toward the nearest
+        neighbour to a gap drawn in (1e-4, 1/4) r_min) or drop-and-roll (then roll around
+        that neighbour until touching a second disk).
+    n : int, optional
+        Number of radii; by default the n for which sum(pi r_k^2) = coverage * lx * ly.
+    coverage : float
+        See ``n`` (> 0).
+    seed : None, int or numpy Generator
+        Root seed; recorded in the result.
+    strategy : {"free", "trials"}
+        "free" samples only the region still free (default); "trials" is the paper's
+        rule of ``attempts`` uniform trials per disk.
+    attempts : int
+        Trials per disk for ``strategy="trials"`` (>= 1).
+    """
+    from . import placement
+    from ..rng import resolve_seed
+
+    alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
+    r_max = check_real("r_max", r_max, lo=1.0)
+    rs = check_real("rs", rs, lo=0.0, lo_open=True)
+    aspect = check_real("aspect", aspect, lo=0.0, lo_open=True)
+    boundary = check_choice("boundary", boundary, BOUNDARIES)
+    method = check_choice("method", method, METHODS)
+    strategy = check_choice("strategy", strategy, STRATEGIES)
+    if fill is not None:
+        fill = check_real("fill", fill, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+    if n is not None:
+        n = check_int("n", n, lo=1)
+    coverage = check_real("coverage", coverage, lo=0.0, lo_open=True)
+    attempts = check_int("attempts", attempts, lo=1)
+    lx = rs * r_max
+    ly = aspect * lx
+    if boundary == "slab" and 2 * r_max > lx:
+        raise ValueError(f"rs must be >= 2 for a slab (the largest disk must fit), got {rs}")
+    if boundary == "periodic" and 2 * r_max >= min(lx, ly):
+        raise ValueError(f"rs and rs*aspect must be > 2 for a periodic box, got rs={rs}, aspect={aspect}")
+    if 2 * r_max > ly:
+        raise ValueError(f"aspect too small: ly = {ly} is narrower than the largest disk")
+    seed = resolve_seed(seed)
+    params = dict(alpha=alpha, r_max=r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
+                  method=method, n=n, coverage=coverage, strategy=strategy, attempts=attempts)
+    return placement.place(params, seed, lx=lx, ly=ly, cell=cell, progress=progress)

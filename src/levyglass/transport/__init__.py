@@ -1,0 +1,1 @@
+"""Transport: rays and walkers through Lévy packings (paper §II, §IV)."""
