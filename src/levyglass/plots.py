@@ -1,0 +1,392 @@
+"""Figures of levyglass, drawn from data (matplotlib, Agg backend).
+
+Why this module exists: the paper is mostly figures, and the reproduction report, the CLI's
+``levyglass plot ...`` commands and the notebooks all need the same pictures.  Every function
+here takes plain arrays (or a :class:`~levyglass.geometry.packing.Packing`, or an
+``xarray.Dataset`` written by the analysis code), draws on an existing ``Axes`` if one is
+given, and returns the ``Axes``.  No function here runs a simulation kernel: plots come from
+data that was computed (and can be saved) elsewhere.
+
+The backend is forced to Agg when this module is imported without a display, so plotting
+works on headless machines and in tests.
+"""
+
+from __future__ import annotations
+
+import os
+
+import matplotlib
+
+if not os.environ.get("DISPLAY") and matplotlib.get_backend().lower() not in ("agg", "pdf", "svg"):
+    matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import EllipseCollection  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
+
+__all__ = [
+    "new_axes",
+    "save_figure",
+    "periodic_images",
+    "plot_packing",
+    "plot_phi",
+    "plot_va",
+    "plot_alpha_eff",
+    "plot_epsilon",
+    "plot_T_L",
+    "plot_z_L",
+    "plot_z_alpha",
+    "plot_collapse",
+]
+
+
+# ----------------------------------------------------------------------------- helpers
+def new_axes(ax=None, figsize=(5.0, 4.0)):
+    """Return ``ax`` or, when it is ``None``, the axes of a new figure of ``figsize``."""
+    if ax is not None:
+        return ax
+    fig, ax = plt.subplots(figsize=figsize)
+    return ax
+
+
+def save_figure(ax_or_fig, path, dpi=150):
+    """Save the figure holding ``ax_or_fig`` (an Axes or a Figure) to ``path``; close it.
+
+    Returns the path.
+    """
+    fig = ax_or_fig.figure if hasattr(ax_or_fig, "figure") and not isinstance(ax_or_fig, plt.Figure) else ax_or_fig
+    fig.savefig(path, dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+def periodic_images(x, y, r, lx, ly, periodic_x=False):
+    """Copies of the disks that cross a periodic boundary, shifted by one period.
+
+    A disk crossing ``y = 0`` (``y - r < 0``) reappears at ``y + ly``, one crossing
+    ``y = ly`` at ``y - ly``; with ``periodic_x`` the same holds in x, and disks near a
+    corner get the diagonal image as well.
+
+    Returns
+    -------
+    xi, yi, ri : ndarray
+        Centres and radii of the images (the originals are not included).
+    """
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    r = np.asarray(r, float)
+    shifts_y = [(-ly, y + r > ly), (ly, y - r < 0)]
+    if periodic_x:
+        shifts_x = [(-lx, x + r > lx), (lx, x - r < 0), (0.0, np.ones_like(x, bool))]
+    else:
+        shifts_x = [(0.0, np.ones_like(x, bool))]
+    xs, ys, rs = [], [], []
+    for sx, mx in shifts_x:
+        for sy, my in shifts_y + [(0.0, np.ones_like(y, bool))]:
+            if sx == 0.0 and sy == 0.0:
+                continue
+            m = mx & my
+            if m.any():
+                xs.append(x[m] + sx)
+                ys.append(y[m] + sy)
+                rs.append(r[m])
+    if not xs:
+        e = np.empty(0)
+        return e, e.copy(), e.copy()
+    return np.concatenate(xs), np.concatenate(ys), np.concatenate(rs)
+
+
+def _disks(ax, x, y, r, **kw):
+    """Add one EllipseCollection of circles (data units) to ``ax``; return it."""
+    d = 2.0 * np.asarray(r, float)
+    coll = EllipseCollection(d, d, np.zeros_like(d), units="xy",
+                             offsets=np.column_stack([x, y]), offset_transform=ax.transData, **kw)
+    ax.add_collection(coll)
+    return coll
+
+
+# ----------------------------------------------------------------------------- geometry
+def plot_packing(packing, ax=None, images=True, color="tab:blue", image_color="tab:cyan",
+                 edgecolor="none", frame_color="k", title=None):
+    """Draw a packing like the paper's Fig. 3a: disks, their periodic images, the box frame.
+
+    Parameters
+    ----------
+    packing : Packing
+        Anything with ``x, y, r, lx, ly`` arrays/floats and ``boundary``.
+    ax : matplotlib Axes, optional
+    images : bool
+        Also draw the periodic images of disks that cross a periodic boundary (y for a
+        slab; x and y for a periodic box), in ``image_color``, outside the frame.
+    color, image_color, edgecolor, frame_color : matplotlib colours
+    title : str, optional
+
+    Returns
+    -------
+    Axes
+        With one collection for the disks, one for the images (if any and ``images``),
+        and one Rectangle patch for the box frame.
+    """
+    ax = new_axes(ax, figsize=(4.0, 4.0 * max(0.25, min(4.0, packing.ly / packing.lx))))
+    x, y, r = packing.x, packing.y, packing.r
+    lx, ly = float(packing.lx), float(packing.ly)
+    periodic_x = getattr(packing, "boundary", "slab") == "periodic"
+    _disks(ax, x, y, r, facecolors=color, edgecolors=edgecolor, linewidths=0.2)
+    pad_x = pad_y = 0.0
+    if images:
+        xi, yi, ri = periodic_images(x, y, r, lx, ly, periodic_x=periodic_x)
+        if ri.size:
+            _disks(ax, xi, yi, ri, facecolors=image_color, edgecolors=edgecolor, linewidths=0.2,
+                   alpha=0.6)
+            pad_y = float(ri.max())
+            pad_x = pad_y if periodic_x else 0.0
+    ax.add_patch(Rectangle((0.0, 0.0), lx, ly, fill=False, edgecolor=frame_color, linewidth=1.2,
+                           zorder=3))
+    ax.set_xlim(-pad_x - 0.01 * lx, lx + pad_x + 0.01 * lx)
+    ax.set_ylim(-pad_y - 0.01 * ly, ly + pad_y + 0.01 * ly)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    if title is None:
+        title = f"{len(r)} disks, f = {np.pi * np.sum(np.asarray(r) ** 2) / (lx * ly):.3f}"
+    ax.set_title(title)
+    return ax
+
+
+def _loglog_markers(ax, x, y, yerr=None, label=None, marker="o", **kw):
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    if yerr is None:
+        return ax.loglog(x, y, marker=marker, linestyle="none", label=label, **kw)[0]
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    return ax.errorbar(x, y, yerr=np.asarray(yerr, float), marker=marker, linestyle="none",
+                       label=label, capsize=2, **kw)
+
+
+def plot_phi(L, phi, ax=None, label=None, fit=None, phi_err=None):
+    """Turbid fraction phi(L) in log-log (paper Fig. ff), with an optional power-law fit.
+
+    Parameters
+    ----------
+    L : array_like or xarray.Dataset
+        System sizes; or a Dataset from :func:`levyglass.geometry.analysis.turbid_series`
+        (then ``phi`` may be ``None``).
+    phi : array_like or None
+    fit : FitResult, optional
+        A fit phi = prefactor * L^exponent, drawn as a solid line over its x range and
+        labelled with alpha_exp = 1 + exponent.
+    """
+    ax = new_axes(ax)
+    L, phi = _from_dataset(L, phi, "phi")
+    _loglog_markers(ax, L, phi, phi_err, label=label)
+    if fit is not None:
+        _draw_fit(ax, fit, label=rf"$\alpha_{{exp}}={1 + fit.exponent:.3f}\pm{fit.exponent_err:.3f}$")
+    ax.set_xlabel("L")
+    ax.set_ylabel(r"$\phi(L) = 1 - f$")
+    if label is not None or fit is not None:
+        ax.legend(fontsize="small")
+    return ax
+
+
+def plot_va(r_max, alpha, ax=None, sampled=None, rs=None, label=None, color=None, n_curve=200):
+    """V/A against size (paper Fig. V_A_asymptotic): analytic solid, asymptotic dashed,
+    sampled values as markers.
+
+    Parameters
+    ----------
+    r_max : array_like
+        Largest radii (or, when ``rs`` is given, sizes L = rs * r_max: the x axis is then L).
+    alpha : float
+    sampled : array_like, optional
+        Sampled V/A at the same points (e.g. ``va_sampled`` of each packing).
+    rs : float, optional
+        R_S; when given, ``r_max`` is read as L and divided by ``rs``.
+    """
+    from .geometry.analysis import va_analytic, va_asymptotic
+
+    ax = new_axes(ax)
+    xs = np.asarray(r_max, float)
+    scale = 1.0 if rs is None else float(rs)
+    rm = xs / scale
+    grid = np.geomspace(max(rm.min(), 1.0 + 1e-9), rm.max(), n_curve)
+    line, = ax.loglog(grid * scale, va_analytic(grid, alpha), "-", color=color,
+                      label=label if label is not None else rf"$\alpha={alpha:g}$")
+    c = line.get_color()
+    ax.loglog(grid * scale, va_asymptotic(grid, alpha), "--", color=c)
+    if sampled is not None:
+        ax.loglog(xs, np.asarray(sampled, float), "s", color=c, mfc="none")
+    ax.set_xlabel("L" if rs is not None else r"$r_{max}$")
+    ax.set_ylabel("V/A")
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_alpha_eff(alphas, L, ax=None, one_minus=True, n_curve=200):
+    """Effective exponent against L for several alpha (paper Fig. tab:alpha_eff).
+
+    Draws ``1 - alpha_eff(L)`` (or ``alpha_eff`` when ``one_minus`` is False) as solid
+    lines over ``L`` (r_max = L here: pass L / R_S yourself if you want the paper's L axis
+    scaled), and the asymptote ``1 - alpha`` (0 for alpha > 1) dashed.
+
+    Parameters
+    ----------
+    alphas : sequence of float
+    L : array_like
+        Either the end points (min, max) of the range or a full grid of r_max values.
+    """
+    from .geometry.analysis import alpha_eff
+
+    ax = new_axes(ax)
+    L = np.asarray(L, float)
+    grid = np.geomspace(L.min(), L.max(), n_curve) if L.size <= 2 else np.sort(L)
+    for a in np.atleast_1d(alphas):
+        ae = alpha_eff(a, grid)
+        yv = 1.0 - ae if one_minus else ae
+        line, = ax.semilogx(grid, yv, "-", label=rf"$\alpha={a:g}$")
+        asym = (1.0 - min(a, 1.0)) if one_minus else min(a, 1.0)
+        ax.axhline(asym, linestyle="--", color=line.get_color(), linewidth=0.8)
+    ax.set_xlabel(r"$L$ ($r_{max}$)")
+    ax.set_ylabel(r"$1-\alpha_{eff}$" if one_minus else r"$\alpha_{eff}$")
+    ax.legend(fontsize="x-small", ncol=2)
+    return ax
+
+
+def plot_epsilon(L, eps, ax=None, label=None, mfp=1.0):
+    """epsilon(L) of eq. (eps) (paper Fig. epsilon_L), with the scattering length dashed."""
+    ax = new_axes(ax)
+    L, eps = _from_dataset(L, eps, "epsilon")
+    ax.semilogx(L, eps, "s-", label=label, markersize=4)
+    if mfp is not None:
+        ax.axhline(mfp, linestyle="--", color="k", linewidth=0.8)
+    ax.set_xlabel("L")
+    ax.set_ylabel(r"$\epsilon(L)$")
+    if label is not None:
+        ax.legend(fontsize="small")
+    return ax
+
+
+# ----------------------------------------------------------------------------- transport
+def plot_T_L(L, T, T_err=None, ax=None, fit=None, label=None, marker="s"):
+    """Total transmission T(L) in log-log (paper Figs. T_L_scale, t_tot_vs_ff), with a fit.
+
+    ``fit`` is a FitResult of T = prefactor * L^exponent (as from ``fit_z``); its line is
+    labelled with z = 1 - exponent.
+    """
+    ax = new_axes(ax)
+    _loglog_markers(ax, L, T, T_err, label=label, marker=marker)
+    if fit is not None:
+        z = getattr(fit, "z", 1.0 - fit.exponent)
+        zerr = getattr(fit, "z_err", fit.exponent_err)
+        _draw_fit(ax, fit, label=rf"$z={z:.3f}\pm{zerr:.3f}$")
+    ax.set_xlabel("L")
+    ax.set_ylabel("T(L)")
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_z_L(L_mid, z, z_err=None, ax=None, label=None, alpha=None, marker="o"):
+    """z(L) from fits on windows of L (paper Figs. z_L_fmax, z_L_fix).
+
+    With ``alpha`` given, the ansatz z = 2/(2 - alpha) (alpha < 1) or 2 is drawn dashed.
+    """
+    from .analysis.scaling import z_ansatz
+
+    ax = new_axes(ax)
+    line = ax.errorbar(L_mid, z, yerr=z_err, marker=marker, linestyle="-", label=label, capsize=2)
+    ax.set_xscale("log")
+    if alpha is not None:
+        ax.axhline(z_ansatz(alpha), linestyle="--", color=line[0].get_color(), linewidth=0.8)
+    ax.axhline(2.0, linestyle=":", color="k", linewidth=0.8)
+    ax.set_xlabel("L")
+    ax.set_ylabel("z(L)")
+    if label is not None:
+        ax.legend(fontsize="small")
+    return ax
+
+
+def plot_z_alpha(alpha, z, z_err=None, ax=None, alpha_eff=None, label=None, theory=True):
+    """z against alpha (and against alpha_eff) beside the ansatz and the 1d result
+    (paper Figs. T_L_scale inset, z_alpha_eff).
+
+    Parameters
+    ----------
+    alpha : array_like
+        Nominal alpha of each point (triangles).
+    z, z_err : array_like
+    alpha_eff : array_like, optional
+        Effective exponents of the same points; when given, z(alpha_eff) is drawn too
+        (circles).
+    theory : bool
+        Draw z = 2/(2 - alpha) (dashed) and z = 1 + alpha (solid), both capped at 2.
+    """
+    from .analysis.scaling import z_ansatz, z_levy_lorentz
+
+    ax = new_axes(ax)
+    ax.errorbar(alpha, z, yerr=z_err, marker="^", linestyle="none", capsize=2,
+                label=label or r"$z(\alpha)$")
+    if alpha_eff is not None:
+        ax.errorbar(alpha_eff, z, yerr=z_err, marker="o", linestyle="none", capsize=2,
+                    label=r"$z(\alpha_{eff})$")
+    if theory:
+        a = np.linspace(0.0, max(2.0, float(np.max(alpha))), 300)
+        ax.plot(a, z_ansatz(a), "k--", linewidth=0.9, label=r"$2/(2-\alpha)$")
+        ax.plot(a, z_levy_lorentz(a), "k-", linewidth=0.9, label=r"$1+\alpha$")
+    ax.set_xlabel(r"$\alpha$")
+    ax.set_ylabel("z")
+    ax.legend(fontsize="small")
+    return ax
+
+
+def plot_collapse(curves, ax=None, xlabel="x", ylabel="y", title=None, loglog=True):
+    """Draw rescaled curves on top of each other (paper Fig. prt_T_t).
+
+    Parameters
+    ----------
+    curves : Collapse or sequence of (x, y, label)
+        A :class:`levyglass.analysis.scaling.Collapse` (its ``xs``, ``ys``, ``labels``,
+        ``quality`` and ``z`` are used), or a list of triples.
+    """
+    ax = new_axes(ax)
+    if hasattr(curves, "xs"):
+        triples = list(zip(curves.xs, curves.ys, curves.labels))
+        if title is None and getattr(curves, "z", None) is not None:
+            title = f"z = {curves.z:.3f}, quality = {curves.quality:.3g}"
+    else:
+        triples = list(curves)
+    for x, y, lab in triples:
+        x = np.asarray(x, float)
+        y = np.asarray(y, float)
+        m = (y > 0) & np.isfinite(y) if loglog else np.isfinite(y)
+        ax.plot(x[m], y[m], ".-", markersize=3, linewidth=0.8, label=lab)
+    if loglog:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    if any(lab is not None for _, _, lab in triples):
+        ax.legend(fontsize="x-small")
+    return ax
+
+
+# ----------------------------------------------------------------------------- internals
+def _from_dataset(L, values, name):
+    """Accept either (L, values) arrays or (Dataset, None): return two arrays."""
+    if hasattr(L, "data_vars"):
+        ds = L
+        return np.asarray(ds["L"].values, float), np.asarray(ds[name].values, float)
+    return np.asarray(L, float), np.asarray(values, float)
+
+
+def _draw_fit(ax, fit, label=None, n=100):
+    lo, hi = fit.x_range
+    xs = np.geomspace(lo, hi, n)
+    return ax.loglog(xs, fit.prefactor * xs ** fit.exponent, "-", color="k", linewidth=1.0,
+                     label=label)[0]
+
+
+# ----------------------------------------------------------------------------- transport engineer
+# (``plot_trajectories`` and other transport figures are appended below this line.)
