@@ -1,0 +1,521 @@
+"""The results store: one netCDF file per finished task, safe against ``kill -9``.
+
+Why this module exists: a paper-scale sweep runs for days on many machines.  Whatever
+happens to the run -- a killed driver, a lost worker, a full queue -- the finished tasks
+must stay finished, the store must never be left half-written, and rerunning the same
+command must pick up exactly where it stopped.  The store also refuses to mix the
+results of two different configurations in one directory.
+
+Layout of a store directory::
+
+    config.json       the sweep's resolved configuration, root seed, config hash, version
+    tasks.json        the full task list (kind, key, params), for ``levyglass status``
+    tasks/<key>.nc    one netCDF4 file (engine h5netcdf) per finished task
+    runlog.jsonl      append-only log: wall times, host, worker (never in the results)
+
+Every task file is written to a temporary file in ``tasks/``, flushed with ``fsync`` and
+renamed over its final name with ``os.replace``, so a file at its final name is complete;
+a damaged one (it does not open, or lacks the completion attribute) is treated as not
+done, with a warning, and the task reruns.  A task file's attributes are ``key``,
+``kind``, ``params`` (JSON), ``seed``, ``root_seed``, ``config_hash``,
+``levyglass_version``, ``format`` and ``format_version``.  No timestamps are written
+(HDF5 object time tracking is off -- h5py's default, checked on every write), so the same
+task gives a bit-identical file whichever worker ran it and whenever.  Nothing is ever
+loaded with pickle.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import re
+import socket
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Store", "config_hash", "safe_name", "STORE_FORMAT", "TASK_FORMAT", "FORMAT_VERSION"]
+
+log = logging.getLogger(__name__)
+
+STORE_FORMAT = "levyglass-store"
+TASK_FORMAT = "levyglass-task"
+FORMAT_VERSION = 1
+_COMPLETE_ATTR = "levyglass_complete"
+_SAFE = re.compile(r"[^A-Za-z0-9._=,+-]")
+
+
+def _version() -> str:
+    from .. import __version__
+
+    return __version__
+
+
+def _canonical(obj) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False, default=_json_default)
+
+
+def _json_default(o):
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def config_hash(config: dict) -> str:
+    """SHA-256 of the canonical JSON of ``config`` (sorted keys, no whitespace)."""
+    return hashlib.sha256(_canonical(config).encode("utf-8")).hexdigest()
+
+
+def safe_name(key: str) -> str:
+    """A file name for a task key: ``/`` becomes ``__``, other unsafe characters are
+    percent-encoded; names over 180 characters are cut and given a hash suffix."""
+    s = key.replace("%", "%25")
+    s = s.replace("/", "__")
+    s = _SAFE.sub(lambda m: "".join(f"%{b:02X}" for b in m.group().encode()), s)
+    if len(s) > 180:
+        s = s[:160] + "-" + hashlib.sha256(key.encode()).hexdigest()[:16]
+    return s
+
+
+def _fsync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:  # pragma: no cover - platforms without directory fds
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(fd)
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    with open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+    _fsync_dir(path.parent)
+
+
+class Store:
+    """A results store in a directory; open it with :meth:`Store.open`.
+
+    Attributes
+    ----------
+    path : Path
+        The store directory.
+    config : dict
+        The resolved configuration it was made with.
+    hash : str
+        :func:`config_hash` of ``config``.
+    seed : int or None
+        The root seed (``config["seed"]`` when present).
+    """
+
+    def __init__(self, path: Path, meta: dict):
+        self.path = Path(path)
+        self.meta = meta
+        self.config = meta["config"]
+        self.hash = meta["config_hash"]
+        self.seed = self.config.get("seed") if isinstance(self.config, dict) else None
+        self._tasks = None
+
+    # ------------------------------------------------------------------ opening
+    @classmethod
+    def open(cls, directory, config: dict, *, tasks=None) -> "Store":
+        """Create a store in ``directory``, or reopen the one there if made by ``config``.
+
+        Parameters
+        ----------
+        directory : path
+            Created if missing.  An existing directory must be empty or hold a store.
+        config : dict
+            The resolved configuration (JSON-ready; include the root seed and the task
+            list's digest, as :func:`levyglass.run_sweep` does).
+        tasks : list of Task, optional
+            The tasks of the sweep, written to ``tasks.json`` when the store is created
+            (used by :meth:`status`).
+
+        Raises
+        ------
+        ValueError
+            If the directory holds something other than a store, or a store made by a
+            different configuration (results are never mixed).
+        """
+        path = Path(directory)
+        if path.exists() and not path.is_dir():
+            raise ValueError(f"{path} exists and is not a directory")
+        h = config_hash(config)
+        cfg_file = path / "config.json"
+        if cfg_file.is_file():
+            meta = cls._read_meta(path)
+            if meta["config_hash"] != h or config_hash(meta["config"]) != h:
+                raise ValueError(
+                    f"{path} holds a store made by a different configuration (hash "
+                    f"{meta['config_hash'][:12]}, this one {h[:12]}); use another --out directory")
+            if meta.get("levyglass_version") != _version():
+                log.warning("%s was made by levyglass %s, this is %s", path,
+                            meta.get("levyglass_version"), _version())
+            store = cls(path, meta)
+            (path / "tasks").mkdir(exist_ok=True)
+            if tasks is not None and not (path / "tasks.json").is_file():
+                store._write_tasks(tasks)
+            log.info("reopened store %s (%d tasks done)", path, len(store.done_keys()))
+            return store
+        if path.exists():
+            foreign = [p.name for p in path.iterdir()]
+            if foreign:
+                raise ValueError(f"{path} exists and is not a levyglass store (it holds "
+                                 f"{', '.join(sorted(foreign)[:3])}{', ...' if len(foreign) > 3 else ''}); "
+                                 "use an empty or new directory")
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+            (path / "tasks").mkdir(exist_ok=True)
+        except OSError as e:
+            raise ValueError(f"cannot create store directory {path}: {e.strerror or e}") from None
+        meta = {"format": STORE_FORMAT, "format_version": FORMAT_VERSION, "config_hash": h,
+                "levyglass_version": _version(), "config": json.loads(_canonical(config))}
+        store = cls(path, meta)
+        if tasks is not None:
+            store._write_tasks(tasks)
+        # config.json last: a directory with config.json is a store with its task list
+        _atomic_write_text(cfg_file, json.dumps(meta, sort_keys=True, indent=1) + "\n")
+        log.info("created store %s (config %s)", path, h[:12])
+        return store
+
+    @classmethod
+    def load(cls, directory) -> "Store":
+        """Open an existing store read-side, whatever its configuration (for ``status``)."""
+        path = Path(directory)
+        if not (path / "config.json").is_file():
+            raise ValueError(f"{path} is not a levyglass store (no config.json)")
+        return cls(path, cls._read_meta(path))
+
+    @staticmethod
+    def _read_meta(path: Path) -> dict:
+        try:
+            meta = json.loads((path / "config.json").read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as e:
+            raise ValueError(f"{path}/config.json is not readable ({e})") from None
+        if not isinstance(meta, dict) or meta.get("format") != STORE_FORMAT:
+            raise ValueError(f"{path} is not a levyglass store (config.json has another format)")
+        if meta.get("format_version") != FORMAT_VERSION:
+            raise ValueError(f"{path}: store format version {meta.get('format_version')} is not "
+                             f"supported (this is {FORMAT_VERSION})")
+        return meta
+
+    def _write_tasks(self, tasks) -> None:
+        _atomic_write_text(self.path / "tasks.json",
+                           json.dumps([t.to_dict() for t in tasks], sort_keys=True) + "\n")
+        self._tasks = list(tasks)
+
+    def tasks(self) -> list:
+        """The sweep's task list from ``tasks.json`` (empty if none was recorded)."""
+        if self._tasks is None:
+            from .tasks import Task
+
+            f = self.path / "tasks.json"
+            if not f.is_file():
+                return []
+            try:
+                self._tasks = [Task.from_dict(d) for d in json.loads(f.read_text(encoding="utf-8"))]
+            except (json.JSONDecodeError, KeyError, TypeError) as e:
+                raise ValueError(f"{f} is damaged ({e})") from None
+        return self._tasks
+
+    # ------------------------------------------------------------------ task files
+    def task_path(self, key: str) -> Path:
+        """Where the result of task ``key`` lives."""
+        return self.path / "tasks" / (safe_name(key) + ".nc")
+
+    def _check_file(self, f: Path):
+        """The key of a complete task file of this store, or None (with a warning)."""
+        import h5py
+
+        try:
+            with h5py.File(f, "r") as h:
+                a = h.attrs
+                ok = (_int(a.get(_COMPLETE_ATTR, 0)) == 1 and _str(a.get("format")) == TASK_FORMAT
+                      and _str(a.get("config_hash")) == self.hash)
+                key = _str(a.get("key")) if ok else None
+        except Exception as e:  # noqa: BLE001 - h5py raises OSError, KeyError, ...
+            warnings.warn(f"{f}: damaged task file ({type(e).__name__}: {e}); the task will rerun",
+                          RuntimeWarning, stacklevel=3)
+            log.warning("%s: damaged task file; the task will rerun", f)
+            return None
+        if key is None or self.task_path(key) != f:
+            warnings.warn(f"{f}: incomplete or foreign task file; the task will rerun",
+                          RuntimeWarning, stacklevel=3)
+            log.warning("%s: incomplete or foreign task file; the task will rerun", f)
+            return None
+        return key
+
+    def done_keys(self) -> set[str]:
+        """Keys of the tasks whose result files are complete.
+
+        Every file is opened and checked; leftover temporary files (from a killed run)
+        are ignored and removed.
+        """
+        d = self.path / "tasks"
+        done = set()
+        if not d.is_dir():
+            return done
+        for f in sorted(d.iterdir()):
+            if f.name.startswith("."):
+                if ".tmp-" in f.name and not _pid_alive(f.name.rsplit("-", 1)[-1]):
+                    try:
+                        f.unlink()
+                    except OSError:
+                        pass
+                continue
+            if f.suffix != ".nc":
+                continue
+            k = self._check_file(f)
+            if k is not None:
+                done.add(k)
+        return done
+
+    def write(self, task, ds, *, seed: int) -> Path:
+        """Write ``ds`` as the result of ``task`` (atomically; replaces an earlier file).
+
+        Parameters
+        ----------
+        task : Task
+        ds : xarray.Dataset
+            Accumulators; its own attributes are dropped (so the file holds no stray
+            timestamps) and replaced by the task's.
+        seed : int
+            The task seed it was computed with.
+        """
+        import h5py
+
+        ds = ds.copy()
+        ds.attrs = {}
+        for v in ds.variables.values():
+            v.attrs = {k: val for k, val in v.attrs.items()}
+            v.encoding = {}
+        ds.attrs.update({
+            "format": TASK_FORMAT,
+            "format_version": np.int64(FORMAT_VERSION),
+            "key": task.key,
+            "kind": task.kind,
+            "params": _canonical(task.params),
+            "seed": np.int64(seed),
+            "root_seed": np.int64(self.seed if self.seed is not None else -1),
+            "config_hash": self.hash,
+            "levyglass_version": _version(),
+            _COMPLETE_ATTR: np.int64(1),
+        })
+        path = self.task_path(task.key)
+        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+        try:
+            ds.to_netcdf(tmp, engine="h5netcdf", format="NETCDF4")
+            with h5py.File(tmp, "r") as h:  # no timestamps: results must be bit-reproducible
+                for name in h:
+                    if isinstance(h[name], h5py.Dataset) and h[name].id.get_create_plist().get_obj_track_times():
+                        raise RuntimeError(f"HDF5 time tracking is on for {name}; results would not "
+                                           "be bit-reproducible")
+            with open(tmp, "rb+") as fh:
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+            _fsync_dir(path.parent)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+        return path
+
+    def read(self, key: str):
+        """The result of task ``key`` as an in-memory ``xarray.Dataset`` (with attrs)."""
+        import xarray as xr
+
+        f = self.task_path(key)
+        if not f.is_file():
+            raise ValueError(f"task {key} is not done in {self.path}")
+        if self._check_file(f) is None:
+            raise ValueError(f"{f}: damaged task file")
+        with xr.open_dataset(f, engine="h5netcdf") as ds:
+            out = ds.load()
+        out.attrs.pop("_NCProperties", None)
+        out.attrs["params"] = json.loads(out.attrs["params"])
+        return out
+
+    def log_event(self, event: str, **fields) -> None:
+        """Append one JSON line to ``runlog.jsonl`` (wall times, host and so on)."""
+        rec = {"event": event, "time": time.time(), "host": socket.gethostname(), "pid": os.getpid(), **fields}
+        with open(self.path / "runlog.jsonl", "a", encoding="utf-8") as f:
+            f.write(json.dumps(rec, sort_keys=True, default=_json_default) + "\n")
+
+    def runlog(self) -> list[dict]:
+        """The run log's records (a torn last line from a kill is skipped)."""
+        f = self.path / "runlog.jsonl"
+        if not f.is_file():
+            return []
+        out = []
+        for line in f.read_text(encoding="utf-8").splitlines():
+            try:
+                out.append(json.loads(line))
+            except json.JSONDecodeError:
+                continue
+        return out
+
+    # ------------------------------------------------------------------ summaries
+    def status(self) -> dict:
+        """What is done and what is left.
+
+        Returns
+        -------
+        dict
+            ``{"path", "config_hash", "seed", "done", "total", "left",
+            "kinds": {kind: {"done", "total", "left"}}}``; ``total`` counts the recorded
+            task list (done tasks not in it are counted too).
+        """
+        done = self.done_keys()
+        tasks = self.tasks()
+        kinds: dict[str, dict] = {}
+        known = set()
+        for t in tasks:
+            k = kinds.setdefault(t.kind, {"done": 0, "total": 0})
+            k["total"] += 1
+            k["done"] += t.key in done
+            known.add(t.key)
+        for key in done - known:
+            k = kinds.setdefault(key.split("/", 1)[0], {"done": 0, "total": 0})
+            k["done"] += 1
+            k["total"] += 1
+        for k in kinds.values():
+            k["left"] = k["total"] - k["done"]
+        n_done = sum(k["done"] for k in kinds.values())
+        n_total = sum(k["total"] for k in kinds.values())
+        return {"path": str(self.path), "config_hash": self.hash, "seed": self.seed, "done": n_done,
+                "total": n_total, "left": n_total - n_done, "kinds": dict(sorted(kinds.items()))}
+
+    def results(self, kind: str | None = None, *, merge: str | None = None):
+        """The finished results, concatenated along a ``task`` dimension.
+
+        Each task contributes one entry along ``task``; its scalar parameters (packing
+        parameters, ``mfp``, ``n_rays``, ``sample``, ``batch``, ...) become coordinates
+        along ``task``, and ``key`` is a coordinate too.  Tasks are in key order.
+
+        Parameters
+        ----------
+        kind : str, optional
+            One kind; ``None`` gives ``{kind: Dataset}`` for every kind in the store.
+        merge : {None, "batch", "sample"}
+            ``"batch"`` sums the data variables of tasks that differ only in ``batch``
+            (the accumulators of one packing sample); ``"sample"`` sums over batches and
+            samples.  Summing is exact for counts and sums; coordinates must agree.
+
+        Raises
+        ------
+        ValueError
+            If tasks of the kind have different coordinates (e.g. histogram bins) and
+            cannot be concatenated.
+        """
+        import xarray as xr
+
+        done = sorted(self.done_keys())
+        by_kind: dict[str, list] = {}
+        for key in done:
+            ds = self.read(key)
+            by_kind.setdefault(ds.attrs["kind"], []).append(ds)
+        if kind is None:
+            return {k: self._concat(k, v, merge) for k, v in sorted(by_kind.items())}
+        if kind not in by_kind:
+            raise ValueError(f"no finished {kind!r} tasks in {self.path}")
+        return self._concat(kind, by_kind[kind], merge)
+
+    @staticmethod
+    def _concat(kind, dsets, merge):
+        import xarray as xr
+
+        if merge not in (None, "batch", "sample"):
+            raise ValueError(f"merge must be None, 'batch' or 'sample', got {merge!r}")
+        rows = []
+        for ds in dsets:
+            flat = _flat_params(ds.attrs["params"])
+            flat.pop("packing_seed", None) if merge else None
+            rows.append((ds.attrs["key"], flat, ds.copy()))
+        names = sorted({k for _, flat, _ in rows for k in flat})
+        drop = {"batch"} if merge == "batch" else ({"batch", "sample"} if merge == "sample" else set())
+        names = [n for n in names if n not in drop]
+        groups: dict = {}
+        for key, flat, ds in rows:
+            gk = tuple(_format_group(flat.get(n)) for n in names) if merge else key
+            groups.setdefault(gk, []).append((key, flat, ds))
+        out = []
+        for members in groups.values():
+            key, flat, ds = members[0]
+            ds.attrs = {}
+            try:
+                for _, _, other in members[1:]:
+                    xr.align(ds, other, join="exact")
+                    ds = ds + other
+            except ValueError as e:
+                raise ValueError(f"{kind} tasks with different coordinates cannot be merged ({e})") from None
+            coords = {n: (np.nan if flat.get(n) is None else flat.get(n)) for n in names}
+            coords["key"] = key if not merge else "+".join(m[0] for m in members)
+            coords["n_tasks"] = len(members)
+            out.append(ds.expand_dims("task").assign_coords({n: ("task", [v]) for n, v in coords.items()}))
+        try:
+            res = xr.concat(out, dim="task", join="exact", combine_attrs="drop")
+        except ValueError as e:
+            raise ValueError(f"{kind} tasks with different coordinates cannot be concatenated ({e})") from None
+        res.attrs = {"kind": kind, "merge": str(merge)}
+        return res
+
+
+def _format_group(v):
+    return json.dumps(v, sort_keys=True)
+
+
+def _flat_params(params: dict) -> dict:
+    """Scalar parameters, flattened: ``pack`` and ``options`` entries at top level."""
+    out = {}
+    for k, v in params.items():
+        if isinstance(v, dict):
+            for k2, v2 in v.items():
+                if not isinstance(v2, (dict, list)):
+                    out[k2] = v2
+        elif not isinstance(v, list):
+            out[k] = v
+    return out
+
+
+def _int(v) -> int:
+    return int(np.asarray(v).ravel()[0])
+
+
+def _str(v):
+    if isinstance(v, bytes):
+        return v.decode()
+    if isinstance(v, np.ndarray) and v.size == 1:
+        v = v.item()
+        return v.decode() if isinstance(v, bytes) else str(v)
+    return None if v is None else str(v)
+
+
+def _pid_alive(s: str) -> bool:
+    try:
+        pid = int(s)
+    except ValueError:
+        return False
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True

@@ -1,0 +1,265 @@
+"""Run a sweep of independent tasks on Dask and write each result to the store as it lands.
+
+Why this module exists: the paper's study is thousands of independent runs, and its
+paper-scale version needs more than one machine.  :func:`run_sweep` takes a task list,
+submits only the tasks not yet in the store (so rerunning the same command resumes),
+runs them on a ``LocalCluster`` sized to this machine or on any Dask cluster given by
+address or client, and writes each result in this (the driver) process the moment it
+arrives, so that a killed run loses at most the tasks in flight.
+
+Determinism: every task's seed comes from (root seed, task key) and a task's result file
+holds no time or host, so the same command gives bit-identical result files on one
+worker or many, in any completion order, and after a resume.  Timings, hosts and worker
+addresses go to ``runlog.jsonl``.
+
+Data movement: tasks travel as (kind, key, params, seed) -- a few hundred bytes; packings
+are built on the workers from their seeds (and cached there, see
+:mod:`levyglass.experiments.tasks`); results are small accumulators.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import logging
+import os
+import time
+
+from ..rng import resolve_seed
+from .store import Store, _canonical, config_hash
+from .tasks import Task, derive_seed, execute, resolve_params
+
+__all__ = ["run_sweep", "connect", "resolved_config", "SweepError", "CONNECT_TIMEOUT"]
+
+log = logging.getLogger(__name__)
+
+#: seconds to wait for a scheduler given by address before giving up
+CONNECT_TIMEOUT = 5.0
+#: seconds to wait for the first worker of a remote cluster
+WORKER_TIMEOUT = 60.0
+
+
+class SweepError(RuntimeError):
+    """Some tasks of a sweep failed (the others are stored; rerun to retry)."""
+
+
+def tasks_digest(tasks) -> str:
+    """SHA-256 over the canonical JSON of the task list (kind, key, params), in key order."""
+    h = hashlib.sha256()
+    for t in sorted(tasks, key=lambda t: t.key):
+        h.update(_canonical(t.to_dict()).encode("utf-8"))
+        h.update(b"\n")
+    return h.hexdigest()
+
+
+def resolved_config(tasks, config: dict, seed: int) -> dict:
+    """The configuration a store is keyed by: the user's ``config``, the root ``seed``
+    and the digest and count of the task list."""
+    return {"sweep": config, "seed": int(seed), "n_tasks": len(tasks), "tasks_sha256": tasks_digest(tasks)}
+
+
+def _check_address(address: str) -> str:
+    if not isinstance(address, str) or "://" not in address:
+        raise ValueError(f"scheduler address must look like tcp://HOST:PORT, got {address!r}")
+    return address
+
+
+@contextlib.contextmanager
+def connect(*, client=None, scheduler=None, n_workers=None, timeout: float = CONNECT_TIMEOUT):
+    """Yield a ``distributed.Client``.
+
+    * ``client`` given: use it (not closed afterwards);
+    * ``scheduler="tcp://HOST:PORT"``: connect to that scheduler (``ValueError`` if it
+      cannot be reached within ``timeout`` seconds);
+    * neither: start a ``LocalCluster(n_workers=n_workers or os.cpu_count(),
+      threads_per_worker=1, processes=True)`` and close it afterwards.
+    """
+    from distributed import Client, LocalCluster
+
+    if client is not None and scheduler is not None:
+        raise ValueError("give either client or scheduler, not both")
+    if client is not None:
+        yield client
+        return
+    if scheduler is not None:
+        address = _check_address(scheduler)
+        if n_workers is not None:
+            log.warning("--workers is ignored with --scheduler: the cluster has its own workers")
+        try:
+            c = Client(address, timeout=timeout, set_as_default=False)
+        except (OSError, TimeoutError) as e:
+            raise ValueError(f"cannot reach the Dask scheduler at {address} within {timeout:g} s "
+                             f"({type(e).__name__}); is `dask scheduler` running there?") from None
+        try:
+            yield c
+        finally:
+            c.close()
+        return
+    if n_workers is None:
+        n_workers = os.cpu_count() or 1
+    if isinstance(n_workers, bool) or not isinstance(n_workers, int) or n_workers < 1:
+        raise ValueError(f"n_workers must be a positive integer, got {n_workers!r}")
+    log.info("starting a LocalCluster with %d worker process(es), 1 thread each", n_workers)
+    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                      dashboard_address=None, scheduler_kwargs={"dashboard": False},
+                      silence_logs=logging.ERROR) as cluster:
+        with Client(cluster, set_as_default=False) as c:
+            yield c
+
+
+def _wait_for_workers(client, timeout: float) -> None:
+    if client.scheduler_info().get("workers"):
+        return
+    log.info("waiting up to %g s for a worker to join %s", timeout, client.scheduler.address)
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except TimeoutError:
+        raise ValueError(f"no Dask worker joined the scheduler at {client.scheduler.address} within "
+                         f"{timeout:g} s; start some with `dask worker {client.scheduler.address}`") from None
+
+
+def _check_worker_versions(client) -> None:
+    from .. import __version__
+
+    def version():
+        import levyglass
+
+        return levyglass.__version__
+
+    try:
+        versions = client.run(version)
+    except Exception as e:  # noqa: BLE001 - levyglass missing on a worker
+        raise ValueError(f"levyglass is not importable on every Dask worker ({e})") from None
+    bad = {w: v for w, v in versions.items() if v != __version__}
+    if bad:
+        raise ValueError(f"Dask workers run another levyglass version than this ({__version__}): {bad}")
+
+
+def _run_one(kind, key, params, seed):
+    return execute(kind, key, params, seed)
+
+
+def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=None, scheduler=None,
+              n_workers=None, progress: bool = True, worker_timeout: float = WORKER_TIMEOUT) -> Store:
+    """Run the tasks not yet done in the store ``out_dir`` and return the store.
+
+    Parameters
+    ----------
+    tasks : sequence of Task
+        Keys must be unique.
+    out_dir : path
+        The store directory (see :class:`levyglass.experiments.store.Store`).  A directory
+        holding a store made by another configuration is refused.
+    config : dict, optional
+        The user's configuration (JSON-ready), recorded in the store; the store is keyed
+        by it, the root seed and the task list.
+    seed : None or int
+        Root seed.  ``None`` reuses the seed of an existing store in ``out_dir`` (so that
+        rerunning resumes) or draws a fresh one, recorded in ``config.json``.
+    client : distributed.Client, optional
+        Run on this client's cluster.
+    scheduler : str, optional
+        ``"tcp://HOST:PORT"`` of a running ``dask scheduler``.
+    n_workers : int, optional
+        Size of the LocalCluster started when neither ``client`` nor ``scheduler`` is
+        given (default: the number of cores).
+    progress : bool
+        Show a progress bar with an ETA on stderr.
+    worker_timeout : float
+        Seconds to wait for a first worker on a remote cluster.
+
+    Returns
+    -------
+    Store
+
+    Raises
+    ------
+    ValueError
+        Bad input: duplicate keys, a refused store, an unreachable scheduler.
+    SweepError
+        Some tasks raised; the others are stored, and a rerun retries the failed ones.
+    """
+    tasks = list(tasks)
+    for t in tasks:
+        if not isinstance(t, Task):
+            raise ValueError(f"tasks must be Task objects, got {type(t).__name__}")
+    keys = [t.key for t in tasks]
+    if len(set(keys)) != len(keys):
+        dup = next(k for k in keys if keys.count(k) > 1)
+        raise ValueError(f"task key {dup} occurs more than once")
+    config = {} if config is None else config
+    try:
+        json.loads(_canonical(config))
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"config must be JSON-ready ({e})") from None
+    if seed is None:
+        try:
+            seed = Store.load(out_dir).seed
+            log.info("reusing the root seed %s of the store in %s", seed, out_dir)
+        except ValueError:
+            seed = None
+    seed = resolve_seed(seed)
+    store = Store.open(out_dir, resolved_config(tasks, config, seed), tasks=tasks)
+    done = store.done_keys()
+    todo = [t for t in tasks if t.key not in done]
+    log.info("%d of %d tasks done, %d to run (root seed %d)", len(tasks) - len(todo), len(tasks), len(todo), seed)
+    if not todo:
+        return store
+    tag = store.hash[:10]
+    run_id = f"{os.getpid()}-{time.time_ns()}"
+    store.log_event("start", run_id=run_id, n_todo=len(todo), n_tasks=len(tasks), seed=seed,
+                    scheduler=scheduler, n_workers=n_workers)
+    t_start = time.perf_counter()
+    failed: dict[str, str] = {}
+    n_written = 0
+    with connect(client=client, scheduler=scheduler, n_workers=n_workers) as c:
+        if scheduler is not None or client is not None:
+            _wait_for_workers(c, worker_timeout)
+        _check_worker_versions(c)
+        n_w = len(c.scheduler_info().get("workers", {}))
+        log.info("running %d tasks on %d worker(s) at %s", len(todo), n_w, c.scheduler.address)
+        by_dask_key = {}
+        seeds = {}
+        args = ([], [], [], [], [])
+        for t in todo:
+            s = derive_seed(seed, t.key)
+            seeds[t.key] = s
+            # the config hash in the Dask key keeps two sweeps on one cluster apart
+            dk = f"levyglass-{tag}-{t.key}"
+            by_dask_key[dk] = t
+            for lst, v in zip(args, (t.kind, t.key, resolve_params(t, seed), s, dk)):
+                lst.append(v)
+        futures = c.map(_run_one, *args[:4], key=args[4], pure=False)
+        from distributed import as_completed
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(tasks), initial=len(tasks) - len(todo), desc="sweep", unit="task",
+                   disable=not progress, dynamic_ncols=True, smoothing=0.1)
+        try:
+            for fut in as_completed(futures, loop=c.loop):
+                t = by_dask_key[fut.key]
+                try:
+                    ds, info = fut.result()
+                except Exception as e:  # noqa: BLE001 - a task's own error: record, go on
+                    failed[t.key] = f"{type(e).__name__}: {e}"
+                    log.error("task %s failed: %s", t.key, failed[t.key])
+                    store.log_event("failed", run_id=run_id, key=t.key, error=failed[t.key])
+                else:
+                    store.write(t, ds, seed=seeds[t.key])
+                    n_written += 1
+                    store.log_event("done", run_id=run_id, key=t.key, kind=t.kind, **info)
+                    log.debug("stored %s (%.2f s on %s)", t.key, info.get("seconds", float("nan")),
+                              info.get("worker"))
+                fut.release()
+                bar.update(1)
+        finally:
+            bar.close()
+            wall = time.perf_counter() - t_start
+            store.log_event("end", run_id=run_id, written=n_written, failed=len(failed), seconds=wall)
+    log.info("stored %d task(s) in %.1f s%s", n_written, wall, f", {len(failed)} failed" if failed else "")
+    if failed:
+        first = next(iter(failed.items()))
+        raise SweepError(f"{len(failed)} of {len(todo)} task(s) failed (the rest are stored; rerun to "
+                         f"retry), e.g. {first[0]}: {first[1]}")
+    return store

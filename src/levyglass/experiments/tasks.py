@@ -1,0 +1,452 @@
+"""Tasks: the independent units of work a sweep is made of, and how each kind runs.
+
+Why this module exists: the paper's study is thousands of independent runs (one packing
+sample x one batch of rays or walkers).  A :class:`Task` names one of them with a stable,
+human-readable key; this module says how the key is formed, which seeds the key gives,
+and which function computes each kind of task on a Dask worker.
+
+Seeds
+-----
+Nothing in a task depends on which worker runs it or when:
+
+* the task seed is ``SeedSequence(root_seed, spawn_key=key_to_ints(task.key))``;
+* a task that needs a packing gets a *packing seed* from a key that leaves out the batch
+  index and the transport parameters (``"packing/alpha=1/r_max=50/sample=3"``), so that all
+  batches of one sample -- and a ``geometry`` task with the same packing parameters and
+  sample -- see exactly the same packing.  The packing seed is written into the task's
+  resolved parameters (``params["packing_seed"]``), so a stored result says how to rebuild
+  its packing with ``levyglass.pack(**params["pack"], seed=params["packing_seed"])``.
+
+Big data stays put
+------------------
+Packings are built on the worker from (parameters, seed) and cached per worker process
+(:func:`cached_packing`, a small ``functools.lru_cache``), so batches of rays on the same
+packing do not repack and a packing never travels through the scheduler.
+
+Threads
+-------
+Dask workers run one task per thread (``threads_per_worker=1``); inside a task the numba
+kernels are run serially: :func:`execute` calls ``numba.set_num_threads(1)`` (numba's
+setting is per thread, and Dask does not set ``NUMBA_NUM_THREADS``) and the transport
+calls get ``workers=1``.  Parallelism comes from running many tasks at once.
+
+Kinds
+-----
+``KINDS`` maps a kind name to a function ``fn(params, seed, key) -> xarray.Dataset`` of
+mergeable accumulators (counts, sums, sums of squares, histograms in int64/float64).  A
+function may instead return ``(Dataset, info)``; ``info`` (e.g. seconds spent packing) goes
+to the run log, never into the result.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import inspect
+import itertools
+import json
+import math
+import os
+import socket
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..rng import key_to_ints
+
+__all__ = [
+    "Task",
+    "KINDS",
+    "register_kind",
+    "format_value",
+    "make_key",
+    "derive_seed",
+    "packing_key",
+    "resolve_params",
+    "toy_task",
+    "geometry_task",
+    "transmit_task",
+    "spread_task",
+    "tasks_from_config",
+    "cached_packing",
+    "execute",
+]
+
+_SEED_MASK = (1 << 63) - 1
+
+
+@dataclass(frozen=True)
+class Task:
+    """One independent unit of work.
+
+    Attributes
+    ----------
+    kind : str
+        A key of :data:`KINDS` (``"geometry"``, ``"transmit"``, ``"spread"``, ``"toy"``).
+    key : str
+        Stable, human-readable and unique within a sweep, e.g.
+        ``"transmit/alpha=1/r_max=50/mfp=1/n_rays=10000/sample=3/batch=0"``.  The key fixes
+        the task's seed.
+    params : dict
+        JSON-ready parameters of the kind's function.
+    """
+
+    kind: str
+    key: str
+    params: dict = field(hash=False)
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ValueError(f"unknown task kind {self.kind!r}; known: {', '.join(sorted(KINDS))}")
+        if not isinstance(self.key, str) or not self.key:
+            raise ValueError(f"a task key must be a non-empty string, got {self.key!r}")
+        try:
+            json.dumps(self.params, sort_keys=True, allow_nan=False)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"task {self.key}: params must be JSON-ready ({e})") from None
+
+    def to_dict(self) -> dict:
+        """``{"kind", "key", "params"}``, JSON-ready."""
+        return {"kind": self.kind, "key": self.key, "params": self.params}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Task":
+        """Inverse of :meth:`to_dict`."""
+        return cls(kind=d["kind"], key=d["key"], params=d["params"])
+
+
+# ---------------------------------------------------------------------------- keys and seeds
+def format_value(v) -> str:
+    """Format a parameter value for a key: whole floats as ints (``50.0 -> "50"``),
+    other floats by ``repr`` (shortest round-trip), lists comma-joined."""
+    if v is None:
+        return "none"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, np.integer)):
+        return str(int(v))
+    if isinstance(v, (float, np.floating)):
+        f = float(v)
+        if not math.isfinite(f):
+            raise ValueError(f"parameter values must be finite, got {v!r}")
+        return str(int(f)) if f.is_integer() and abs(f) < 2**53 else repr(f)
+    if isinstance(v, (list, tuple)):
+        return ",".join(format_value(x) for x in v)
+    s = str(v)
+    if "/" in s or "=" in s:
+        raise ValueError(f"string parameter values may not contain '/' or '=', got {s!r}")
+    return s
+
+
+def make_key(kind: str, parts: dict) -> str:
+    """``kind/name=value/...`` in the given order of ``parts``."""
+    return "/".join([kind] + [f"{k}={format_value(v)}" for k, v in parts.items()])
+
+
+def derive_seed(root_seed: int, key: str) -> int:
+    """A 63-bit seed from ``SeedSequence(root_seed, spawn_key=key_to_ints(key))``."""
+    ss = np.random.SeedSequence(int(root_seed), spawn_key=key_to_ints(key))
+    return int(ss.generate_state(1, dtype=np.uint64)[0]) & _SEED_MASK
+
+
+def _pack_names() -> list[str]:
+    from ..geometry.packing import pack
+
+    return [p for p in inspect.signature(pack).parameters if p not in ("seed", "progress")]
+
+
+def _ordered_pack(pack: dict) -> dict:
+    names = _pack_names()
+    unknown = set(pack) - set(names)
+    if unknown:
+        raise ValueError(f"unknown packing parameter(s) {sorted(unknown)}; known: {names}")
+    return {k: pack[k] for k in names if k in pack}
+
+
+def packing_key(pack: dict, sample: int) -> str:
+    """The key a packing seed comes from: the packing parameters and the sample index
+    (no batch index, no transport parameters)."""
+    return make_key("packing", {**_ordered_pack(pack), "sample": int(sample)})
+
+
+def resolve_params(task: Task, root_seed: int) -> dict:
+    """The parameters the task runs with: ``task.params`` plus ``packing_seed`` for kinds
+    that build a packing."""
+    params = dict(task.params)
+    if "pack" in params:
+        params["packing_seed"] = derive_seed(root_seed, packing_key(params["pack"], params["sample"]))
+    return params
+
+
+# ---------------------------------------------------------------------------- task builders
+def _check_index(name, v):
+    from .._validation import check_int
+
+    return check_int(name, v, lo=0)
+
+
+def toy_task(*, sample: int, n: int = 1000, bins: int = 8, sleep: float = 0.0, spin: int = 0,
+             batch: int = 0) -> Task:
+    """A cheap task for tests and overhead benchmarks: ``n`` uniform draws summarised as
+    count, sum, sum of squares and a ``bins``-bin histogram.  ``sleep`` seconds of idle
+    time and ``spin`` rounds of CPU work can be added (neither changes the result)."""
+    from .._validation import check_int, check_real
+
+    params = {"n": check_int("n", n, lo=1), "bins": check_int("bins", bins, lo=1),
+              "sleep": check_real("sleep", sleep, lo=0.0), "spin": check_int("spin", spin, lo=0),
+              "sample": _check_index("sample", sample), "batch": _check_index("batch", batch)}
+    return Task("toy", make_key("toy", {"n": n, "bins": bins, "sample": sample, "batch": batch}), params)
+
+
+def geometry_task(pack: dict, *, sample: int) -> Task:
+    """Pack one sample and record its statistics (see :func:`run_geometry`)."""
+    pack = _ordered_pack(pack)
+    params = {"pack": pack, "sample": _check_index("sample", sample)}
+    return Task("geometry", make_key("geometry", {**pack, "sample": sample}), params)
+
+
+def transmit_task(pack: dict, *, mfp: float, n_rays: int, sample: int, batch: int = 0,
+                  **options) -> Task:
+    """``n_rays`` rays through packing sample ``sample`` (batch ``batch``) at mean free
+    path ``mfp``; ``options`` go to :func:`levyglass.transmit` as keywords."""
+    from .._validation import check_int, check_real
+
+    pack = _ordered_pack(pack)
+    mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
+    n_rays = check_int("n_rays", n_rays, lo=1)
+    opts = dict(sorted(options.items()))
+    params = {"pack": pack, "mfp": mfp, "n_rays": n_rays, "options": opts,
+              "sample": _check_index("sample", sample), "batch": _check_index("batch", batch)}
+    key = make_key("transmit", {**pack, "mfp": mfp, "n_rays": n_rays, **opts,
+                                "sample": sample, "batch": batch})
+    return Task("transmit", key, params)
+
+
+def spread_task(pack: dict, *, mfp: float, n_walkers: int, times, sample: int, batch: int = 0,
+                **options) -> Task:
+    """``n_walkers`` walkers in a periodic packing sample, observed at ``times``."""
+    from .._validation import check_int, check_real
+
+    pack = _ordered_pack({**pack, "boundary": "periodic"})
+    mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
+    n_walkers = check_int("n_walkers", n_walkers, lo=1)
+    times = [check_real("times", t, lo=0.0) for t in times]
+    if not times:
+        raise ValueError("times must list at least one time")
+    opts = dict(sorted(options.items()))
+    params = {"pack": pack, "mfp": mfp, "n_walkers": n_walkers, "times": times, "options": opts,
+              "sample": _check_index("sample", sample), "batch": _check_index("batch", batch)}
+    th = hashlib.sha256(format_value(times).encode()).hexdigest()[:8]
+    key = make_key("spread", {**pack, "mfp": mfp, "n_walkers": n_walkers, "times": f"{len(times)}t-{th}",
+                              **opts, "sample": sample, "batch": batch})
+    return Task("spread", key, params)
+
+
+_BUILDERS = {"toy": toy_task, "geometry": geometry_task, "transmit": transmit_task, "spread": spread_task}
+
+
+def tasks_from_config(config: dict) -> list[Task]:
+    """Expand a sweep configuration into tasks.
+
+    ``config`` is ``{"groups": [group, ...]}`` (or a single group); each group is ::
+
+        {"kind": "transmit",
+         "grid":  {"alpha": [0.5, 1.0], "r_max": [20, 50]},   # every combination
+         "fixed": {"rs": 6, "mfp": 1.0, "n_rays": 10000},     # the same for all
+         "samples": 4,                                        # packing samples
+         "batches": 2}                                        # batches per sample
+
+    Parameters of :func:`levyglass.pack` go to the packing; the others to the kind
+    (``mfp``, ``n_rays``, ``n_walkers``, ``times`` and transport options).  Keys must come
+    out unique; a repeated key is refused.
+    """
+    if not isinstance(config, dict):
+        raise ValueError("a sweep configuration must be a JSON object")
+    groups = config.get("groups", [config] if "kind" in config else None)
+    if not groups:
+        raise ValueError('a sweep configuration needs "groups": [{"kind": ..., "grid": {...}}, ...]')
+    tasks: list[Task] = []
+    seen: set[str] = set()
+    for gi, g in enumerate(groups):
+        allowed = {"kind", "grid", "fixed", "samples", "batches"}
+        extra = set(g) - allowed
+        if extra:
+            raise ValueError(f"group {gi}: unknown field(s) {sorted(extra)}; allowed: {sorted(allowed)}")
+        kind = g.get("kind")
+        if kind not in _BUILDERS:
+            raise ValueError(f"group {gi}: unknown kind {kind!r}; known: {sorted(_BUILDERS)}")
+        grid = g.get("grid", {}) or {}
+        fixed = g.get("fixed", {}) or {}
+        overlap = set(grid) & set(fixed)
+        if overlap:
+            raise ValueError(f"group {gi}: {sorted(overlap)} both in grid and fixed")
+        for k, v in grid.items():
+            if not isinstance(v, list) or not v:
+                raise ValueError(f"group {gi}: grid[{k!r}] must be a non-empty list")
+        samples = _check_index("samples", g.get("samples", 1))
+        batches = _check_index("batches", g.get("batches", 1))
+        if kind == "geometry" and "batches" in g:
+            raise ValueError(f"group {gi}: geometry tasks have no batches")
+        names = list(grid)
+        pack_names = set(_pack_names())
+        for combo in itertools.product(*(grid[k] for k in names)):
+            p = {**fixed, **dict(zip(names, combo))}
+            for s in range(samples):
+                for b in range(batches if kind != "geometry" else 1):
+                    if kind == "toy":
+                        t = toy_task(sample=s, batch=b, **p)
+                    else:
+                        pk = {k: v for k, v in p.items() if k in pack_names}
+                        rest = {k: v for k, v in p.items() if k not in pack_names}
+                        if kind == "geometry":
+                            if rest:
+                                raise ValueError(f"group {gi}: geometry takes packing parameters only, "
+                                                 f"not {sorted(rest)}")
+                            t = geometry_task(pk, sample=s)
+                        else:
+                            t = _BUILDERS[kind](pk, sample=s, batch=b, **rest)
+                    if t.key in seen:
+                        raise ValueError(f"task key {t.key} occurs twice in the configuration")
+                    seen.add(t.key)
+                    tasks.append(t)
+    return tasks
+
+
+# ---------------------------------------------------------------------------- running
+def _cache_size() -> int:
+    try:
+        return max(1, int(os.environ.get("LEVYGLASS_PACKING_CACHE", "2")))
+    except ValueError:
+        return 2
+
+
+@functools.lru_cache(maxsize=_cache_size())
+def _cached_packing(pack_json: str, packing_seed: int):
+    from ..geometry.packing import pack
+
+    return pack(**json.loads(pack_json), seed=packing_seed)
+
+
+def cached_packing(pack: dict, packing_seed: int):
+    """The packing for (parameters, seed), built once per worker process.
+
+    The cache holds the last ``LEVYGLASS_PACKING_CACHE`` packings (default 2; a paper-scale
+    packing is over a gigabyte).  Returns ``(packing, built)`` with ``built`` True when it
+    was packed now.
+    """
+    before = _cached_packing.cache_info().misses
+    p = _cached_packing(json.dumps(pack, sort_keys=True), int(packing_seed))
+    return p, _cached_packing.cache_info().misses > before
+
+
+def run_toy(params: dict, seed: int, key: str):
+    """The ``toy`` kind: see :func:`toy_task`."""
+    rng = np.random.default_rng(seed)
+    if params.get("sleep"):
+        time.sleep(params["sleep"])
+    acc = 0.0
+    if params.get("spin"):
+        a = np.random.default_rng(0).random(20_000)
+        for _ in range(params["spin"]):
+            acc += float(np.sort(a)[0])
+    u = rng.random(params["n"])
+    import xarray as xr
+
+    hist, _ = np.histogram(u, bins=params["bins"], range=(0.0, 1.0))
+    return xr.Dataset({
+        "count": ((), np.int64(u.size)),
+        "sum": ((), np.float64(u.sum())),
+        "sum_sq": ((), np.float64((u * u).sum())),
+        "hist": (("bin",), hist.astype(np.int64)),
+    })
+
+
+def run_geometry(params: dict, seed: int, key: str):
+    """The ``geometry`` kind: pack one sample (not cached) and record n, placed, skipped,
+    filling fraction, disk area and the sums of r and r^2.  Packing time goes to the
+    run log."""
+    import xarray as xr
+
+    from ..geometry.packing import pack
+
+    t0 = time.perf_counter()
+    p = pack(**params["pack"], seed=params["packing_seed"])
+    seconds = time.perf_counter() - t0
+    st = p.stats
+    ds = xr.Dataset({
+        "n": ((), np.int64(p.n)),
+        "placed": ((), np.int64(st.get("placed", p.n))),
+        "skipped": ((), np.int64(st.get("skipped", 0))),
+        "filling_fraction": ((), np.float64(p.filling_fraction)),
+        "disk_area": ((), np.float64(p.disk_area)),
+        "box_area": ((), np.float64(p.area)),
+        "sum_r": ((), np.float64(p.r.sum())),
+        "sum_r2": ((), np.float64((p.r * p.r).sum())),
+    })
+    return ds, {"pack_seconds": seconds}
+
+
+def _run_transport(params, seed, key, fname, count_name):
+    import levyglass
+
+    t0 = time.perf_counter()
+    packing, built = cached_packing(params["pack"], params["packing_seed"])
+    t1 = time.perf_counter()
+    fn = getattr(levyglass, fname)
+    extra = (params["times"],) if fname == "spread" else ()
+    res = fn(packing, params[count_name], *extra, mfp=params["mfp"], seed=seed, workers=1, key=key,
+             **params.get("options", {}))
+    t2 = time.perf_counter()
+    return res.to_dataset(), {"packing_built": built, "pack_seconds": t1 - t0, "run_seconds": t2 - t1}
+
+
+def run_transmit(params: dict, seed: int, key: str):
+    """The ``transmit`` kind: ``levyglass.transmit(packing, n_rays, mfp=, seed=, workers=1,
+    key=)`` on the (cached) packing of this sample, as ``Transmission.to_dataset()``."""
+    return _run_transport(params, seed, key, "transmit", "n_rays")
+
+
+def run_spread(params: dict, seed: int, key: str):
+    """The ``spread`` kind: ``levyglass.spread(packing, n_walkers, times, ...)`` on a
+    periodic packing, as ``Spread.to_dataset()``."""
+    return _run_transport(params, seed, key, "spread", "n_walkers")
+
+
+#: kind -> fn(params, seed, key) -> Dataset or (Dataset, info)
+KINDS = {"toy": run_toy, "geometry": run_geometry, "transmit": run_transmit, "spread": run_spread}
+
+
+def register_kind(name: str, fn) -> None:
+    """Add a task kind (the function must be importable on the workers)."""
+    if not callable(fn):
+        raise ValueError("fn must be callable")
+    KINDS[name] = fn
+
+
+def execute(kind: str, key: str, params: dict, seed: int):
+    """Run one task where it lands (a Dask worker); return ``(Dataset, info)``.
+
+    ``info`` holds wall time, host, process id and the Dask worker's address: it is for
+    the run log only.
+    """
+    try:
+        import numba
+
+        numba.set_num_threads(1)
+    except Exception:  # pragma: no cover - numba without threading layer
+        pass
+    t0 = time.perf_counter()
+    out = KINDS[kind](params, seed, key)
+    ds, info = out if isinstance(out, tuple) else (out, {})
+    info = dict(info)
+    info["seconds"] = time.perf_counter() - t0
+    info["worker_host"] = socket.gethostname()
+    info["worker_pid"] = os.getpid()
+    try:
+        from distributed import get_worker
+
+        info["worker"] = get_worker().address
+    except (ImportError, ValueError):
+        info["worker"] = None
+    return ds, info
