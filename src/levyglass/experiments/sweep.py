@@ -66,6 +66,23 @@ def _check_address(address: str) -> str:
 
 
 @contextlib.contextmanager
+def _quiet_dask():
+    """Keep Dask's INFO chatter out of levyglass's log unless it runs at debug level."""
+    import distributed  # noqa: F401 - importing it sets its loggers' levels; override after
+
+    loggers = [logging.getLogger(n) for n in ("distributed", "bokeh", "tornado")]
+    old = [lg.level for lg in loggers]
+    if not log.isEnabledFor(logging.DEBUG):
+        for lg in loggers:
+            lg.setLevel(max(logging.WARNING, lg.getEffectiveLevel()))
+    try:
+        yield
+    finally:
+        for lg, lv in zip(loggers, old):
+            lg.setLevel(lv)
+
+
+@contextlib.contextmanager
 def connect(*, client=None, scheduler=None, n_workers=None, timeout: float = CONNECT_TIMEOUT):
     """Yield a ``distributed.Client``.
 
@@ -102,8 +119,7 @@ def connect(*, client=None, scheduler=None, n_workers=None, timeout: float = CON
         raise ValueError(f"n_workers must be a positive integer, got {n_workers!r}")
     log.info("starting a LocalCluster with %d worker process(es), 1 thread each", n_workers)
     with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                      dashboard_address=None, scheduler_kwargs={"dashboard": False},
-                      silence_logs=logging.ERROR) as cluster:
+                      dashboard_address=None, silence_logs=logging.ERROR) as cluster:
         with Client(cluster, set_as_default=False) as c:
             yield c
 
@@ -213,7 +229,7 @@ def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=N
     t_start = time.perf_counter()
     failed: dict[str, str] = {}
     n_written = 0
-    with connect(client=client, scheduler=scheduler, n_workers=n_workers) as c:
+    with _quiet_dask(), connect(client=client, scheduler=scheduler, n_workers=n_workers) as c:
         if scheduler is not None or client is not None:
             _wait_for_workers(c, worker_timeout)
         _check_worker_versions(c)
