@@ -1,0 +1,613 @@
+"""Numba kernels for rays and walkers in Lévy packings (paper §II, Fig. 2).
+
+Why this module exists: the paper's runs need ~10^11 scattering events, so the walk is
+compiled and kept tight.  Everything here takes plain arrays (the packing's ``x, y, r**2``
+and the CSR arrays of :mod:`levyglass.geometry.index`) and writes plain tallies; the
+Python side (:mod:`levyglass.transport.observables`) validates, splits work into chunks
+and reduces.
+
+The dynamics.  A walker at a scattering point draws ``s ~ Exp(mean mfp)`` and an
+isotropic direction, then moves straight.  Only the path in the turbid region consumes
+``s``; every disk met on the way is crossed ballistically along its chord (``l = s + s̄``).
+So a step is one straight segment; it ends in the turbid region after ``s`` of turbid
+path, or at a wall of a slab (x = 0 reflection, x = lx transmission).
+
+Finding the next disk.  The index lists in each cell the disks whose boundary crosses
+it, so a walker in the turbid region can only enter a disk through a listed boundary.
+:func:`first_hit` walks the cells along the segment (Amanatides-Woo) and tests the listed
+disks; a disk listed in a cell may be entered beyond that cell, so the nearest candidate
+is kept and accepted once its entry is no farther than the current cell's exit.
+Ray/disk test with ``w = p - c``, ``b = w.u``, ``c2 = w.w - R^2``,
+``D = R^2 - |w - b u|^2`` (the perpendicular form, accurate for near-tangent rays):
+a miss if ``D <= 0``; if the walker is on or inside the disk (``c2 <= 0``) it enters at
+t = 0 only when moving inward (``b < 0``), otherwise it is leaving and the disk is
+ignored.  The disk just left is skipped until the next scattering (a line crosses a convex
+disk once), which makes tangent chords, exits and the 1e-4 gaps of close packings robust.
+
+Random numbers: each chunk of walkers owns a xoshiro256** state (see :mod:`levyglass.rng`);
+the generator is inlined here on local variables (the same stream as ``rng.next_u64``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, uint64
+
+from ..geometry.index import image_shift, point_in_disk
+
+__all__ = [
+    "INJ_ISOTROPIC", "INJ_LAMBERTIAN", "INJ_NORMAL",
+    "C_TRANSMITTED", "C_REFLECTED", "C_LOST", "C_SCATTER", "C_CROSS", "C_STEPS", "C_RDROP",
+    "C_NCOUNT", "F_STEP_SUM", "F_STEP_SUM2", "F_TIME_T", "F_TIME_R", "F_NSUM",
+    "first_hit", "trace_segment", "transmit_chunk", "spread_chunk", "path_chunk",
+]
+
+INJ_ISOTROPIC = 0
+INJ_LAMBERTIAN = 1
+INJ_NORMAL = 2
+
+# slots of the per-chunk int64 counter array
+C_TRANSMITTED = 0
+C_REFLECTED = 1
+C_LOST = 2
+C_SCATTER = 3
+C_CROSS = 4  # disk crossings
+C_STEPS = 5  # completed scatter-to-scatter steps tallied in the step histogram
+C_RDROP = 6  # spread samples with r outside the r_edges range
+C_NCOUNT = 8
+
+# slots of the per-chunk float64 sums
+F_STEP_SUM = 0
+F_STEP_SUM2 = 1
+F_TIME_T = 2
+F_TIME_R = 3
+F_NSUM = 4
+
+# status returned by advance()
+ST_SCATTER = 0
+ST_RIGHT = 1  # reached x = lx
+ST_LEFT = 2   # reached x = 0
+ST_STUCK = 3  # too many crossings in one step
+
+_INV53 = 1.0 / 9007199254740992.0
+_INV32 = 1.0 / 4294967296.0
+
+
+# ---------------------------------------------------------------------------- rng
+@njit(cache=True, nogil=True, inline="always")
+def _rotl(x, k):
+    return (x << uint64(k)) | (x >> uint64(64 - k))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _xo(s0, s1, s2, s3):
+    """One xoshiro256** step on local state: (bits, s0, s1, s2, s3)."""
+    result = _rotl(s1 * uint64(5), 7) * uint64(9)
+    t = s1 << uint64(17)
+    s2 ^= s0
+    s3 ^= s1
+    s1 ^= s2
+    s0 ^= s3
+    s2 ^= t
+    s3 = _rotl(s3, 45)
+    return result, s0, s1, s2, s3
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _u01(bits):
+    """[0, 1) from the top 53 bits."""
+    return float(bits >> uint64(11)) * _INV53
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _exp(bits, mean):
+    """Exponential of the given mean from 53 bits: -mean*log(u), u in (0, 1]."""
+    return -mean * np.log((float(bits >> uint64(11)) + 1.0) * _INV53)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _iso(s0, s1, s2, s3):
+    """Isotropic unit vector without trigonometry (von Neumann): a point (a, b) uniform
+    in the unit disk gives the angle 2*atan2(b, a), uniform on the circle."""
+    while True:
+        bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
+        a = float(bits >> uint64(32)) * _INV32 * 2.0 - 1.0
+        b = float(bits & uint64(0xFFFFFFFF)) * _INV32 * 2.0 - 1.0
+        q = a * a + b * b
+        if q > 0.0 and q <= 1.0:
+            break
+    iq = 1.0 / q
+    return (a * a - b * b) * iq, 2.0 * a * b * iq, s0, s1, s2, s3
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _inject(mode, s0, s1, s2, s3):
+    """First direction at x = 0 into the slab (ux > 0)."""
+    if mode == INJ_NORMAL:
+        return 1.0, 0.0, s0, s1, s2, s3
+    if mode == INJ_LAMBERTIAN:
+        # cosine-weighted: sin(theta) uniform in (-1, 1)
+        bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
+        uy = 2.0 * _u01(bits) - 1.0
+        ux = np.sqrt(1.0 - uy * uy)
+        if ux <= 0.0:
+            ux = 1e-300
+        return ux, uy, s0, s1, s2, s3
+    # uniform in angle over the inward half plane
+    while True:
+        ux, uy, s0, s1, s2, s3 = _iso(s0, s1, s2, s3)
+        if ux != 0.0:
+            break
+    return abs(ux), uy, s0, s1, s2, s3
+
+
+# ---------------------------------------------------------------------------- geometry
+@njit(cache=True, nogil=True)
+def first_hit(px, py, ux, uy, tlim, last, lsx, lsy,
+              x, y, r2, start, items, nx, ny, cx, cy, perx, ly):
+    """First disk entered along ``p + t u``, ``0 <= t <= tlim`` (``tlim`` finite).
+
+    Parameters
+    ----------
+    px, py : float
+        Start (turbid region or on a boundary).  ``py`` may be outside ``[0, ly)``; in a
+        periodic box so may ``px``.
+    ux, uy : float
+        Unit direction.
+    tlim : float
+        Search length (units of r_min).
+    last, lsx, lsy : int, float, float
+        Disk to skip (just left) with its image shift, or ``last = -1``.
+    x, y, r2 : ndarray of float64, shape (n,)
+        Centres and squared radii.
+    start, items, nx, ny, cx, cy : index arrays and grid (see ``DiskIndex``).
+    perx : float
+        x period (0 for a slab).
+    ly : float
+        y period.
+
+    Returns
+    -------
+    j, tin, tout, sx, sy : int, float, float, float, float
+        Disk id (-1 if none), entry and exit distance along the ray and the image shift of
+        the centre that is hit.
+    """
+    ix = int(np.floor(px / cx))
+    iy = int(np.floor(py / cy))
+    if ux > 0.0:
+        stx = 1
+        tmx = ((ix + 1) * cx - px) / ux
+        dtx = cx / ux
+    elif ux < 0.0:
+        stx = -1
+        tmx = (ix * cx - px) / ux
+        dtx = -cx / ux
+    else:
+        stx = 0
+        tmx = np.inf
+        dtx = np.inf
+    if uy > 0.0:
+        sty = 1
+        tmy = ((iy + 1) * cy - py) / uy
+        dty = cy / uy
+    elif uy < 0.0:
+        sty = -1
+        tmy = (iy * cy - py) / uy
+        dty = -cy / uy
+    else:
+        sty = 0
+        tmy = np.inf
+        dty = np.inf
+    jy = iy % ny
+    if perx > 0.0:
+        jx = ix % nx
+    else:
+        jx = min(max(ix, 0), nx - 1)
+    best = np.inf
+    bout = np.inf
+    bj = -1
+    bsx = 0.0
+    bsy = 0.0
+    while True:
+        c = jy * nx + jx
+        k0 = start[c]
+        k1 = start[c + 1]
+        if k1 > k0:
+            xcell = (ix + 0.5) * cx
+            ycell = (iy + 0.5) * cy
+            for k in range(k0, k1):
+                j = items[k]
+                sx = image_shift(x[j], xcell, perx)
+                sy = image_shift(y[j], ycell, ly)
+                wx = px - (x[j] + sx)
+                wy = py - (y[j] + sy)
+                b = wx * ux + wy * uy
+                c2 = wx * wx + wy * wy - r2[j]
+                if b >= 0.0:
+                    continue  # moving away from the centre: outside -> miss; inside -> leaving
+                if j == last and sx == lsx and sy == lsy:
+                    continue
+                qx = wx - b * ux
+                qy = wy - b * uy
+                d = r2[j] - (qx * qx + qy * qy)
+                if d <= 0.0:
+                    continue
+                sq = np.sqrt(d)
+                if c2 <= 0.0:
+                    tin = 0.0
+                else:
+                    tin = c2 / (sq - b)
+                if tin < best:
+                    best = tin
+                    bout = sq - b
+                    bj = j
+                    bsx = sx
+                    bsy = sy
+        texit = min(tmx, tmy)
+        if best <= texit or texit >= tlim:
+            break
+        if tmx < tmy:
+            ix += stx
+            tmx += dtx
+            if perx > 0.0:
+                jx += stx
+                if jx == nx:
+                    jx = 0
+                elif jx < 0:
+                    jx = nx - 1
+            else:
+                jx = min(max(ix, 0), nx - 1)
+        else:
+            iy += sty
+            tmy += dty
+            jy += sty
+            if jy == ny:
+                jy = 0
+            elif jy < 0:
+                jy = ny - 1
+    if best <= tlim:
+        return bj, best, bout, bsx, bsy
+    return -1, np.inf, np.inf, 0.0, 0.0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _wall(px, ux, lx, slab):
+    """Distance to the wall ahead (inf in a periodic box or when moving along y)."""
+    if not slab:
+        return np.inf
+    if ux > 0.0:
+        return max((lx - px) / ux, 0.0)
+    if ux < 0.0:
+        return max(-px / ux, 0.0)
+    return np.inf
+
+
+@njit(cache=True, nogil=True)
+def advance(px, py, ux, uy, s, x, y, r2, start, items, nx, ny, cx, cy, lx, ly, slab,
+            max_cross, rec, nrec, oy):
+    """One step: move along ``u`` consuming ``s`` of turbid path, crossing disks freely.
+
+    Returns ``(px, py, l, status, ncross, nrec)``: the end point, the path length ``l``
+    (``s`` plus the chords, or less if a wall was reached), the status (``ST_*``), the
+    number of disks crossed and the number of points recorded.  When ``rec`` has rows,
+    disk entry and exit points (y shifted by ``oy``) are appended to it.
+    """
+    perx = 0.0 if slab else lx
+    rem = s
+    l = 0.0
+    last = -1
+    lsx = 0.0
+    lsy = 0.0
+    ncross = 0
+    nmax = rec.shape[0]
+    while True:
+        tw = _wall(px, ux, lx, slab)
+        tlim = rem if rem < tw else tw
+        j, tin, tout, sx, sy = first_hit(px, py, ux, uy, tlim, last, lsx, lsy,
+                                         x, y, r2, start, items, nx, ny, cx, cy, perx, ly)
+        if j >= 0:
+            if nrec < nmax:
+                rec[nrec, 0] = px + tin * ux
+                rec[nrec, 1] = py + tin * uy + oy
+                nrec += 1
+            if nrec < nmax:
+                rec[nrec, 0] = px + tout * ux
+                rec[nrec, 1] = py + tout * uy + oy
+                nrec += 1
+            px += tout * ux
+            py += tout * uy
+            l += tout
+            rem -= tin
+            if rem < 0.0:
+                rem = 0.0
+            last = j
+            lsx = sx
+            lsy = sy
+            ncross += 1
+            if ncross > max_cross:
+                return px, py, l, ST_STUCK, ncross, nrec
+            continue
+        if tw <= rem:
+            l += tw
+            if ux > 0.0:
+                return lx, py + tw * uy, l, ST_RIGHT, ncross, nrec
+            return 0.0, py + tw * uy, l, ST_LEFT, ncross, nrec
+        px += rem * ux
+        py += rem * uy
+        l += rem
+        return px, py, l, ST_SCATTER, ncross, nrec
+
+
+@njit(cache=True, nogil=True)
+def trace_segment(px, py, ux, uy, length, x, y, r2, start, items, nx, ny, cx, cy, lx, ly,
+                  slab, out_j, out_t):
+    """Disks crossed by the straight segment ``p + t u``, ``0 <= t <= length`` (geometric
+    length, chords included; the segment is not stopped by slab walls).
+
+    Writes disk ids into ``out_j`` and ``(t_in, t_out)`` into ``out_t`` (shape (m, 2));
+    returns the number of crossings (may exceed ``m``; only ``m`` are written).
+    A chord cut by the segment's end is reported with ``t_out`` beyond ``length``.
+    """
+    perx = 0.0 if slab else lx
+    t0 = 0.0
+    last = -1
+    lsx = 0.0
+    lsy = 0.0
+    n = 0
+    m = out_j.shape[0]
+    while True:
+        qx = px + t0 * ux
+        qy = py + t0 * uy
+        j, tin, tout, sx, sy = first_hit(qx, qy, ux, uy, length - t0, last, lsx, lsy,
+                                         x, y, r2, start, items, nx, ny, cx, cy, perx, ly)
+        if j < 0:
+            return n
+        if n < m:
+            out_j[n] = j
+            out_t[n, 0] = t0 + tin
+            out_t[n, 1] = t0 + tout
+        n += 1
+        t0 += tout
+        last = j
+        lsx = sx
+        lsy = sy
+        if t0 >= length:
+            return n
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _logbin(v, lo, inv, nb):
+    """Bin of ``v`` on log-spaced bins: 0 underflow, 1..nb the bins, nb + 1 overflow."""
+    if v <= 0.0:
+        return 0
+    f = (np.log(v) - lo) * inv
+    if f < 0.0:
+        return 0
+    if f >= nb:
+        return nb + 1
+    return int(f) + 1
+
+
+# ---------------------------------------------------------------------------- slab rays
+@njit(cache=True, nogil=True)
+def transmit_chunk(state, n_rays, x, y, r2, start, items, nx, ny, cx, cy, lx, ly,
+                   mfp, inj, max_steps, max_cross,
+                   tlo, tinv, tnb, llo, linv, lnb,
+                   counts, fsums, th_t, th_r, lh):
+    """Run ``n_rays`` rays through a slab from one xoshiro state (``state``, uint64[4],
+    advanced in place).
+
+    Tallies (added to, never reset): ``counts`` int64[C_NCOUNT], ``fsums`` float64[F_NSUM],
+    exit-time histograms ``th_t``, ``th_r`` (int64, tnb + 2: underflow, bins, overflow) on
+    log bins ``exp(tlo + k / tinv)``, and the step-length histogram ``lh`` (int64, lnb + 2)
+    of complete scatter-to-scatter steps (the injection step and a step cut by a wall are
+    not complete and are left out).
+    """
+    s0 = state[0]
+    s1 = state[1]
+    s2 = state[2]
+    s3 = state[3]
+    empty = np.empty((0, 2), dtype=np.float64)
+    for ray in range(n_rays):
+        bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
+        py = _u01(bits) * ly
+        px = 0.0
+        ux, uy, s0, s1, s2, s3 = _inject(inj, s0, s1, s2, s3)
+        t = 0.0
+        nsc = 0
+        while True:
+            bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
+            s = _exp(bits, mfp)
+            px, py, l, st, nc, _ = advance(px, py, ux, uy, s, x, y, r2, start, items,
+                                           nx, ny, cx, cy, lx, ly, True, max_cross,
+                                           empty, 0, 0.0)
+            counts[C_CROSS] += nc
+            t += l
+            if st == ST_RIGHT:
+                counts[C_TRANSMITTED] += 1
+                th_t[_logbin(t, tlo, tinv, tnb)] += 1
+                fsums[F_TIME_T] += t
+                break
+            if st == ST_LEFT:
+                counts[C_REFLECTED] += 1
+                th_r[_logbin(t, tlo, tinv, tnb)] += 1
+                fsums[F_TIME_R] += t
+                break
+            if st == ST_STUCK:
+                counts[C_LOST] += 1
+                break
+            # scattering in the turbid region
+            nsc += 1
+            if nsc > 1:  # the injection step does not start at a scattering
+                lh[_logbin(l, llo, linv, lnb)] += 1
+                counts[C_STEPS] += 1
+                fsums[F_STEP_SUM] += l
+                fsums[F_STEP_SUM2] += l * l
+            if py >= ly or py < 0.0:
+                py -= np.floor(py / ly) * ly
+                if py >= ly:  # rounding
+                    py = 0.0
+            if nsc >= max_steps:
+                counts[C_LOST] += 1
+                break
+            ux, uy, s0, s1, s2, s3 = _iso(s0, s1, s2, s3)
+        counts[C_SCATTER] += nsc
+    state[0] = s0
+    state[1] = s1
+    state[2] = s2
+    state[3] = s3
+
+
+# ---------------------------------------------------------------------------- periodic walkers
+@njit(cache=True, nogil=True)
+def _start_point(s0, s1, s2, s3, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly):
+    """A point uniform in the turbid region of a periodic box (rejection)."""
+    while True:
+        bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
+        px = _u01(bits) * lx
+        bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
+        py = _u01(bits) * ly
+        if point_in_disk(px, py, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly,
+                         True) < 0:
+            return px, py, s0, s1, s2, s3
+
+
+@njit(cache=True, nogil=True)
+def spread_chunk(state, n_walk, x, y, r, r2, start, items, cover, nx, ny, cx, cy, lx, ly,
+                 mfp, max_steps, max_cross, times, r_edges,
+                 counts, nt, m2, m4, prt, llo, linv, lnb, lh, fsums):
+    """Run ``n_walk`` walkers in a periodic box, sampling unwrapped displacements at
+    ``times`` (increasing, >= 0), mid-flight included (a step is one straight segment).
+
+    Adds to ``nt`` (int64, per time: walkers sampled), ``m2``/``m4`` (float64 sums of r^2 and
+    r^4), ``prt`` (int64, (n_times, len(r_edges) - 1): counts of r = |displacement| in
+    ``[r_edges[k], r_edges[k+1])``, the last bin closed; r beyond is dropped and counted in
+    ``counts[C_RDROP]``), the step histogram ``lh`` and ``counts``/``fsums``.
+    """
+    s0 = state[0]
+    s1 = state[1]
+    s2 = state[2]
+    s3 = state[3]
+    empty = np.empty((0, 2), dtype=np.float64)
+    ntimes = times.shape[0]
+    nrb = r_edges.shape[0] - 1
+    rhi = r_edges[nrb]
+    for w in range(n_walk):
+        px, py, s0, s1, s2, s3 = _start_point(s0, s1, s2, s3, x, y, r, start, items, cover,
+                                              nx, ny, cx, cy, lx, ly)
+        dx = 0.0  # unwrapped displacement at the current scattering point
+        dy = 0.0
+        t = 0.0
+        k = 0
+        nsc = 0
+        lost = False
+        while k < ntimes:
+            ux, uy, s0, s1, s2, s3 = _iso(s0, s1, s2, s3)
+            bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
+            s = _exp(bits, mfp)
+            qx, qy, l, st, nc, _ = advance(px, py, ux, uy, s, x, y, r2, start, items,
+                                           nx, ny, cx, cy, lx, ly, False, max_cross,
+                                           empty, 0, 0.0)
+            counts[C_CROSS] += nc
+            if st == ST_STUCK:
+                lost = True
+                break
+            while k < ntimes and times[k] <= t + l:
+                h = times[k] - t
+                ex = dx + h * ux
+                ey = dy + h * uy
+                rr2 = ex * ex + ey * ey
+                nt[k] += 1
+                m2[k] += rr2
+                m4[k] += rr2 * rr2
+                rad = np.sqrt(rr2)
+                if rad >= r_edges[0] and rad <= rhi:
+                    b = np.searchsorted(r_edges, rad, side="right") - 1
+                    if b >= nrb:
+                        b = nrb - 1
+                    prt[k, b] += 1
+                else:
+                    counts[C_RDROP] += 1
+                k += 1
+            t += l
+            dx += l * ux
+            dy += l * uy
+            px = qx - np.floor(qx / lx) * lx
+            py = qy - np.floor(qy / ly) * ly
+            if px >= lx:
+                px = 0.0
+            if py >= ly:
+                py = 0.0
+            nsc += 1
+            if nsc > 1:
+                lh[_logbin(l, llo, linv, lnb)] += 1
+                counts[C_STEPS] += 1
+                fsums[F_STEP_SUM] += l
+                fsums[F_STEP_SUM2] += l * l
+            if nsc >= max_steps and k < ntimes:
+                lost = True
+                break
+        counts[C_SCATTER] += nsc
+        if lost:
+            counts[C_LOST] += 1
+    state[0] = s0
+    state[1] = s1
+    state[2] = s2
+    state[3] = s3
+
+
+@njit(cache=True, nogil=True)
+def path_chunk(state, x, y, r, r2, start, items, cover, nx, ny, cx, cy, lx, ly, slab,
+               mfp, inj, max_cross, rec):
+    """Path of one walker (slab: injected ray until it leaves; periodic: walker from the
+    turbid region) until it ends or ``rec`` (k, 2) is full; unwrapped points.  Returns the
+    number of points."""
+    s0 = state[0]
+    s1 = state[1]
+    s2 = state[2]
+    s3 = state[3]
+    nmax = rec.shape[0]
+    if slab:
+        bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
+        py = _u01(bits) * ly
+        px = 0.0
+        ux, uy, s0, s1, s2, s3 = _inject(inj, s0, s1, s2, s3)
+    else:
+        px, py, s0, s1, s2, s3 = _start_point(s0, s1, s2, s3, x, y, r, start, items, cover,
+                                              nx, ny, cx, cy, lx, ly)
+        ux, uy, s0, s1, s2, s3 = _iso(s0, s1, s2, s3)
+    rec[0, 0] = px
+    rec[0, 1] = py
+    nrec = 1
+    ox = 0.0
+    oy = 0.0
+    while nrec < nmax:
+        bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
+        s = _exp(bits, mfp)
+        # record with x offset too: shift rec afterwards is simpler via oy only, so for
+        # periodic boxes points are written relative and shifted by ox here
+        n0 = nrec
+        px, py, l, st, nc, nrec = advance(px, py, ux, uy, s, x, y, r2, start, items,
+                                          nx, ny, cx, cy, lx, ly, slab, max_cross,
+                                          rec, nrec, oy)
+        for q in range(n0, nrec):
+            rec[q, 0] += ox
+        if nrec < nmax:
+            rec[nrec, 0] = px + ox
+            rec[nrec, 1] = py + oy
+            nrec += 1
+        if st != ST_SCATTER:
+            break
+        wy = np.floor(py / ly) * ly
+        py -= wy
+        oy += wy
+        if not slab:
+            wx = np.floor(px / lx) * lx
+            px -= wx
+            ox += wx
+        ux, uy, s0, s1, s2, s3 = _iso(s0, s1, s2, s3)
+    state[0] = s0
+    state[1] = s1
+    state[2] = s2
+    state[3] = s3
+    return nrec
