@@ -46,7 +46,7 @@ STORE_FORMAT = "levyglass-store"
 TASK_FORMAT = "levyglass-task"
 FORMAT_VERSION = 1
 _COMPLETE_ATTR = "levyglass_complete"
-_SAFE = re.compile(r"[^A-Za-z0-9._=,+-]")
+_SAFE = re.compile(r"[^A-Za-z0-9._=,-]")
 
 
 def _version() -> str:
@@ -75,11 +75,20 @@ def config_hash(config: dict) -> str:
 
 
 def safe_name(key: str) -> str:
-    """A file name for a task key: ``/`` becomes ``__``, other unsafe characters are
-    percent-encoded; names over 180 characters are cut and given a hash suffix."""
-    s = key.replace("%", "%25")
-    s = s.replace("/", "__")
-    s = _SAFE.sub(lambda m: "".join(f"%{b:02X}" for b in m.group().encode()), s)
+    """A file name for a task key, one to one: ``/`` becomes ``+``; characters other than
+    letters, digits and ``. _ = , -`` (``+`` and ``%`` included) are percent-encoded;
+    names over 180 characters are cut and given a hash suffix."""
+    out = []
+    for ch in key:
+        if ch == "/":
+            out.append("+")
+        elif _SAFE.match(ch):
+            out.append("".join(f"%{b:02X}" for b in ch.encode("utf-8")))
+        else:
+            out.append(ch)
+    s = "".join(out)
+    if s.startswith("."):
+        s = "%2E" + s[1:]
     if len(s) > 180:
         s = s[:160] + "-" + hashlib.sha256(key.encode()).hexdigest()[:16]
     return s
@@ -400,7 +409,7 @@ class Store:
         return {"path": str(self.path), "config_hash": self.hash, "seed": self.seed, "done": n_done,
                 "total": n_total, "left": n_total - n_done, "kinds": dict(sorted(kinds.items()))}
 
-    def results(self, kind: str | None = None, *, merge: str | None = None):
+    def results(self, kind: str | None = None, *, merge: str | None = None, where: dict | None = None):
         """The finished results, concatenated along a ``task`` dimension.
 
         Each task contributes one entry along ``task``; its scalar parameters (packing
@@ -421,6 +430,9 @@ class Store:
         ValueError
             If tasks of the kind have different coordinates (e.g. histogram bins) and
             cannot be concatenated.
+        where : dict, optional
+            Keep only tasks whose (flattened) parameters have these values, e.g.
+            ``{"alpha": 1.0, "r_max": 50}``.
         """
         import xarray as xr
 
@@ -428,6 +440,10 @@ class Store:
         by_kind: dict[str, list] = {}
         for key in done:
             ds = self.read(key)
+            if where:
+                flat = _flat_params(ds.attrs["params"])
+                if any(flat.get(k) != v for k, v in where.items()):
+                    continue
             by_kind.setdefault(ds.attrs["kind"], []).append(ds)
         if kind is None:
             return {k: self._concat(k, v, merge) for k, v in sorted(by_kind.items())}
@@ -457,12 +473,8 @@ class Store:
         for members in groups.values():
             key, flat, ds = members[0]
             ds.attrs = {}
-            try:
-                for _, _, other in members[1:]:
-                    xr.align(ds, other, join="exact")
-                    ds = ds + other
-            except ValueError as e:
-                raise ValueError(f"{kind} tasks with different coordinates cannot be merged ({e})") from None
+            for okey, _, other in members[1:]:
+                ds = _add(ds, other, f"{kind} tasks {key} and {okey}")
             coords = {n: (np.nan if flat.get(n) is None else flat.get(n)) for n in names}
             coords["key"] = key if not merge else "+".join(m[0] for m in members)
             coords["n_tasks"] = len(members)
@@ -473,6 +485,19 @@ class Store:
             raise ValueError(f"{kind} tasks with different coordinates cannot be concatenated ({e})") from None
         res.attrs = {"kind": kind, "merge": str(merge)}
         return res
+
+
+def _add(a, b, what):
+    """``a + b`` for accumulator datasets whose coordinates and variables agree exactly."""
+    if set(a.data_vars) != set(b.data_vars) or set(a.coords) != set(b.coords):
+        raise ValueError(f"{what} hold different variables and cannot be merged")
+    for c in a.coords:
+        if not a[c].equals(b[c]):
+            raise ValueError(f"{what} have different coordinate {c!r} and cannot be merged")
+    out = a.copy()
+    for v in a.data_vars:
+        out[v] = a[v] + b[v]
+    return out
 
 
 def _format_group(v):

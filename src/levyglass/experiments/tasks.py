@@ -70,6 +70,8 @@ __all__ = [
     "spread_task",
     "tasks_from_config",
     "cached_packing",
+    "accumulators",
+    "as_transport",
     "execute",
 ]
 
@@ -216,6 +218,7 @@ def transmit_task(pack: dict, *, mfp: float, n_rays: int, sample: int, batch: in
     mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
     n_rays = check_int("n_rays", n_rays, lo=1)
     opts = dict(sorted(options.items()))
+    _check_options("transmit", opts, {"packing", "n_rays", "mfp", "seed", "workers", "key"})
     params = {"pack": pack, "mfp": mfp, "n_rays": n_rays, "options": opts,
               "sample": _check_index("sample", sample), "batch": _check_index("batch", batch)}
     key = make_key("transmit", {**pack, "mfp": mfp, "n_rays": n_rays, **opts,
@@ -235,12 +238,27 @@ def spread_task(pack: dict, *, mfp: float, n_walkers: int, times, sample: int, b
     if not times:
         raise ValueError("times must list at least one time")
     opts = dict(sorted(options.items()))
+    _check_options("spread", opts, {"packing", "n_walkers", "times", "mfp", "seed", "workers", "key"})
     params = {"pack": pack, "mfp": mfp, "n_walkers": n_walkers, "times": times, "options": opts,
               "sample": _check_index("sample", sample), "batch": _check_index("batch", batch)}
     th = hashlib.sha256(format_value(times).encode()).hexdigest()[:8]
     key = make_key("spread", {**pack, "mfp": mfp, "n_walkers": n_walkers, "times": f"{len(times)}t-{th}",
                               **opts, "sample": sample, "batch": batch})
     return Task("spread", key, params)
+
+
+def _check_options(fname: str, options: dict, fixed: set) -> None:
+    """Refuse keywords that ``levyglass.<fname>`` does not take (when it is importable)."""
+    try:
+        import levyglass
+
+        fn = getattr(levyglass, fname)
+    except (ImportError, AttributeError):  # transport not built yet: checked when run
+        return
+    names = set(inspect.signature(fn).parameters) - fixed
+    unknown = set(options) - names
+    if unknown:
+        raise ValueError(f"unknown option(s) {sorted(unknown)} for levyglass.{fname}; known: {sorted(names)}")
 
 
 _BUILDERS = {"toy": toy_task, "geometry": geometry_task, "transmit": transmit_task, "spread": spread_task}
@@ -387,6 +405,64 @@ def run_geometry(params: dict, seed: int, key: str):
     return ds, {"pack_seconds": seconds}
 
 
+#: values of a transport dataset that are derived, not accumulated: dropped from results
+DERIVED = frozenset({"msd", "msd_error", "transmission", "transmission_error", "reflection", "mfp"})
+_TRANSPORT_FORMATS = {"transmit": "levyglass-transmission", "spread": "levyglass-spread"}
+
+
+def accumulators(ds):
+    """Reduce a transport dataset (``Transmission.to_dataset()``, ``Spread.to_dataset()``)
+    to mergeable accumulators: numeric attributes (``n_rays``, ``transmitted``, ...) become
+    0-d int64/float64 variables, ``*_edges`` variables become coordinates, and derived
+    values (:data:`DERIVED`) and string attributes (configuration, seed, version -- the
+    store records those itself) are dropped.  Summing two results is then exact.
+    """
+    import xarray as xr
+
+    out = ds.copy()
+    edges = [v for v in out.data_vars if str(v).endswith("_edges")]
+    out = out.set_coords(edges)
+    out = out.drop_vars([v for v in out.data_vars if v in DERIVED])
+    new = {}
+    for k, v in ds.attrs.items():
+        if k in DERIVED or isinstance(v, (bool, np.bool_)):
+            continue
+        if isinstance(v, (int, np.integer)):
+            new[k] = xr.DataArray(np.int64(v))
+        elif isinstance(v, (float, np.floating)):
+            new[k] = xr.DataArray(np.float64(v))
+    out = out.assign(new)
+    out.attrs = {}
+    return out
+
+
+def as_transport(ds, kind: str, *, mfp: float, seed=None, params: dict | None = None):
+    """Rebuild a ``Transmission`` or ``Spread`` from stored (or merged) accumulators.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        One task's result (:meth:`Store.read`) or one entry of merged results.
+    kind : {"transmit", "spread"}
+    mfp : float
+        The run's mean free path (``params["mfp"]``).
+    """
+    import levyglass
+
+    if kind not in _TRANSPORT_FORMATS:
+        raise ValueError(f"kind must be 'transmit' or 'spread', got {kind!r}")
+    d = ds.reset_coords([c for c in ds.coords if str(c).endswith("_edges")])
+    attrs = {"kind": _TRANSPORT_FORMATS[kind], "mfp": float(mfp),
+             "seed": json.dumps(seed), "params": json.dumps(params or {}, sort_keys=True)}
+    scalars = [v for v in d.data_vars if d[v].ndim == 0]
+    for v in scalars:
+        attrs[v] = d[v].item()
+    d = d.drop_vars(scalars)
+    d.attrs = attrs
+    cls = levyglass.Transmission if kind == "transmit" else levyglass.Spread
+    return cls.from_dataset(d)
+
+
 def _run_transport(params, seed, key, fname, count_name):
     import levyglass
 
@@ -398,18 +474,19 @@ def _run_transport(params, seed, key, fname, count_name):
     res = fn(packing, params[count_name], *extra, mfp=params["mfp"], seed=seed, workers=1, key=key,
              **params.get("options", {}))
     t2 = time.perf_counter()
-    return res.to_dataset(), {"packing_built": built, "pack_seconds": t1 - t0, "run_seconds": t2 - t1}
+    return accumulators(res.to_dataset()), {"packing_built": built, "pack_seconds": t1 - t0, "run_seconds": t2 - t1}
 
 
 def run_transmit(params: dict, seed: int, key: str):
     """The ``transmit`` kind: ``levyglass.transmit(packing, n_rays, mfp=, seed=, workers=1,
-    key=)`` on the (cached) packing of this sample, as ``Transmission.to_dataset()``."""
+    key=)`` on the (cached) packing of this sample: ``Transmission.to_dataset()`` reduced
+    to accumulators (:func:`accumulators`; :func:`as_transport` rebuilds the object)."""
     return _run_transport(params, seed, key, "transmit", "n_rays")
 
 
 def run_spread(params: dict, seed: int, key: str):
     """The ``spread`` kind: ``levyglass.spread(packing, n_walkers, times, ...)`` on a
-    periodic packing, as ``Spread.to_dataset()``."""
+    periodic packing: ``Spread.to_dataset()`` reduced to accumulators."""
     return _run_transport(params, seed, key, "spread", "n_walkers")
 
 
