@@ -1,0 +1,87 @@
+"""CLI: ``levyglass reproduce`` and ``levyglass presets`` (the paper's figures and tables)."""
+
+from __future__ import annotations
+
+import json
+
+import click
+
+from . import emit_json
+from .sweep import scheduler_options
+
+
+def _parse_set(items):
+    """``--set rays=20000 --set r_max=10,20,40`` -> {"rays": 20000, "r_max": [10, 20, 40]}."""
+    out = {}
+    for it in items:
+        if "=" not in it:
+            raise click.BadParameter(f"--set takes KEY=VALUE, got {it!r}")
+        k, v = it.split("=", 1)
+        vals = []
+        for x in v.split(","):
+            try:
+                vals.append(json.loads(x))
+            except json.JSONDecodeError:
+                vals.append(x)
+        out[k.strip()] = vals if len(vals) > 1 or k.strip() in ("r_max", "r_max_small_mfp",
+                                                                "geometry_alphas", "alpha_series") else vals[0]
+    return out
+
+
+def _ids(only):
+    ids = []
+    for o in only:
+        ids += [x for x in o.replace(",", " ").split() if x]
+    return ids or None
+
+
+def register(cli, plot):
+    @cli.command()
+    @click.option("--scale", type=click.Choice(["quick", "standard", "paper"]), default="quick",
+                  show_default=True, help="quick: ~15 min on 2 cores; standard: hours; paper: the paper's sizes.")
+    @click.option("--only", multiple=True, metavar="ID", help="Preset id(s) to run (repeat or comma-separate); "
+                  "see `levyglass presets`.")
+    @click.option("--out", "out", default=None, help="Output directory [default: results/SCALE].")
+    @click.option("--seed", type=click.IntRange(min=0), default=None, help="Root seed [default: the scale's pinned seed].")
+    @click.option("--alpha", "alphas", multiple=True, type=float, help="Override every preset's alpha list.")
+    @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE", help="Override a scale field (rays, r_max, ...).")
+    @click.option("--show-config", is_flag=True, help="Print the resolved configuration and task count, run nothing.")
+    @scheduler_options
+    @click.pass_context
+    def reproduce(ctx, scale, only, out, seed, alphas, sets, show_config, scheduler, workers):
+        """Rerun the paper's figures and tables and write a report with ours beside the paper's."""
+        from ..experiments import reproduce as rp
+        from ..experiments.presets import get_preset, get_scale, preset_ids
+
+        ids = _ids(only)
+        for pid in ids or []:
+            get_preset(pid)
+        overrides = _parse_set(sets)
+        sc = get_scale(scale, **overrides)
+        if show_config:
+            tasks = rp.build_tasks(ids or preset_ids(), sc, alpha=list(alphas) or None)
+            emit_json({"scale": sc.to_dict(), "presets": ids or preset_ids(), "alpha": list(alphas) or None,
+                       "n_tasks": len(tasks), "tasks_by_kind": {k: sum(t.kind == k for t in tasks)
+                                                                for k in sorted({t.kind for t in tasks})}})
+            return
+        res = rp.reproduce(scale, only=ids, out=out or f"results/{scale}", seed=seed, scheduler=scheduler,
+                           n_workers=workers, progress=not ctx.obj.get("quiet"),
+                           alpha=list(alphas) or None, **overrides)
+        click.echo(f"report: {res.report}")
+        bad = [k for k, (v, ok) in res.checks.items() if not ok]
+        if bad:
+            click.echo(f"headline checks that did not hold: {len(bad)} of {len(res.checks)}", err=True)
+
+    @cli.command()
+    @click.option("--json", "as_json", is_flag=True, help="One JSON object.")
+    def presets(as_json):
+        """List the presets: one per figure and table of the paper."""
+        from ..experiments.presets import PRESETS, preset_ids
+
+        if as_json:
+            emit_json({pid: {"kind": PRESETS[pid].kind, "title": PRESETS[pid].title,
+                             "what": PRESETS[pid].what} for pid in preset_ids()})
+            return
+        for pid in preset_ids():
+            p = PRESETS[pid]
+            click.echo(f"{pid:24s} {p.kind:6s} {p.title}")

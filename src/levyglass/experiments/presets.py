@@ -1,0 +1,376 @@
+"""Presets: one per figure and table of the paper, named by its LaTeX label.
+
+Why this module exists: the paper is the specification, and every number it quotes should
+be one command away.  A :class:`Preset` holds what the paper did (its alpha lists, r_max
+series, R_S, lambda, f_fix, ray counts and its quoted values) and says, for a chosen
+:class:`Scale`, which independent tasks to run.  What to compute from the results and how
+to draw it lives in :mod:`levyglass.experiments.reproduce`; this module knows no kernels.
+
+Scales
+------
+``quick``
+    The whole set in about a quarter of an hour on a 2-core machine: r_max up to 80
+    (L = R_S r_max up to 480), 10^4 rays per size.  Sizes are a decade below the paper's,
+    and since z(L) grows with L our z come out smaller than the paper's (the report says so).
+``standard``
+    r_max up to 320 and 10^5 rays, two packing samples per size: hours here.
+``paper``
+    The paper's own sizes (r_max = 10 ... 1500) and counts (5 10^6 rays): meant for a cluster.
+
+Overrides
+---------
+Any field of a :class:`Scale` can be overridden by keyword (``rays=20000``,
+``r_max=(10, 20, 40)``) through :func:`get_scale`, and every preset takes an ``alpha`` list
+override through :meth:`Preset.points`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+from .._validation import check_choice
+
+__all__ = ["Scale", "SCALES", "get_scale", "Preset", "PRESETS", "preset_ids", "get_preset",
+           "Series", "PAPER_TABLES"]
+
+
+@dataclass(frozen=True)
+class Scale:
+    """How big a reproduction is.
+
+    Attributes
+    ----------
+    name : str
+    r_max : tuple of float
+        The r_max series of every size scan (L = R_S r_max).
+    r_max_small_mfp : tuple of float
+        The series used at lambda = 0.1 (ten times more scatterings per length).
+    rays : int
+        Rays per size and packing sample.
+    rays_small_mfp : int
+        Rays per size at lambda = 0.1.
+    samples : int
+        Independent packing samples per size.
+    batches : int
+        Ray batches per sample (tasks are one batch on one sample).
+    walkers : int
+        Walkers for P(r, t) and the mean square displacement.
+    spread_r_max : float
+        r_max of the periodic boxes for P(r, t) (the paper: L = 6000, r_max = 1000).
+    spread_t_max : float
+        Largest observation time for P(r, t).
+    geometry_alphas : tuple of float
+        alpha values of the geometry scans (phi(L), V/A, epsilon).
+    alpha_series : tuple of float
+        alpha values of the z(alpha) scans (0.4 ... 1.8 in the paper).
+    seed : int
+        The pinned root seed.
+    """
+
+    name: str
+    r_max: tuple
+    r_max_small_mfp: tuple
+    rays: int
+    rays_small_mfp: int
+    samples: int
+    batches: int
+    walkers: int
+    spread_r_max: float
+    spread_t_max: float
+    geometry_alphas: tuple
+    alpha_series: tuple = (0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8)
+    seed: int = 20130101
+
+    def to_dict(self) -> dict:
+        return {f.name: (list(getattr(self, f.name)) if isinstance(getattr(self, f.name), tuple)
+                         else getattr(self, f.name)) for f in fields(self)}
+
+
+SCALES = {
+    "quick": Scale(
+        name="quick",
+        r_max=(10, 14, 20, 28, 40, 57, 80),
+        r_max_small_mfp=(10, 14, 20, 28, 40),
+        rays=10_000, rays_small_mfp=4_000, samples=1, batches=1, walkers=2_000,
+        spread_r_max=40, spread_t_max=4_000.0,
+        geometry_alphas=(0.1, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8),
+    ),
+    "standard": Scale(
+        name="standard",
+        r_max=(10, 14, 20, 28, 40, 57, 80, 113, 160, 226, 320),
+        r_max_small_mfp=(10, 14, 20, 28, 40, 57, 80, 113, 160),
+        rays=100_000, rays_small_mfp=40_000, samples=2, batches=1, walkers=10_000,
+        spread_r_max=200, spread_t_max=40_000.0,
+        geometry_alphas=(0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8, 1.9),
+    ),
+    "paper": Scale(
+        name="paper",
+        r_max=(10, 20, 40, 60, 100, 150, 250, 400, 600, 1000, 1500),
+        r_max_small_mfp=(10, 20, 40, 60, 100, 150, 250, 400, 600, 1000, 1500),
+        rays=5_000_000, rays_small_mfp=5_000_000, samples=1, batches=20, walkers=100_000,
+        spread_r_max=1000, spread_t_max=1e6,
+        geometry_alphas=(0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3,
+                         1.4, 1.5, 1.6, 1.7, 1.8, 1.9),
+    ),
+}
+
+
+def get_scale(name: str = "quick", **overrides) -> Scale:
+    """The named scale with keyword overrides (any :class:`Scale` field)."""
+    name = check_choice("scale", name, tuple(SCALES))
+    s = SCALES[name]
+    if not overrides:
+        return s
+    known = {f.name for f in fields(Scale)}
+    bad = set(overrides) - known
+    if bad:
+        raise ValueError(f"unknown scale override(s) {sorted(bad)}; known: {sorted(known)}")
+    conv = {k: tuple(v) if isinstance(v, list) else v for k, v in overrides.items()}
+    return replace(s, **conv)
+
+
+@dataclass(frozen=True)
+class Series:
+    """One size scan: the same packing rule and dynamics at every r_max of the scale.
+
+    ``kind`` is ``"transmit"`` (slabs), ``"geometry"`` (packing statistics only) or
+    ``"spread"`` (a single periodic box, observed at log-spaced times).
+    """
+
+    kind: str
+    alpha: float
+    rs: float = 6.0
+    mfp: float = 1.0
+    fill: float | None = None
+    method: str = "random"
+    r_max: tuple | None = None   # None: the scale's series
+    aspect: float = 4.0
+
+    def label(self) -> str:
+        s = f"alpha={self.alpha:g}, R_S={self.rs:g}, lambda={self.mfp:g}"
+        if self.fill is not None:
+            s += f", f={self.fill:g}"
+        if self.method != "random":
+            s += f", {self.method}"
+        return s
+
+    def sizes(self, scale: Scale) -> tuple:
+        if self.r_max is not None:
+            return tuple(self.r_max)
+        if self.kind == "transmit" and self.mfp < 0.5:
+            return tuple(scale.r_max_small_mfp)
+        return tuple(scale.r_max)
+
+    def pack_params(self, r_max: float) -> dict:
+        p = {"alpha": float(self.alpha), "r_max": float(r_max), "rs": float(self.rs),
+             "aspect": float(self.aspect), "boundary": "periodic" if self.kind == "spread" else "slab",
+             "method": self.method}
+        if self.fill is not None:
+            p["fill"] = float(self.fill)
+        return p
+
+
+@dataclass(frozen=True)
+class Preset:
+    """One figure or table of the paper.
+
+    Attributes
+    ----------
+    id : str
+        The paper's label, e.g. ``"tab:z_d2r"``.
+    kind : {"figure", "table"}
+    title : str
+    what : str
+        What the paper shows there (from its caption).
+    analysis : str
+        Name of the analysis in :mod:`levyglass.experiments.reproduce`.
+    spec : dict
+        The paper's parameters (alpha lists, R_S, lambda, f_fix ...).
+    paper : dict
+        The paper's quoted values, keyed by parameter tuples, for tables.
+    """
+
+    id: str
+    kind: str
+    title: str
+    what: str
+    analysis: str
+    spec: dict = field(default_factory=dict)
+    paper: dict = field(default_factory=dict)
+
+    def series(self, scale: Scale, alpha=None) -> list[Series]:
+        """The size scans this preset needs at ``scale`` (``alpha`` overrides the alpha list)."""
+        sp = self.spec
+        alphas = tuple(alpha) if alpha is not None else tuple(
+            sp.get("alphas") or (scale.alpha_series if sp.get("alpha_series") else
+                                 scale.geometry_alphas if sp.get("geometry_alphas") else ()))
+        out: list[Series] = []
+        for kind in sp.get("kinds", ("transmit",)):
+            for a in alphas:
+                for rs in sp.get("rs", (6.0,)):
+                    pairs = sp.get("mfp_fill") or [(m, f) for m in sp.get("mfp", (1.0,))
+                                                    for f in sp.get("fill", (None,))]
+                    if kind == "geometry":
+                        pairs = sorted({(1.0, f) for _, f in pairs}, key=str)
+                    for mfp, fill in pairs:
+                        if True:
+                            for method in sp.get("methods", ("random",)):
+                                out.append(Series(kind=kind, alpha=float(a), rs=float(rs),
+                                                  mfp=float(mfp), fill=fill, method=method,
+                                                  r_max=sp.get("r_max", {}).get(scale.name)))
+        return out
+
+
+def _t(rows, cols, values):
+    """Paper table values as {(row, col): value}, skipping the '-' entries (None)."""
+    out = {}
+    for i, r in enumerate(rows):
+        for j, c in enumerate(cols):
+            v = values[i][j]
+            if v is not None:
+                out[(r, c)] = v
+    return out
+
+
+_A8 = (0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8)
+
+#: The paper's tables, keyed (row parameter, column parameter) -> quoted value.
+PAPER_TABLES = {
+    # Table tab:z_mfp_max: z at maximal filling, R_S = 6, for three lambda.
+    "tab:z_mfp_max": _t((0.8, 1.0, 1.2), (10.0, 1.0, 0.1),
+                        [[1.61, 1.64, 1.64], [1.76, 1.78, 1.79], [1.89, 1.90, 1.97]]),
+    # Table tab:alpha_exp_2_4_6: alpha_eff for R_S = 2, 4, 6 (rows R_S, columns alpha).
+    "tab:alpha_exp_2_4_6": _t((2.0, 4.0, 6.0), _A8, [
+        [0.54, 0.62, 0.74, 0.85, 0.92, 0.95, 0.98, 0.99],
+        [0.53, 0.66, 0.78, 0.86, 0.96, 0.98, 0.99, 1.00],
+        [0.56, 0.64, 0.76, 0.85, 0.93, 0.97, 0.98, 1.00]]),
+    # Table tab:z_d2r: z at maximal filling, lambda = 1 (rows alpha, columns R_S).
+    "tab:z_d2r": _t(_A8, (2.0, 4.0, 6.0), [
+        [1.43, 1.36, 1.41], [1.49, 1.52, 1.55], [1.55, 1.65, 1.65], [1.67, 1.77, 1.76],
+        [1.72, 1.90, 1.91], [1.70, 1.94, 1.93], [1.72, 1.96, 1.96], [1.75, 1.98, 2.00]]),
+    # Table tab:z_tutti_casi: z at fixed filling, R_S = 6 (rows (lambda, alpha), columns f).
+    "tab:z_tutti_casi": _t(
+        ((10.0, 0.8), (10.0, 1.0), (10.0, 1.2), (1.0, 0.8), (1.0, 1.0), (1.0, 1.2),
+         (0.1, 0.8), (0.1, 1.0), (0.1, 1.2)), (0.7, 0.5),
+        [[1.86, None], [1.94, None], [1.97, None], [1.92, 1.97], [1.95, 1.97], [1.94, 1.96],
+         [1.97, None], [1.96, None], [2.00, None]]),
+    # Table tab:z_d2r_f_fix: z at f = 0.7, lambda = 1 (rows alpha, columns R_S).
+    "tab:z_d2r_f_fix": _t((0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6), (2.0, 4.0, 6.0), [
+        [1.89, 1.94, None], [1.82, 1.91, None], [1.82, 1.98, 1.92], [1.84, 1.92, 1.95],
+        [1.80, 1.98, 1.94], [1.75, None, None], [1.80, None, None]]),
+}
+
+_PRESETS = [
+    # ------------------------------------------------------------------ §II: packings
+    Preset("fig:drop_n_roll", "figure", "Turbid fraction for three packing prescriptions",
+           "phi(L) at optimized filling for random packing, the dense (close) packing "
+           "prescription and drop-and-roll, alpha = 0.4.", "phi_methods",
+           spec={"kinds": ("geometry",), "alphas": (0.4,), "methods": ("random", "close", "roll")}),
+    Preset("fig:single_step", "figure", "A trajectory: steps s in the turbid region, l = s + s_bar",
+           "One ray's steps through disks: the extracted s is covered outside disks only.",
+           "single_step", spec={"alphas": (1.0,), "r_max": {"quick": (20,), "standard": (20,),
+                                                             "paper": (20,)}, "kinds": ()}),
+    Preset("fig:sistema", "figure", "A Lévy glass and the dynamics on it",
+           "(a) a packing with L_x = L_y = 10^3, r_max = 250, alpha = 0.4, N = 4 10^3; "
+           "(b) ray paths on it with periodic copies.", "sistema", spec={"kinds": ()}),
+    # ------------------------------------------------------------------ §III: geometry
+    Preset("fig:ff", "figure", "Turbid fraction phi(L)",
+           "phi(L) for alpha = 0.1, 0.6, 1.2, 1.8 at maximal filling.", "phi",
+           spec={"kinds": ("geometry",), "alphas": (0.1, 0.6, 1.2, 1.8)}),
+    Preset("fig:V_A_asymptotic", "figure", "V/A(L): sampled, analytic and asymptotic",
+           "V/A from packings vs eq. analyt_finite and its L -> inf limit, 0.05 <= alpha <= 1.9.",
+           "va", spec={"kinds": ("geometry",), "geometry_alphas": True}),
+    Preset("tab:alpha_eff", "figure", "1 - alpha_eff(L) (eq. VA_dlog)",
+           "1 - alpha_eff(L) for 0 < alpha < 1 (top) and 1 < alpha < 2 (bottom).",
+           "alpha_eff_curves", spec={"kinds": ()}),
+    Preset("fig:epsilon_L", "figure", "Mean turbid thickness epsilon(L) (eq. eps)",
+           "epsilon(L) for 0.1 <= alpha <= 1.8; diverges for alpha < 0.5, ~0.4 above.",
+           "epsilon", spec={"kinds": ("geometry",), "geometry_alphas": True}),
+    Preset("fig:alpha_eff_exp", "figure", "alpha_exp from phi(L) fits vs alpha_eff",
+           "Fits phi ~ L^(alpha_exp - 1); inset alpha_exp vs alpha_eff.", "alpha_exp",
+           spec={"kinds": ("geometry",), "geometry_alphas": True}),
+    Preset("tab:alpha_exp_2_4_6", "table", "alpha_eff for R_S = 2, 4, 6",
+           "The effective exponent for three truncations: equal across R_S.", "alpha_exp_table",
+           spec={"kinds": ("geometry",), "alpha_series": True, "rs": (2.0, 4.0, 6.0)},
+           paper=PAPER_TABLES["tab:alpha_exp_2_4_6"]),
+    # ------------------------------------------------------------------ §IV: transport
+    Preset("fig:t_tot_vs_ff_a02", "figure", "alpha = 0.2: T(L) and 1 - f(L), two regimes",
+           "For alpha = 0.2 the packing fails beyond L_D ~ 650: T(L) has z = 1.47 below and "
+           "approaches 2 above; 1 - f(L) stops decreasing.", "t_and_phi",
+           spec={"alphas": (0.2,), "kinds": ("transmit", "geometry"),
+                 "r_max": {"quick": (10, 14, 20, 28, 40, 57, 80, 113, 160),
+                           "standard": (10, 14, 20, 28, 40, 57, 80, 113, 160, 226, 320),
+                           "paper": (10, 20, 40, 60, 100, 150, 250, 400, 600, 1000, 1500)}}),
+    Preset("fig:t_tot_vs_ff_a06", "figure", "alpha = 0.6: T(L) and 1 - f(L)",
+           "A single power law in T(L) and a power-law decrease of 1 - f(L).", "t_and_phi",
+           spec={"alphas": (0.6,), "kinds": ("transmit", "geometry")}),
+    Preset("fig:T_L_scale", "figure", "T(L) and z(alpha) at maximal filling",
+           "T(L) for 0.4 <= alpha < 2, R_S = 6, lambda = 1; inset z(alpha).", "T_L_scale",
+           spec={"alpha_series": True}),
+    Preset("fig:prt_T_t", "figure", "Scaling of T(L, t) and of P(r, t)",
+           "(a) collapse of T(L, t) for alpha = 1.2 with l(t) = t^(1/z), eta = 1 - 2z; "
+           "(b) collapse of P(r, t), alpha = 0.8, L = 6 10^3.", "collapse",
+           spec={"alphas": (1.2, 0.8), "kinds": ("transmit", "spread"),
+                 "t_alpha": 1.2, "prt_alpha": 0.8}),
+    Preset("fig:z_L_fmax", "figure", "z(L) at maximal filling",
+           "z(L) from fits on consecutive L windows, lambda = 1, 0.6 <= alpha <= 1.8, with "
+           "z = 2/(2 - alpha) and z = 2.", "z_L", spec={"alphas": (0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8)}),
+    Preset("fig:z_alpha_eff", "figure", "z against alpha_eff and alpha",
+           "z(alpha_eff) follows the deterministic-fractal ansatz z = 2/(2 - alpha); "
+           "z(alpha) does not.", "z_alpha_eff",
+           spec={"alpha_series": True, "kinds": ("transmit", "geometry")}),
+    Preset("tab:z_mfp_max", "table", "z for three scattering mean free paths",
+           "z at maximal filling, R_S = 6, alpha = 0.8, 1.0, 1.2 and lambda = 10, 1, 0.1.",
+           "z_mfp_table", spec={"alphas": (0.8, 1.0, 1.2), "mfp": (10.0, 1.0, 0.1)},
+           paper=PAPER_TABLES["tab:z_mfp_max"]),
+    Preset("fig:ps_3lambda", "figure", "T(L) for lambda = 0.1, 10 and the step-length distribution",
+           "(top) T(L), alpha = 1; (bottom) p_s(s) for lambda = 0.1, 1, 10 at L = 6 10^3.",
+           "ps_3lambda", spec={"alphas": (1.0,), "mfp": (10.0, 1.0, 0.1)}),
+    Preset("fig:prt_lambda", "figure", "P(r, t) scaling for lambda = 0.1 and 10",
+           "Collapse of P(r, t), alpha = 1.2, L = 6 10^3, lambda = 0.1 (top) and 10 (bottom).",
+           "prt_lambda", spec={"alphas": (1.2,), "kinds": ("spread",), "mfp": (0.1, 10.0)}),
+    Preset("tab:z_d2r", "table", "z for R_S = 2, 4, 6 at maximal filling",
+           "z at maximal filling, lambda = 1, 0.4 <= alpha <= 1.8 for three truncations.",
+           "z_rs_table", spec={"alpha_series": True, "rs": (2.0, 4.0, 6.0)},
+           paper=PAPER_TABLES["tab:z_d2r"]),
+    Preset("fig:res_d2r_fig", "figure", "P(r, t) scaling at R_S = 2",
+           "Collapse of P(r, t) for R_S = 2, L = 2000, alpha = 1.0: spikes from the largest disk.",
+           "prt_rs2", spec={"alphas": (1.0,), "kinds": ("spread",), "rs": (2.2,)}),
+    # ------------------------------------------------------------------ §V: fixed filling
+    Preset("fig:z_L_fix", "figure", "z(L) at fixed filling f = 0.7",
+           "z(L) for lambda = 10, 1, 0.1 and alpha = 0.8, 1.0, 1.2 at f_fix = 0.7.", "z_L_fix",
+           spec={"alphas": (0.8, 1.0, 1.2), "mfp": (10.0, 1.0, 0.1), "fill": (0.7,)}),
+    Preset("tab:z_tutti_casi", "table", "z at fixed filling f = 0.7 and 0.5",
+           "z at the largest size for f_fix = 0.7 (three lambda) and 0.5 (lambda = 1).",
+           "z_fix_table", spec={"alphas": (0.8, 1.0, 1.2),
+                                 "mfp_fill": ((10.0, 0.7), (1.0, 0.7), (0.1, 0.7), (1.0, 0.5))},
+           paper=PAPER_TABLES["tab:z_tutti_casi"]),
+    Preset("fig:crossing_lengths", "figure", "From ballistic to superdiffusive to diffusive",
+           "The paper's sketch of z growing with L toward 2; here drawn from our z(L) at f = 0.7.",
+           "crossing", spec={"alphas": (1.0,), "mfp": (10.0, 1.0, 0.1), "fill": (0.7,)}),
+    Preset("tab:z_d2r_f_fix", "table", "z for R_S = 2, 4, 6 at fixed filling f = 0.7",
+           "z at f_fix = 0.7, lambda = 1, for three truncations.", "z_rs_fix_table",
+           spec={"alphas": (0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6), "rs": (2.0, 4.0, 6.0), "fill": (0.7,)},
+           paper=PAPER_TABLES["tab:z_d2r_f_fix"]),
+]
+
+PRESETS = {p.id: p for p in _PRESETS}
+
+
+def preset_ids() -> list[str]:
+    """All preset ids, in the paper's order."""
+    return [p.id for p in _PRESETS]
+
+
+def get_preset(pid: str) -> Preset:
+    """The preset with this id, or a ValueError listing the ids."""
+    if pid not in PRESETS:
+        raise ValueError(f"unknown preset id {pid!r}; known: {', '.join(preset_ids())}")
+    return PRESETS[pid]
+
+
+def log_times(t_max: float, n: int = 12, t_min: float = 10.0) -> list[float]:
+    """Log-spaced observation times for P(r, t) and the mean square displacement."""
+    return [float(v) for v in np.geomspace(t_min, t_max, n)]
