@@ -93,13 +93,13 @@ class Results:
 
     def transmission(self, s: Series, r_max: float, sample: int | None = None):
         """Merged Transmission at one size (all samples, or one)."""
-        from ..transport.observables import Transmission
+        from .tasks import as_transport
 
         acc = None
         for t in _series_tasks(Series(**{**s.__dict__, "r_max": (r_max,)}), self.scale):
             if sample is not None and t.params["sample"] != sample:
                 continue
-            tr = Transmission.from_dataset(self._read(t.key))
+            tr = as_transport(self._read(t.key), "transmit", mfp=t.params["mfp"])
             acc = tr if acc is None else acc.merge(tr)
         return acc
 
@@ -119,11 +119,11 @@ class Results:
                     phi_err=e[1], va_err=e[2], eps_err=e[3], n_samples=len(a))
 
     def spread(self, s: Series):
-        from ..transport.observables import Spread
+        from .tasks import as_transport
 
         acc = None
         for t in _series_tasks(s, self.scale):
-            sp = Spread.from_dataset(self._read(t.key))
+            sp = as_transport(self._read(t.key), "spread", mfp=t.params["mfp"])
             acc = sp if acc is None else acc.merge(sp)
         return acc
 
