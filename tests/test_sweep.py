@@ -1,0 +1,223 @@
+"""Sweeps on a real Dask cluster: resume, kill -9, determinism, refusals, a separate
+scheduler and workers.  One module-scoped LocalCluster serves most tests."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from levyglass.cli import main
+from levyglass.experiments.store import Store
+from levyglass.experiments.sweep import SweepError, run_sweep
+from levyglass.experiments.tasks import Task, tasks_from_config, toy_task
+
+distributed = pytest.importorskip("distributed")
+
+CFG = {"seed": 11, "groups": [{"kind": "toy", "grid": {"n": [200, 300]}, "fixed": {"sleep": 0.05},
+                               "samples": 3, "batches": 2}]}
+
+
+@pytest.fixture(scope="module")
+def client():
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as c:
+        yield c
+
+
+def _sweep_args(cfg=CFG):
+    cfg = dict(cfg)
+    seed = cfg.pop("seed")
+    return tasks_from_config(cfg), cfg, seed
+
+
+def _digests(d: Path) -> dict:
+    return {f.name: hashlib.sha256(f.read_bytes()).hexdigest() for f in sorted((d / "tasks").glob("*.nc"))}
+
+
+def _runs(store) -> dict:
+    """run_id -> keys computed in that run, from the run log."""
+    out: dict = {}
+    for r in store.runlog():
+        if r["event"] == "done":
+            out.setdefault(r["run_id"], []).append(r["key"])
+    return out
+
+
+@pytest.fixture(scope="module")
+def reference(client, tmp_path_factory):
+    """CFG run once, uninterrupted, on the 2-worker cluster."""
+    d = tmp_path_factory.mktemp("ref") / "store"
+    tasks, cfg, seed = _sweep_args()
+    run_sweep(tasks, d, cfg, seed=seed, client=client, progress=False)
+    return d
+
+
+def test_reference_run_is_complete(reference):
+    st = Store.load(reference)
+    s = st.status()
+    assert (s["done"], s["total"], s["left"]) == (12, 12, 0)
+    workers = {r["worker"] for r in st.runlog() if r["event"] == "done"}
+    assert len(workers) == 2  # both workers took part
+    merged = st.results("toy", merge="sample")
+    assert merged.sizes["task"] == 2 and list(merged["count"].values) == [6 * 200, 6 * 300]
+
+
+def test_resume_skips_done_tasks(client, tmp_path, reference):
+    tasks, cfg, seed = _sweep_args()
+    d = tmp_path / "s"
+    st = run_sweep(tasks, d, cfg, seed=seed, client=client, progress=False)
+    gone = sorted(st.done_keys())[:3]
+    for k in gone:
+        st.task_path(k).unlink()
+    st = run_sweep(tasks, d, cfg, seed=None, client=client, progress=False)  # seed=None: the store's
+    runs = list(_runs(st).values())
+    assert len(runs) == 2 and len(runs[0]) == 12 and sorted(runs[1]) == gone
+    st = run_sweep(tasks, d, cfg, seed=seed, client=client, progress=False)
+    assert len(_runs(st)) == 2  # nothing left to run: no new run
+    assert _digests(d) == _digests(reference)
+
+
+def test_one_and_two_workers_give_identical_files(tmp_path, reference):
+    tasks, cfg, seed = _sweep_args()
+    run_sweep(tasks, tmp_path / "one", cfg, seed=seed, n_workers=1, progress=False)
+    assert _digests(tmp_path / "one") == _digests(reference)
+    assert len(_digests(reference)) == 12
+
+
+def test_different_configuration_is_refused(client, tmp_path):
+    tasks, cfg, seed = _sweep_args()
+    run_sweep(tasks[:2], tmp_path / "s", cfg, seed=seed, client=client, progress=False)
+    with pytest.raises(ValueError, match="different configuration"):
+        run_sweep(tasks[:2], tmp_path / "s", cfg, seed=seed + 1, client=client, progress=False)
+    with pytest.raises(ValueError, match="different configuration"):
+        run_sweep(tasks[:3], tmp_path / "s", cfg, seed=seed, client=client, progress=False)
+    with pytest.raises(ValueError, match="occurs more than once"):
+        run_sweep([tasks[0], tasks[0]], tmp_path / "t", cfg, seed=seed, client=client, progress=False)
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_unreachable_scheduler_fails_within_seconds(tmp_path):
+    tasks, cfg, seed = _sweep_args()
+    t0 = time.monotonic()
+    with pytest.raises(ValueError, match="cannot reach the Dask scheduler"):
+        run_sweep(tasks, tmp_path / "s", cfg, seed=seed, scheduler=f"tcp://127.0.0.1:{_free_port()}",
+                  progress=False)
+    assert time.monotonic() - t0 < 10
+    with pytest.raises(ValueError, match="tcp://HOST:PORT"):
+        run_sweep(tasks, tmp_path / "s", cfg, seed=seed, scheduler="localhost", progress=False)
+
+
+def test_cli_errors_are_one_line_exit_2(tmp_path, capsys):
+    cfgfile = tmp_path / "c.json"
+    cfgfile.write_text(json.dumps(CFG))
+    rc = main(["-q", "sweep", str(cfgfile), "--out", str(tmp_path / "s"), "--scheduler",
+               f"tcp://127.0.0.1:{_free_port()}"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.startswith("levyglass: error: cannot reach") and err.count("\n") == 1
+    (tmp_path / "bad.json").write_text("{nope")
+    assert main(["sweep", str(tmp_path / "bad.json"), "--out", str(tmp_path / "t")]) == 2
+    assert main(["status", str(tmp_path / "nowhere")]) == 2
+    assert "not a levyglass store" in capsys.readouterr().err
+
+
+def test_failing_task_is_reported_and_retried(client, tmp_path):
+    tasks = [toy_task(sample=0), Task("toy", "toy/broken", {"n": -1, "bins": 4, "sleep": 0.0, "spin": 0})]
+    with pytest.raises(SweepError, match="1 of 2 task"):
+        run_sweep(tasks, tmp_path / "s", {}, seed=1, client=client, progress=False)
+    st = Store.load(tmp_path / "s")
+    assert st.done_keys() == {tasks[0].key}
+    assert any(r["event"] == "failed" and r["key"] == "toy/broken" for r in st.runlog())
+
+
+def _wait(pred, timeout, what):
+    t0 = time.monotonic()
+    while not pred():
+        if time.monotonic() - t0 > timeout:
+            raise AssertionError(f"timed out waiting for {what}")
+        time.sleep(0.05)
+
+
+KILL_CFG = {"seed": 5, "groups": [{"kind": "toy", "fixed": {"n": 500, "sleep": 0.25}, "samples": 16}]}
+
+
+def test_kill_9_loses_only_tasks_in_flight(client, tmp_path):
+    cfgfile = tmp_path / "kill.json"
+    cfgfile.write_text(json.dumps(KILL_CFG))
+    d = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "levyglass.cli", "-q", "sweep", str(cfgfile), "--out", str(d),
+                             "--workers", "2"], start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        _wait(lambda: len(list((d / "tasks").glob("*.nc"))) >= 3 if (d / "tasks").is_dir() else False,
+              60, "three results")
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        try:  # the orphaned worker processes of its LocalCluster (they are ours)
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    assert proc.returncode == -signal.SIGKILL
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no damaged file in the store
+        st = Store.load(d)
+        done = st.done_keys()
+    assert 3 <= len(done) < 16, "kill landed too late to test anything"
+    logged = {r["key"] for r in st.runlog() if r["event"] == "done"}
+    assert logged <= done  # nothing that was reported finished was lost
+    tasks, cfg, seed = _sweep_args(KILL_CFG)
+    st = run_sweep(tasks, d, cfg, seed=seed, client=client, progress=False)  # the rerun completes
+    assert len(st.done_keys()) == 16
+    rerun = list(_runs(st).values())[-1]
+    assert sorted(rerun) == sorted({t.key for t in tasks} - done)
+    run_sweep(tasks, tmp_path / "whole", cfg, seed=seed, client=client, progress=False)
+    assert _digests(d) == _digests(tmp_path / "whole")
+
+
+def test_separate_scheduler_and_two_worker_processes(tmp_path, reference):
+    """A real `dask scheduler` and two `dask worker` processes on 127.0.0.1, via --scheduler."""
+    bindir = Path(sys.executable).parent
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    procs = [subprocess.Popen([str(bindir / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                               "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        for i in range(2):
+            procs.append(subprocess.Popen([str(bindir / "dask"), "worker", addr, "--nthreads", "1",
+                                           "--no-nanny", "--no-dashboard", "--name", f"w{i}"],
+                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        with distributed.Client(addr, timeout=30) as c:  # wait for both, so that both take tasks
+            c.wait_for_workers(2, timeout=60)
+        cfgfile = tmp_path / "c.json"
+        cfgfile.write_text(json.dumps(CFG))
+        rc = main(["-q", "sweep", str(cfgfile), "--out", str(tmp_path / "s"), "--scheduler", addr])
+        assert rc == 0
+    finally:  # workers first, then the scheduler; each by its own pid
+        for group in (procs[1:], procs[:1]):
+            for p in group:
+                p.terminate()
+            for p in group:
+                try:
+                    p.wait(10)
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait(5)
+    st = Store.load(tmp_path / "s")
+    assert len({r["worker"] for r in st.runlog() if r["event"] == "done"}) == 2
+    assert _digests(tmp_path / "s") == _digests(reference)
