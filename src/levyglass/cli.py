@@ -19,6 +19,7 @@ __all__ = ["cli", "main"]
 
 _COMMAND_MODULES = (
     "levyglass.commands.geometry",
+    "levyglass.commands.analysis",
     "levyglass.commands.transport",
     "levyglass.commands.sweep",
     "levyglass.commands.reproduce",

@@ -1,0 +1,256 @@
+"""CLI for the geometric analysis: ``levyglass geometry`` and ``levyglass plot geometry``.
+
+Why this module exists: paper §III in one command.  ``levyglass geometry`` packs a size
+series (``levyglass.pack`` at each r_max), prints phi(L), V/A sampled beside the analytic
+eq. analyt_finite, epsilon of eq. eps, alpha_eff(L) of eq. VA_dlog and the alpha_exp fit
+of phi ∝ L^(alpha_exp - 1), and can save the series as netCDF; ``levyglass plot geometry``
+draws that file.  Bad values raise ``ValueError``, which :func:`levyglass.cli.main` turns
+into one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import math
+import time
+from pathlib import Path
+
+import click
+import numpy as np
+
+from . import emit_json
+
+__all__ = ["register", "geometry_series", "series_report"]
+
+log = logging.getLogger(__name__)
+
+
+def _sample_seed(seed, i, j):
+    """A reproducible integer seed for size ``i``, sample ``j`` of a series rooted at ``seed``."""
+    return int(np.random.SeedSequence([int(seed), int(i), int(j)]).generate_state(1, dtype=np.uint64)[0]
+               >> np.uint64(1))
+
+
+def geometry_series(alpha, r_maxes, *, samples=1, seed=0, pack=None, **pack_kwargs):
+    """Pack a size series and analyse it.
+
+    Parameters
+    ----------
+    alpha : float
+    r_maxes : sequence of float
+        Largest radii of the series (distinct, each >= 1).
+    samples : int
+        Independent packings per size (seeds derived from ``seed``, size and sample).
+    seed : int
+    pack : callable, optional
+        The packing function (default :func:`levyglass.pack`).
+    **pack_kwargs
+        Passed on (``rs``, ``aspect``, ``fill``, ``method``, ``boundary``, ``strategy``...).
+
+    Returns
+    -------
+    (xarray.Dataset, list of Packing)
+        The :func:`~levyglass.geometry.analysis.turbid_series` dataset (with the alpha_exp
+        fit in its attrs when there are >= 3 sizes) and the packings.
+    """
+    from .._validation import check_int, check_real
+    from ..geometry.analysis import turbid_series
+
+    if pack is None:
+        from ..geometry.packing import pack
+    alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
+    samples = check_int("samples", samples, lo=1)
+    seed = check_int("seed", seed, lo=0)
+    r_maxes = [check_real("r_max", r, lo=1.0) for r in r_maxes]
+    if not r_maxes:
+        raise ValueError("give at least one --r-max")
+    if len(set(r_maxes)) != len(r_maxes):
+        raise ValueError(f"r_max values must be distinct, got {r_maxes}")
+    packings = []
+    for i, rm in enumerate(sorted(r_maxes)):
+        for j in range(samples):
+            t0 = time.perf_counter()
+            p = pack(alpha, rm, seed=_sample_seed(seed, i, j), **pack_kwargs)
+            log.info("packed r_max=%g sample %d: %d disks, f=%.4f in %.1fs", rm, j, p.n,
+                     p.filling_fraction, time.perf_counter() - t0)
+            packings.append(p)
+    ds = turbid_series(packings, alpha=alpha)
+    ds.attrs["seed"] = seed
+    ds.attrs["samples"] = samples
+    ds.attrs["pack_kwargs"] = json.dumps(pack_kwargs, sort_keys=True, default=str)
+    _attach_fit(ds)
+    return ds, packings
+
+
+def _attach_fit(ds):
+    """Add the alpha_exp fit and the window-averaged alpha_eff to ``ds.attrs`` (>= 3 sizes)."""
+    from ..geometry.analysis import alpha_eff_window, fit_alpha_exp
+
+    L = ds["L"].values
+    phi = ds["phi"].values
+    if L.size >= 3 and np.all(phi > 0):
+        err = ds["phi_err"].values if np.all(ds["phi_err"].values > 0) else None
+        fr = fit_alpha_exp(L, phi, err)
+        ds.attrs["alpha_exp"] = fr.alpha_exp
+        ds.attrs["alpha_exp_err"] = fr.alpha_exp_err
+        ds.attrs["alpha_exp_fit"] = json.dumps(fr.to_dict())
+    if L.size >= 2 and math.isfinite(ds.attrs.get("alpha", float("nan"))):
+        rm = ds["r_max"].values
+        ds.attrs["alpha_eff_window"] = alpha_eff_window(ds.attrs["alpha"], float(rm.min()),
+                                                        float(rm.max()))
+    return ds
+
+
+def series_report(ds) -> dict:
+    """A JSON-ready summary of a geometry series dataset."""
+    out = {"alpha": ds.attrs.get("alpha"), "rs": ds.attrs.get("rs")}
+    for k in ("L", "r_max", "n", "n_samples", "phi", "phi_err", "f", "va", "va_analytic",
+              "epsilon", "alpha_eff"):
+        out[k] = np.asarray(ds[k].values).tolist()
+    for k in ("alpha_exp", "alpha_exp_err", "alpha_eff_window", "seed", "samples"):
+        if k in ds.attrs:
+            out[k] = ds.attrs[k]
+    if "seconds" in ds.attrs:
+        out["seconds"] = ds.attrs["seconds"]
+    return out
+
+
+def _format_table(ds) -> str:
+    lines = [f"alpha = {ds.attrs['alpha']:g}, R_S = {ds.attrs['rs']:g}",
+             f"{'L':>9} {'r_max':>8} {'n':>9} {'phi':>9} {'V/A':>9} {'V/A eq.':>9} "
+             f"{'eps':>8} {'a_eff':>7}"]
+    for i in range(ds.sizes["L"]):
+        g = {k: float(ds[k].values[i]) for k in ("L", "r_max", "n", "phi", "va", "va_analytic",
+                                                  "epsilon", "alpha_eff")}
+        lines.append(f"{g['L']:9.4g} {g['r_max']:8.4g} {g['n']:9.0f} {g['phi']:9.5f} {g['va']:9.4f} "
+                     f"{g['va_analytic']:9.4f} {g['epsilon']:8.4f} {g['alpha_eff']:7.4f}")
+    if "alpha_exp" in ds.attrs:
+        lines.append(f"alpha_exp = {ds.attrs['alpha_exp']:.4f} +- {ds.attrs['alpha_exp_err']:.4f}"
+                     f"  (fit of phi ~ L^(alpha_exp - 1) over {ds.sizes['L']} sizes)")
+    else:
+        lines.append("alpha_exp: needs at least 3 sizes")
+    if "alpha_eff_window" in ds.attrs:
+        lines.append(f"alpha_eff over the range = {ds.attrs['alpha_eff_window']:.4f} "
+                     "(eq. VA_dlog, slope of V/A over the same r_max)")
+    return "\n".join(lines)
+
+
+def save_series(ds, path) -> Path:
+    """Write a series dataset to netCDF (h5netcdf engine), atomically."""
+    import os
+
+    path = Path(path)
+    if path.parent and not path.parent.exists():
+        raise ValueError(f"{path}: directory {path.parent} does not exist")
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def load_series(path):
+    """Read a series written by :func:`save_series`; refuse a file that is not one."""
+    import xarray as xr
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{path}: no such file")
+    try:
+        ds = xr.load_dataset(path, engine="h5netcdf")
+    except Exception as e:  # noqa: BLE001
+        raise ValueError(f"{path}: not a readable netCDF file ({e})") from None
+    missing = [k for k in ("phi", "va", "epsilon", "alpha_eff", "r_max") if k not in ds]
+    if missing or "L" not in ds.coords:
+        raise ValueError(f"{path}: not a levyglass geometry series (missing {missing or ['L']})")
+    return ds
+
+
+def plot_series(ds, path):
+    """The four panels of ``levyglass plot geometry``: phi, V/A, alpha_eff, epsilon."""
+    import matplotlib.pyplot as plt
+
+    from .. import plots
+    from ..geometry.analysis import AlphaExpFit
+
+    fig, axes = plt.subplots(2, 2, figsize=(10, 8))
+    alpha = float(ds.attrs.get("alpha", float("nan")))
+    fit = None
+    if "alpha_exp_fit" in ds.attrs:
+        d = json.loads(ds.attrs["alpha_exp_fit"])
+        fit = AlphaExpFit(**{k: d[k] for k in AlphaExpFit.__dataclass_fields__})
+        fit.x_range = tuple(fit.x_range)
+    plots.plot_phi(ds["L"].values, ds["phi"].values, ax=axes[0, 0], fit=fit,
+                   phi_err=ds["phi_err"].values if np.any(ds["phi_err"].values > 0) else None)
+    rs = float(ds.attrs.get("rs", 1.0))
+    if math.isfinite(alpha):
+        plots.plot_va(ds["L"].values, alpha, ax=axes[0, 1], sampled=ds["va"].values, rs=rs)
+        plots.plot_alpha_eff([alpha], ds["r_max"].values, ax=axes[1, 0])
+        axes[1, 0].plot(ds["r_max"].values, 1 - ds["alpha_eff"].values, "o", mfc="none")
+        if fit is not None:
+            axes[1, 0].axhline(1 - fit.alpha_exp, color="k", linestyle=":",
+                               label=r"$1-\alpha_{exp}$")
+            axes[1, 0].legend(fontsize="x-small")
+    plots.plot_epsilon(ds["L"].values, ds["epsilon"].values, ax=axes[1, 1])
+    fig.tight_layout()
+    return plots.save_figure(fig, path)
+
+
+def register(cli, plot):
+    """Add ``geometry`` to ``cli`` and ``geometry`` to the ``plot`` group."""
+
+    @cli.command("geometry")
+    @click.option("--alpha", type=float, required=True, help="Lévy exponent (> 0).")
+    @click.option("--r-max", "r_max", type=float, multiple=True,
+                  help="Largest radius of each size: --r-max 10 20 50 (or repeat the option).")
+    @click.argument("more_r_max", nargs=-1, type=float, metavar="[R_MAX]...")
+    @click.option("--rs", type=float, default=6.0, show_default=True, help="R_S = L / r_max.")
+    @click.option("--aspect", type=float, default=4.0, show_default=True, help="Ly / Lx.")
+    @click.option("--fill", type=float, default=None, help="Fixed filling fraction (default: maximal).")
+    @click.option("--method", default="random", show_default=True,
+                  help="Placement: random, close or roll.")
+    @click.option("--boundary", default="slab", show_default=True, help="slab or periodic.")
+    @click.option("--strategy", default=None, help="Placement strategy (free or trials).")
+    @click.option("--samples", type=int, default=1, show_default=True,
+                  help="Independent packings per size.")
+    @click.option("--seed", type=int, default=0, show_default=True, help="Root seed.")
+    @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+    @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
+                  help="Save the series as netCDF.")
+    def geometry_cmd(alpha, r_max, more_r_max, rs, aspect, fill, method, boundary, strategy,
+                     samples, seed, as_json, output):
+        """Pack a size series and print phi(L), V/A, epsilon, alpha_eff and alpha_exp (paper §III)."""
+        sizes = list(r_max) + list(more_r_max)
+        if not sizes:
+            raise ValueError("give the sizes with --r-max R1 R2 ...")
+        kw = dict(rs=rs, aspect=aspect, fill=fill, method=method, boundary=boundary)
+        if strategy is not None:
+            kw["strategy"] = strategy
+        t0 = time.perf_counter()
+        ds, _ = geometry_series(alpha, sizes, samples=samples, seed=seed, **kw)
+        ds.attrs["seconds"] = time.perf_counter() - t0
+        if output:
+            save_series(ds, output)
+        if as_json:
+            rep = series_report(ds)
+            if output:
+                rep["output"] = str(output)
+            emit_json(rep)
+        else:
+            click.echo(_format_table(ds))
+            if output:
+                click.echo(f"wrote {output}")
+
+    @plot.command("geometry")
+    @click.argument("series", type=click.Path(dir_okay=False))
+    @click.option("-o", "--output", type=click.Path(dir_okay=False), required=True,
+                  help="Image file (PNG, PDF, SVG).")
+    def plot_geometry_cmd(series, output):
+        """Draw phi(L), V/A(L), alpha_eff(L) and epsilon(L) of a series written by `geometry -o`."""
+        ds = load_series(series)
+        plot_series(ds, output)
+        click.echo(f"wrote {output}")
