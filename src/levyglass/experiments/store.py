@@ -27,6 +27,7 @@ loaded with pickle.
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import logging
 import os
@@ -38,7 +39,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Store", "config_hash", "safe_name", "STORE_FORMAT", "TASK_FORMAT", "FORMAT_VERSION"]
+__all__ = ["Store", "config_hash", "safe_name", "encode_result", "STORE_FORMAT", "TASK_FORMAT", "FORMAT_VERSION"]
 
 log = logging.getLogger(__name__)
 
@@ -92,6 +93,47 @@ def safe_name(key: str) -> str:
     if len(s) > 180:
         s = s[:160] + "-" + hashlib.sha256(key.encode()).hexdigest()[:16]
     return s
+
+
+def encode_result(kind: str, key: str, params: dict, ds, *, seed: int, root_seed, config_hash: str) -> bytes:
+    """The netCDF4 bytes of a task's result file (run where the task ran).
+
+    The dataset's own attributes and encodings are dropped and the task's attributes set
+    (``key``, ``kind``, ``params`` as JSON, ``seed``, ``root_seed``, ``config_hash``,
+    ``levyglass_version``, ``format``, ``format_version`` and a completion mark).  Files
+    are always made this one way (in memory, h5netcdf), so equal inputs give equal bytes
+    on the same software stack; HDF5 time tracking is checked to be off.
+    """
+    import h5py
+
+    ds = ds.copy()
+    ds.attrs = {}
+    for v in ds.variables.values():
+        v.encoding = {}
+    ds.attrs.update({
+        "format": TASK_FORMAT,
+        "format_version": np.int64(FORMAT_VERSION),
+        "key": key,
+        "kind": kind,
+        "params": _canonical(params),
+        "seed": np.int64(seed),
+        "root_seed": np.int64(-1 if root_seed is None else root_seed),
+        "config_hash": config_hash,
+        "levyglass_version": _version(),
+        _COMPLETE_ATTR: np.int64(1),
+    })
+    import dask
+
+    # on a Dask worker xarray would take a cluster-wide lock named after the in-memory
+    # file (and fail); the dataset is in memory, so a local lock is right
+    with dask.config.set(scheduler="synchronous"):
+        data = bytes(ds.to_netcdf(engine="h5netcdf", format="NETCDF4"))
+    with h5py.File(io.BytesIO(data), "r") as h:  # no timestamps: results must be bit-reproducible
+        for name, obj in h.items():
+            if isinstance(obj, h5py.Dataset) and obj.id.get_create_plist().get_obj_track_times():
+                raise RuntimeError(f"HDF5 time tracking is on for {name}; results would not be "
+                                   "bit-reproducible")
+    return data
 
 
 def _fsync_dir(path: Path) -> None:
@@ -295,47 +337,43 @@ class Store:
                 done.add(k)
         return done
 
-    def write(self, task, ds, *, seed: int) -> Path:
+    def write(self, task, ds, *, seed: int, params: dict | None = None) -> Path:
         """Write ``ds`` as the result of ``task`` (atomically; replaces an earlier file).
 
         Parameters
         ----------
         task : Task
         ds : xarray.Dataset
-            Accumulators; its own attributes are dropped (so the file holds no stray
-            timestamps) and replaced by the task's.
+            Accumulators; its own attributes are dropped and replaced by the task's.
         seed : int
             The task seed it was computed with.
+        params : dict, optional
+            The resolved parameters it ran with (default ``task.params``).
         """
+        data = encode_result(task.kind, task.key, task.params if params is None else params, ds,
+                             seed=seed, root_seed=self.seed, config_hash=self.hash)
+        return self.write_bytes(task.key, data)
+
+    def write_bytes(self, key: str, data: bytes) -> Path:
+        """Store the netCDF bytes of task ``key`` made by :func:`encode_result` (on a
+        worker): checked, written to a temporary file, fsync'ed and renamed into place."""
         import h5py
 
-        ds = ds.copy()
-        ds.attrs = {}
-        for v in ds.variables.values():
-            v.attrs = {k: val for k, val in v.attrs.items()}
-            v.encoding = {}
-        ds.attrs.update({
-            "format": TASK_FORMAT,
-            "format_version": np.int64(FORMAT_VERSION),
-            "key": task.key,
-            "kind": task.kind,
-            "params": _canonical(task.params),
-            "seed": np.int64(seed),
-            "root_seed": np.int64(self.seed if self.seed is not None else -1),
-            "config_hash": self.hash,
-            "levyglass_version": _version(),
-            _COMPLETE_ATTR: np.int64(1),
-        })
-        path = self.task_path(task.key)
+        try:
+            with h5py.File(io.BytesIO(data), "r") as h:
+                a = h.attrs
+                ok = (_str(a.get("key")) == key and _str(a.get("config_hash")) == self.hash
+                      and _int(a.get(_COMPLETE_ATTR, 0)) == 1)
+        except Exception as e:  # noqa: BLE001
+            raise ValueError(f"task {key}: the result is not a readable netCDF file ({e})") from None
+        if not ok:
+            raise ValueError(f"task {key}: the result belongs to another task or store")
+        path = self.task_path(key)
         tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
         try:
-            ds.to_netcdf(tmp, engine="h5netcdf", format="NETCDF4")
-            with h5py.File(tmp, "r") as h:  # no timestamps: results must be bit-reproducible
-                for name in h:
-                    if isinstance(h[name], h5py.Dataset) and h[name].id.get_create_plist().get_obj_track_times():
-                        raise RuntimeError(f"HDF5 time tracking is on for {name}; results would not "
-                                           "be bit-reproducible")
-            with open(tmp, "rb+") as fh:
+            with open(tmp, "wb") as fh:
+                fh.write(data)
+                fh.flush()
                 os.fsync(fh.fileno())
             os.replace(tmp, path)
             _fsync_dir(path.parent)

@@ -27,7 +27,7 @@ import os
 import time
 
 from ..rng import resolve_seed
-from .store import Store, _canonical, config_hash
+from .store import Store, _canonical, encode_result
 from .tasks import Task, derive_seed, execute, resolve_params
 
 __all__ = ["run_sweep", "connect", "resolved_config", "SweepError", "CONNECT_TIMEOUT"]
@@ -152,8 +152,14 @@ def _check_worker_versions(client) -> None:
         raise ValueError(f"Dask workers run another levyglass version than this ({__version__}): {bad}")
 
 
-def _run_one(kind, key, params, seed):
-    return execute(kind, key, params, seed)
+def _run_one(kind, key, params, seed, stamp):
+    """On a worker: run the task and encode its result file there (so the driver only
+    writes bytes); return ``(netCDF bytes, run-log info)``."""
+    ds, info = execute(kind, key, params, seed)
+    t0 = time.perf_counter()
+    data = encode_result(kind, key, params, ds, seed=seed, **stamp)
+    info["encode_seconds"] = time.perf_counter() - t0
+    return data, info
 
 
 def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=None, scheduler=None,
@@ -246,7 +252,8 @@ def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=N
             by_dask_key[dk] = t
             for lst, v in zip(args, (t.kind, t.key, resolve_params(t, seed), s, dk)):
                 lst.append(v)
-        futures = c.map(_run_one, *args[:4], key=args[4], pure=False)
+        stamp = {"root_seed": seed, "config_hash": store.hash}
+        futures = c.map(_run_one, *args[:4], [stamp] * len(todo), key=args[4], pure=False)
         from distributed import as_completed
         from tqdm.auto import tqdm
 
@@ -256,13 +263,13 @@ def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=N
             for fut in as_completed(futures, loop=c.loop):
                 t = by_dask_key[fut.key]
                 try:
-                    ds, info = fut.result()
+                    data, info = fut.result()
                 except Exception as e:  # noqa: BLE001 - a task's own error: record, go on
                     failed[t.key] = f"{type(e).__name__}: {e}"
                     log.error("task %s failed: %s", t.key, failed[t.key])
                     store.log_event("failed", run_id=run_id, key=t.key, error=failed[t.key])
                 else:
-                    store.write(t, ds, seed=seeds[t.key])
+                    store.write_bytes(t.key, data)
                     n_written += 1
                     store.log_event("done", run_id=run_id, key=t.key, kind=t.kind, **info)
                     log.debug("stored %s (%.2f s on %s)", t.key, info.get("seconds", float("nan")),

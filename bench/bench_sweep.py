@@ -1,0 +1,132 @@
+"""Benchmark sweeps: speedup of 2 workers over 1, and the overhead per task.
+
+Why this script exists: issue 5 asks that a sweep on 2 workers runs at least 1.8x as
+fast as on 1 and that the per-task overhead is small against the work.  This measures
+both with the real machinery (LocalCluster, run_sweep, the netCDF store):
+
+* speedup: ``--tasks`` CPU-bound tasks of about ``--task-seconds`` each, on 1 and on 2
+  worker processes (clusters started and warmed up outside the timing), median of
+  ``--repeat`` runs into fresh stores;
+* overhead: ``--empty`` empty ``toy`` tasks on 2 workers; per task, the wall time times
+  the workers minus the time spent inside the tasks, divided by the task count (this is
+  submission, scheduling, result transfer and the atomic netCDF write).
+
+The machine's load (``/proc/loadavg``) is printed before and after: on a shared machine
+other people's processes take cores and lower the speedup.
+
+Usage::
+
+    python bench/bench_sweep.py                       # toy CPU-bound tasks (default)
+    python bench/bench_sweep.py --kind transmit       # real transmit tasks (needs fast packing)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+log = logging.getLogger("bench_sweep")
+
+
+def _load() -> str:
+    try:
+        return " ".join(Path("/proc/loadavg").read_text().split()[:3])
+    except OSError:  # pragma: no cover
+        return "n/a"
+
+
+def _calibrate_spin(seconds: float) -> int:
+    """Spin rounds of the toy task that take about ``seconds`` here (single thread)."""
+    from levyglass.experiments.tasks import run_toy
+
+    run_toy({"n": 1, "bins": 1, "sleep": 0.0, "spin": 20}, 0, "cal")  # warm up
+    t0 = time.perf_counter()
+    run_toy({"n": 1, "bins": 1, "sleep": 0.0, "spin": 500}, 0, "cal")
+    per = (time.perf_counter() - t0) / 500
+    return max(1, int(seconds / per))
+
+
+def _cpu_tasks(kind: str, n: int, spin: int):
+    from levyglass.experiments.tasks import toy_task, transmit_task
+
+    if kind == "toy":
+        return [toy_task(sample=i, n=1000, spin=spin) for i in range(n)]
+    # 4 packings x n/4 batches: a packing is built once per worker that needs it
+    return [transmit_task({"alpha": 1.0, "r_max": 20.0}, mfp=1.0, n_rays=20_000, sample=i % 4, batch=i // 4)
+            for i in range(n)]
+
+
+def _timed_sweep(client, tasks, root: Path, name: str) -> tuple[float, object]:
+    from levyglass.experiments.sweep import run_sweep
+
+    t0 = time.perf_counter()
+    st = run_sweep(tasks, root / name, {"bench": name}, seed=1, client=client, progress=False)
+    return time.perf_counter() - t0, st
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--kind", choices=("toy", "transmit"), default="toy")
+    ap.add_argument("--tasks", type=int, default=16)
+    ap.add_argument("--task-seconds", type=float, default=1.5, help="toy: CPU seconds per task")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--empty", type=int, default=200, help="empty tasks for the overhead")
+    args = ap.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    from distributed import Client, LocalCluster
+
+    for name in ("distributed", "tornado", "bokeh"):  # after importing distributed, which sets them
+        logging.getLogger(name).setLevel(logging.ERROR)
+
+    from levyglass.experiments.tasks import toy_task
+
+    spin = _calibrate_spin(args.task_seconds)
+    tasks = _cpu_tasks(args.kind, args.tasks, spin)
+    out = {"machine": f"{platform.node()} {platform.machine()}, {os.cpu_count()} cores",
+           "python": platform.python_version(), "kind": args.kind, "tasks": args.tasks,
+           "load_before": _load()}
+    log.info("load before: %s", out["load_before"])
+    walls: dict[int, list[float]] = {}
+    task_s: dict[int, float] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        for nw in (1, 2):
+            with LocalCluster(n_workers=nw, threads_per_worker=1, processes=True, dashboard_address=None,
+                              silence_logs=logging.ERROR) as cl, Client(cl) as c:
+                # warm-up: imports, JIT compilation and packing caches on every worker
+                _timed_sweep(c, tasks[: 2 * nw] if args.kind == "transmit" else
+                             [toy_task(sample=i, n=10, spin=1) for i in range(2 * nw)], root, f"warm{nw}")
+                walls[nw] = []
+                for r in range(args.repeat):
+                    w, st = _timed_sweep(c, tasks, root, f"w{nw}r{r}")
+                    walls[nw].append(w)
+                    task_s[nw] = sum(e["seconds"] for e in st.runlog() if e["event"] == "done")
+                    log.info("%d worker(s), run %d: %.2f s wall, %.2f s in tasks", nw, r, w, task_s[nw])
+                if nw == 2:
+                    empty = [toy_task(sample=i, n=1) for i in range(args.empty)]
+                    w, st = _timed_sweep(c, empty, root, "empty")
+                    inside = sum(e["seconds"] for e in st.runlog() if e["event"] == "done")
+                    out["overhead_ms_per_task"] = 1e3 * (w * nw - inside) / args.empty
+                    out["empty_tasks_per_second"] = args.empty / w
+                    log.info("%d empty tasks on 2 workers: %.2f s, overhead %.1f ms/task",
+                             args.empty, w, out["overhead_ms_per_task"])
+    m1, m2 = statistics.median(walls[1]), statistics.median(walls[2])
+    out.update({"wall_1": walls[1], "wall_2": walls[2], "median_1": m1, "median_2": m2,
+                "speedup": m1 / m2, "mean_task_seconds": task_s[1] / args.tasks,
+                "load_after": _load()})
+    log.info("median %.2f s on 1 worker, %.2f s on 2: speedup %.2fx (target >= 1.8); load after: %s",
+             m1, m2, m1 / m2, out["load_after"])
+    sys.stdout.write(json.dumps(out, sort_keys=True) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
