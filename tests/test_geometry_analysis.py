@@ -284,6 +284,11 @@ def test_turbid_series_dataset():
     assert ds["va_analytic"].values[i] == pytest.approx(va_analytic(10.0, alpha))
     assert ds["alpha_eff"].values[i] == pytest.approx(alpha_eff(alpha, 10.0))
     assert ds.attrs["alpha"] == alpha and ds.attrs["rs"] == pytest.approx(6.0)
+    assert np.all(np.isnan(ds["va_radii"]))  # no stats["n_radii"]: unknown
+    for p in packs:
+        p.stats["n_radii"] = 30
+    ds = turbid_series(packs)
+    assert ds["va_radii"].values[i] == pytest.approx(va_sampled(radii(30, 10.0, alpha)))
     with pytest.raises(ValueError):
         turbid_series([])
 

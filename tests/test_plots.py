@@ -179,7 +179,7 @@ def test_cli_geometry_json_and_plot(tmp_path, fake_pack, capsys):
     out = tmp_path / "series.nc"
     rc = main(["geometry", "--alpha", "0.8", "--r-max", "5", "10", "20", "--json", "-o", str(out)])
     assert rc == 0
-    rep = json.loads(capsys.readouterr().out)
+    rep = json.loads(capsys.readouterr().out, parse_constant=lambda c: pytest.fail(f"non-JSON {c}"))
     assert rep["L"] == [30.0, 60.0, 120.0]
     # V/A columns: analytic from eq. analyt_finite at each r_max
     np.testing.assert_allclose(rep["va_analytic"], va_analytic(np.array([5.0, 10.0, 20.0]), 0.8))

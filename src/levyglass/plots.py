@@ -216,14 +216,15 @@ def plot_va(r_max, alpha, ax=None, sampled=None, rs=None, label=None, color=None
     c = line.get_color()
     ax.loglog(grid * scale, va_asymptotic(grid, alpha), "--", color=c)
     if sampled is not None:
-        ax.loglog(xs, np.asarray(sampled, float), "s", color=c, mfc="none")
+        ax.loglog(xs, np.asarray(sampled, float), "s", color=c, mfc="none", label="sampled")
     ax.set_xlabel("L" if rs is not None else r"$r_{max}$")
     ax.set_ylabel("V/A")
     ax.legend(fontsize="small")
     return ax
 
 
-def plot_alpha_eff(alphas, L, ax=None, one_minus=True, n_curve=200):
+def plot_alpha_eff(alphas, L, ax=None, one_minus=True, n_curve=200,
+                   xlabel=r"$r_{max}$ ($L$ of eq. VA_dlog)"):
     """Effective exponent against L for several alpha (paper Fig. tab:alpha_eff).
 
     Draws ``1 - alpha_eff(L)`` (or ``alpha_eff`` when ``one_minus`` is False) as solid
@@ -247,7 +248,7 @@ def plot_alpha_eff(alphas, L, ax=None, one_minus=True, n_curve=200):
         line, = ax.semilogx(grid, yv, "-", label=rf"$\alpha={a:g}$")
         asym = (1.0 - min(a, 1.0)) if one_minus else min(a, 1.0)
         ax.axhline(asym, linestyle="--", color=line.get_color(), linewidth=0.8)
-    ax.set_xlabel(r"$L$ ($r_{max}$)")
+    ax.set_xlabel(xlabel)
     ax.set_ylabel(r"$1-\alpha_{eff}$" if one_minus else r"$\alpha_{eff}$")
     ax.legend(fontsize="x-small", ncol=2)
     return ax

@@ -105,15 +105,27 @@ def _attach_fit(ds):
 def series_report(ds) -> dict:
     """A JSON-ready summary of a geometry series dataset."""
     out = {"alpha": ds.attrs.get("alpha"), "rs": ds.attrs.get("rs")}
-    for k in ("L", "r_max", "n", "n_samples", "phi", "phi_err", "f", "va", "va_analytic",
-              "epsilon", "alpha_eff"):
-        out[k] = np.asarray(ds[k].values).tolist()
+    for k in ("L", "r_max", "n", "n_samples", "phi", "phi_err", "f", "va", "va_radii",
+              "va_analytic", "epsilon", "alpha_eff"):
+        if k in ds:
+            out[k] = np.asarray(ds[k].values).tolist()
     for k in ("alpha_exp", "alpha_exp_err", "alpha_eff_window", "seed", "samples"):
         if k in ds.attrs:
             out[k] = ds.attrs[k]
     if "seconds" in ds.attrs:
         out["seconds"] = ds.attrs["seconds"]
-    return out
+    return _no_nan(out)
+
+
+def _no_nan(o):
+    """Replace NaN/inf by None so that the output is strict JSON."""
+    if isinstance(o, dict):
+        return {k: _no_nan(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_no_nan(v) for v in o]
+    if isinstance(o, (float, np.floating)) and not math.isfinite(float(o)):
+        return None
+    return o
 
 
 def _format_table(ds) -> str:
@@ -189,6 +201,10 @@ def plot_series(ds, path):
     rs = float(ds.attrs.get("rs", 1.0))
     if math.isfinite(alpha):
         plots.plot_va(ds["L"].values, alpha, ax=axes[0, 1], sampled=ds["va"].values, rs=rs)
+        if "va_radii" in ds and np.any(np.isfinite(ds["va_radii"].values)):
+            axes[0, 1].loglog(ds["L"].values, ds["va_radii"].values, "x", color="k",
+                              label="all eq. (1) radii")
+            axes[0, 1].legend(fontsize="small")
         plots.plot_alpha_eff([alpha], ds["r_max"].values, ax=axes[1, 0])
         axes[1, 0].plot(ds["r_max"].values, 1 - ds["alpha_eff"].values, "o", mfc="none")
         if fit is not None:

@@ -269,6 +269,17 @@ def epsilon(packing, va=None):
 
 
 # ----------------------------------------------------------------------------- series
+def _va_all_radii(p, alpha):
+    """V/A of all n_radii radii of eq. (1) the packing drew from (placed or skipped), or NaN."""
+    from .radii import radii
+
+    n = (getattr(p, "stats", None) or {}).get("n_radii")
+    r_max = (getattr(p, "params", None) or {}).get("r_max")
+    if alpha is None or not n or not r_max:
+        return float("nan")
+    return va_sampled(radii(int(n), float(r_max), float(alpha)))
+
+
 def turbid_series(packings, alpha=None):
     """phi(L), f, V/A (sampled and analytic), epsilon, alpha_eff and n over a size series.
 
@@ -285,9 +296,12 @@ def turbid_series(packings, alpha=None):
     Returns
     -------
     xarray.Dataset
-        Dimension ``L`` (sorted) with variables ``phi``, ``phi_err``, ``f``, ``va``,
-        ``va_analytic``, ``epsilon``, ``alpha_eff``, ``n``, ``r_max``, ``n_samples``; attrs
-        ``alpha`` and ``rs``.
+        Dimension ``L`` (sorted) with variables ``phi``, ``phi_err``, ``f``, ``va`` (of the
+        placed disks), ``va_radii`` (of all the eq.-(1) radii the packing drew from, placed
+        or skipped, when ``stats["n_radii"]`` is known; else NaN), ``va_analytic``,
+        ``epsilon``, ``alpha_eff``, ``n``, ``r_max``, ``n_samples``; attrs ``alpha`` and ``rs``.
+        At maximal filling the skipped disks are mostly small ones, so ``va`` exceeds
+        ``va_radii``; epsilon uses ``va``, the disks actually in the box.
     """
     import xarray as xr
 
@@ -302,7 +316,8 @@ def turbid_series(packings, alpha=None):
     for p in packings:
         groups.setdefault(float(p.lx), []).append(p)
     Ls = np.array(sorted(groups))
-    cols = {k: [] for k in ("phi", "phi_err", "f", "va", "epsilon", "n", "r_max", "n_samples")}
+    cols = {k: [] for k in ("phi", "phi_err", "f", "va", "va_radii", "epsilon", "n", "r_max",
+                            "n_samples")}
     for L in Ls:
         g = groups[L]
         phis = np.array([p.turbid_fraction for p in g])
@@ -315,6 +330,7 @@ def turbid_series(packings, alpha=None):
         rm = [float(p.params.get("r_max", p.r.max())) if p.params else float(p.r.max()) for p in g]
         cols["r_max"].append(np.mean(rm))
         cols["n_samples"].append(len(g))
+        cols["va_radii"].append(np.mean([_va_all_radii(p, alpha) for p in g]))
     r_max = np.array(cols["r_max"])
     if alpha is not None:
         va_a = np.asarray(va_analytic(r_max, alpha), float)
