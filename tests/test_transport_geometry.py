@@ -38,7 +38,7 @@ def trace(p, px, py, ux, uy, length, m=4096):
     ix = p.index
     oj = np.empty(m, dtype=np.int64)
     ot = np.empty((m, 2))
-    n = K.trace_segment(px, py, ux, uy, length, p.x, p.y, p.r * p.r, ix.start, ix.items,
+    n = K.trace_segment(px, py, ux, uy, length, K.disk_table(p), ix.start, ix.items,
                         ix.nx, ix.ny, ix.cx, ix.cy, ix.lx, ix.ly, p.boundary == "slab", oj, ot)
     assert n <= m
     return [(ot[i, 0], ot[i, 1], int(oj[i])) for i in range(n)]

@@ -142,9 +142,20 @@ def _inject(mode, s0, s1, s2, s3):
 
 
 # ---------------------------------------------------------------------------- geometry
-@njit(cache=True, nogil=True)
-def first_hit(px, py, ux, uy, tlim, last, lsx, lsy,
-              x, y, r2, start, items, nx, ny, cx, cy, perx, ly):
+def disk_table(packing):
+    """The (n, 4) float64 table ``[x, y, r**2, r]`` the kernels read (one cache line a
+    disk instead of three scattered loads)."""
+    d = np.empty((packing.n, 4), dtype=np.float64)
+    d[:, 0] = packing.x
+    d[:, 1] = packing.y
+    d[:, 2] = packing.r * packing.r
+    d[:, 3] = packing.r
+    return d
+
+
+@njit(cache=True, nogil=True, inline="always")
+def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lsx, lsy,
+              D, start, items, nx, ny, cx, cy, icx, icy, lx, ly, periodic):
     """First disk entered along ``p + t u``, ``0 <= t <= tlim`` (``tlim`` finite).
 
     Parameters
@@ -154,53 +165,79 @@ def first_hit(px, py, ux, uy, tlim, last, lsx, lsy,
         periodic box so may ``px``.
     ux, uy : float
         Unit direction.
+    iux, iuy : float
+        ``1 / ux``, ``1 / uy`` (inf for a zero component).
     tlim : float
         Search length (units of r_min).
     last, lsx, lsy : int, float, float
         Disk to skip (just left) with its image shift, or ``last = -1``.
-    x, y, r2 : ndarray of float64, shape (n,)
-        Centres and squared radii.
+    D : ndarray of float64, shape (n, 4)
+        Disk table ``[x, y, r**2, r]`` (:func:`disk_table`).
     start, items, nx, ny, cx, cy : index arrays and grid (see ``DiskIndex``).
-    perx : float
-        x period (0 for a slab).
-    ly : float
-        y period.
+    icx, icy : float
+        ``1 / cx``, ``1 / cy``.
+    lx, ly : float
+        Box; y is periodic, x only if ``periodic``.
+    periodic : bool
 
     Returns
     -------
     j, tin, tout, sx, sy : int, float, float, float, float
         Disk id (-1 if none), entry and exit distance along the ray and the image shift of
         the centre that is hit.
+
+    Notes
+    -----
+    The image of a listed centre is the one nearest to the cell (the index lists a disk in
+    the cells its boundary crosses, and periods exceed 2 r_max + a cell): a row ``iy`` is
+    ``jy + qy * ny`` with ``jy`` in [0, ny); the centre (in [0, ly)) is shifted by
+    ``qy * ly`` and by one more period when it lies more than half a period from the
+    wrapped cell.  The same image seen from two cells gets the same shift.
     """
-    ix = int(np.floor(px / cx))
-    iy = int(np.floor(py / cy))
+    ix = int(np.floor(px * icx))
+    iy = int(np.floor(py * icy))
     if ux > 0.0:
         stx = 1
-        tmx = ((ix + 1) * cx - px) / ux
-        dtx = cx / ux
+        tmx = ((ix + 1) * cx - px) * iux
+        dtx = cx * iux
     elif ux < 0.0:
         stx = -1
-        tmx = (ix * cx - px) / ux
-        dtx = -cx / ux
+        tmx = (ix * cx - px) * iux
+        dtx = -cx * iux
     else:
         stx = 0
         tmx = np.inf
         dtx = np.inf
     if uy > 0.0:
         sty = 1
-        tmy = ((iy + 1) * cy - py) / uy
-        dty = cy / uy
+        tmy = ((iy + 1) * cy - py) * iuy
+        dty = cy * iuy
     elif uy < 0.0:
         sty = -1
-        tmy = (iy * cy - py) / uy
-        dty = -cy / uy
+        tmy = (iy * cy - py) * iuy
+        dty = -cy * iuy
     else:
         sty = 0
         tmy = np.inf
         dty = np.inf
-    jy = iy % ny
-    if perx > 0.0:
-        jx = ix % nx
+    hlx = 0.5 * lx
+    hly = 0.5 * ly
+    if iy >= 0 and iy < ny:
+        qy = 0
+        jy = iy
+    else:
+        qy = iy // ny
+        jy = iy - qy * ny
+    oy = qy * ly
+    qx = 0
+    ox = 0.0
+    if periodic:
+        if ix >= 0 and ix < nx:
+            jx = ix
+        else:
+            qx = ix // nx
+            jx = ix - qx * nx
+        ox = qx * lx
     else:
         jx = min(max(ix, 0), nx - 1)
     best = np.inf
@@ -213,48 +250,62 @@ def first_hit(px, py, ux, uy, tlim, last, lsx, lsy,
         k0 = start[c]
         k1 = start[c + 1]
         if k1 > k0:
-            xcell = (ix + 0.5) * cx
-            ycell = (iy + 0.5) * cy
+            ycw = (jy + 0.5) * cy
+            xcw = (jx + 0.5) * cx
             for k in range(k0, k1):
                 j = items[k]
-                sx = image_shift(x[j], xcell, perx)
-                sy = image_shift(y[j], ycell, ly)
-                wx = px - (x[j] + sx)
-                wy = py - (y[j] + sy)
+                xj = D[j, 0]
+                yj = D[j, 1]
+                rr = D[j, 2]
+                sy = oy
+                dyc = yj - ycw
+                if dyc > hly:
+                    sy -= ly
+                elif dyc < -hly:
+                    sy += ly
+                sx = 0.0
+                if periodic:
+                    sx = ox
+                    dxc = xj - xcw
+                    if dxc > hlx:
+                        sx -= lx
+                    elif dxc < -hlx:
+                        sx += lx
+                wx = px - (xj + sx)
+                wy = py - (yj + sy)
                 b = wx * ux + wy * uy
-                c2 = wx * wx + wy * wy - r2[j]
-                if b >= 0.0:
-                    continue  # moving away from the centre: outside -> miss; inside -> leaving
-                if j == last and sx == lsx and sy == lsy:
-                    continue
-                qx = wx - b * ux
-                qy = wy - b * uy
-                d = r2[j] - (qx * qx + qy * qy)
-                if d <= 0.0:
-                    continue
-                sq = np.sqrt(d)
-                if c2 <= 0.0:
-                    tin = 0.0
-                else:
-                    tin = c2 / (sq - b)
-                if tin < best:
-                    best = tin
-                    bout = sq - b
-                    bj = j
-                    bsx = sx
-                    bsy = sy
+                ex = wx - b * ux
+                ey = wy - b * uy
+                d = rr - (ex * ex + ey * ey)
+                # b >= 0: moving away from the centre (outside: a miss; inside: leaving);
+                # d <= 0: the line misses the disk (or is tangent to it)
+                if (b < 0.0) & (d > 0.0):
+                    sq = np.sqrt(d)
+                    c2 = wx * wx + wy * wy - rr
+                    # c2 <= 0: on or inside the boundary, moving inward: entry at t = 0
+                    tin = max(c2, 0.0) / (sq - b)
+                    if tin < best and not (j == last and sx == lsx and sy == lsy):
+                        best = tin
+                        bout = sq - b
+                        bj = j
+                        bsx = sx
+                        bsy = sy
         texit = min(tmx, tmy)
         if best <= texit or texit >= tlim:
             break
         if tmx < tmy:
             ix += stx
             tmx += dtx
-            if perx > 0.0:
+            if periodic:
                 jx += stx
                 if jx == nx:
                     jx = 0
+                    qx += 1
+                    ox = qx * lx
                 elif jx < 0:
                     jx = nx - 1
+                    qx -= 1
+                    ox = qx * lx
             else:
                 jx = min(max(ix, 0), nx - 1)
         else:
@@ -263,27 +314,31 @@ def first_hit(px, py, ux, uy, tlim, last, lsx, lsy,
             jy += sty
             if jy == ny:
                 jy = 0
+                qy += 1
+                oy = qy * ly
             elif jy < 0:
                 jy = ny - 1
+                qy -= 1
+                oy = qy * ly
     if best <= tlim:
         return bj, best, bout, bsx, bsy
     return -1, np.inf, np.inf, 0.0, 0.0
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _wall(px, ux, lx, slab):
+def _wall(px, ux, iux, lx, slab):
     """Distance to the wall ahead (inf in a periodic box or when moving along y)."""
     if not slab:
         return np.inf
     if ux > 0.0:
-        return max((lx - px) / ux, 0.0)
+        return max((lx - px) * iux, 0.0)
     if ux < 0.0:
-        return max(-px / ux, 0.0)
+        return max(-px * iux, 0.0)
     return np.inf
 
 
-@njit(cache=True, nogil=True)
-def advance(px, py, ux, uy, s, x, y, r2, start, items, nx, ny, cx, cy, lx, ly, slab,
+@njit(cache=True, nogil=True, inline="always")
+def advance(px, py, ux, uy, s, D, start, items, nx, ny, cx, cy, lx, ly, slab,
             max_cross, rec, nrec, oy):
     """One step: move along ``u`` consuming ``s`` of turbid path, crossing disks freely.
 
@@ -292,7 +347,11 @@ def advance(px, py, ux, uy, s, x, y, r2, start, items, nx, ny, cx, cy, lx, ly, s
     number of disks crossed and the number of points recorded.  When ``rec`` has rows,
     disk entry and exit points (y shifted by ``oy``) are appended to it.
     """
-    perx = 0.0 if slab else lx
+    periodic = not slab
+    iux = 1.0 / ux if ux != 0.0 else np.inf
+    iuy = 1.0 / uy if uy != 0.0 else np.inf
+    icx = 1.0 / cx
+    icy = 1.0 / cy
     rem = s
     l = 0.0
     last = -1
@@ -301,10 +360,11 @@ def advance(px, py, ux, uy, s, x, y, r2, start, items, nx, ny, cx, cy, lx, ly, s
     ncross = 0
     nmax = rec.shape[0]
     while True:
-        tw = _wall(px, ux, lx, slab)
+        tw = _wall(px, ux, iux, lx, slab)
         tlim = rem if rem < tw else tw
-        j, tin, tout, sx, sy = first_hit(px, py, ux, uy, tlim, last, lsx, lsy,
-                                         x, y, r2, start, items, nx, ny, cx, cy, perx, ly)
+        j, tin, tout, sx, sy = first_hit(px, py, ux, uy, iux, iuy, tlim, last, lsx, lsy,
+                                         D, start, items, nx, ny, cx, cy, icx, icy, lx, ly,
+                                         periodic)
         if j >= 0:
             if nrec < nmax:
                 rec[nrec, 0] = px + tin * ux
@@ -338,8 +398,8 @@ def advance(px, py, ux, uy, s, x, y, r2, start, items, nx, ny, cx, cy, lx, ly, s
         return px, py, l, ST_SCATTER, ncross, nrec
 
 
-@njit(cache=True, nogil=True)
-def trace_segment(px, py, ux, uy, length, x, y, r2, start, items, nx, ny, cx, cy, lx, ly,
+@njit(cache=True, nogil=True, _nrt=False)
+def trace_segment(px, py, ux, uy, length, D, start, items, nx, ny, cx, cy, lx, ly,
                   slab, out_j, out_t):
     """Disks crossed by the straight segment ``p + t u``, ``0 <= t <= length`` (geometric
     length, chords included; the segment is not stopped by slab walls).
@@ -348,7 +408,9 @@ def trace_segment(px, py, ux, uy, length, x, y, r2, start, items, nx, ny, cx, cy
     returns the number of crossings (may exceed ``m``; only ``m`` are written).
     A chord cut by the segment's end is reported with ``t_out`` beyond ``length``.
     """
-    perx = 0.0 if slab else lx
+    periodic = not slab
+    iux = 1.0 / ux if ux != 0.0 else np.inf
+    iuy = 1.0 / uy if uy != 0.0 else np.inf
     t0 = 0.0
     last = -1
     lsx = 0.0
@@ -358,8 +420,9 @@ def trace_segment(px, py, ux, uy, length, x, y, r2, start, items, nx, ny, cx, cy
     while True:
         qx = px + t0 * ux
         qy = py + t0 * uy
-        j, tin, tout, sx, sy = first_hit(qx, qy, ux, uy, length - t0, last, lsx, lsy,
-                                         x, y, r2, start, items, nx, ny, cx, cy, perx, ly)
+        j, tin, tout, sx, sy = first_hit(qx, qy, ux, uy, iux, iuy, length - t0, last, lsx,
+                                         lsy, D, start, items, nx, ny, cx, cy, 1.0 / cx,
+                                         1.0 / cy, lx, ly, periodic)
         if j < 0:
             return n
         if n < m:
@@ -376,38 +439,58 @@ def trace_segment(px, py, ux, uy, length, x, y, r2, start, items, nx, ny, cx, cy
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _logbin(v, lo, inv, nb):
-    """Bin of ``v`` on log-spaced bins: 0 underflow, 1..nb the bins, nb + 1 overflow."""
-    if v <= 0.0:
+def _logbin(v, lo, inv, nb, edges):
+    """Bin of ``v`` on the log-spaced ``edges`` (nb + 1 of them): 0 underflow, 1..nb the
+    bins ``[edges[k-1], edges[k])``, nb + 1 overflow.  A single-precision log gives the
+    bin to within one, then comparisons with ``edges`` make it exact."""
+    if not (v >= edges[0]):
         return 0
-    f = (np.log(v) - lo) * inv
-    if f < 0.0:
-        return 0
-    if f >= nb:
+    if v >= edges[nb]:
         return nb + 1
-    return int(f) + 1
+    k = int((np.log(np.float32(v)) - lo) * inv)
+    if k < 0:
+        k = 0
+    elif k > nb - 1:
+        k = nb - 1
+    while v < edges[k]:
+        k -= 1
+    while v >= edges[k + 1]:
+        k += 1
+    return k + 1
 
 
 # ---------------------------------------------------------------------------- slab rays
-@njit(cache=True, nogil=True)
-def transmit_chunk(state, n_rays, x, y, r2, start, items, nx, ny, cx, cy, lx, ly,
+@njit(cache=True, nogil=True, _nrt=False)
+def transmit_chunk(state, n_rays, D, start, items, nx, ny, cx, cy, lx, ly,
                    mfp, inj, max_steps, max_cross,
-                   tlo, tinv, tnb, llo, linv, lnb,
-                   counts, fsums, th_t, th_r, lh):
+                   tlo, tinv, tnb, tedges, llo, linv, lnb, ledges,
+                   counts, fsums, th_t, th_r, lh, empty):
     """Run ``n_rays`` rays through a slab from one xoshiro state (``state``, uint64[4],
     advanced in place).
 
     Tallies (added to, never reset): ``counts`` int64[C_NCOUNT], ``fsums`` float64[F_NSUM],
     exit-time histograms ``th_t``, ``th_r`` (int64, tnb + 2: underflow, bins, overflow) on
-    log bins ``exp(tlo + k / tinv)``, and the step-length histogram ``lh`` (int64, lnb + 2)
+    log-spaced ``tedges`` (``tlo = log(tedges[0])``, ``tinv`` = bins per unit of log),
+    and the step-length histogram ``lh`` (int64, lnb + 2)
     of complete scatter-to-scatter steps (the injection step and a step cut by a wall are
-    not complete and are left out).
+    not complete and are left out).  ``empty`` is a (0, 2) float64 array (no recording;
+    the kernel allocates nothing, so it runs without reference counting).
     """
     s0 = state[0]
     s1 = state[1]
     s2 = state[2]
     s3 = state[3]
-    empty = np.empty((0, 2), dtype=np.float64)
+    # tallies in locals: no memory traffic (or false sharing) in the hot loop
+    n_tr = 0
+    n_re = 0
+    n_lost = 0
+    n_sc = 0
+    n_cross = 0
+    n_steps = 0
+    f_l = 0.0
+    f_l2 = 0.0
+    f_tt = 0.0
+    f_tr = 0.0
     for ray in range(n_rays):
         bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
         py = _u01(bits) * ly
@@ -418,40 +501,50 @@ def transmit_chunk(state, n_rays, x, y, r2, start, items, nx, ny, cx, cy, lx, ly
         while True:
             bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
             s = _exp(bits, mfp)
-            px, py, l, st, nc, _ = advance(px, py, ux, uy, s, x, y, r2, start, items,
+            px, py, l, st, nc, _ = advance(px, py, ux, uy, s, D, start, items,
                                            nx, ny, cx, cy, lx, ly, True, max_cross,
                                            empty, 0, 0.0)
-            counts[C_CROSS] += nc
+            n_cross += nc
             t += l
             if st == ST_RIGHT:
-                counts[C_TRANSMITTED] += 1
-                th_t[_logbin(t, tlo, tinv, tnb)] += 1
-                fsums[F_TIME_T] += t
+                n_tr += 1
+                th_t[_logbin(t, tlo, tinv, tnb, tedges)] += 1
+                f_tt += t
                 break
             if st == ST_LEFT:
-                counts[C_REFLECTED] += 1
-                th_r[_logbin(t, tlo, tinv, tnb)] += 1
-                fsums[F_TIME_R] += t
+                n_re += 1
+                th_r[_logbin(t, tlo, tinv, tnb, tedges)] += 1
+                f_tr += t
                 break
             if st == ST_STUCK:
-                counts[C_LOST] += 1
+                n_lost += 1
                 break
             # scattering in the turbid region
             nsc += 1
             if nsc > 1:  # the injection step does not start at a scattering
-                lh[_logbin(l, llo, linv, lnb)] += 1
-                counts[C_STEPS] += 1
-                fsums[F_STEP_SUM] += l
-                fsums[F_STEP_SUM2] += l * l
+                lh[_logbin(l, llo, linv, lnb, ledges)] += 1
+                n_steps += 1
+                f_l += l
+                f_l2 += l * l
             if py >= ly or py < 0.0:
                 py -= np.floor(py / ly) * ly
                 if py >= ly:  # rounding
                     py = 0.0
             if nsc >= max_steps:
-                counts[C_LOST] += 1
+                n_lost += 1
                 break
             ux, uy, s0, s1, s2, s3 = _iso(s0, s1, s2, s3)
-        counts[C_SCATTER] += nsc
+        n_sc += nsc
+    counts[C_TRANSMITTED] += n_tr
+    counts[C_REFLECTED] += n_re
+    counts[C_LOST] += n_lost
+    counts[C_SCATTER] += n_sc
+    counts[C_CROSS] += n_cross
+    counts[C_STEPS] += n_steps
+    fsums[F_STEP_SUM] += f_l
+    fsums[F_STEP_SUM2] += f_l2
+    fsums[F_TIME_T] += f_tt
+    fsums[F_TIME_R] += f_tr
     state[0] = s0
     state[1] = s1
     state[2] = s2
@@ -472,10 +565,10 @@ def _start_point(s0, s1, s2, s3, x, y, r, start, items, cover, nx, ny, cx, cy, l
             return px, py, s0, s1, s2, s3
 
 
-@njit(cache=True, nogil=True)
-def spread_chunk(state, n_walk, x, y, r, r2, start, items, cover, nx, ny, cx, cy, lx, ly,
+@njit(cache=True, nogil=True, _nrt=False)
+def spread_chunk(state, n_walk, D, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly,
                  mfp, max_steps, max_cross, times, r_edges,
-                 counts, nt, m2, m4, prt, llo, linv, lnb, lh, fsums):
+                 counts, nt, m2, m4, prt, llo, linv, lnb, ledges, lh, fsums, empty):
     """Run ``n_walk`` walkers in a periodic box, sampling unwrapped displacements at
     ``times`` (increasing, >= 0), mid-flight included (a step is one straight segment).
 
@@ -488,7 +581,6 @@ def spread_chunk(state, n_walk, x, y, r, r2, start, items, cover, nx, ny, cx, cy
     s1 = state[1]
     s2 = state[2]
     s3 = state[3]
-    empty = np.empty((0, 2), dtype=np.float64)
     ntimes = times.shape[0]
     nrb = r_edges.shape[0] - 1
     rhi = r_edges[nrb]
@@ -505,7 +597,7 @@ def spread_chunk(state, n_walk, x, y, r, r2, start, items, cover, nx, ny, cx, cy
             ux, uy, s0, s1, s2, s3 = _iso(s0, s1, s2, s3)
             bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
             s = _exp(bits, mfp)
-            qx, qy, l, st, nc, _ = advance(px, py, ux, uy, s, x, y, r2, start, items,
+            qx, qy, l, st, nc, _ = advance(px, py, ux, uy, s, D, start, items,
                                            nx, ny, cx, cy, lx, ly, False, max_cross,
                                            empty, 0, 0.0)
             counts[C_CROSS] += nc
@@ -540,7 +632,7 @@ def spread_chunk(state, n_walk, x, y, r, r2, start, items, cover, nx, ny, cx, cy
                 py = 0.0
             nsc += 1
             if nsc > 1:
-                lh[_logbin(l, llo, linv, lnb)] += 1
+                lh[_logbin(l, llo, linv, lnb, ledges)] += 1
                 counts[C_STEPS] += 1
                 fsums[F_STEP_SUM] += l
                 fsums[F_STEP_SUM2] += l * l
@@ -556,8 +648,8 @@ def spread_chunk(state, n_walk, x, y, r, r2, start, items, cover, nx, ny, cx, cy
     state[3] = s3
 
 
-@njit(cache=True, nogil=True)
-def path_chunk(state, x, y, r, r2, start, items, cover, nx, ny, cx, cy, lx, ly, slab,
+@njit(cache=True, nogil=True, _nrt=False)
+def path_chunk(state, D, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly, slab,
                mfp, inj, max_cross, rec):
     """Path of one walker (slab: injected ray until it leaves; periodic: walker from the
     turbid region) until it ends or ``rec`` (k, 2) is full; unwrapped points.  Returns the
@@ -587,7 +679,7 @@ def path_chunk(state, x, y, r, r2, start, items, cover, nx, ny, cx, cy, lx, ly, 
         # record with x offset too: shift rec afterwards is simpler via oy only, so for
         # periodic boxes points are written relative and shifted by ox here
         n0 = nrec
-        px, py, l, st, nc, nrec = advance(px, py, ux, uy, s, x, y, r2, start, items,
+        px, py, l, st, nc, nrec = advance(px, py, ux, uy, s, D, start, items,
                                           nx, ny, cx, cy, lx, ly, slab, max_cross,
                                           rec, nrec, oy)
         for q in range(n0, nrec):

@@ -48,6 +48,7 @@ MAX_CROSS = 10**7
 TIME_RANGE = (-2.0, 10.0)
 STEP_RANGE = (-4.0, 6.0)
 BINS_PER_DECADE = 10
+_NOREC = np.empty((0, 2), dtype=np.float64)
 
 
 def _version() -> str:
@@ -107,6 +108,13 @@ def _run(fn, n_chunks, workers):
     with ThreadPoolExecutor(max_workers=min(workers, n_chunks - 1)) as ex:
         for f in [ex.submit(fn, i) for i in range(1, n_chunks)]:
             f.result()
+
+
+def _rows(nch, width, dtype):
+    """Zeroed per-chunk tally rows, each padded to whole 64-byte lines plus one spare line,
+    so that chunks running on different threads never share a cache line."""
+    pad = (width + 7) // 8 * 8 + 8
+    return np.zeros((nch, pad), dtype=dtype)[:, :width]
 
 
 def _chunks(n, size):
@@ -454,24 +462,25 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
     ledges = _log_edges("step_bins", step_bins, STEP_RANGE)
     seed = resolve_seed(seed)
     ix = packing.index
-    r2 = packing.r * packing.r
+    D = K.disk_table(packing)
     tlo, tinv, tnb = _bin_params(tedges)
     llo, linv, lnb = _bin_params(ledges)
     sizes = _chunks(n_rays, RAY_CHUNK)
     nch = sizes.size
     states = stream_states(seed, key, nch)
-    counts = np.zeros((nch, K.C_NCOUNT), dtype=np.int64)
-    fsums = np.zeros((nch, K.F_NSUM), dtype=np.float64)
-    th_t = np.zeros((nch, tnb + 2), dtype=np.int64)
-    th_r = np.zeros((nch, tnb + 2), dtype=np.int64)
-    lh = np.zeros((nch, lnb + 2), dtype=np.int64)
+    counts = _rows(nch, K.C_NCOUNT, np.int64)
+    fsums = _rows(nch, K.F_NSUM, np.float64)
+    th_t = _rows(nch, tnb + 2, np.int64)
+    th_r = _rows(nch, tnb + 2, np.int64)
+    lh = _rows(nch, lnb + 2, np.int64)
     inj = INJECTIONS[injection]
 
     def fn(i):
-        K.transmit_chunk(states[i], int(sizes[i]), packing.x, packing.y, r2, ix.start, ix.items,
+        K.transmit_chunk(states[i], int(sizes[i]), D, ix.start, ix.items,
                          ix.nx, ix.ny, ix.cx, ix.cy, ix.lx, ix.ly, mfp, inj, max_steps,
-                         MAX_CROSS, tlo, tinv, tnb, llo, linv, lnb, counts[i], fsums[i],
-                         th_t[i], th_r[i], lh[i])
+                         MAX_CROSS, tlo, tinv, tnb, tedges, llo, linv, lnb, ledges,
+                         counts[i], fsums[i],
+                         th_t[i], th_r[i], lh[i], _NOREC)
 
     _run(fn, nch, workers)
     c = counts.sum(axis=0)
@@ -645,26 +654,26 @@ def _r_edges(r_bins, tmax):
 
 def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key, step_edges):
     ix = packing.index
-    r2 = packing.r * packing.r
+    D = K.disk_table(packing)
     llo, linv, lnb = _bin_params(step_edges)
     sizes = _chunks(n_walkers, WALKER_CHUNK)
     nch = sizes.size
     states = stream_states(seed, key, nch)
     nt_ = times.size
     nrb = r_edges.size - 1
-    counts = np.zeros((nch, K.C_NCOUNT), dtype=np.int64)
-    fsums = np.zeros((nch, K.F_NSUM), dtype=np.float64)
-    samples = np.zeros((nch, nt_), dtype=np.int64)
-    m2 = np.zeros((nch, nt_), dtype=np.float64)
-    m4 = np.zeros((nch, nt_), dtype=np.float64)
-    prt = np.zeros((nch, nt_, nrb), dtype=np.int64)
-    lh = np.zeros((nch, lnb + 2), dtype=np.int64)
+    counts = _rows(nch, K.C_NCOUNT, np.int64)
+    fsums = _rows(nch, K.F_NSUM, np.float64)
+    samples = _rows(nch, nt_, np.int64)
+    m2 = _rows(nch, nt_, np.float64)
+    m4 = _rows(nch, nt_, np.float64)
+    prt = np.zeros((nch, nt_, nrb + 8), dtype=np.int64)[:, :, :nrb]
+    lh = _rows(nch, lnb + 2, np.int64)
 
     def fn(i):
-        K.spread_chunk(states[i], int(sizes[i]), packing.x, packing.y, packing.r, r2, ix.start,
+        K.spread_chunk(states[i], int(sizes[i]), D, packing.x, packing.y, packing.r, ix.start,
                        ix.items, ix.cover, ix.nx, ix.ny, ix.cx, ix.cy, ix.lx, ix.ly, mfp,
                        max_steps, MAX_CROSS, times, r_edges, counts[i], samples[i], m2[i], m4[i],
-                       prt[i], llo, linv, lnb, lh[i], fsums[i])
+                       prt[i], llo, linv, lnb, step_edges, lh[i], fsums[i], _NOREC)
 
     _run(fn, nch, workers)
     s2 = np.zeros(nt_)
@@ -791,12 +800,12 @@ def trajectories(packing, n_rays, *, mfp=1.0, seed=None, max_points=100_000,
     injection = check_choice("injection", injection, tuple(INJECTIONS))
     seed = resolve_seed(seed)
     ix = packing.index
-    r2 = packing.r * packing.r
+    D = K.disk_table(packing)
     states = stream_states(seed, key, n_rays)
     out = []
     for i in range(n_rays):
         rec = np.empty((max_points, 2), dtype=np.float64)
-        n = K.path_chunk(states[i], packing.x, packing.y, packing.r, r2, ix.start, ix.items,
+        n = K.path_chunk(states[i], D, packing.x, packing.y, packing.r, ix.start, ix.items,
                          ix.cover, ix.nx, ix.ny, ix.cx, ix.cy, ix.lx, ix.ly,
                          packing.boundary == "slab", mfp, INJECTIONS[injection], MAX_CROSS, rec)
         out.append(rec[:n].copy())
