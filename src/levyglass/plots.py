@@ -391,3 +391,59 @@ def _draw_fit(ax, fit, label=None, n=100):
 
 # ----------------------------------------------------------------------------- transport engineer
 # (``plot_trajectories`` and other transport figures are appended below this line.)
+
+
+def plot_trajectories(packing, trajectories, ax=None, images=True):
+    """Draw ray paths over a packing, like the paper's Fig. 3b.
+
+    The paths (from :func:`levyglass.trajectories`) are unwrapped: a ray that crosses the
+    periodic y boundary (or x in a periodic box) continues outside the original cell.  With
+    ``images``, the packing is drawn again in every periodic copy the paths visit (lighter),
+    and the original cell is framed in black.
+
+    Parameters
+    ----------
+    packing : Packing
+    trajectories : list of ndarray, each (k, 2)
+        Unwrapped points of each path (units of r_min).
+    ax : matplotlib Axes, optional
+    images : bool
+        Draw the periodic copies of the packing that the paths visit.
+
+    Returns
+    -------
+    Axes
+    """
+    lx, ly = float(packing.lx), float(packing.ly)
+    periodic_x = getattr(packing, "boundary", "slab") == "periodic"
+    pts = [np.asarray(t, float) for t in trajectories if len(t)]
+    allp = np.concatenate(pts) if pts else np.zeros((0, 2))
+    x0, x1 = (allp[:, 0].min(), allp[:, 0].max()) if allp.size else (0.0, lx)
+    y0, y1 = (allp[:, 1].min(), allp[:, 1].max()) if allp.size else (0.0, ly)
+    ky = range(int(np.floor(min(y0, 0.0) / ly)), int(np.floor(max(y1, ly * (1 - 1e-12)) / ly)) + 1)
+    kx = (range(int(np.floor(min(x0, 0.0) / lx)), int(np.floor(max(x1, lx * (1 - 1e-12)) / lx)) + 1)
+          if periodic_x else range(0, 1))
+    w = (max(x1, lx) - min(x0, 0.0))
+    h = (max(y1, ly) - min(y0, 0.0))
+    ax = new_axes(ax, figsize=(5.0, 5.0 * max(0.25, min(4.0, h / max(w, 1e-12)))))
+    _disks(ax, packing.x, packing.y, packing.r, facecolors="tab:blue", edgecolors="none")
+    if images:
+        for i in kx:
+            for j in ky:
+                if i == 0 and j == 0:
+                    continue
+                _disks(ax, packing.x + i * lx, packing.y + j * ly, packing.r,
+                       facecolors="tab:cyan", edgecolors="none", alpha=0.5)
+    ax.add_patch(Rectangle((0.0, 0.0), lx, ly, fill=False, edgecolor="k", linewidth=1.2, zorder=3))
+    for k, p in enumerate(pts):
+        ax.plot(p[:, 0], p[:, 1], "-", lw=0.7, color=f"C{(k + 1) % 10}", zorder=4)
+        ax.plot(p[:1, 0], p[:1, 1], "o", ms=3, color=f"C{(k + 1) % 10}", zorder=5)
+    xs = (min(kx) * lx, (max(kx) + 1) * lx) if images else (min(x0, 0.0), max(x1, lx))
+    ys = (min(ky) * ly, (max(ky) + 1) * ly) if images else (min(y0, 0.0), max(y1, ly))
+    ax.set_xlim(xs[0] - 0.01 * lx, xs[1] + 0.01 * lx)
+    ax.set_ylim(ys[0] - 0.01 * ly, ys[1] + 0.01 * ly)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_title(f"{len(pts)} path(s), {packing.n} disks")
+    return ax
