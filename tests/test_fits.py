@@ -45,6 +45,9 @@ def test_exact_power_law_is_recovered_exactly():
     assert fr.chi2 == pytest.approx(0.0, abs=1e-18)
     assert fr.dof == 5 and fr.n_points == 7 and fr.x_range == (1.0, 100.0)
     assert fr.scale == 1.0
+    # a scalar yerr is broadcast
+    fs = fit_power_law(x, 2.5 * x**-0.7, 0.01)
+    assert fs.exponent == pytest.approx(-0.7, abs=1e-12) and fs.n_points == 7
 
 
 def test_errors_match_the_analytic_wls_formula():

@@ -167,6 +167,8 @@ def fit_power_law(x, y, yerr=None, *, scale_errors=True, cls=FitResult) -> FitRe
         raise ValueError("a power-law fit needs at least 2 distinct x values")
     lx, ly = np.log(x), np.log(y)
     if yerr is not None:
+        if np.ndim(yerr) == 0:
+            yerr = np.full(n, float(yerr))
         yerr = _as_positive("yerr", yerr)
         if yerr.size != n:
             raise ValueError(f"yerr must have the length of y ({n}), got {yerr.size}")
