@@ -326,3 +326,29 @@ def test_fit_alpha_exp_recovers_exponent():
 def test_bad_input_raises_value_error(call):
     with pytest.raises(ValueError):
         call()
+
+
+# ----------------------------------------------------------------------------- real packings
+@pytest.mark.slow
+@pytest.mark.parametrize("alpha", [0.8, 1.2])
+def test_alpha_exp_tracks_alpha_eff_on_real_packings(alpha):
+    """Paper §III: where epsilon(L) is constant, alpha_exp from phi(L) ~ alpha_eff over the range.
+
+    (A run of this on 2026-12-13, r_max = 5..40, strategy "trials", gave alpha_exp = 0.626 +-
+    0.012 vs alpha_eff = 0.622 at alpha = 0.8 and 0.747 +- 0.024 vs 0.763 at alpha = 1.2.)
+    """
+    from levyglass.commands.analysis import geometry_series
+
+    ds, packs = geometry_series(alpha, [5, 10, 20, 40], seed=1, strategy="trials")
+    for p in packs:
+        p.validate()
+    eps = ds["epsilon"].values
+    assert np.ptp(eps) / eps.mean() < 0.15  # a working packing: epsilon roughly constant
+    ae = ds.attrs["alpha_eff_window"]
+    assert abs(ds.attrs["alpha_exp"] - ae) < 3 * ds.attrs["alpha_exp_err"] + 0.03
+    # the placed disks' V/A exceeds that of all radii (small ones are the skipped ones),
+    # and all radii follow eq. analyt_finite to within the discretisation
+    ok = np.isfinite(ds["va_radii"].values)
+    if ok.any():
+        np.testing.assert_allclose(ds["va_radii"].values[ok], ds["va_analytic"].values[ok], rtol=0.02)
+        assert np.all(ds["va"].values[ok] >= ds["va_radii"].values[ok])
