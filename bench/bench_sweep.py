@@ -96,6 +96,8 @@ def main(argv=None) -> int:
     log.info("load before: %s", out["load_before"])
     walls: dict[int, list[float]] = {}
     task_s: dict[int, float] = {}
+    util: dict[int, list[float]] = {}
+    cpu_share: dict[int, list[float]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         for nw in (1, 2):
@@ -104,23 +106,37 @@ def main(argv=None) -> int:
                 # warm-up: imports, JIT compilation and packing caches on every worker
                 _timed_sweep(c, tasks[: 2 * nw] if args.kind == "transmit" else
                              [toy_task(sample=i, n=10, spin=1) for i in range(2 * nw)], root, f"warm{nw}")
-                walls[nw] = []
+                walls[nw], util[nw], cpu_share[nw] = [], [], []
                 for r in range(args.repeat):
                     w, st = _timed_sweep(c, tasks, root, f"w{nw}r{r}")
+                    done = [e for e in st.runlog() if e["event"] == "done"]
+                    task_s[nw] = sum(e["seconds"] for e in done)
+                    cpu = sum(e["cpu_seconds"] for e in done)
                     walls[nw].append(w)
-                    task_s[nw] = sum(e["seconds"] for e in st.runlog() if e["event"] == "done")
-                    log.info("%d worker(s), run %d: %.2f s wall, %.2f s in tasks", nw, r, w, task_s[nw])
+                    # busy: fraction of worker time spent inside tasks (the machinery's share
+                    # is the rest); cpu share: CPU the tasks got over their wall time (below
+                    # 1 when other processes take the cores)
+                    util[nw].append(task_s[nw] / (w * nw))
+                    cpu_share[nw].append(cpu / task_s[nw])
+                    log.info("%d worker(s), run %d: %.2f s wall, %.2f s in tasks (workers busy %.1f%%, "
+                             "tasks got %.0f%% of a core each)", nw, r, w, task_s[nw], 100 * util[nw][-1],
+                             100 * cpu_share[nw][-1])
                 if nw == 2:
                     empty = [toy_task(sample=i, n=1) for i in range(args.empty)]
                     w, st = _timed_sweep(c, empty, root, "empty")
-                    inside = sum(e["seconds"] for e in st.runlog() if e["event"] == "done")
+                    done = [e for e in st.runlog() if e["event"] == "done"]
+                    inside = sum(e["seconds"] for e in done)
+                    out["encode_ms_per_task"] = 1e3 * sum(e["encode_seconds"] for e in done) / args.empty
                     out["overhead_ms_per_task"] = 1e3 * (w * nw - inside) / args.empty
                     out["empty_tasks_per_second"] = args.empty / w
-                    log.info("%d empty tasks on 2 workers: %.2f s, overhead %.1f ms/task",
-                             args.empty, w, out["overhead_ms_per_task"])
+                    log.info("%d empty tasks on 2 workers: %.2f s, overhead %.1f ms/task of worker time "
+                             "(of which %.1f ms encoding the netCDF file on the worker)",
+                             args.empty, w, out["overhead_ms_per_task"], out["encode_ms_per_task"])
     m1, m2 = statistics.median(walls[1]), statistics.median(walls[2])
     out.update({"wall_1": walls[1], "wall_2": walls[2], "median_1": m1, "median_2": m2,
                 "speedup": m1 / m2, "mean_task_seconds": task_s[1] / args.tasks,
+                "workers_busy": {str(k): statistics.median(v) for k, v in util.items()},
+                "task_cpu_share": {str(k): statistics.median(v) for k, v in cpu_share.items()},
                 "load_after": _load()})
     log.info("median %.2f s on 1 worker, %.2f s on 2: speedup %.2fx (target >= 1.8); load after: %s",
              m1, m2, m1 / m2, out["load_after"])

@@ -504,8 +504,8 @@ def register_kind(name: str, fn) -> None:
 def execute(kind: str, key: str, params: dict, seed: int):
     """Run one task where it lands (a Dask worker); return ``(Dataset, info)``.
 
-    ``info`` holds wall time, host, process id and the Dask worker's address: it is for
-    the run log only.
+    ``info`` holds wall and CPU time, host, process id and the Dask worker's address: it
+    is for the run log only.
     """
     try:
         import numba
@@ -514,10 +514,12 @@ def execute(kind: str, key: str, params: dict, seed: int):
     except Exception:  # pragma: no cover - numba without threading layer
         pass
     t0 = time.perf_counter()
+    c0 = time.process_time()
     out = KINDS[kind](params, seed, key)
     ds, info = out if isinstance(out, tuple) else (out, {})
     info = dict(info)
     info["seconds"] = time.perf_counter() - t0
+    info["cpu_seconds"] = time.process_time() - c0  # below `seconds`: the core was shared
     info["worker_host"] = socket.gethostname()
     info["worker_pid"] = os.getpid()
     try:
