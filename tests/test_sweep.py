@@ -221,3 +221,36 @@ def test_separate_scheduler_and_two_worker_processes(tmp_path, reference):
     st = Store.load(tmp_path / "s")
     assert len({r["worker"] for r in st.runlog() if r["event"] == "done"}) == 2
     assert _digests(tmp_path / "s") == _digests(reference)
+
+
+PACK = {"alpha": 1.0, "r_max": 5.0, "strategy": "trials", "attempts": 1000}
+
+
+def test_transmit_sweep_matches_the_direct_api(client, tmp_path):
+    """Transmit tasks on workers give exactly what levyglass.pack + levyglass.transmit give
+    here with the same seeds; batches of one sample share one packing, built on the worker."""
+    pytest.importorskip("levyglass.geometry.placement")
+    import levyglass
+    from levyglass.experiments.tasks import as_transport, derive_seed, geometry_task, resolve_params, transmit_task
+
+    tasks = [transmit_task(PACK, mfp=1.0, n_rays=400, sample=s, batch=b) for s in range(2) for b in range(2)]
+    tasks += [geometry_task(PACK, sample=s) for s in range(2)]
+    st = run_sweep(tasks, tmp_path / "s", {"test": "transmit"}, seed=3, client=client, progress=False)
+    merged = st.results("transmit", merge="batch")
+    geo = st.results("geometry")
+    assert merged.sizes["task"] == 2 and list(merged["n_rays"].values) == [800, 800]
+    for i, s in enumerate(merged["sample"].values):
+        ts = [t for t in tasks if t.kind == "transmit" and t.params["sample"] == s]
+        pseed = resolve_params(ts[0], 3)["packing_seed"]
+        packing = levyglass.pack(**PACK, seed=pseed)
+        direct = [levyglass.transmit(packing, 400, mfp=1.0, seed=derive_seed(3, t.key), workers=1, key=t.key)
+                  for t in ts]
+        ref = direct[0].merge(direct[1])
+        got = as_transport(merged.isel(task=i).drop_vars(["task"], errors="ignore"), "transmit", mfp=1.0)
+        assert (got.transmitted, got.reflected, got.scatterings) == (ref.transmitted, ref.reflected, ref.scatterings)
+        assert np.array_equal(got.time_hist_transmitted, ref.time_hist_transmitted)
+        assert got.step_sum == ref.step_sum
+        g = geo.where(geo["sample"] == s, drop=True)
+        assert int(g["n"].item()) == packing.n and float(g["filling_fraction"].item()) == packing.filling_fraction
+    built = [e["packing_built"] for e in st.runlog() if e["event"] == "done" and "packing_built" in e]
+    assert len(built) == 4 and 2 <= sum(built) <= 4  # at most once per (worker, sample)

@@ -451,8 +451,9 @@ class Store:
         """The finished results, concatenated along a ``task`` dimension.
 
         Each task contributes one entry along ``task``; its scalar parameters (packing
-        parameters, ``mfp``, ``n_rays``, ``sample``, ``batch``, ...) become coordinates
-        along ``task``, and ``key`` is a coordinate too.  Tasks are in key order.
+        parameters, ``mfp``, ``sample``, ``batch``, ...) become coordinates along ``task``
+        (unless a result variable has the same name, as ``n_rays`` does), and so do
+        ``key`` and ``n_tasks`` (tasks merged into the entry).  Tasks are in key order.
 
         Parameters
         ----------
@@ -513,7 +514,10 @@ class Store:
             ds.attrs = {}
             for okey, _, other in members[1:]:
                 ds = _add(ds, other, f"{kind} tasks {key} and {okey}")
-            coords = {n: (np.nan if flat.get(n) is None else flat.get(n)) for n in names}
+            # parameters become coordinates, except where a result variable has the name
+            # (``n_rays`` the parameter is per task; the variable is the merged count)
+            coords = {n: (np.nan if flat.get(n) is None else flat.get(n)) for n in names
+                      if n not in ds.variables and n not in ds.dims}
             coords["key"] = key if not merge else "+".join(m[0] for m in members)
             coords["n_tasks"] = len(members)
             out.append(ds.expand_dims("task").assign_coords({n: ("task", [v]) for n, v in coords.items()}))
