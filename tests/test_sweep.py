@@ -253,4 +253,21 @@ def test_transmit_sweep_matches_the_direct_api(client, tmp_path):
         g = geo.where(geo["sample"] == s, drop=True)
         assert int(g["n"].item()) == packing.n and float(g["filling_fraction"].item()) == packing.filling_fraction
     built = [e["packing_built"] for e in st.runlog() if e["event"] == "done" and "packing_built" in e]
-    assert len(built) == 4 and 2 <= sum(built) <= 4  # at most once per (worker, sample)
+    # one packing per sample, preferred on one worker; the batches after the first reuse it
+    # (work stealing may rarely move a batch to the other worker, which then packs again)
+    assert len(built) == 4 and 2 <= sum(built) < 4
+
+
+def test_tasks_of_one_packing_prefer_one_worker():
+    from levyglass.experiments.sweep import _preferred_workers
+    from levyglass.experiments.tasks import geometry_task, transmit_task
+
+    ts = [transmit_task(PACK, mfp=m, n_rays=10, sample=s, batch=b) for s in range(3) for b in range(2)
+          for m in (1.0, 2.0)] + [geometry_task(PACK, sample=1), toy_task(sample=0)]
+    w = _preferred_workers(ts, ["a", "b"])
+    by_sample = {}
+    for t, x in zip(ts, w):
+        if "pack" in t.params:
+            by_sample.setdefault(t.params["sample"], set()).add(x)
+    assert by_sample == {0: {"a"}, 1: {"b"}, 2: {"a"}}
+    assert w[-1] is None and _preferred_workers(ts, ["a"]) == [None] * len(ts)

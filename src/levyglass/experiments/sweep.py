@@ -152,6 +152,28 @@ def _check_worker_versions(client) -> None:
         raise ValueError(f"Dask workers run another levyglass version than this ({__version__}): {bad}")
 
 
+def _preferred_workers(todo, workers) -> list:
+    """A preferred worker per task: the tasks of one packing (same packing parameters and
+    sample, any batch) go to the same worker, packings dealt round-robin, so that each
+    packing is built about once.  The preference is loose: Dask still moves tasks to idle
+    workers (work stealing) and elsewhere if that worker leaves."""
+    if len(workers) < 2:
+        return [None] * len(todo)
+    from .tasks import packing_key
+
+    slot: dict[str, str] = {}
+    out = []
+    for t in todo:
+        if "pack" not in t.params:
+            out.append(None)
+            continue
+        pk = packing_key(t.params["pack"], t.params["sample"])
+        if pk not in slot:
+            slot[pk] = workers[len(slot) % len(workers)]
+        out.append(slot[pk])
+    return out
+
+
 def _run_one(kind, key, params, seed, stamp):
     """On a worker: run the task and encode its result file there (so the driver only
     writes bytes); return ``(netCDF bytes, run-log info)``."""
@@ -163,7 +185,8 @@ def _run_one(kind, key, params, seed, stamp):
 
 
 def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=None, scheduler=None,
-              n_workers=None, progress: bool = True, worker_timeout: float = WORKER_TIMEOUT) -> Store:
+              n_workers=None, progress: bool = True, worker_timeout: float = WORKER_TIMEOUT,
+              locality: bool = True) -> Store:
     """Run the tasks not yet done in the store ``out_dir`` and return the store.
 
     Parameters
@@ -190,6 +213,9 @@ def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=N
         Show a progress bar with an ETA on stderr.
     worker_timeout : float
         Seconds to wait for a first worker on a remote cluster.
+    locality : bool
+        Prefer one worker for all tasks on the same packing (loosely; see
+        :func:`_preferred_workers`), so that it is built once rather than once per worker.
 
     Returns
     -------
@@ -243,17 +269,22 @@ def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=N
         log.info("running %d tasks on %d worker(s) at %s", len(todo), n_w, c.scheduler.address)
         by_dask_key = {}
         seeds = {}
-        args = ([], [], [], [], [])
-        for t in todo:
+        calls: dict = {}  # preferred worker -> the five argument lists of one client.map
+        prefer = _preferred_workers(todo, sorted(c.scheduler_info().get("workers", {})) if locality else [])
+        for t, w in zip(todo, prefer):
             s = derive_seed(seed, t.key)
             seeds[t.key] = s
             # the config hash in the Dask key keeps two sweeps on one cluster apart
             dk = f"levyglass-{tag}-{t.key}"
             by_dask_key[dk] = t
+            args = calls.setdefault(w, ([], [], [], [], []))
             for lst, v in zip(args, (t.kind, t.key, resolve_params(t, seed), s, dk)):
                 lst.append(v)
         stamp = {"root_seed": seed, "config_hash": store.hash}
-        futures = c.map(_run_one, *args[:4], [stamp] * len(todo), key=args[4], pure=False)
+        futures = []
+        for w, args in calls.items():
+            where = {} if w is None else {"workers": [w], "allow_other_workers": True}
+            futures += c.map(_run_one, *args[:4], [stamp] * len(args[0]), key=args[4], pure=False, **where)
         from distributed import as_completed
         from tqdm.auto import tqdm
 
