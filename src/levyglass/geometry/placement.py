@@ -1,0 +1,1175 @@
+"""Placing Lévy-distributed disks, largest first: the packing engine behind :func:`pack`.
+
+Why this module exists: the paper's packings (§II, §V) put disks one at a time, largest
+first, each uniformly at random over where it fits.  Two strategies are implemented,
+both as single serial numba kernels (one packing is one random stream, so the result
+is bit-identical whatever the number of threads):
+
+``"trials"`` (the paper's rule)
+    Each disk tries up to ``attempts`` uniform positions; the first one free of overlap
+    is kept, otherwise the disk is skipped.
+
+``"free"`` (default)
+    Samples only from the part of the box where the current disk may still go, so the
+    accepted position has exactly the distribution of ``"trials"`` with infinitely many
+    attempts (uniform over the valid region), and a disk is skipped only when no room
+    is left for it.  The box is cut in square-ish cells.  Each cell ``C`` carries a key,
+    an upper bound of its *free radius* ``f*(C) = max_{p in C} phi(p)`` where
+    ``phi(p) = min_j(|p - c_j| - r_j)`` (and the distance to the slab walls): a disk of
+    radius ``r`` fits somewhere in ``C`` iff ``f*(C) > r``.  Cells whose key is ``<= r``
+    are *dead* for the current radius; since radii only decrease, a dead cell waits in a
+    bucket indexed by the first radius smaller than its key and is revived then.
+    Placing a disk ``j`` lowers the key of the cells it covers once inflated by the
+    current radius (single-disk bound ``maxdist(C, c_j) - r_j``).  Cells covered only by
+    a union of disks are found when a sampled point is rejected there: a branch-and-bound
+    over the cell computes ``f*(C)`` to within ``BB_TOL`` and either kills the cell with
+    that sharp key or proves room (a point with ``phi > r``).  Sampling is uniform over
+    the live cells (all of the same area) followed by the exact overlap test, i.e.
+    rejection sampling from a superset of the valid region, which is exact.  If a disk
+    keeps being rejected (only tiny rooms left), every live cell is certified by the
+    branch-and-bound and sampling moves to equal-area sub-cells that may still hold room,
+    refined as needed; the disk is skipped only when none is left (room narrower than
+    ``BB_TOL`` counts as none).
+
+The overlap test uses a dynamic boundary-cell grid like :mod:`levyglass.geometry.index`:
+per cell a ``cover`` id of a disk containing the whole cell (an instant reject for most
+trials at high filling) and a linked list ``head``/``nxt`` of disks whose boundary
+crosses the cell.  Two disks overlap when their centres are closer than
+``r_i + r_j - OVERLAP_TOL``; touching is allowed.
+
+``method="close"`` then moves the new disk straight toward its nearest neighbour (nearest
+surface) to a gap ``eps ~ U(1e-4, 1/4) r_min``, stopping at gap ``eps`` from any disk in
+the way; ``method="roll"`` then rolls it around that neighbour, keeping the gap, until it
+comes within ``eps`` of a second disk or a wall (paper Fig. 1).  Positions are computed
+relative to the neighbour's centre so that gaps of 1e-4 survive rounding.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from numba import njit, prange
+
+from ..rng import next_double, stream_states
+from .index import _classify, image_shift
+from .packing import OVERLAP_TOL, Packing
+from .radii import beta_of, radii
+
+__all__ = ["place", "place_radii", "n_for_coverage", "sum_r2", "BB_TOL"]
+
+#: Precision of the branch-and-bound free radius of a cell (units of r_min).
+BB_TOL = 1e-7
+#: Rejections in one cell before its free radius is computed exactly.
+_BB_AFTER = 2
+#: Largest number of cells of the placement grid (memory: ~33 bytes a cell).
+_MAX_CELLS = 60_000_000
+_BIG = 1e300
+_EPS_LO = 1e-4
+_EPS_HI = 0.25
+
+
+# ----------------------------------------------------------------------------- n for a coverage
+@njit(cache=True, nogil=True, parallel=True)
+def _sum_r2_kernel(n, r_max, beta, chunk):
+    """sum_k r_k(n)^2 of eq. (1), in fixed chunks (deterministic whatever the threads)."""
+    if n == 1:
+        return r_max * r_max
+    span = np.expm1(beta * np.log(r_max))
+    kmax = float(n - 1)
+    nch = (n + chunk - 1) // chunk
+    part = np.zeros(nch)
+    for c in prange(nch):
+        k0 = c * chunk
+        k1 = min(n, k0 + chunk)
+        s = 0.0
+        for k in range(k0, k1):
+            if k == 0:
+                t = r_max
+            elif k == n - 1:
+                t = 1.0
+            else:
+                t = r_max * (1.0 + (k / kmax) * span) ** (-1.0 / beta)
+            s += t * t
+        part[c] = s
+    tot = 0.0
+    for c in range(nch):
+        tot += part[c]
+    return tot
+
+
+def sum_r2(n: int, r_max: float, alpha: float) -> float:
+    """``sum(radii(n, r_max, alpha) ** 2)`` without storing the radii (chunked)."""
+    return float(_sum_r2_kernel(int(n), float(r_max), beta_of(alpha), 1 << 20))
+
+
+def _mean_r2(r_max: float, beta: float) -> float:
+    """Continuous approximation: int_0^1 r(u)^2 du for eq. (1) with u = k / k_max."""
+    span = math.expm1(beta * math.log(r_max))
+    if span == 0.0:
+        return r_max * r_max
+    p = 2.0 / beta
+    if abs(1.0 - p) < 1e-12:
+        return r_max * r_max * math.log1p(span) / span
+    return r_max * r_max * (math.exp((1.0 - p) * math.log1p(span)) - 1.0) / ((1.0 - p) * span)
+
+
+def n_for_coverage(r_max: float, alpha: float, area: float) -> int:
+    """The smallest ``n`` with ``sum(pi r_k(n)^2) >= area`` (radii of eq. (1), which
+    depend on ``n``).
+
+    A continuous estimate, then secant steps on the exact (chunked) sum, then unit steps.
+    """
+    beta = beta_of(alpha)
+    target = area / math.pi
+    if r_max * r_max >= target:
+        return 1
+
+    def s(n):
+        return sum_r2(n, r_max, alpha)
+
+    m = _mean_r2(r_max, beta)
+    n0 = max(2, int(target / m))
+    f0 = s(n0) - target
+    n1 = max(2, int(n0 * 1.05) + 1) if f0 < 0 else max(2, int(n0 * 0.95))
+    f1 = s(n1) - target
+    for _ in range(30):
+        if f1 == f0 or abs(n1 - n0) <= 1:
+            break
+        n2 = int(round(n1 - f1 * (n1 - n0) / (f1 - f0)))
+        n2 = max(2, n2)
+        n0, f0 = n1, f1
+        n1, f1 = n2, s(n2) - target
+    n = n1
+    f = f1
+    # unit steps: smallest n with s(n) >= target
+    while f < 0:
+        n += 1
+        f = s(n) - target
+    while n > 2:
+        fm = s(n - 1) - target
+        if fm < 0:
+            break
+        n -= 1
+    return int(n)
+
+
+# ----------------------------------------------------------------------------- grid helpers
+@njit(cache=True, nogil=True, inline="always")
+def _xrange(xc, rr, cx, nx, periodic):
+    ix0 = int(np.floor((xc - rr) / cx))
+    ix1 = int(np.floor((xc + rr) / cx))
+    if not periodic:
+        if ix0 < 0:
+            ix0 = 0
+        if ix1 > nx - 1:
+            ix1 = nx - 1
+    elif ix1 - ix0 + 1 > nx:
+        ix0 = 0
+        ix1 = nx - 1
+    return ix0, ix1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _yrange(yc, rr, cy, ny):
+    iy0 = int(np.floor((yc - rr) / cy))
+    iy1 = int(np.floor((yc + rr) / cy))
+    if iy1 - iy0 + 1 > ny:
+        iy0 = 0
+        iy1 = ny - 1
+    return iy0, iy1
+
+
+@njit(cache=True, nogil=True)
+def _count_cells(xi, yi, ri, nx, ny, cx, cy, periodic, tol):
+    ix0, ix1 = _xrange(xi, ri, cx, nx, periodic)
+    iy0, iy1 = _yrange(yi, ri, cy, ny)
+    m = 0
+    for iy in range(iy0, iy1 + 1):
+        for ix in range(ix0, ix1 + 1):
+            if _classify(xi, yi, ri, ix, iy, cx, cy, tol) == 1:
+                m += 1
+    return m
+
+
+@njit(cache=True, nogil=True)
+def _insert(i, xi, yi, ri, head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, tol):
+    """List disk ``i`` in the cells its boundary crosses, mark the cells it covers."""
+    ix0, ix1 = _xrange(xi, ri, cx, nx, periodic)
+    iy0, iy1 = _yrange(yi, ri, cy, ny)
+    for iy in range(iy0, iy1 + 1):
+        jy = iy % ny
+        for ix in range(ix0, ix1 + 1):
+            k = _classify(xi, yi, ri, ix, iy, cx, cy, tol)
+            if k == 0:
+                continue
+            c = jy * nx + (ix % nx)
+            if k == 1:
+                item[nent] = i
+                nxt[nent] = head[c]
+                head[c] = nent
+                nent += 1
+            else:
+                cover[c] = i
+    return nent
+
+
+@njit(cache=True, nogil=True)
+def _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly, periodic, tol):
+    """Id of a disk that a disk of radius ``rr`` centred at (px, py) would overlap, or -1."""
+    perx = lx if periodic else 0.0
+    # the cell of the centre first: a covered cell is the instant reject
+    jx = int(np.floor(px / cx))
+    if periodic:
+        jx = jx % nx
+    else:
+        jx = min(max(jx, 0), nx - 1)
+    jy = int(np.floor(py / cy)) % ny
+    c0 = jy * nx + jx
+    if cover[c0] >= 0:
+        return cover[c0]
+    ix0, ix1 = _xrange(px, rr, cx, nx, periodic)
+    iy0, iy1 = _yrange(py, rr, cy, ny)
+    for iy in range(iy0, iy1 + 1):
+        wy = iy % ny
+        for ix in range(ix0, ix1 + 1):
+            c = wy * nx + (ix % nx)
+            j = cover[c]
+            e = head[c]
+            while True:
+                if j >= 0:
+                    dx = x[j] + image_shift(x[j], px, perx) - px
+                    dy = y[j] + image_shift(y[j], py, ly) - py
+                    s = rr + r[j] - tol
+                    if s > 0.0 and dx * dx + dy * dy < s * s:
+                        return j
+                if e < 0:
+                    break
+                j = item[e]
+                e = nxt[e]
+    return -1
+
+
+# ----------------------------------------------------------------------------- free-region cells
+@njit(cache=True, nogil=True)
+def _bucket_of(key, rad, k_from):
+    """Smallest k >= k_from with rad[k] < key (rad descending); len(rad) if none."""
+    lo = k_from
+    hi = rad.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if rad[mid] < key:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+@njit(cache=True, nogil=True)
+def _alive_add(c, alive, apos, nalive):
+    apos[c] = nalive
+    alive[nalive] = c
+    return nalive + 1
+
+
+@njit(cache=True, nogil=True)
+def _alive_remove(c, alive, apos, nalive):
+    p = apos[c]
+    last = alive[nalive - 1]
+    alive[p] = last
+    apos[last] = p
+    apos[c] = -1
+    return nalive - 1
+
+
+@njit(cache=True, nogil=True)
+def _bucket_put(c, key, rad, k_from, bhead, bnext, inb):
+    if inb[c]:
+        return
+    b = _bucket_of(key[c], rad, k_from)
+    if b < rad.shape[0]:
+        bnext[c] = bhead[b]
+        bhead[b] = c
+        inb[c] = 1
+
+
+@njit(cache=True, nogil=True)
+def _kill_around(xj, yj, rj, rcur, kcur, rad, key, alive, apos, nalive, bhead, bnext, inb,
+                 nx, ny, cx, cy, periodic):
+    """Lower the keys of the cells disk j covers once inflated by ``rcur``; kill them."""
+    R = rj + rcur
+    ix0, ix1 = _xrange(xj, R, cx, nx, periodic)
+    iy0, iy1 = _yrange(yj, R, cy, ny)
+    for iy in range(iy0, iy1 + 1):
+        y0 = iy * cy
+        fy = max(abs(yj - y0), abs(yj - y0 - cy))
+        wy = iy % ny
+        for ix in range(ix0, ix1 + 1):
+            x0 = ix * cx
+            fx = max(abs(xj - x0), abs(xj - x0 - cx))
+            u = np.sqrt(fx * fx + fy * fy) - rj
+            if u <= rcur:
+                c = wy * nx + (ix % nx)
+                if u < key[c]:
+                    key[c] = u
+                    if apos[c] >= 0:
+                        nalive = _alive_remove(c, alive, apos, nalive)
+                    _bucket_put(c, key, rad, kcur + 1, bhead, bnext, inb)
+    return nalive
+
+
+@njit(cache=True, nogil=True)
+def _gather(x0, y0, w, h, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+            periodic, gstamp, gcount, gx, gy, gr):
+    """Disks whose surface comes within ``reach`` of the rectangle [x0, x0+w] x [y0, y0+h],
+    as image-shifted centres (relative to the rectangle's centre) in gx, gy, gr.
+    Returns how many (the buffers must be long enough: see the caller)."""
+    perx = lx if periodic else 0.0
+    xm = x0 + 0.5 * w
+    ym = y0 + 0.5 * h
+    ix0, ix1 = _xrange(xm, 0.5 * w + reach, cx, nx, periodic)
+    iy0, iy1 = _yrange(ym, 0.5 * h + reach, cy, ny)
+    m = 0
+    for iy in range(iy0, iy1 + 1):
+        wy = iy % ny
+        for ix in range(ix0, ix1 + 1):
+            c = wy * nx + (ix % nx)
+            j = cover[c]
+            e = head[c]
+            while True:
+                if j >= 0 and gstamp[j] != gcount:
+                    gstamp[j] = gcount
+                    xj = x[j] + image_shift(x[j], xm, perx)
+                    yj = y[j] + image_shift(y[j], ym, ly)
+                    qx = min(max(xj, x0), x0 + w)
+                    qy = min(max(yj, y0), y0 + h)
+                    dmin = np.sqrt((qx - xj) ** 2 + (qy - yj) ** 2) - r[j]
+                    if dmin < reach:
+                        if m < gx.shape[0]:
+                            gx[m] = xj
+                            gy[m] = yj
+                            gr[m] = r[j]
+                        m += 1
+                if e < 0:
+                    break
+                j = item[e]
+                e = nxt[e]
+    return m
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _phi(qx, qy, cap, gx, gy, gr, m, slab, lx):
+    v = cap
+    if slab:
+        v = min(v, qx, lx - qx)
+    for t in range(m):
+        d = np.sqrt((qx - gx[t]) ** 2 + (qy - gy[t]) ** 2) - gr[t]
+        if d < v:
+            v = d
+    return v
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _ub(x0, y0, w, h, cap, gx, gy, gr, m, slab, lx):
+    v = cap
+    if slab:
+        v = min(v, x0 + w, lx - x0)
+    for t in range(m):
+        fx = max(abs(gx[t] - x0), abs(gx[t] - x0 - w))
+        fy = max(abs(gy[t] - y0), abs(gy[t] - y0 - h))
+        d = np.sqrt(fx * fx + fy * fy) - gr[t]
+        if d < v:
+            v = d
+    return v
+
+
+@njit(cache=True, nogil=True)
+def _heap_push(hu, hx, hy, hw, hh, hd, size, u, bx, by, bw, bh, bd):
+    i = size
+    hu[i] = u
+    hx[i] = bx
+    hy[i] = by
+    hw[i] = bw
+    hh[i] = bh
+    hd[i] = bd
+    while i > 0:
+        p = (i - 1) >> 1
+        if hu[p] >= hu[i]:
+            break
+        hu[p], hu[i] = hu[i], hu[p]
+        hx[p], hx[i] = hx[i], hx[p]
+        hy[p], hy[i] = hy[i], hy[p]
+        hw[p], hw[i] = hw[i], hw[p]
+        hh[p], hh[i] = hh[i], hh[p]
+        hd[p], hd[i] = hd[i], hd[p]
+        i = p
+    return size + 1
+
+
+@njit(cache=True, nogil=True)
+def _heap_pop(hu, hx, hy, hw, hh, hd, size):
+    size -= 1
+    hu[0] = hu[size]
+    hx[0] = hx[size]
+    hy[0] = hy[size]
+    hw[0] = hw[size]
+    hh[0] = hh[size]
+    hd[0] = hd[size]
+    i = 0
+    while True:
+        lft = 2 * i + 1
+        if lft >= size:
+            break
+        c = lft
+        if lft + 1 < size and hu[lft + 1] > hu[lft]:
+            c = lft + 1
+        if hu[i] >= hu[c]:
+            break
+        hu[c], hu[i] = hu[i], hu[c]
+        hx[c], hx[i] = hx[i], hx[c]
+        hy[c], hy[i] = hy[i], hy[c]
+        hw[c], hw[i] = hw[i], hw[c]
+        hh[c], hh[i] = hh[i], hh[c]
+        hd[c], hd[i] = hd[i], hd[c]
+        i = c
+    return size
+
+
+@njit(cache=True, nogil=True)
+def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, stop_above):
+    """Best-first branch and bound for f* = max over the rectangle of min(phi, cap).
+
+    Returns (lo, hi): lo = phi at a point of the rectangle, hi >= f* (hi - lo <= tol
+    unless the node budget ran out, when hi is the largest bound left).  With
+    ``stop_above`` the search ends as soon as a point with phi > rcur is found."""
+    maxd = 40
+    hcap = 8192
+    hu = np.empty(hcap)
+    hx = np.empty(hcap)
+    hy = np.empty(hcap)
+    hw = np.empty(hcap)
+    hh = np.empty(hcap)
+    hd = np.empty(hcap, dtype=np.int64)
+    best = _phi(x0 + 0.5 * w, y0 + 0.5 * h, cap, gx, gy, gr, m, slab, lx)
+    root = _ub(x0, y0, w, h, cap, gx, gy, gr, m, slab, lx)
+    if stop_above and best > rcur:
+        return best, root
+    deep = -_BIG
+    size = _heap_push(hu, hx, hy, hw, hh, hd, 0, root, x0, y0, w, h, 0)
+    while size > 0:
+        u = hu[0]
+        if u <= best + tol:
+            break
+        if size + 4 > hcap:
+            break
+        bx = hx[0]
+        by = hy[0]
+        bw = hw[0]
+        bh = hh[0]
+        bd = hd[0]
+        size = _heap_pop(hu, hx, hy, hw, hh, hd, size)
+        if bd >= maxd:
+            if u > deep:
+                deep = u
+            continue
+        hw2 = 0.5 * bw
+        hh2 = 0.5 * bh
+        for q in range(4):
+            cxq = bx + hw2 * (q & 1)
+            cyq = by + hh2 * (q >> 1)
+            v = _phi(cxq + 0.5 * hw2, cyq + 0.5 * hh2, cap, gx, gy, gr, m, slab, lx)
+            if v > best:
+                best = v
+                if stop_above and best > rcur:
+                    return best, root
+            uq = _ub(cxq, cyq, hw2, hh2, cap, gx, gy, gr, m, slab, lx)
+            if uq > best + tol:
+                size = _heap_push(hu, hx, hy, hw, hh, hd, size, uq, cxq, cyq, hw2, hh2, bd + 1)
+    hi = best + tol
+    if size > 0 and hu[0] > hi:
+        hi = hu[0]
+    if deep > hi:
+        hi = deep
+    if hi > root:
+        hi = root
+    if hi < best:
+        hi = best
+    return best, hi
+
+
+# ----------------------------------------------------------------------------- close / roll
+@njit(cache=True, nogil=True)
+def _nearest(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly, periodic):
+    """(j, gap) of the disk whose surface is nearest to the disk (px, py, rr), or (-1, inf)."""
+    perx = lx if periodic else 0.0
+    w = 2.0 * max(cx, cy) + rr
+    lim = 2.0 * max(lx, ly) + rr
+    best = _BIG
+    bj = -1
+    while True:
+        ix0, ix1 = _xrange(px, w, cx, nx, periodic)
+        iy0, iy1 = _yrange(py, w, cy, ny)
+        for iy in range(iy0, iy1 + 1):
+            wy = iy % ny
+            for ix in range(ix0, ix1 + 1):
+                c = wy * nx + (ix % nx)
+                j = cover[c]
+                e = head[c]
+                while True:
+                    if j >= 0:
+                        dx = x[j] + image_shift(x[j], px, perx) - px
+                        dy = y[j] + image_shift(y[j], py, ly) - py
+                        d = np.sqrt(dx * dx + dy * dy) - r[j]
+                        if d < best:
+                            best = d
+                            bj = j
+                    if e < 0:
+                        break
+                    j = item[e]
+                    e = nxt[e]
+        if bj >= 0 and best <= w:
+            break
+        if w > lim:
+            break
+        w *= 2.0
+    return bj, best - rr
+
+
+@njit(cache=True, nogil=True)
+def _move_close(px, py, rr, eps, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+                periodic, tol):
+    """Move toward the nearest neighbour to gap ``eps``; returns (qx, qy, nb) where nb is
+    the disk now at gap ``eps`` (or the nearest one when no move was needed), -1 if none."""
+    perx = lx if periodic else 0.0
+    j, gap = _nearest(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly, periodic)
+    if j < 0:
+        return px, py, -1
+    if gap <= eps:
+        return px, py, j
+    dxj = x[j] + image_shift(x[j], px, perx) - px
+    dyj = y[j] + image_shift(y[j], py, ly) - py
+    dj = np.sqrt(dxj * dxj + dyj * dyj)
+    ux = dxj / dj
+    uy = dyj / dj
+    s = gap - eps
+    tbest = s
+    blk = j
+    # disks in the swept region (segment p -> p + s u, inflated by rr + eps)
+    ex = 0.5 * s * abs(ux) + rr + eps + 1e-9
+    ey = 0.5 * s * abs(uy) + rr + eps + 1e-9
+    mx = px + 0.5 * s * ux
+    my = py + 0.5 * s * uy
+    ix0, ix1 = _xrange(mx, ex, cx, nx, periodic)
+    iy0, iy1 = _yrange(my, ey, cy, ny)
+    for iy in range(iy0, iy1 + 1):
+        wy = iy % ny
+        for ix in range(ix0, ix1 + 1):
+            c = wy * nx + (ix % nx)
+            k = cover[c]
+            e = head[c]
+            while True:
+                if k >= 0 and k != j:
+                    dx = x[k] + image_shift(x[k], mx, perx) - px
+                    dy = y[k] + image_shift(y[k], my, ly) - py
+                    R = rr + r[k] + eps
+                    b = ux * dx + uy * dy
+                    c2 = dx * dx + dy * dy - R * R
+                    t = _BIG
+                    if c2 <= 0.0:
+                        if b > 0.0:
+                            t = 0.0
+                    elif b > 0.0:
+                        disc = b * b - c2
+                        if disc >= 0.0:
+                            t = c2 / (b + np.sqrt(disc))
+                    if t < tbest:
+                        tbest = t
+                        blk = k
+                if e < 0:
+                    break
+                k = item[e]
+                e = nxt[e]
+    if tbest <= 0.0:
+        return px, py, blk
+    qx = px + tbest * ux
+    qy = py + tbest * uy
+    # exact gap eps to the disk that stopped us, relative to its centre
+    bx = x[blk] + image_shift(x[blk], qx, perx)
+    by = y[blk] + image_shift(y[blk], qy, ly)
+    vx = qx - bx
+    vy = qy - by
+    vn = np.sqrt(vx * vx + vy * vy)
+    R = rr + r[blk] + eps
+    qx = bx + R * (vx / vn)
+    qy = by + R * (vy / vn)
+    return qx, qy, blk
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _entry(phi_c, a, th0, sig):
+    """Angle travelled (direction sig) from th0 to the start of the arc (phi_c - a, phi_c + a)."""
+    two_pi = 2.0 * np.pi
+    start = phi_c - sig * a
+    d = sig * (start - th0)
+    d = d - two_pi * np.floor(d / two_pi)
+    return d
+
+
+@njit(cache=True, nogil=True)
+def _roll(qx, qy, rr, eps, nb, sig, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+          periodic, tol):
+    """Roll the disk (qx, qy, rr) around disk ``nb`` (direction sig = +-1), keeping its
+    distance to nb's centre, until within ``eps`` of another disk or a wall."""
+    perx = lx if periodic else 0.0
+    bx = x[nb] + image_shift(x[nb], qx, perx)
+    by = y[nb] + image_shift(y[nb], qy, ly)
+    vx = qx - bx
+    vy = qy - by
+    rho = np.sqrt(vx * vx + vy * vy)
+    th0 = np.arctan2(vy, vx)
+    two_pi = 2.0 * np.pi
+    slack = 1e-9
+    # already within eps of a second disk or a wall?
+    j2, g2 = _nearest_excluding(qx, qy, rr, nb, eps, x, y, r, head, cover, item, nxt, nx, ny,
+                                cx, cy, lx, ly, periodic)
+    if j2 >= 0:
+        return qx, qy
+    if not periodic and (qx - rr <= eps * (1 + slack) or lx - qx - rr <= eps * (1 + slack)):
+        return qx, qy
+    best = two_pi
+    if not periodic:
+        # left wall: bx + rho cos th <= rr + eps ; right: bx + rho cos th >= lx - rr - eps
+        cl = (rr + eps - bx) / rho
+        if cl > -1.0:
+            if cl >= 1.0:
+                return qx, qy
+            a = np.pi - np.arccos(cl)
+            d = _entry(np.pi, a, th0, sig)
+            if d < best:
+                best = d
+        cr = (lx - rr - eps - bx) / rho
+        if cr < 1.0:
+            if cr <= -1.0:
+                return qx, qy
+            a = np.arccos(cr)
+            d = _entry(0.0, a, th0, sig)
+            if d < best:
+                best = d
+    # walk the circle of centres in chunks
+    chunk_len = 4.0 * max(rr + eps, max(cx, cy))
+    dth = min(two_pi, chunk_len / rho)
+    done = 0.0
+    while done < best and done < two_pi:
+        tm = th0 + sig * (done + 0.5 * dth)
+        mx = bx + rho * np.cos(tm)
+        my = by + rho * np.sin(tm)
+        ext = rho * 0.5 * dth + rr + eps + 1e-9
+        ix0, ix1 = _xrange(mx, ext, cx, nx, periodic)
+        iy0, iy1 = _yrange(my, ext, cy, ny)
+        for iy in range(iy0, iy1 + 1):
+            wy = iy % ny
+            for ix in range(ix0, ix1 + 1):
+                c = wy * nx + (ix % nx)
+                k = cover[c]
+                e = head[c]
+                while True:
+                    if k >= 0 and k != nb:
+                        dx = x[k] + image_shift(x[k], mx, perx) - bx
+                        dy = y[k] + image_shift(y[k], my, ly) - by
+                        D = np.sqrt(dx * dx + dy * dy)
+                        R = rr + r[k] + eps
+                        if D > 0.0:
+                            cv = (rho * rho + D * D - R * R) / (2.0 * rho * D)
+                            if cv < 1.0 and cv > -1.0:
+                                a = np.arccos(cv)
+                                d = _entry(np.arctan2(dy, dx), a, th0, sig)
+                                if d < best:
+                                    best = d
+                    if e < 0:
+                        break
+                    k = item[e]
+                    e = nxt[e]
+        done += dth
+    if best >= two_pi:
+        return qx, qy
+    th = th0 + sig * best
+    nqx = bx + rho * np.cos(th)
+    nqy = by + rho * np.sin(th)
+    return nqx, nqy
+
+
+@njit(cache=True, nogil=True)
+def _nearest_excluding(px, py, rr, nb, eps, x, y, r, head, cover, item, nxt, nx, ny, cx, cy,
+                       lx, ly, periodic):
+    """A disk other than nb within gap ``eps`` (1e-9 slack) of the disk (px, py, rr), or -1."""
+    perx = lx if periodic else 0.0
+    reach = rr + eps * (1.0 + 1e-9) + 1e-12
+    ix0, ix1 = _xrange(px, reach, cx, nx, periodic)
+    iy0, iy1 = _yrange(py, reach, cy, ny)
+    for iy in range(iy0, iy1 + 1):
+        wy = iy % ny
+        for ix in range(ix0, ix1 + 1):
+            c = wy * nx + (ix % nx)
+            k = cover[c]
+            e = head[c]
+            while True:
+                if k >= 0 and k != nb:
+                    dx = x[k] + image_shift(x[k], px, perx) - px
+                    dy = y[k] + image_shift(y[k], py, ly) - py
+                    d = np.sqrt(dx * dx + dy * dy) - r[k] - rr
+                    if d <= eps * (1.0 + 1e-9):
+                        return k, d
+                if e < 0:
+                    break
+                k = item[e]
+                e = nxt[e]
+    return -1, _BIG
+
+
+# ----------------------------------------------------------------------------- the kernel
+@njit(cache=True, nogil=True)
+def _wrap(v, period):
+    v = v - period * np.floor(v / period)
+    if v >= period:
+        v -= period
+    if v < 0.0:
+        v = 0.0
+    return v
+
+
+@njit(cache=True, nogil=True)
+def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attempts, fill_area,
+                 state, ox, oy, orr, stats, cap0):
+    """Place disks of radii ``rad`` (descending) after the fixed disks (fx, fy, fr).
+
+    Writes the placed disks (fixed ones first) into ox, oy, orr and returns how many.
+    ``stats``: [placed, skipped, tried, trials, bb_calls, fallbacks, reached(0/1)].
+    """
+    n = rad.shape[0]
+    nf = fx.shape[0]
+    cx = lx / nx
+    cy = ly / ny
+    ncell = nx * ny
+    tol = OVERLAP_TOL
+    itol = 1e-9 * max(1.0, lx, ly)
+    slab = not periodic
+    head = np.full(ncell, -1, dtype=np.int32)
+    cover = np.full(ncell, -1, dtype=np.int32)
+    cap = max(1024, cap0)
+    item = np.empty(cap, dtype=np.int32)
+    nxt = np.empty(cap, dtype=np.int32)
+    nent = 0
+    # free-region cells
+    if free:
+        key = np.empty(ncell)
+        apos = np.full(ncell, -1, dtype=np.int32)
+        alive = np.empty(ncell, dtype=np.int32)
+        bnext = np.full(ncell, -1, dtype=np.int32)
+        inb = np.zeros(ncell, dtype=np.uint8)
+        rej = np.zeros(ncell, dtype=np.uint8)
+        bbst = np.full(ncell, -1, dtype=np.int32)
+        bhead = np.full(n + 1, -1, dtype=np.int32)
+    else:
+        key = np.empty(1)
+        apos = np.full(1, -1, dtype=np.int32)
+        alive = np.empty(1, dtype=np.int32)
+        bnext = np.full(1, -1, dtype=np.int32)
+        inb = np.zeros(1, dtype=np.uint8)
+        rej = np.zeros(1, dtype=np.uint8)
+        bbst = np.full(1, -1, dtype=np.int32)
+        bhead = np.full(1, -1, dtype=np.int32)
+    nalive = 0
+    gstamp = np.full(n + nf, -1, dtype=np.int32)
+    gcount = 0
+    gcap = 256
+    gx = np.empty(gcap)
+    gy = np.empty(gcap)
+    gr = np.empty(gcap)
+    r0 = rad[0] if n > 0 else 1.0
+    if free:
+        for iy in range(ny):
+            for ix in range(nx):
+                c = iy * nx + ix
+                if slab:
+                    key[c] = min((ix + 1) * cx, lx - ix * cx)
+                else:
+                    key[c] = _BIG
+                if key[c] > r0:
+                    nalive = _alive_add(c, alive, apos, nalive)
+                else:
+                    _bucket_put(c, key, rad, 0, bhead, bnext, inb)
+    m = 0
+    area = 0.0
+    for i in range(nf):
+        ox[m] = fx[i]
+        oy[m] = fy[i]
+        orr[m] = fr[i]
+        need = _count_cells(fx[i], fy[i], fr[i], nx, ny, cx, cy, periodic, itol)
+        if nent + need > cap:
+            ncap = max(2 * cap, nent + need + 1024)
+            t1 = np.empty(ncap, dtype=np.int32)
+            t1[:nent] = item[:nent]
+            item = t1
+            t2 = np.empty(ncap, dtype=np.int32)
+            t2[:nent] = nxt[:nent]
+            nxt = t2
+            cap = ncap
+        nent = _insert(m, fx[i], fy[i], fr[i], head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
+        if free:
+            nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, rad, key, alive, apos, nalive,
+                                  bhead, bnext, inb, nx, ny, cx, cy, periodic)
+        area += np.pi * fr[i] * fr[i]
+        m += 1
+    placed = 0
+    skipped = 0
+    tried = 0
+    trials = 0
+    bbcalls = 0
+    fallbacks = 0
+    reached = 0
+    leafx = np.empty(1)
+    leafy = np.empty(1)
+    ix = 0
+    iy = 0
+    for k in range(n):
+        if gcount > 2_000_000_000:
+            gstamp[:] = -1
+            gcount = 0
+        if area >= fill_area:
+            reached = 1
+            break
+        rr = rad[k]
+        tried += 1
+        ok = False
+        px = 0.0
+        py = 0.0
+        if free:
+            # revive the cells whose key exceeds this radius
+            c = bhead[k]
+            bhead[k] = -1
+            while c >= 0:
+                cn = bnext[c]
+                inb[c] = 0
+                bnext[c] = -1
+                if key[c] > rr:
+                    nalive = _alive_add(c, alive, apos, nalive)
+                    rej[c] = 0
+                else:
+                    _bucket_put(c, key, rad, k + 1, bhead, bnext, inb)
+                c = cn
+            consec = 0
+            limit = 64 + 4 * nalive
+            nleaf = 0
+            depth = 0
+            lw = cx
+            lh = cy
+            while True:
+                if nleaf == 0 and depth == 0:
+                    if nalive == 0:
+                        break
+                    c = alive[int(next_double(state) * nalive)]
+                    ix = c % nx
+                    iy = c // nx
+                    px = (ix + next_double(state)) * cx
+                    py = (iy + next_double(state)) * cy
+                elif nleaf > 0:
+                    t = int(next_double(state) * nleaf)
+                    px = leafx[t] + next_double(state) * lw
+                    py = leafy[t] + next_double(state) * lh
+                    c = -1
+                else:
+                    break  # refined to nothing: no room
+                trials += 1
+                if py >= ly:
+                    py -= ly
+                if slab and (px < rr or px > lx - rr):
+                    j = -2
+                else:
+                    j = _overlap(px, py, rr, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
+                                 lx, ly, periodic, tol)
+                if j == -1:
+                    ok = True
+                    break
+                consec += 1
+                if c >= 0:
+                    if rej[c] < 255:
+                        rej[c] += 1
+                    if rej[c] >= _BB_AFTER and bbst[c] != placed:
+                        rej[c] = 0
+                        bbcalls += 1
+                        reach = rr + cx + cy + 1e-6
+                        gcount += 1
+                        g = _gather(ix * cx, iy * cy, cx, cy, reach, ox, oy, orr, head, cover, item, nxt,
+                                    nx, ny, cx, cy, lx, ly, periodic, gstamp, gcount, gx, gy, gr)
+                        if g > gcap:
+                            gcap = 2 * g
+                            gx = np.empty(gcap)
+                            gy = np.empty(gcap)
+                            gr = np.empty(gcap)
+                            gcount += 1
+                            g = _gather(ix * cx, iy * cy, cx, cy, reach, ox, oy, orr, head, cover,
+                                        item, nxt, nx, ny, cx, cy, lx, ly, periodic, gstamp, gcount,
+                                        gx, gy, gr)
+                        lo, hi = _free_radius(ix * cx, iy * cy, cx, cy, rr, reach, gx, gy, gr, g,
+                                              slab, lx, BB_TOL, False)
+                        if hi < key[c]:
+                            key[c] = hi
+                        if lo <= rr:
+                            # no room here for this radius (up to BB_TOL)
+                            nalive = _alive_remove(c, alive, apos, nalive)
+                            _bucket_put(c, key, rad, k + 1, bhead, bnext, inb)
+                        else:
+                            bbst[c] = placed
+                if consec >= limit:
+                    # only tiny rooms left (or none): certify every live cell, then refine
+                    fallbacks += 1
+                    consec = 0
+                    if depth == 0:
+                        q = 0
+                        while q < nalive:
+                            c2 = alive[q]
+                            ix2 = c2 % nx
+                            iy2 = c2 // nx
+                            reach = rr + cx + cy + 1e-6
+                            while True:
+                                gcount += 1
+                                g = _gather(ix2 * cx, iy2 * cy, cx, cy, reach, ox, oy, orr, head, cover,
+                                            item, nxt, nx, ny, cx, cy, lx, ly, periodic, gstamp,
+                                            gcount, gx, gy, gr)
+                                if g <= gcap:
+                                    break
+                                gcap = 2 * g
+                                gx = np.empty(gcap)
+                                gy = np.empty(gcap)
+                                gr = np.empty(gcap)
+                            bbcalls += 1
+                            lo, hi = _free_radius(ix2 * cx, iy2 * cy, cx, cy, rr, reach, gx, gy, gr,
+                                                  g, slab, lx, BB_TOL, False)
+                            if hi < key[c2]:
+                                key[c2] = hi
+                            if lo <= rr:
+                                nalive = _alive_remove(c2, alive, apos, nalive)
+                                _bucket_put(c2, key, rad, k + 1, bhead, bnext, inb)
+                            else:
+                                bbst[c2] = placed
+                                q += 1
+                        if nalive == 0:
+                            break
+                        # leaves: the live cells themselves, refined below
+                        leafx = np.empty(nalive)
+                        leafy = np.empty(nalive)
+                        for q in range(nalive):
+                            c2 = alive[q]
+                            leafx[q] = (c2 % nx) * cx
+                            leafy[q] = (c2 // nx) * cy
+                        nleaf = nalive
+                    # refine every leaf in 4 x 4, keeping those that may hold room
+                    if depth >= 12:
+                        nleaf = 0
+                        depth = 1
+                        break
+                    depth += 1
+                    nlx = np.empty(16 * nleaf)
+                    nly = np.empty(16 * nleaf)
+                    nw = lw * 0.25
+                    nh = lh * 0.25
+                    cnt = 0
+                    for q in range(nleaf):
+                        for s in range(16):
+                            sx0 = leafx[q] + nw * (s & 3)
+                            sy0 = leafy[q] + nh * (s >> 2)
+                            reach = rr + nw + nh + 1e-6
+                            while True:
+                                gcount += 1
+                                g = _gather(sx0, sy0, nw, nh, reach, ox, oy, orr, head, cover, item,
+                                            nxt, nx, ny, cx, cy, lx, ly, periodic, gstamp, gcount,
+                                            gx, gy, gr)
+                                if g <= gcap:
+                                    break
+                                gcap = 2 * g
+                                gx = np.empty(gcap)
+                                gy = np.empty(gcap)
+                                gr = np.empty(gcap)
+                            if _ub(sx0, sy0, nw, nh, reach, gx, gy, gr, g, slab, lx) > rr:
+                                nlx[cnt] = sx0
+                                nly[cnt] = sy0
+                                cnt += 1
+                    leafx = nlx[:cnt].copy()
+                    leafy = nly[:cnt].copy()
+                    nleaf = cnt
+                    lw = nw
+                    lh = nh
+                    limit = 64 + 4 * nleaf
+                    if nleaf == 0:
+                        break
+        else:
+            span = lx if periodic else lx - 2.0 * rr
+            off = 0.0 if periodic else rr
+            for a in range(attempts):
+                px = off + next_double(state) * span
+                py = next_double(state) * ly
+                trials += 1
+                if _overlap(px, py, rr, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy, lx,
+                            ly, periodic, tol) == -1:
+                    ok = True
+                    break
+        if not ok:
+            skipped += 1
+            continue
+        if method > 0 and m > 0:
+            eps = _EPS_LO + (_EPS_HI - _EPS_LO) * next_double(state)
+            qx, qy, nb = _move_close(px, py, rr, eps, ox, oy, orr, head, cover, item, nxt, nx, ny,
+                                     cx, cy, lx, ly, periodic, tol)
+            if method == 2 and nb >= 0:
+                sig = 1.0 if next_double(state) < 0.5 else -1.0
+                qx, qy = _roll(qx, qy, rr, eps, nb, sig, ox, oy, orr, head, cover, item, nxt, nx, ny,
+                               cx, cy, lx, ly, periodic, tol)
+            if periodic:
+                qx = _wrap(qx, lx)
+            qy = _wrap(qy, ly)
+            good = True
+            if slab and (qx - rr < 0.0 or qx + rr > lx):
+                good = False
+            elif _overlap(qx, qy, rr, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+                          periodic, tol) != -1:
+                good = False
+            if good:
+                px = qx
+                py = qy
+        ox[m] = px
+        oy[m] = py
+        orr[m] = rr
+        need = 4 * (int(2 * rr / cx) + int(2 * rr / cy) + 6)
+        if need > 64:
+            need = _count_cells(px, py, rr, nx, ny, cx, cy, periodic, itol)
+        if nent + need > cap:
+            ncap = max(2 * cap, nent + need + 1024)
+            t1 = np.empty(ncap, dtype=np.int32)
+            t1[:nent] = item[:nent]
+            item = t1
+            t2 = np.empty(ncap, dtype=np.int32)
+            t2[:nent] = nxt[:nent]
+            nxt = t2
+            cap = ncap
+        nent = _insert(m, px, py, rr, head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
+        if free:
+            nalive = _kill_around(px, py, rr, rr, k, rad, key, alive, apos, nalive, bhead, bnext,
+                                  inb, nx, ny, cx, cy, periodic)
+        area += np.pi * rr * rr
+        m += 1
+        placed += 1
+    if area >= fill_area:
+        reached = 1
+    stats[0] = placed
+    stats[1] = skipped
+    stats[2] = tried
+    stats[3] = trials
+    stats[4] = bbcalls
+    stats[5] = fallbacks
+    stats[6] = reached
+    return m
+
+
+# ----------------------------------------------------------------------------- Python layer
+_METHOD_CODE = {"random": 0, "close": 1, "roll": 2}
+
+
+def _grid(lx, ly, cell):
+    area = lx * ly
+    if area / (cell * cell) > _MAX_CELLS:
+        cell = math.sqrt(area / _MAX_CELLS) * 1.0001
+    nx = max(1, int(math.ceil(lx / cell - 1e-9)))
+    ny = max(1, int(math.ceil(ly / cell - 1e-9)))
+    return nx, ny
+
+
+def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random",
+                attempts=10_000, seed=0, fill_area=None, cell=None, fixed=None):
+    """Place disks of the given radii (descending) in a box; the engine of :func:`place`.
+
+    Parameters
+    ----------
+    rad : array_like of float64
+        Radii, largest first.
+    lx, ly : float
+        Box; y is periodic, x too when ``boundary == "periodic"``.
+    strategy, method, attempts : see :func:`levyglass.pack`.
+    seed : int
+        Root seed of the single random stream.
+    fill_area : float, optional
+        Stop once the disk area reaches this value.
+    cell : float, optional
+        Grid cell (units of r_min); by default 1 for "free" and 2 for "trials".
+    fixed : tuple of arrays (x, y, r), optional
+        Disks already in the box (they come first in the result; for tests).
+
+    Returns
+    -------
+    (x, y, r, stats) : arrays of the disks in the box and a dict of counts.
+    """
+    rad = np.ascontiguousarray(rad, dtype=np.float64)
+    if rad.ndim != 1:
+        raise ValueError("rad must be one-dimensional")
+    if rad.size > 1 and np.any(np.diff(rad) > 0):
+        raise ValueError("rad must be in descending order")
+    if rad.size and rad[-1] <= 0:
+        raise ValueError("radii must be > 0")
+    if rad.size > np.iinfo(np.int32).max - 1:
+        raise ValueError("too many disks for int32 ids")
+    periodic = boundary == "periodic"
+    free = strategy == "free"
+    if cell is None:
+        cell = 1.0 if free else 2.0
+    nx, ny = _grid(lx, ly, float(cell))
+    if fixed is None:
+        fx = fy = fr = np.empty(0)
+    else:
+        fx, fy, fr = (np.ascontiguousarray(a, dtype=np.float64) for a in fixed)
+    n_out = rad.size + fx.size
+    ox = np.empty(n_out)
+    oy = np.empty(n_out)
+    orr = np.empty(n_out)
+    stats = np.zeros(7, dtype=np.int64)
+    # entries of the boundary lists if every disk were placed (a bound; the kernel grows it)
+    cmin = min(lx / nx, ly / ny)
+    span = np.floor(2.0 * np.concatenate([rad, fr]) / cmin)
+    cap0 = int(np.sum(np.minimum((span + 2.0) ** 2, 4.0 * (span + 3.0)))) + 1024
+    state = stream_states(int(seed), "placement", 1)[0].copy()
+    fa = math.inf if fill_area is None else float(fill_area)
+    t0 = time.perf_counter()
+    m = _pack_kernel(rad, fx, fy, fr, float(lx), float(ly), periodic, nx, ny, free,
+                     _METHOD_CODE[method], int(attempts), fa, state, ox, oy, orr, stats, cap0)
+    secs = time.perf_counter() - t0
+    st = dict(placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
+              trials=int(stats[3]), bb_calls=int(stats[4]), fallbacks=int(stats[5]),
+              fill_reached=bool(stats[6]), seconds=secs, strategy=strategy, method=method,
+              n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
+    return ox[:m].copy(), oy[:m].copy(), orr[:m].copy(), st
+
+
+def place(params, seed, *, lx, ly, cell=None, progress=False) -> Packing:
+    """Build the packing :func:`levyglass.pack` asked for (arguments already validated).
+
+    ``progress`` is accepted for API symmetry; the kernel runs without a progress bar.
+    """
+    t0 = time.perf_counter()
+    n = params.get("n")
+    if n is None:
+        n = n_for_coverage(params["r_max"], params["alpha"], params["coverage"] * lx * ly)
+    rad = radii(n, params["r_max"], params["alpha"])
+    fill = params.get("fill")
+    fill_area = None if fill is None else fill * lx * ly
+    x, y, r, st = place_radii(rad, lx, ly, params["boundary"], strategy=params["strategy"],
+                              method=params["method"], attempts=params["attempts"], seed=seed,
+                              fill_area=fill_area, cell=cell)
+    st["n"] = int(n)
+    st["seconds_total"] = time.perf_counter() - t0
+    if fill is not None and not st["fill_reached"]:
+        got = float(np.pi * np.sum(r * r) / (lx * ly))
+        raise ValueError(
+            f"fill={fill} cannot be reached: all {n} radii were used ({st['placed']} placed, "
+            f"{st['skipped']} skipped) and the filling fraction reached only {got:.4f}; "
+            f"lower fill or raise n/coverage")
+    return Packing.from_arrays(x, y, r, lx, ly, params["boundary"], params=params, seed=seed,
+                               stats=st)
