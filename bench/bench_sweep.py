@@ -16,8 +16,8 @@ other people's processes take cores and lower the speedup.
 
 Usage::
 
-    python bench/bench_sweep.py                       # toy CPU-bound tasks (default)
-    python bench/bench_sweep.py --kind transmit       # real transmit tasks (needs fast packing)
+    python bench/bench_sweep.py                 # 16 transmit tasks on 4 packings (default)
+    python bench/bench_sweep.py --kind toy      # 16 CPU-bound toy tasks of --task-seconds
 """
 
 from __future__ import annotations
@@ -59,22 +59,26 @@ def _cpu_tasks(kind: str, n: int, spin: int):
 
     if kind == "toy":
         return [toy_task(sample=i, n=1000, spin=spin) for i in range(n)]
-    # 4 packings x n/4 batches: a packing is built once per worker that needs it
-    return [transmit_task({"alpha": 1.0, "r_max": 20.0}, mfp=1.0, n_rays=20_000, sample=i % 4, batch=i // 4)
+    # 4 packing samples x n/4 batches of 150 000 rays (about 1 s each here); a packing
+    # (about 2 s to build) is built on the worker that its batches prefer
+    return [transmit_task(PACK, mfp=1.0, n_rays=150_000, sample=i // max(1, n // 4), batch=i % max(1, n // 4))
             for i in range(n)]
 
 
-def _timed_sweep(client, tasks, root: Path, name: str) -> tuple[float, object]:
+PACK = {"alpha": 1.0, "r_max": 20.0, "strategy": "trials", "attempts": 1000}
+
+
+def _timed_sweep(client, tasks, root: Path, name: str, seed: int = 1) -> tuple[float, object]:
     from levyglass.experiments.sweep import run_sweep
 
     t0 = time.perf_counter()
-    st = run_sweep(tasks, root / name, {"bench": name}, seed=1, client=client, progress=False)
+    st = run_sweep(tasks, root / name, {"bench": name}, seed=seed, client=client, progress=False)
     return time.perf_counter() - t0, st
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--kind", choices=("toy", "transmit"), default="toy")
+    ap.add_argument("--kind", choices=("transmit", "toy"), default="transmit")
     ap.add_argument("--tasks", type=int, default=16)
     ap.add_argument("--task-seconds", type=float, default=1.5, help="toy: CPU seconds per task")
     ap.add_argument("--repeat", type=int, default=3)
@@ -88,7 +92,7 @@ def main(argv=None) -> int:
 
     from levyglass.experiments.tasks import toy_task
 
-    spin = _calibrate_spin(args.task_seconds)
+    spin = _calibrate_spin(args.task_seconds) if args.kind == "toy" else 0
     tasks = _cpu_tasks(args.kind, args.tasks, spin)
     out = {"machine": f"{platform.node()} {platform.machine()}, {os.cpu_count()} cores",
            "python": platform.python_version(), "kind": args.kind, "tasks": args.tasks,
@@ -103,12 +107,17 @@ def main(argv=None) -> int:
         for nw in (1, 2):
             with LocalCluster(n_workers=nw, threads_per_worker=1, processes=True, dashboard_address=None,
                               silence_logs=logging.ERROR) as cl, Client(cl) as c:
-                # warm-up: imports, JIT compilation and packing caches on every worker
-                _timed_sweep(c, tasks[: 2 * nw] if args.kind == "transmit" else
-                             [toy_task(sample=i, n=10, spin=1) for i in range(2 * nw)], root, f"warm{nw}")
+                # warm-up on every worker: imports and JIT compilation (a small packing)
+                from levyglass.experiments.tasks import transmit_task
+
+                warm = [toy_task(sample=i, n=10, spin=1) for i in range(2 * nw)]
+                if args.kind == "transmit":
+                    warm += [transmit_task({**PACK, "r_max": 5.0}, mfp=1.0, n_rays=100, sample=i) for i in range(nw)]
+                _timed_sweep(c, warm, root, f"warm{nw}")
                 walls[nw], util[nw], cpu_share[nw] = [], [], []
                 for r in range(args.repeat):
-                    w, st = _timed_sweep(c, tasks, root, f"w{nw}r{r}")
+                    # a new root seed per repeat: new packings, none cached from the last run
+                    w, st = _timed_sweep(c, tasks, root, f"w{nw}r{r}", seed=100 + r)
                     done = [e for e in st.runlog() if e["event"] == "done"]
                     task_s[nw] = sum(e["seconds"] for e in done)
                     cpu = sum(e["cpu_seconds"] for e in done)
