@@ -67,6 +67,8 @@ class Scale:
         alpha values of the z(alpha) scans (0.4 ... 1.8 in the paper).
     seed : int
         The pinned root seed.
+    strategy : {"free", "trials"}
+        Placement strategy of :func:`levyglass.pack` ("free": sample the free region).
     """
 
     name: str
@@ -82,6 +84,7 @@ class Scale:
     geometry_alphas: tuple
     alpha_series: tuple = (0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8)
     seed: int = 20130101
+    strategy: str = "free"
 
     def to_dict(self) -> dict:
         return {f.name: (list(getattr(self, f.name)) if isinstance(getattr(self, f.name), tuple)
@@ -163,10 +166,10 @@ class Series:
             return tuple(scale.r_max_small_mfp)
         return tuple(scale.r_max)
 
-    def pack_params(self, r_max: float) -> dict:
+    def pack_params(self, r_max: float, strategy: str = "free") -> dict:
         p = {"alpha": float(self.alpha), "r_max": float(r_max), "rs": float(self.rs),
              "aspect": float(self.aspect), "boundary": "periodic" if self.kind == "spread" else "slab",
-             "method": self.method}
+             "method": self.method, "strategy": strategy}
         if self.fill is not None:
             p["fill"] = float(self.fill)
         return p

@@ -38,7 +38,7 @@ def _series_tasks(s: Series, scale: Scale):
 
     out = []
     for r_max in s.sizes(scale):
-        pk = s.pack_params(r_max)
+        pk = s.pack_params(r_max, scale.strategy)
         for sample in range(scale.samples):
             if s.kind == "geometry":
                 out.append(geometry_task(pk, sample=sample))
@@ -50,7 +50,7 @@ def _series_tasks(s: Series, scale: Scale):
             elif s.kind == "spread":
                 pass
     if s.kind == "spread":
-        pk = s.pack_params(scale.spread_r_max)
+        pk = s.pack_params(scale.spread_r_max, scale.strategy)
         per = max(1, scale.walkers // scale.batches)
         for b in range(scale.batches):
             out.append(spread_task(pk, mfp=s.mfp, n_walkers=per, times=log_times(scale.spread_t_max),
@@ -290,6 +290,17 @@ def an_geometry_series(res: Results, s: Series, scale):
     return ds
 
 
+def _va_all_radii(s: Series, r_max: float) -> float:
+    """V/A of every radius of eq. (1) that maximal filling of this size would try."""
+    from ..geometry.analysis import va_sampled
+    from ..geometry.placement import n_for_coverage
+    from ..geometry.radii import radii
+
+    lx = s.rs * r_max
+    n = n_for_coverage(r_max, s.alpha, lx * s.aspect * lx)
+    return float(va_sampled(radii(n, r_max, s.alpha)))
+
+
 def _geo_series(p, scale, alpha=None):
     return [s for s in p.series(scale, alpha) if s.kind == "geometry"]
 
@@ -387,28 +398,35 @@ def _an_va(sec, res, scale, out, alpha):
 
     fig, (ax,) = _subplots(size=(6, 4.5))
     worst = 0.0
+    placed_over = 0.0
     for i, s in enumerate(_geo_series(sec.preset, scale, alpha)):
         ds = an_geometry_series(res, s, scale)
         sec.data[f"va_a{s.alpha:g}"] = ds
         r = ds.r_max.values
-        h = ax.plot(r, ds.va, "s", ms=3)
+        h = ax.plot(r, ds.va, "s", ms=3, mfc="none")
+        va_all = np.array([_va_all_radii(s, x) for x in r])
+        ax.plot(r, va_all, "*", ms=5, color=h[0].get_color())
+        ds["va_all_radii"] = ("L", va_all)
         rr = np.geomspace(1.5, r.max(), 100)
         ax.plot(rr, va_analytic(rr, s.alpha), "-", color=h[0].get_color(), lw=0.8, label=f"{s.alpha:g}")
         try:
             ax.plot(rr, va_asymptotic(rr, s.alpha), "--", color=h[0].get_color(), lw=0.5)
         except Exception:  # noqa: BLE001 - asymptote undefined at alpha = 1
             pass
-        rel = np.abs(ds.va.values / va_analytic(r, s.alpha) - 1)
+        rel = np.abs(va_all / va_analytic(r, s.alpha) - 1)
         worst = max(worst, float(rel.max()))
+        placed_over = max(placed_over, float(np.max(ds.va.values / va_all - 1)))
     ax.set(xscale="log", yscale="log", xlabel="r_max = L / R_S", ylabel="V/A", title=sec.preset.title)
     ax.legend(fontsize=6, ncol=2, title="alpha")
     fn = f"{_slug(sec.preset.id)}.png"
     _fig(fig, out / fn)
     sec.figures.append((fn, sec.preset.what))
-    sec.numbers["max relative deviation of sampled V/A from eq. analyt_finite"] = worst
-    sec.notes.append(f"The sampled V/A (radii of eq. 1 actually placed) agrees with the analytic eq. "
-                     f"analyt_finite to {100 * worst:.1f}% at worst over all alpha and sizes "
-                     "(the deviation comes from the discreteness of eq. 1 and from skipped disks).")
+    sec.numbers["max relative deviation of V/A of the eq.-1 radii from eq. analyt_finite"] = worst
+    sec.numbers["max excess of V/A of the placed disks over all radii"] = placed_over
+    sec.notes.append(f"Stars: V/A of all the radii of eq. 1; it agrees with eq. analyt_finite (solid) to "
+                     f"{100 * worst:.1f}% at worst over all alpha and sizes (discreteness of eq. 1). Open "
+                     f"squares: V/A of the disks actually placed, up to {100 * placed_over:.0f}% higher, "
+                     "since the disks that find no room are the small ones. Dashed: the L -> inf limit.")
 
 
 def _an_alpha_eff_curves(sec, res, scale, out, alpha):
