@@ -158,3 +158,28 @@ def test_lost_rays_are_reported(caplog):
     assert t.lost > 0
     assert t.transmitted + t.reflected + t.lost == 2000
     assert "lost" in caplog.text
+
+
+def test_ziggurat_exponential_is_exponential():
+    from numba import njit
+    from scipy import stats
+
+    from levyglass.rng import stream_states
+    from levyglass.transport import kernels as K
+
+    @njit
+    def draw(st, n):
+        s0, s1, s2, s3 = st[0], st[1], st[2], st[3]
+        out = np.empty(n)
+        for i in range(n):
+            e, s0, s1, s2, s3 = K._zexp(s0, s1, s2, s3)
+            out[i] = e
+        return out
+
+    x = draw(stream_states(3, "zig", 1)[0], 1_000_000)
+    assert stats.kstest(x, "expon").pvalue > 1e-4
+    # the tail beyond the last layer (7.697) and the mean
+    n_tail = int((x > 7.8).sum())
+    exp_tail = x.size * math.exp(-7.8)
+    assert abs(n_tail - exp_tail) < 5 * math.sqrt(exp_tail)
+    assert abs(x.mean() - 1.0) < 4 / math.sqrt(x.size)

@@ -26,6 +26,13 @@ disk once), which makes tangent chords, exits and the 1e-4 gaps of close packing
 
 Random numbers: each chunk of walkers owns a xoshiro256** state (see :mod:`levyglass.rng`);
 the generator is inlined here on local variables (the same stream as ``rng.next_u64``).
+Exponentials come from a ziggurat (exact, no logarithm in ~99% of draws) and isotropic
+directions from von Neumann's rejection (no trigonometry).
+
+Speed notes: the kernels that loop run with ``_nrt=False`` (they allocate nothing), so no
+reference counts are touched in the hot loop -- with them, atomic increments on shared
+array headers cost a quarter of the time on one core and serialised two threads.  Tallies
+live in locals and are written once per chunk.
 """
 
 from __future__ import annotations
@@ -99,10 +106,64 @@ def _u01(bits):
     return float(bits >> uint64(11)) * _INV53
 
 
+def _zig_tables():
+    """Marsaglia-Tsang ziggurat tables for the unit exponential, 256 layers, with the
+    magnitude drawn from 53 bits (``ke`` scaled by 2^53, ``we`` by 2^-53)."""
+    de = 7.69711747013104972
+    ve = 3.949659822581572e-3
+    m = 2.0 ** 53
+    ke = np.zeros(256, dtype=np.uint64)
+    we = np.zeros(256)
+    fe = np.zeros(256)
+    q = ve / np.exp(-de)
+    ke[0] = np.uint64((de / q) * m)
+    ke[1] = 0
+    we[0] = q / m
+    we[255] = de / m
+    fe[0] = 1.0
+    fe[255] = np.exp(-de)
+    tde = de
+    for i in range(254, 0, -1):
+        tde = -np.log(ve / tde + np.exp(-tde))
+        ke[i + 1] = np.uint64((tde / de) * m)
+        de = tde
+        fe[i] = np.exp(-tde)
+        we[i] = tde / m
+    return ke, we, fe
+
+
+_ZKE, _ZWE, _ZFE = _zig_tables()
+_ZR = 7.69711747013104972
+
+
+@njit(cache=True, nogil=True)
+def _exp_tail(iz, jz, s0, s1, s2, s3):
+    """The rare branch of the ziggurat (about 1% of draws)."""
+    while True:
+        if iz == 0:
+            bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
+            return _ZR - np.log((float(bits >> uint64(11)) + 1.0) * _INV53), s0, s1, s2, s3
+        x = float(jz) * _ZWE[iz]
+        bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
+        if _ZFE[iz] + _u01(bits) * (_ZFE[iz - 1] - _ZFE[iz]) < np.exp(-x):
+            return x, s0, s1, s2, s3
+        bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
+        iz = int(bits & uint64(255))
+        jz = bits >> uint64(11)
+        if jz < _ZKE[iz]:
+            return float(jz) * _ZWE[iz], s0, s1, s2, s3
+
+
 @njit(cache=True, nogil=True, inline="always")
-def _exp(bits, mean):
-    """Exponential of the given mean from 53 bits: -mean*log(u), u in (0, 1]."""
-    return -mean * np.log((float(bits >> uint64(11)) + 1.0) * _INV53)
+def _zexp(s0, s1, s2, s3):
+    """A unit exponential by the ziggurat (exact; no logarithm in ~99% of draws): layer
+    from the low 8 bits, magnitude from the top 53."""
+    bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
+    iz = int(bits & uint64(255))
+    jz = bits >> uint64(11)
+    if jz < _ZKE[iz]:
+        return float(jz) * _ZWE[iz], s0, s1, s2, s3
+    return _exp_tail(iz, jz, s0, s1, s2, s3)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -499,8 +560,8 @@ def transmit_chunk(state, n_rays, D, start, items, nx, ny, cx, cy, lx, ly,
         t = 0.0
         nsc = 0
         while True:
-            bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
-            s = _exp(bits, mfp)
+            e, s0, s1, s2, s3 = _zexp(s0, s1, s2, s3)
+            s = e * mfp
             px, py, l, st, nc, _ = advance(px, py, ux, uy, s, D, start, items,
                                            nx, ny, cx, cy, lx, ly, True, max_cross,
                                            empty, 0, 0.0)
@@ -595,8 +656,8 @@ def spread_chunk(state, n_walk, D, x, y, r, start, items, cover, nx, ny, cx, cy,
         lost = False
         while k < ntimes:
             ux, uy, s0, s1, s2, s3 = _iso(s0, s1, s2, s3)
-            bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
-            s = _exp(bits, mfp)
+            e, s0, s1, s2, s3 = _zexp(s0, s1, s2, s3)
+            s = e * mfp
             qx, qy, l, st, nc, _ = advance(px, py, ux, uy, s, D, start, items,
                                            nx, ny, cx, cy, lx, ly, False, max_cross,
                                            empty, 0, 0.0)
@@ -674,8 +735,8 @@ def path_chunk(state, D, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly, s
     ox = 0.0
     oy = 0.0
     while nrec < nmax:
-        bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
-        s = _exp(bits, mfp)
+        e, s0, s1, s2, s3 = _zexp(s0, s1, s2, s3)
+        s = e * mfp
         # record with x offset too: shift rec afterwards is simpler via oy only, so for
         # periodic boxes points are written relative and shifted by ox here
         n0 = nrec
