@@ -106,6 +106,15 @@ def test_different_configuration_is_refused(client, tmp_path):
         run_sweep([tasks[0], tasks[0]], tmp_path / "t", cfg, seed=seed, client=client, progress=False)
 
 
+def test_a_second_sweep_on_a_busy_store_is_refused(client, tmp_path):
+    tasks, cfg, seed = _sweep_args()
+    st = run_sweep(tasks[:1], tmp_path / "s", cfg, seed=seed, client=client, progress=False)
+    with st.lock():  # as if another sweep were running on it
+        with pytest.raises(ValueError, match="in use by another levyglass sweep .pid"):
+            run_sweep(tasks[:1], tmp_path / "s", cfg, seed=seed, client=client, progress=False)
+    run_sweep(tasks[:1], tmp_path / "s", cfg, seed=seed, client=client, progress=False)  # free again
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -26,6 +26,7 @@ loaded with pickle.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import io
 import json
@@ -396,6 +397,33 @@ class Store:
         out.attrs.pop("_NCProperties", None)
         out.attrs["params"] = json.loads(out.attrs["params"])
         return out
+
+    @contextlib.contextmanager
+    def lock(self):
+        """Hold the store's run lock (``.lock``, ``flock``) while a sweep writes to it.
+
+        A second sweep on the same store is refused with ``ValueError`` instead of
+        duplicating the work.  The kernel drops the lock when the process dies, even by
+        ``kill -9``, so a crashed run never leaves the store locked.
+        """
+        import fcntl
+
+        f = open(self.path / ".lock", "a+", encoding="utf-8")
+        try:
+            try:
+                fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                f.seek(0)
+                holder = f.read().strip() or "another process"
+                raise ValueError(f"{self.path} is in use by another levyglass sweep ({holder}); "
+                                 "wait for it or stop it") from None
+            f.seek(0)
+            f.truncate()
+            f.write(f"pid {os.getpid()} on {socket.gethostname()}\n")
+            f.flush()
+            yield self
+        finally:
+            f.close()
 
     def log_event(self, event: str, **fields) -> None:
         """Append one JSON line to ``runlog.jsonl`` (wall times, host and so on)."""

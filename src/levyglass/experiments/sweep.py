@@ -249,6 +249,12 @@ def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=N
             seed = None
     seed = resolve_seed(seed)
     store = Store.open(out_dir, resolved_config(tasks, config, seed), tasks=tasks)
+    with store.lock():
+        return _run(store, tasks, seed, client=client, scheduler=scheduler, n_workers=n_workers,
+                    progress=progress, worker_timeout=worker_timeout, locality=locality)
+
+
+def _run(store, tasks, seed, *, client, scheduler, n_workers, progress, worker_timeout, locality):
     done = store.done_keys()
     todo = [t for t in tasks if t.key not in done]
     log.info("%d of %d tasks done, %d to run (root seed %d)", len(tasks) - len(todo), len(tasks), len(todo), seed)
