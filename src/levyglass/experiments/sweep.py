@@ -14,7 +14,10 @@ addresses go to ``runlog.jsonl``.
 
 Data movement: tasks travel as (kind, key, params, seed) -- a few hundred bytes; packings
 are built on the workers from their seeds (and cached there, see
-:mod:`levyglass.experiments.tasks`); results are small accumulators.
+:mod:`levyglass.experiments.tasks`), and all tasks on one packing loosely prefer one worker
+so that it is built once; a result comes back as the finished netCDF file's bytes (a few
+kilobytes of accumulators, encoded on the worker), which the driver only checks and writes.
+No shared filesystem is needed.  A store is locked while a sweep writes to it.
 """
 
 from __future__ import annotations
