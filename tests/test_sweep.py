@@ -73,6 +73,18 @@ def test_reference_run_is_complete(reference):
     assert merged.sizes["task"] == 2 and list(merged["count"].values) == [6 * 200, 6 * 300]
 
 
+def test_status_command(reference, capsys):
+    st = Store.load(reference)
+    key = sorted(st.done_keys())[0]
+    assert main(["status", str(reference)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith(f"{reference}: 12 of 12 tasks done, 0 left (root seed 11")
+    assert out[1].split() == ["toy", "12", "done", "0", "left", "12", "total"]
+    assert main(["status", "--json", str(reference)]) == 0
+    js = json.loads(capsys.readouterr().out)
+    assert js["kinds"]["toy"] == {"done": 12, "left": 0, "total": 12} and key.startswith("toy/")
+
+
 def test_resume_skips_done_tasks(client, tmp_path, reference):
     tasks, cfg, seed = _sweep_args()
     d = tmp_path / "s"
