@@ -4,7 +4,9 @@ Why this script exists: BENCHMARKS.md reports the speed of ``levyglass.transmit`
 issue's standard packing (alpha = 1.0, r_max = 50, rs = 6, maximal filling, lambda = 1,
 1e5 rays) and on r_max = 1500, and estimates the paper's largest run from a measured
 fraction.  Each case prints one JSON line with the median of ``--repeat`` runs and the
-machine load (``os.getloadavg``) so that figures taken on a shared machine can be judged.
+machine load (``os.getloadavg``) so that figures taken on a shared machine can be judged:
+besides wall-clock rates it reports scatterings per CPU-second of this process (all its
+threads), which is what one core delivers when the machine is shared.
 
 Packings come from ``levyglass.pack`` (cached as HDF5 under ``--cache``).  When the
 geometry engine is not available yet, ``--fallback`` builds the packing with a simple
@@ -148,7 +150,7 @@ def main(argv=None):
     ap.add_argument("--pack-seed", type=int, default=1)
     ap.add_argument("--fallback", action="store_true", help="use the bench's own packer")
     ap.add_argument("--attempts", type=int, default=2000)
-    ap.add_argument("--cache", default=str(Path(__file__).parent / ".cache"))
+    ap.add_argument("--cache", default="/tmp/levyglass-bench-cache")
     ap.add_argument("--target-rays", type=float, default=5e6,
                     help="extrapolate the time of a run of this many rays")
     args = ap.parse_args(argv)
@@ -161,12 +163,15 @@ def main(argv=None):
     p.index  # build the index outside the timing
     for w in args.workers:
         times = []
+        cpus = []
         res = None
         loads = []
         for rep in range(args.repeat):
+            c0 = time.process_time()
             t0 = time.perf_counter()
             res = lg.transmit(p, n, mfp=args.mfp, seed=args.seed + rep, workers=w)
             times.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
             loads.append(os.getloadavg()[0])
         med = statistics.median(times)
         sc = res.scatterings
@@ -178,6 +183,9 @@ def main(argv=None):
                    times_s=[round(t, 4) for t in times], scatterings=sc,
                    scatterings_per_ray=round(sc / n, 2), crossings=res.crossings,
                    scatter_per_s=round(rate), scatter_per_s_per_worker=round(rate / w),
+                   cpu_s=round(statistics.median(cpus), 4),
+                   scatter_per_cpu_s=round(sc / statistics.median(cpus)),
+                   scatter_per_cpu_s_best=round(sc / min(cpus)),
                    T=res.transmission, lost=res.lost,
                    est_target_s=round(med * args.target_rays / n, 1),
                    target_rays=args.target_rays, load1=round(statistics.median(loads), 2),

@@ -183,3 +183,29 @@ def test_ziggurat_exponential_is_exponential():
     exp_tail = x.size * math.exp(-7.8)
     assert abs(n_tail - exp_tail) < 5 * math.sqrt(exp_tail)
     assert abs(x.mean() - 1.0) < 4 / math.sqrt(x.size)
+
+
+@pytest.fixture(scope="module")
+def packed():
+    """Packings from the geometry engine (close-packing prescription: gaps down to 1e-4)."""
+    try:
+        slab = lg.pack(1.0, 10, seed=1, method="close")
+        box = lg.pack(1.0, 10, seed=2, method="close", boundary="periodic")
+    except (ImportError, NotImplementedError) as e:  # pragma: no cover - geometry not built
+        pytest.skip(f"levyglass.pack not available: {e}")
+    return slab, box
+
+
+def test_on_packings_from_pack(packed):
+    slab, box = packed
+    assert slab.overlaps()[0] == 0
+    n = 40_000
+    t = lg.transmit(slab, n, mfp=1.0, seed=31)
+    assert t.lost == 0 and t.transmitted + t.reflected == n
+    u = lg.transmit(slab.shifted(0.37 * slab.ly), n, mfp=1.0, seed=32)
+    assert close(t.transmission, t.transmission_error, u.transmission, u.transmission_error)
+    st = lg.steps(box, 300, mfp=1.0, seed=33, duration=2000.0)
+    phi = box.turbid_fraction
+    assert close(st.mean, st.mean_error, 1.0 / phi, 0.0, k=5), (st.mean, 1 / phi)
+    s = lg.spread(box, 2000, [1.0, 10.0, 100.0], mfp=1.0, seed=34)
+    assert s.lost == 0 and np.all(np.diff(s.msd) > 0)
