@@ -209,3 +209,19 @@ def test_on_packings_from_pack(packed):
     assert close(st.mean, st.mean_error, 1.0 / phi, 0.0, k=5), (st.mean, 1 / phi)
     s = lg.spread(box, 2000, [1.0, 10.0, 100.0], mfp=1.0, seed=34)
     assert s.lost == 0 and np.all(np.diff(s.msd) > 0)
+
+
+@pytest.mark.slow
+def test_slow_empty_slab_and_box_high_statistics():
+    """The exact checks again with 10-50x the rays (run with -m slow)."""
+    n = 2_000_000
+    for lx in (0.3, 3.0, 30.0):
+        p = Packing.from_arrays([], [], [], lx, 10.0, "slab")
+        t = lg.transmit(p, n, mfp=1.0, seed=41)
+        tn = empty_slab_transmission(lx, 1.0, n, seed=42) / n
+        assert close(t.transmission, t.transmission_error, tn, math.sqrt(tn * (1 - tn) / n))
+    p = Packing.from_arrays([], [], [], 200.0, 200.0, "periodic")
+    times = np.array([0.5, 2.0, 8.0, 32.0, 128.0])
+    s = lg.spread(p, 300_000, times, mfp=1.0, seed=43)
+    exact = 2 * times - 2 * (1 - np.exp(-times))
+    assert np.all(np.abs(s.msd - exact) <= 4 * s.msd_error)
