@@ -170,3 +170,18 @@ def test_trajectories_are_continuous_paths():
 def test_bad_input(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def test_merge_across_packing_samples_but_not_configurations():
+    radii = [8.0, 6.0] + [3.0] * 8 + [1.0] * 100
+    x, y, r = rejection_packing(300, radii, 30.0, 40.0, "slab", seed=9)
+    other = Packing.from_arrays(x, y, r, 30.0, 40.0, "slab", seed=9)
+    a = lg.transmit(SLAB, 1000, seed=1)
+    b = lg.transmit(other, 1000, seed=2)
+    m = a.merge(b)  # two samples of the disorder: allowed, both seeds recorded
+    assert m.n_rays == 2000 and m.params["packing_seed"] == [None, 9]
+    with pytest.raises(ValueError, match="injection"):
+        a.merge(lg.transmit(SLAB, 1000, seed=2, injection="normal"))
+    thin = Packing.from_arrays([], [], [], 10.0, 40.0, "slab")
+    with pytest.raises(ValueError, match="lx"):
+        a.merge(lg.transmit(thin, 1000, seed=2))

@@ -147,6 +147,27 @@ def _json(obj):
     return json.dumps(obj, sort_keys=True, default=default)
 
 
+#: parameters that may differ between runs that are merged: the stream key, and the packing
+#: sample (merging samples of one set of packing parameters is the disorder average)
+_MERGE_FREE = ("key", "packing_seed", "n_disks")
+
+
+def _merge_params(a: dict, b: dict, what: str) -> dict:
+    pa = {k: v for k, v in a.items() if k not in _MERGE_FREE}
+    pb = {k: v for k, v in b.items() if k not in _MERGE_FREE}
+    if _json(pa) != _json(pb):
+        diff = sorted(k for k in set(pa) | set(pb) if _json(pa.get(k)) != _json(pb.get(k)))
+        raise ValueError(f"cannot merge {what} with different configurations ({', '.join(diff)})")
+    out = dict(a)
+    if _json(a.get("packing_seed")) != _json(b.get("packing_seed")):
+        seeds = []
+        for v in (a.get("packing_seed"), b.get("packing_seed")):
+            seeds.extend(v if isinstance(v, list) else [v])
+        out["packing_seed"] = seeds
+        out.pop("n_disks", None)
+    return out
+
+
 # ============================================================================ step lengths
 @dataclass(eq=False)
 class StepLengths:
@@ -323,10 +344,7 @@ class Transmission:
             raise ValueError("cannot merge transmissions with different bins")
         if self.mfp != other.mfp:
             raise ValueError(f"cannot merge transmissions with different mfp ({self.mfp} vs {other.mfp})")
-        pa = {k: v for k, v in self.params.items() if k not in ("key",)}
-        pb = {k: v for k, v in other.params.items() if k not in ("key",)}
-        if _json(pa) != _json(pb):
-            raise ValueError("cannot merge transmissions with different configurations")
+        params = _merge_params(self.params, other.params, "transmissions")
         sa = self.seed if isinstance(self.seed, tuple) else (self.seed,)
         sb = other.seed if isinstance(other.seed, tuple) else (other.seed,)
         return Transmission(
@@ -345,7 +363,7 @@ class Transmission:
             step_overflow=self.step_overflow + other.step_overflow,
             step_count=self.step_count + other.step_count,
             step_sum=self.step_sum + other.step_sum, step_sum2=self.step_sum2 + other.step_sum2,
-            mfp=self.mfp, seed=sa + sb, params=dict(self.params))
+            mfp=self.mfp, seed=sa + sb, params=params)
 
     # ------------------------------------------------------------------ xarray
     _SCALARS = ("n_rays", "transmitted", "reflected", "lost", "scatterings", "crossings",
@@ -577,17 +595,14 @@ class Spread:
             raise ValueError("cannot merge spreads with different times or r bins")
         if self.mfp != other.mfp:
             raise ValueError("cannot merge spreads with different mfp")
-        pa = {k: v for k, v in self.params.items() if k != "key"}
-        pb = {k: v for k, v in other.params.items() if k != "key"}
-        if _json(pa) != _json(pb):
-            raise ValueError("cannot merge spreads with different configurations")
+        params = _merge_params(self.params, other.params, "spreads")
         sa = self.seed if isinstance(self.seed, tuple) else (self.seed,)
         sb = other.seed if isinstance(other.seed, tuple) else (other.seed,)
         return Spread(self.times, self.n_walkers + other.n_walkers, self.lost + other.lost,
                       self.scatterings + other.scatterings, self.samples + other.samples,
                       self.sum_r2 + other.sum_r2, self.sum_r4 + other.sum_r4, self.r_edges,
                       self.p_rt + other.p_rt, self.r_dropped + other.r_dropped, self.mfp,
-                      sa + sb, dict(self.params))
+                      sa + sb, params)
 
     def to_dataset(self):
         """``xarray.Dataset`` with dims ``time``, ``r_bin``, ``r_edge``."""
