@@ -215,11 +215,35 @@ def _insert(i, xi, yi, ri, head, cover, item, nxt, nent, nx, ny, cx, cy, periodi
     return nent
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _near(d, period, half):
+    """Minimum-image difference for |d| < 1.5 period (0 period: not periodic)."""
+    if period == 0.0:
+        return d
+    if d > half:
+        return d - period
+    if d < -half:
+        return d + period
+    return d
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
+    dx = _near(x[j] - px, perx, hx)
+    dy = _near(y[j] - py, ly, hy)
+    s = rr + r[j] - tol
+    return s > 0.0 and dx * dx + dy * dy < s * s
+
+
 @njit(cache=True, nogil=True)
 def _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly, periodic, tol):
-    """Id of a disk that a disk of radius ``rr`` centred at (px, py) would overlap, or -1."""
+    """Id of a disk that a disk of radius ``rr`` centred at (px, py) would overlap, or -1.
+
+    The centre's cell is looked at first (its cover, then its list: most rejected trials
+    end there), then every cell the new disk reaches."""
     perx = lx if periodic else 0.0
-    # the cell of the centre first: a covered cell is the instant reject
+    hx = 0.5 * lx
+    hy = 0.5 * ly
     jx = int(np.floor(px / cx))
     if periodic:
         jx = jx % nx
@@ -229,24 +253,28 @@ def _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly
     c0 = jy * nx + jx
     if cover[c0] >= 0:
         return cover[c0]
+    e = head[c0]
+    while e >= 0:
+        j = item[e]
+        if _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
+            return j
+        e = nxt[e]
     ix0, ix1 = _xrange(px, rr, cx, nx, periodic)
     iy0, iy1 = _yrange(py, rr, cy, ny)
     for iy in range(iy0, iy1 + 1):
         wy = iy % ny
         for ix in range(ix0, ix1 + 1):
             c = wy * nx + (ix % nx)
+            if c == c0:
+                continue
             j = cover[c]
+            if j >= 0 and _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
+                return j
             e = head[c]
-            while True:
-                if j >= 0:
-                    dx = x[j] + image_shift(x[j], px, perx) - px
-                    dy = y[j] + image_shift(y[j], py, ly) - py
-                    s = rr + r[j] - tol
-                    if s > 0.0 and dx * dx + dy * dy < s * s:
-                        return j
-                if e < 0:
-                    break
+            while e >= 0:
                 j = item[e]
+                if _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
+                    return j
                 e = nxt[e]
     return -1
 
@@ -295,9 +323,10 @@ def _bucket_put(c, key, rad, k_from, bhead, bnext, inb):
 
 
 @njit(cache=True, nogil=True)
-def _kill_around(xj, yj, rj, rcur, kcur, rad, key, alive, apos, nalive, bhead, bnext, inb,
+def _kill_around(xj, yj, rj, rcur, kcur, rad, key, alive, apos, nalive, bhead, bnext, inb, bbst,
                  nx, ny, cx, cy, periodic):
-    """Lower the keys of the cells disk j covers once inflated by ``rcur``; kill them."""
+    """Lower the keys of the cells disk j covers once inflated by ``rcur`` and kill them;
+    forget the room proofs of the cells it reaches (``bbst = -1``)."""
     R = rj + rcur
     ix0, ix1 = _xrange(xj, R, cx, nx, periodic)
     iy0, iy1 = _yrange(yj, R, cy, ny)
@@ -309,8 +338,9 @@ def _kill_around(xj, yj, rj, rcur, kcur, rad, key, alive, apos, nalive, bhead, b
             x0 = ix * cx
             fx = max(abs(xj - x0), abs(xj - x0 - cx))
             u = np.sqrt(fx * fx + fy * fy) - rj
+            c = wy * nx + (ix % nx)
+            bbst[c] = -1
             if u <= rcur:
-                c = wy * nx + (ix % nx)
                 if u < key[c]:
                     key[c] = u
                     if apos[c] >= 0:
@@ -818,7 +848,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         nent = _insert(m, fx[i], fy[i], fr[i], head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
         if free:
             nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, rad, key, alive, apos, nalive,
-                                  bhead, bnext, inb, nx, ny, cx, cy, periodic)
+                                  bhead, bnext, inb, bbst, nx, ny, cx, cy, periodic)
         area += np.pi * fr[i] * fr[i]
         m += 1
     placed = 0
@@ -830,6 +860,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     reached = 0
     leafx = np.empty(1)
     leafy = np.empty(1)
+    leafp = np.empty(1, dtype=np.int64)
     ix = 0
     iy = 0
     for k in range(n):
@@ -859,7 +890,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                     _bucket_put(c, key, rad, k + 1, bhead, bnext, inb)
                 c = cn
             consec = 0
-            limit = 64 + 4 * nalive
+            limit = 64 + nalive
             nleaf = 0
             depth = 0
             lw = cx
@@ -895,7 +926,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                 if c >= 0:
                     if rej[c] < 255:
                         rej[c] += 1
-                    if rej[c] >= _BB_AFTER and bbst[c] != placed:
+                    if rej[c] >= _BB_AFTER and bbst[c] < 0:
                         rej[c] = 0
                         bbcalls += 1
                         reach = rr + cx + cy + 1e-6
@@ -929,6 +960,9 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                         q = 0
                         while q < nalive:
                             c2 = alive[q]
+                            if bbst[c2] >= 0:
+                                q += 1
+                                continue
                             ix2 = c2 % nx
                             iy2 = c2 // nx
                             reach = rr + cx + cy + 1e-6
@@ -959,10 +993,12 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                         # leaves: the live cells themselves, refined below
                         leafx = np.empty(nalive)
                         leafy = np.empty(nalive)
+                        leafp = np.empty(nalive, dtype=np.int64)
                         for q in range(nalive):
                             c2 = alive[q]
                             leafx[q] = (c2 % nx) * cx
                             leafy[q] = (c2 // nx) * cy
+                            leafp[q] = c2
                         nleaf = nalive
                     # refine every leaf in 4 x 4, keeping those that may hold room
                     if depth >= 12:
@@ -972,35 +1008,44 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                     depth += 1
                     nlx = np.empty(16 * nleaf)
                     nly = np.empty(16 * nleaf)
+                    nlp = np.empty(16 * nleaf, dtype=np.int64)
                     nw = lw * 0.25
                     nh = lh * 0.25
                     cnt = 0
+                    lastp = -1
+                    g = 0
+                    reach = rr + cx + cy + 1e-6
                     for q in range(nleaf):
-                        for s in range(16):
-                            sx0 = leafx[q] + nw * (s & 3)
-                            sy0 = leafy[q] + nh * (s >> 2)
-                            reach = rr + nw + nh + 1e-6
+                        pc = leafp[q]
+                        if pc != lastp:
+                            # the disks that matter for the parent cell matter for its leaves
+                            lastp = pc
                             while True:
                                 gcount += 1
-                                g = _gather(sx0, sy0, nw, nh, reach, ox, oy, orr, head, cover, item,
-                                            nxt, nx, ny, cx, cy, lx, ly, periodic, gstamp, gcount,
-                                            gx, gy, gr)
+                                g = _gather((pc % nx) * cx, (pc // nx) * cy, cx, cy, reach, ox, oy,
+                                            orr, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+                                            periodic, gstamp, gcount, gx, gy, gr)
                                 if g <= gcap:
                                     break
                                 gcap = 2 * g
                                 gx = np.empty(gcap)
                                 gy = np.empty(gcap)
                                 gr = np.empty(gcap)
+                        for s in range(16):
+                            sx0 = leafx[q] + nw * (s & 3)
+                            sy0 = leafy[q] + nh * (s >> 2)
                             if _ub(sx0, sy0, nw, nh, reach, gx, gy, gr, g, slab, lx) > rr:
                                 nlx[cnt] = sx0
                                 nly[cnt] = sy0
+                                nlp[cnt] = pc
                                 cnt += 1
                     leafx = nlx[:cnt].copy()
                     leafy = nly[:cnt].copy()
+                    leafp = nlp[:cnt].copy()
                     nleaf = cnt
                     lw = nw
                     lh = nh
-                    limit = 64 + 4 * nleaf
+                    limit = 64 + nleaf
                     if nleaf == 0:
                         break
         else:
@@ -1055,7 +1100,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         nent = _insert(m, px, py, rr, head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
         if free:
             nalive = _kill_around(px, py, rr, rr, k, rad, key, alive, apos, nalive, bhead, bnext,
-                                  inb, nx, ny, cx, cy, periodic)
+                                  inb, bbst, nx, ny, cx, cy, periodic)
         area += np.pi * rr * rr
         m += 1
         placed += 1
@@ -1163,7 +1208,6 @@ def place(params, seed, *, lx, ly, cell=None, progress=False) -> Packing:
     x, y, r, st = place_radii(rad, lx, ly, params["boundary"], strategy=params["strategy"],
                               method=params["method"], attempts=params["attempts"], seed=seed,
                               fill_area=fill_area, cell=cell)
-    st["n"] = int(n)
     st["seconds_total"] = time.perf_counter() - t0
     if fill is not None and not st["fill_reached"]:
         got = float(np.pi * np.sum(r * r) / (lx * ly))

@@ -1,0 +1,68 @@
+"""CLI commands for packings: ``levyglass pack`` and ``levyglass plot packing``.
+
+Why this module exists: it is the command-line face of :func:`levyglass.pack` and of the
+packing files.  It only parses options and calls the API; every check on values lives in
+the API, whose ``ValueError`` the CLI shell (:mod:`levyglass.cli`) turns into one line on
+stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import click
+
+from . import emit_json
+
+
+def register(cli, plot):
+    """Add ``pack`` to ``cli`` and ``packing`` to the ``plot`` group."""
+
+    @cli.command("pack")
+    @click.option("--alpha", type=float, required=True, help="Lévy exponent (> 0).")
+    @click.option("--r-max", "r_max", type=float, required=True, help="Largest radius (>= 1, units of r_min).")
+    @click.option("--rs", type=float, default=6.0, show_default=True, help="R_S = Lx / r_max.")
+    @click.option("--aspect", type=float, default=4.0, show_default=True, help="Ly / Lx.")
+    @click.option("--boundary", default="slab", show_default=True, help="slab or periodic.")
+    @click.option("--fill", type=float, default=None, help="Fixed filling fraction in (0, 1).")
+    @click.option("--method", default="random", show_default=True, help="random, close or roll.")
+    @click.option("--strategy", default="free", show_default=True, help="free or trials.")
+    @click.option("--attempts", type=int, default=10_000, show_default=True,
+                  help="Trials per disk (strategy trials).")
+    @click.option("--n", "n", type=int, default=None, help="Number of radii (default: from --coverage).")
+    @click.option("--coverage", type=float, default=1.0, show_default=True,
+                  help="sum(pi r^2) / (Lx Ly) of the radii when --n is not given.")
+    @click.option("--seed", type=int, default=None, help="Root seed (default: fresh, recorded).")
+    @click.option("-o", "--output", "output", type=click.Path(dir_okay=False), required=True,
+                  help="HDF5 file to write.")
+    @click.option("--json", "as_json", is_flag=True, help="Print one JSON summary object.")
+    def pack_cmd(alpha, r_max, rs, aspect, boundary, fill, method, strategy, attempts, n,
+                 coverage, seed, output, as_json):
+        """Pack Lévy-distributed disks and save them to an HDF5 file."""
+        from ..geometry.packing import pack
+
+        p = pack(alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill, method=method,
+                 n=n, coverage=coverage, seed=seed, strategy=strategy, attempts=attempts)
+        p.save(output)
+        s = p.summary()
+        s["file"] = str(output)
+        if as_json:
+            emit_json(s)
+        else:
+            click.echo(f"{output}: {s['placed']} disks placed, {s['skipped']} skipped, "
+                       f"filling fraction {s['filling_fraction']:.4f}, {s['seconds']:.2f} s")
+
+    @plot.command("packing")
+    @click.argument("file", type=click.Path(dir_okay=False))
+    @click.option("-o", "--output", "output", type=click.Path(dir_okay=False), required=True,
+                  help="Image file to write (png, pdf, svg).")
+    def plot_packing_cmd(file, output):
+        """Draw the disks of a packing file with their periodic images and the box."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from ..geometry.packing import load_packing
+        from ..plots import plot_packing
+
+        p = load_packing(file)
+        ax = plot_packing(p, ax=None)
+        ax.figure.savefig(output, dpi=150, bbox_inches="tight")
+        click.echo(str(output))

@@ -1,0 +1,298 @@
+"""Packings: no overlap (checked with scipy's cKDTree, not our index), containment, wrap,
+filling, fixed filling, determinism, files, close/roll gaps, the "free" strategy's
+distribution and exactness, bad input."""
+
+import math
+import os
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+from scipy import stats
+from scipy.spatial import cKDTree
+
+from levyglass.cli import main
+from levyglass.geometry.packing import OVERLAP_TOL, Packing, load_packing, pack
+from levyglass.geometry.placement import place_radii
+
+
+def kdtree_overlaps(p):
+    """Overlapping pairs by minimum images, independent of levyglass's index."""
+    if p.n < 2:
+        return 0
+    box = [p.lx if p.periodic_x else 3.0 * p.lx, p.ly]
+    t = cKDTree(np.column_stack([p.x, p.y]), boxsize=box)
+    pairs = t.query_pairs(2.0 * p.r.max(), output_type="ndarray")
+    if pairs.size == 0:
+        return 0
+    dx = np.abs(p.x[pairs[:, 0]] - p.x[pairs[:, 1]])
+    if p.periodic_x:
+        dx = np.minimum(dx, p.lx - dx)
+    dy = np.abs(p.y[pairs[:, 0]] - p.y[pairs[:, 1]])
+    dy = np.minimum(dy, p.ly - dy)
+    s = p.r[pairs[:, 0]] + p.r[pairs[:, 1]] - OVERLAP_TOL
+    return int(np.sum(dx * dx + dy * dy < s * s))
+
+
+def check_geometry(p):
+    assert kdtree_overlaps(p) == 0
+    assert np.all((p.y >= 0) & (p.y < p.ly))
+    if p.boundary == "slab":
+        assert np.all(p.x - p.r >= 0) and np.all(p.x + p.r <= p.lx)
+    else:
+        assert np.all((p.x >= 0) & (p.x < p.lx))
+    assert p.filling_fraction == pytest.approx(math.fsum(math.pi * float(r) ** 2 for r in p.r) / (p.lx * p.ly),
+                                               rel=1e-12)
+
+
+@settings(deadline=None, max_examples=12)
+@given(alpha=st.sampled_from([0.5, 1.0, 2.0]), r_max=st.sampled_from([3.0, 6.0]),
+       boundary=st.sampled_from(["slab", "periodic"]), method=st.sampled_from(["random", "close", "roll"]),
+       strategy=st.sampled_from(["free", "trials"]), seed=st.integers(0, 10**6))
+def test_packings_are_valid(alpha, r_max, boundary, method, strategy, seed):
+    p = pack(alpha, r_max, rs=4, aspect=2, boundary=boundary, method=method, strategy=strategy,
+             attempts=300, seed=seed)
+    check_geometry(p)
+    assert p.stats["placed"] + p.stats["skipped"] == p.stats["tried"] == p.stats["n_radii"]
+    assert p.n == p.stats["placed"]
+
+
+def test_wraps_across_y():
+    # large disks in a narrow period: some must straddle y = 0 / ly and still not overlap
+    p = pack(1.0, 5.0, rs=4, aspect=1.2, seed=4)
+    check_geometry(p)
+    assert np.any((p.y - p.r < 0) | (p.y + p.r > p.ly))
+
+
+@pytest.mark.parametrize("strategy", ["free", "trials"])
+@pytest.mark.parametrize("fill", [0.3, 0.6])
+def test_fixed_filling_reaches_target(fill, strategy):
+    p = pack(1.0, 8.0, fill=fill, strategy=strategy, attempts=2000, seed=5)
+    check_geometry(p)
+    assert p.filling_fraction >= fill
+    # the last disk was the one that crossed the target
+    assert p.filling_fraction - math.pi * p.r[-1] ** 2 / p.area < fill
+
+
+def test_unreachable_fill_is_an_error():
+    with pytest.raises(ValueError, match="fill=0.99 cannot be reached"):
+        pack(1.0, 5.0, fill=0.99, seed=1)
+
+
+@pytest.mark.parametrize("strategy", ["free", "trials"])
+def test_same_seed_same_packing(strategy):
+    a = pack(1.0, 6.0, method="roll", strategy=strategy, attempts=500, seed=11)
+    b = pack(1.0, 6.0, method="roll", strategy=strategy, attempts=500, seed=11)
+    c = pack(1.0, 6.0, method="roll", strategy=strategy, attempts=500, seed=12)
+    for k in "xyr":
+        assert np.array_equal(getattr(a, k), getattr(b, k))
+    assert not np.array_equal(a.x[: min(a.n, c.n)], c.x[: min(a.n, c.n)])
+
+
+def test_same_packing_with_one_thread(tmp_path):
+    code = ("import sys, numpy as np; from levyglass import pack; "
+            "p = pack(1.0, 6.0, method='close', seed=21); np.save(sys.argv[1], np.stack([p.x, p.y, p.r]))")
+    out = tmp_path / "one.npy"
+    env = dict(os.environ, NUMBA_NUM_THREADS="1")
+    subprocess.run([sys.executable, "-c", code, str(out)], check=True, env=env, timeout=600)
+    p = pack(1.0, 6.0, method="close", seed=21)
+    assert np.array_equal(np.load(out), np.stack([p.x, p.y, p.r]))
+
+
+def test_save_load_round_trip(tmp_path):
+    p = pack(1.0, 5.0, boundary="periodic", seed=3)
+    f = p.save(tmp_path / "p.h5")
+    q = load_packing(f)
+    for k in "xyr":
+        assert np.array_equal(getattr(p, k), getattr(q, k))
+    assert (q.lx, q.ly, q.boundary, q.seed) == (p.lx, p.ly, p.boundary, p.seed)
+    assert q.params == p.params and q.stats["placed"] == p.stats["placed"]
+
+
+def test_bad_files_are_refused_with_their_name(tmp_path):
+    p = pack(1.0, 5.0, seed=3)
+    good = p.save(tmp_path / "good.h5")
+    data = good.read_bytes()
+    trunc = tmp_path / "trunc.h5"
+    trunc.write_bytes(data[: len(data) // 2])
+    text = tmp_path / "text.h5"
+    text.write_text("hello")
+    foreign = tmp_path / "foreign.h5"
+    with h5py.File(foreign, "w") as f:
+        f["x"] = np.zeros(3)
+    bad_n = tmp_path / "bad_n.h5"
+    bad_n.write_bytes(data)
+    with h5py.File(bad_n, "a") as f:
+        f.attrs["n"] = p.n + 1
+    outside = tmp_path / "outside.h5"
+    outside.write_bytes(data)
+    with h5py.File(outside, "a") as f:
+        f["x"][0] = -5.0
+    for path in (trunc, text, foreign, bad_n, outside, tmp_path / "missing.h5"):
+        with pytest.raises(ValueError, match=path.name):
+            load_packing(path)
+
+
+def test_overlaps_finds_planted_overlaps():
+    p = pack(1.0, 6.0, seed=8)
+    assert p.overlaps()[0] == 0
+    x = p.x.copy()
+    y = p.y.copy()
+    # move disk 5 onto disk 3 and disk 9 half across disk 4's rim
+    x[5], y[5] = x[3], y[3]
+    x[9] = p.x[4]
+    y[9] = (p.y[4] + 0.5 * (p.r[4] + p.r[9])) % p.ly
+    q = Packing.from_arrays(x, y, p.r, p.lx, p.ly, p.boundary)
+    m, pairs = q.overlaps()
+    assert m == kdtree_overlaps(q) >= 2
+    found = {tuple(sorted(t)) for t in pairs.tolist()}
+    assert (3, 5) in found and (4, 9) in found
+    with pytest.raises(ValueError, match="overlapping"):
+        q.validate()
+
+
+@pytest.mark.parametrize("boundary", ["slab", "periodic"])
+def test_close_leaves_gaps_between_1e4_and_quarter(boundary):
+    # "trials" positions are rarely already within 1e-4 of a disk, so nearly every gap is
+    # a moved one (the free strategy often lands in rooms narrower than that: no move)
+    p = pack(1.0, 6.0, method="close", boundary=boundary, strategy="trials", attempts=3000, seed=9)
+    check_geometry(p)
+    gaps = []
+    for i in range(1, p.n):
+        dx = np.abs(p.x[:i] - p.x[i])
+        if p.periodic_x:
+            dx = np.minimum(dx, p.lx - dx)
+        dy = np.abs(p.y[:i] - p.y[i])
+        dy = np.minimum(dy, p.ly - dy)
+        gaps.append(np.min(np.hypot(dx, dy) - p.r[:i] - p.r[i]))
+    gaps = np.array(gaps)
+    assert np.all(gaps >= -OVERLAP_TOL)
+    assert np.mean(gaps <= 0.25 + 1e-9) > 0.95
+    assert np.mean(gaps >= 1e-4 * (1 - 1e-6)) > 0.95
+
+
+def test_roll_touches_two_bodies():
+    p = pack(1.0, 6.0, method="roll", seed=10)
+    check_geometry(p)
+    twos = 0
+    for i in range(2, p.n):
+        dx = np.abs(p.x[:i] - p.x[i])
+        dy = np.abs(p.y[:i] - p.y[i])
+        dy = np.minimum(dy, p.ly - dy)
+        g = np.hypot(dx, dy) - p.r[:i] - p.r[i]
+        near = int(np.sum(g <= 0.25 + 1e-9))
+        near += int(p.x[i] - p.r[i] <= 0.25 + 1e-9) + int(p.lx - p.x[i] - p.r[i] <= 0.25 + 1e-9)
+        twos += near >= 2
+    assert twos / (p.n - 2) > 0.9
+
+
+def _second_disk_x(strategy, seeds):
+    out = []
+    for s in seeds:
+        x, y, r, st_ = place_radii(np.array([2.0]), 20.0, 20.0, "slab", strategy=strategy,
+                                   attempts=10**6, seed=s, fixed=(np.array([10.0]), np.array([10.0]),
+                                                                  np.array([5.0])))
+        assert st_["placed"] == 1
+        out.append(x[1])
+    return np.array(out)
+
+
+def _exact_cdf(x):
+    # valid centres: 2 <= x <= 18 and outside the circle of radius 7 around (10, 10)
+    grid = np.linspace(2.0, 18.0, 20001)
+    chord = 2.0 * np.sqrt(np.clip(49.0 - (grid - 10.0) ** 2, 0.0, None))
+    dens = 20.0 - chord
+    cdf = np.concatenate([[0.0], np.cumsum(0.5 * (dens[1:] + dens[:-1]) * np.diff(grid))])
+    return np.interp(x, grid, cdf / cdf[-1])
+
+
+@pytest.mark.parametrize("strategy", ["free", "trials"])
+def test_position_distribution_is_uniform_over_the_free_region(strategy):
+    xs = _second_disk_x(strategy, range(600))
+    assert stats.kstest(xs, _exact_cdf).pvalue > 1e-4
+
+
+def test_free_and_trials_agree():
+    a = _second_disk_x("free", range(1000, 1500))
+    b = _second_disk_x("trials", range(2000, 2500))
+    assert stats.ks_2samp(a, b).pvalue > 1e-4
+
+
+def _lattice(R, gap_excess):
+    """A triangular lattice of disks of radius R in a commensurate periodic box whose
+    holes leave room of free radius 1 + gap_excess."""
+    a = math.sqrt(3.0) * (R + 1.0 + gap_excess)
+    mx, my = 3, 2
+    lx, ly = a * mx, a * math.sqrt(3.0) * my
+    xs, ys = [], []
+    for j in range(2 * my):
+        for i in range(mx):
+            xs.append((i + 0.5 * (j % 2)) * a)
+            ys.append(j * a * math.sqrt(3.0) / 2)
+    return np.array(xs), np.array(ys), np.full(len(xs), R), lx, ly
+
+
+def test_free_finds_tiny_room_and_skips_only_without_room():
+    fx, fy, fr, lx, ly = _lattice(3.0, 1e-3)
+    # room of free radius 1.001: a disk of radius 1 fits, one of 1.002 does not
+    x, y, r, st_ = place_radii(np.array([1.002, 1.0]), lx, ly, "periodic", strategy="free", seed=1,
+                               fixed=(fx, fy, fr))
+    assert st_["skipped"] == 1 and st_["placed"] == 1 and r[-1] == 1.0
+    p = Packing.from_arrays(x, y, r, lx, ly, "periodic")
+    assert kdtree_overlaps(p) == 0
+    # the paper's rule with a modest number of attempts misses that room
+    _, _, _, st_t = place_radii(np.array([1.0]), lx, ly, "periodic", strategy="trials", attempts=1000,
+                                seed=1, fixed=(fx, fy, fr))
+    assert st_t["skipped"] == 1
+
+
+@pytest.mark.parametrize("kw,name", [
+    (dict(alpha=0.0), "alpha"), (dict(alpha=-1.0), "alpha"), (dict(r_max=0.5), "r_max"),
+    (dict(rs=0.0), "rs"), (dict(rs=-2.0), "rs"), (dict(aspect=0.0), "aspect"),
+    (dict(fill=0.0), "fill"), (dict(fill=1.0), "fill"), (dict(fill=1.5), "fill"),
+    (dict(n=0), "n"), (dict(coverage=0.0), "coverage"), (dict(method="shake"), "method"),
+    (dict(boundary="box"), "boundary"), (dict(strategy="magic"), "strategy"),
+    (dict(attempts=0), "attempts"), (dict(rs=1.5), "rs"), (dict(seed=-1), "seed")])
+def test_bad_input(kw, name):
+    args = dict(alpha=1.0, r_max=5.0)
+    args.update(kw)
+    with pytest.raises(ValueError, match=name):
+        pack(args.pop("alpha"), args.pop("r_max"), **args)
+
+
+def test_cli_pack_json_and_errors(tmp_path, capsys):
+    out = tmp_path / "p.h5"
+    rc = main(["pack", "--alpha", "1.0", "--r-max", "5", "--seed", "1", "--method", "close",
+               "-o", str(out), "--json"])
+    assert rc == 0
+    import json
+
+    s = json.loads(capsys.readouterr().out)
+    p = load_packing(out)
+    assert s["placed"] == p.n and s["filling_fraction"] == pytest.approx(p.filling_fraction)
+    for k in ("skipped", "turbid_fraction", "n_radii", "seconds"):
+        assert k in s
+    rc = main(["pack", "--alpha", "-1", "--r-max", "5", "-o", str(tmp_path / "q.h5")])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "alpha" in err
+    rc = main(["plot", "packing", str(tmp_path / "nothere.h5"), "-o", str(tmp_path / "x.png")])
+    assert rc == 2 and "nothere.h5" in capsys.readouterr().err
+
+
+def test_cli_exit_status_in_a_subprocess(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "levyglass.cli", "pack", "--alpha", "1", "--r-max", "5",
+                        "--fill", "2", "-o", str(tmp_path / "q.h5")], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 2 and "fill" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
+def test_cli_plot_packing(tmp_path):
+    pytest.importorskip("levyglass.plots")
+    out = tmp_path / "p.h5"
+    assert main(["pack", "--alpha", "1.0", "--r-max", "5", "--seed", "1", "-o", str(out)]) == 0
+    png = tmp_path / "p.png"
+    assert main(["plot", "packing", str(out), "-o", str(png)]) == 0
+    assert png.stat().st_size > 1000
