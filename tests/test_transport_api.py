@@ -185,3 +185,12 @@ def test_merge_across_packing_samples_but_not_configurations():
     thin = Packing.from_arrays([], [], [], 10.0, 40.0, "slab")
     with pytest.raises(ValueError, match="lx"):
         a.merge(lg.transmit(thin, 1000, seed=2))
+
+
+def test_too_narrow_period_is_refused():
+    p = Packing.from_arrays([10.0], [3.0], [4.5], 20.0, 10.0, "slab")  # ly = 10 < 2*4.5 + 2 diagonals
+    with pytest.raises(ValueError, match="period ly"):
+        lg.transmit(p, 10)
+    q = Packing.from_arrays([5.0], [20.0], [4.0], 11.0, 40.0, "periodic")
+    with pytest.raises(ValueError, match="period lx"):
+        lg.spread(q, 10, [1.0])

@@ -132,6 +132,21 @@ def _check_packing(packing, boundary, what):
     if packing.boundary != boundary:
         need = "a slab (boundary='slab')" if boundary == "slab" else "a periodic box (boundary='periodic')"
         raise ValueError(f"packing: {what} needs {need}, got boundary={packing.boundary!r}")
+    _check_periods(packing)
+
+
+def _check_periods(packing):
+    """The kernels take, for a listed disk, the periodic image nearest to the cell; that is
+    the right one when every period exceeds 2 r_max plus two cell diagonals."""
+    if packing.n == 0:
+        return
+    ix = packing.index
+    need = 2.0 * float(packing.r.max()) + 2.0 * math.hypot(ix.cx, ix.cy)
+    periods = [("ly", packing.ly)] + ([("lx", packing.lx)] if packing.periodic_x else [])
+    for name, per in periods:
+        if per <= need:
+            raise ValueError(f"packing: the period {name} = {per:g} must exceed 2 r_max + 2 cell "
+                             f"diagonals = {need:g} for transport (periodic images)")
 
 
 def _json(obj):
@@ -779,6 +794,7 @@ def steps(packing, n_rays, *, mfp=1.0, seed=None, workers=None, bins=None, durat
         raise ValueError(f"packing must be a levyglass Packing, got {type(packing).__name__}")
     n_rays = check_int("n_rays", n_rays, lo=1)
     mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
+    _check_periods(packing)
     if packing.boundary == "slab":
         t = transmit(packing, n_rays, mfp=mfp, seed=seed, workers=workers, injection=injection,
                      step_bins=bins, key=key)
@@ -812,6 +828,7 @@ def trajectories(packing, n_rays, *, mfp=1.0, seed=None, max_points=100_000,
     n_rays = check_int("n_rays", n_rays, lo=1)
     mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
     max_points = check_int("max_points", max_points, lo=2)
+    _check_periods(packing)
     injection = check_choice("injection", injection, tuple(INJECTIONS))
     seed = resolve_seed(seed)
     ix = packing.index
