@@ -1,0 +1,94 @@
+"""Benchmarks of the packing engine (issue: Lévy packings; figures go to BENCHMARKS.md).
+
+Why this script exists: speed and memory are reported here, never by tests.  Every case
+prints one JSON line: the median over ``--repeat`` runs of the kernel time, disks placed
+per second, filling fraction, peak RSS of the process and the machine load (``uptime``)
+at the time, because this 2-core machine is shared and timings are noisy.
+
+    python bench/bench_pack.py target            # alpha 1, r_max 200, coverage 1: trials and free
+    python bench/bench_pack.py scaling           # free: time vs n over r_max = 25 .. 400
+    python bench/bench_pack.py big --alpha 1.0   # r_max 1500 slab (each case in its own process)
+    python bench/bench_pack.py one --alpha 2.8 --r-max 1500 --strategy free [--fill 0.7]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import statistics
+import subprocess
+import sys
+
+
+def _load():
+    try:
+        return os.getloadavg()[0]
+    except OSError:  # pragma: no cover
+        return None
+
+
+def run_one(alpha, r_max, strategy, seed, attempts, coverage, method="random", fill=None):
+    from levyglass import pack
+
+    p = pack(alpha, r_max, strategy=strategy, seed=seed, attempts=attempts, coverage=coverage,
+             method=method, fill=fill)
+    s = p.stats
+    return dict(seconds=s["seconds"], seconds_total=s["seconds_total"], placed=s["placed"],
+                skipped=s["skipped"], n_radii=s["n_radii"], trials=s["trials"],
+                filling=p.filling_fraction)
+
+
+def case(alpha, r_max, strategy, repeat, attempts=10_000, coverage=1.0, method="random", fill=None):
+    runs = []
+    loads = []
+    for i in range(repeat):
+        loads.append(_load())
+        runs.append(run_one(alpha, r_max, strategy, 1 + i, attempts, coverage, method, fill))
+    med = statistics.median(r["seconds"] for r in runs)
+    out = dict(alpha=alpha, r_max=r_max, strategy=strategy, method=method, fill=fill, repeat=repeat,
+               seconds_median=med, seconds_all=[r["seconds"] for r in runs],
+               seconds_total_median=statistics.median(r["seconds_total"] for r in runs),
+               n_radii=runs[0]["n_radii"], placed_median=statistics.median(r["placed"] for r in runs),
+               placed_per_s=statistics.median(r["placed"] / r["seconds"] for r in runs),
+               filling_median=statistics.median(r["filling"] for r in runs),
+               trials_median=statistics.median(r["trials"] for r in runs),
+               peak_rss_gb=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6,
+               load1=loads, cpus=os.cpu_count())
+    print(json.dumps(out), flush=True)
+    return out
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("what", choices=["target", "scaling", "big", "one", "warm"])
+    ap.add_argument("--alpha", type=float, default=1.0)
+    ap.add_argument("--r-max", type=float, default=200.0)
+    ap.add_argument("--strategy", default="free")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--attempts", type=int, default=10_000)
+    ap.add_argument("--method", default="random")
+    ap.add_argument("--fill", type=float, default=None)
+    a = ap.parse_args(argv)
+    # compile (or load the numba cache) outside the timed runs
+    run_one(1.0, 3.0, "free", 0, 100, 1.0)
+    run_one(1.0, 3.0, "trials", 0, 100, 1.0)
+    if a.what == "warm":
+        return
+    if a.what == "target":
+        case(1.0, 200.0, "free", a.repeat)
+        case(1.0, 200.0, "trials", a.repeat, attempts=a.attempts)
+    elif a.what == "scaling":
+        for rm in (25.0, 50.0, 100.0, 200.0, 400.0):
+            case(a.alpha, rm, a.strategy, a.repeat)
+    elif a.what == "one":
+        case(a.alpha, a.r_max, a.strategy, a.repeat, attempts=a.attempts, method=a.method, fill=a.fill)
+    elif a.what == "big":
+        # one process per case so that peak RSS is that case's own
+        subprocess.run([sys.executable, __file__, "one", "--alpha", str(a.alpha), "--r-max", "1500",
+                        "--strategy", a.strategy, "--repeat", "1"], check=True)
+
+
+if __name__ == "__main__":
+    main()
