@@ -4,9 +4,9 @@ Why this script exists: issue 5 asks that a sweep on 2 workers runs at least 1.8
 fast as on 1 and that the per-task overhead is small against the work.  This measures
 both with the real machinery (LocalCluster, run_sweep, the netCDF store):
 
-* speedup: ``--tasks`` CPU-bound tasks of about ``--task-seconds`` each, on 1 and on 2
-  worker processes (clusters started and warmed up outside the timing), median of
-  ``--repeat`` runs into fresh stores;
+* speedup: ``--tasks`` CPU-bound tasks on 1 and on 2 worker processes (both clusters
+  started and warmed up outside the timing; runs on 1 and 2 workers alternate), median
+  of ``--repeat`` runs into fresh stores;
 * overhead: ``--empty`` empty ``toy`` tasks on 2 workers; per task, the wall time times
   the workers minus the time spent inside the tasks, divided by the task count (this is
   submission, scheduling, result transfer and the atomic netCDF write).
@@ -23,6 +23,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import logging
 import os
@@ -102,45 +103,49 @@ def main(argv=None) -> int:
     task_s: dict[int, float] = {}
     util: dict[int, list[float]] = {}
     cpu_share: dict[int, list[float]] = {}
-    with tempfile.TemporaryDirectory() as tmp:
-        root = Path(tmp)
-        for nw in (1, 2):
-            with LocalCluster(n_workers=nw, threads_per_worker=1, processes=True, dashboard_address=None,
-                              silence_logs=logging.ERROR) as cl, Client(cl) as c:
-                # warm-up on every worker: imports and JIT compilation (a small packing)
-                from levyglass.experiments.tasks import transmit_task
+    from levyglass.experiments.tasks import transmit_task
 
-                warm = [toy_task(sample=i, n=10, spin=1) for i in range(2 * nw)]
-                if args.kind == "transmit":
-                    warm += [transmit_task({**PACK, "r_max": 5.0}, mfp=1.0, n_rays=100, sample=i) for i in range(nw)]
-                _timed_sweep(c, warm, root, f"warm{nw}")
-                walls[nw], util[nw], cpu_share[nw] = [], [], []
-                for r in range(args.repeat):
-                    # a new root seed per repeat: new packings, none cached from the last run
-                    w, st = _timed_sweep(c, tasks, root, f"w{nw}r{r}", seed=100 + r)
-                    done = [e for e in st.runlog() if e["event"] == "done"]
-                    task_s[nw] = sum(e["seconds"] for e in done)
-                    cpu = sum(e["cpu_seconds"] for e in done)
-                    walls[nw].append(w)
-                    # busy: fraction of worker time spent inside tasks (the machinery's share
-                    # is the rest); cpu share: CPU the tasks got over their wall time (below
-                    # 1 when other processes take the cores)
-                    util[nw].append(task_s[nw] / (w * nw))
-                    cpu_share[nw].append(cpu / task_s[nw])
-                    log.info("%d worker(s), run %d: %.2f s wall, %.2f s in tasks (workers busy %.1f%%, "
-                             "tasks got %.0f%% of a core each)", nw, r, w, task_s[nw], 100 * util[nw][-1],
-                             100 * cpu_share[nw][-1])
-                if nw == 2:
-                    empty = [toy_task(sample=i, n=1) for i in range(args.empty)]
-                    w, st = _timed_sweep(c, empty, root, "empty")
-                    done = [e for e in st.runlog() if e["event"] == "done"]
-                    inside = sum(e["seconds"] for e in done)
-                    out["encode_ms_per_task"] = 1e3 * sum(e["encode_seconds"] for e in done) / args.empty
-                    out["overhead_ms_per_task"] = 1e3 * (w * nw - inside) / args.empty
-                    out["empty_tasks_per_second"] = args.empty / w
-                    log.info("%d empty tasks on 2 workers: %.2f s, overhead %.1f ms/task of worker time "
-                             "(of which %.1f ms encoding the netCDF file on the worker)",
-                             args.empty, w, out["overhead_ms_per_task"], out["encode_ms_per_task"])
+    with contextlib.ExitStack() as stack:
+        root = Path(stack.enter_context(tempfile.TemporaryDirectory()))
+        clients = {}
+        for nw in (1, 2):  # both clusters up at once (idle workers cost nothing)
+            cl = stack.enter_context(LocalCluster(n_workers=nw, threads_per_worker=1, processes=True,
+                                                  dashboard_address=None, silence_logs=logging.ERROR))
+            clients[nw] = stack.enter_context(Client(cl))
+            # warm-up on every worker: imports and JIT compilation (a small packing)
+            warm = [toy_task(sample=i, n=10, spin=1) for i in range(2 * nw)]
+            if args.kind == "transmit":
+                warm += [transmit_task({**PACK, "r_max": 5.0}, mfp=1.0, n_rays=100, sample=i) for i in range(nw)]
+            _timed_sweep(clients[nw], warm, root, f"warm{nw}")
+            walls[nw], util[nw], cpu_share[nw] = [], [], []
+        # 1 and 2 workers alternate, so that a change in the machine's load hits both alike
+        for r in range(args.repeat):
+            for nw in (1, 2):
+                # a new root seed per repeat: new packings, none cached from the last run
+                w, st = _timed_sweep(clients[nw], tasks, root, f"w{nw}r{r}", seed=100 + r)
+                done = [e for e in st.runlog() if e["event"] == "done"]
+                task_s[nw] = sum(e["seconds"] for e in done)
+                cpu = sum(e["cpu_seconds"] for e in done)
+                walls[nw].append(w)
+                # busy: fraction of worker time spent inside tasks (the machinery's share is
+                # the rest); cpu share: CPU the tasks got over their wall time (below 1 when
+                # other processes take the cores)
+                util[nw].append(task_s[nw] / (w * nw))
+                cpu_share[nw].append(cpu / task_s[nw])
+                log.info("%d worker(s), run %d: %.2f s wall, %.2f s in tasks (workers busy %.1f%%, "
+                         "tasks got %.0f%% of a core each), load %s", nw, r, w, task_s[nw],
+                         100 * util[nw][-1], 100 * cpu_share[nw][-1], _load())
+        nw = 2
+        empty = [toy_task(sample=i, n=1) for i in range(args.empty)]
+        w, st = _timed_sweep(clients[nw], empty, root, "empty")
+        done = [e for e in st.runlog() if e["event"] == "done"]
+        inside = sum(e["seconds"] for e in done)
+        out["encode_ms_per_task"] = 1e3 * sum(e["encode_seconds"] for e in done) / args.empty
+        out["overhead_ms_per_task"] = 1e3 * (w * nw - inside) / args.empty
+        out["empty_tasks_per_second"] = args.empty / w
+        log.info("%d empty tasks on 2 workers: %.2f s, overhead %.1f ms/task of worker time "
+                 "(of which %.1f ms encoding the netCDF file on the worker)",
+                 args.empty, w, out["overhead_ms_per_task"], out["encode_ms_per_task"])
     m1, m2 = statistics.median(walls[1]), statistics.median(walls[2])
     out.update({"wall_1": walls[1], "wall_2": walls[2], "median_1": m1, "median_2": m2,
                 "speedup": m1 / m2, "mean_task_seconds": task_s[1] / args.tasks,
