@@ -94,13 +94,12 @@ def _fallback_place(rad, lx, ly, attempts, g, cap, seed):
 
 def fallback_pack(alpha, r_max, rs=6.0, aspect=4.0, attempts=2000, seed=1):
     from levyglass.geometry.packing import Packing
-    from levyglass.geometry.radii import beta_of, radii
+    from levyglass.geometry.radii import radii
 
     lx = rs * r_max
     ly = aspect * lx
-    beta = beta_of(alpha)
+
     # n with sum(pi r^2) = lx * ly (coverage 1), from the continuous mean of r^2
-    k = np.arange(1, 200001)
     n = 1000
     while True:
         rr = radii(n, r_max, alpha)

@@ -70,8 +70,6 @@ def compare(p, px, py, ux, uy, length, tol=1e-7):
     for i, (a, b, j) in enumerate(got):
         if i in used:
             continue
-        wx = px + a * ux
-        wy = py + a * uy
         assert b - a < 1e-4, f"spurious crossing of disk {j} at t={a}, chord {b - a}"
     # crossings are ordered and do not overlap
     for (a0, b0, _), (a1, b1, _) in zip(got, got[1:]):

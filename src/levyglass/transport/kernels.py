@@ -40,7 +40,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
-from ..geometry.index import image_shift, point_in_disk
+from ..geometry.index import point_in_disk
 
 __all__ = [
     "INJ_ISOTROPIC", "INJ_LAMBERTIAN", "INJ_NORMAL",

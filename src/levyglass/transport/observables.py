@@ -19,7 +19,6 @@ from __future__ import annotations
 import json
 import logging
 import math
-import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
@@ -91,11 +90,6 @@ def _bin_params(edges):
     nb = edges.size - 1
     inv = nb / (float(np.log(edges[-1])) - lo)
     return lo, inv, nb
-
-
-def _index_arrays(packing):
-    ix = packing.index
-    return ix
 
 
 def _run(fn, n_chunks, workers):
