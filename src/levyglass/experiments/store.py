@@ -12,6 +12,8 @@ Layout of a store directory::
     tasks.json        the full task list (kind, key, params), for ``levyglass status``
     tasks/<key>.nc    one netCDF4 file (engine h5netcdf) per finished task
     runlog.jsonl      append-only log: wall times, host, worker (never in the results)
+    .lock             held (flock) by the sweep writing to the store; the kernel drops it
+                      when that process dies
 
 Every task file is written to a temporary file in ``tasks/``, flushed with ``fsync`` and
 renamed over its final name with ``os.replace``, so a file at its final name is complete;
