@@ -467,20 +467,17 @@ def _heap_pop(hu, hx, hy, hw, hh, hd, size):
 
 
 @njit(cache=True, nogil=True)
-def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, stop_above):
+def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, stop_above, hu, hx, hy,
+                 hw, hh, hd, floor_=-1e300):
     """Best-first branch and bound for f* = max over the rectangle of min(phi, cap).
 
     Returns (lo, hi): lo = phi at a point of the rectangle, hi >= f* (hi - lo <= tol
     unless the node budget ran out, when hi is the largest bound left).  With
-    ``stop_above`` the search ends as soon as a point with phi > rcur is found."""
+    ``stop_above`` the search ends as soon as a point with phi > rcur is found, and it
+    also ends once every bound left is <= ``floor_`` (then hi <= max(floor_, lo + tol)).
+    hu ... hd are the heap's work arrays (allocated once by the caller)."""
     maxd = 40
-    hcap = 8192
-    hu = np.empty(hcap)
-    hx = np.empty(hcap)
-    hy = np.empty(hcap)
-    hw = np.empty(hcap)
-    hh = np.empty(hcap)
-    hd = np.empty(hcap, dtype=np.int64)
+    hcap = hu.shape[0]
     best = _phi(x0 + 0.5 * w, y0 + 0.5 * h, cap, gx, gy, gr, m, slab, lx)
     root = _ub(x0, y0, w, h, cap, gx, gy, gr, m, slab, lx)
     if stop_above and best > rcur:
@@ -489,7 +486,7 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, stop_abo
     size = _heap_push(hu, hx, hy, hw, hh, hd, 0, root, x0, y0, w, h, 0)
     while size > 0:
         u = hu[0]
-        if u <= best + tol:
+        if u <= best + tol or u <= floor_:
             break
         if size + 4 > hcap:
             break
@@ -774,7 +771,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     """Place disks of radii ``rad`` (descending) after the fixed disks (fx, fy, fr).
 
     Writes the placed disks (fixed ones first) into ox, oy, orr and returns how many.
-    ``stats``: [placed, skipped, tried, trials, bb_calls, fallbacks, reached(0/1)].
+    ``stats``: [placed, skipped, tried, trials, bb_calls, fallbacks, reached(0/1), leaf_tests].
     """
     n = rad.shape[0]
     nf = fx.shape[0]
@@ -816,6 +813,13 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     gx = np.empty(gcap)
     gy = np.empty(gcap)
     gr = np.empty(gcap)
+    hcap = 4096
+    hu = np.empty(hcap)
+    hx = np.empty(hcap)
+    hy = np.empty(hcap)
+    hw = np.empty(hcap)
+    hh = np.empty(hcap)
+    hd = np.empty(hcap, dtype=np.int64)
     r0 = rad[0] if n > 0 else 1.0
     if free:
         for iy in range(ny):
@@ -857,6 +861,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     trials = 0
     bbcalls = 0
     fallbacks = 0
+    leaftests = 0
     reached = 0
     leafx = np.empty(1)
     leafy = np.empty(1)
@@ -890,7 +895,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                     _bucket_put(c, key, rad, k + 1, bhead, bnext, inb)
                 c = cn
             consec = 0
-            limit = 64 + nalive
+            limit = 16 + nalive // 4
             nleaf = 0
             depth = 0
             lw = cx
@@ -943,7 +948,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                                         item, nxt, nx, ny, cx, cy, lx, ly, periodic, gstamp, gcount,
                                         gx, gy, gr)
                         lo, hi = _free_radius(ix * cx, iy * cy, cx, cy, rr, reach, gx, gy, gr, g,
-                                              slab, lx, BB_TOL, False)
+                                              slab, lx, BB_TOL, False, hu, hx, hy, hw, hh, hd)
                         if hi < key[c]:
                             key[c] = hi
                         if lo <= rr:
@@ -979,7 +984,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                                 gr = np.empty(gcap)
                             bbcalls += 1
                             lo, hi = _free_radius(ix2 * cx, iy2 * cy, cx, cy, rr, reach, gx, gy, gr,
-                                                  g, slab, lx, BB_TOL, False)
+                                                  g, slab, lx, BB_TOL, False, hu, hx, hy, hw, hh, hd)
                             if hi < key[c2]:
                                 key[c2] = hi
                             if lo <= rr:
@@ -1006,6 +1011,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                         depth = 1
                         break
                     depth += 1
+                    leaftests += 16 * nleaf
                     nlx = np.empty(16 * nleaf)
                     nly = np.empty(16 * nleaf)
                     nlp = np.empty(16 * nleaf, dtype=np.int64)
@@ -1045,7 +1051,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                     nleaf = cnt
                     lw = nw
                     lh = nh
-                    limit = 64 + nleaf
+                    limit = 16 + nleaf // 4
                     if nleaf == 0:
                         break
         else:
@@ -1113,6 +1119,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     stats[4] = bbcalls
     stats[5] = fallbacks
     stats[6] = reached
+    stats[7] = leaftests
     return m
 
 
@@ -1175,7 +1182,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     ox = np.empty(n_out)
     oy = np.empty(n_out)
     orr = np.empty(n_out)
-    stats = np.zeros(7, dtype=np.int64)
+    stats = np.zeros(8, dtype=np.int64)
     # entries of the boundary lists if every disk were placed (a bound; the kernel grows it)
     cmin = min(lx / nx, ly / ny)
     span = np.floor(2.0 * np.concatenate([rad, fr]) / cmin)
@@ -1187,7 +1194,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
                      _METHOD_CODE[method], int(attempts), fa, state, ox, oy, orr, stats, cap0)
     secs = time.perf_counter() - t0
     st = dict(placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
-              trials=int(stats[3]), bb_calls=int(stats[4]), fallbacks=int(stats[5]),
+              trials=int(stats[3]), bb_calls=int(stats[4]), fallbacks=int(stats[5]), leaf_tests=int(stats[7]),
               fill_reached=bool(stats[6]), seconds=secs, strategy=strategy, method=method,
               n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
     return ox[:m].copy(), oy[:m].copy(), orr[:m].copy(), st
