@@ -17,6 +17,7 @@ Examples
 --------
     python bench/bench_transport.py --r-max 50 --rays 1e5 --workers 1 2 --repeat 5
     python bench/bench_transport.py --r-max 1500 --rays 2e4 --workers 2 --repeat 1
+    python bench/bench_transport.py --r-max 150 --tile 10 --rays 2000 --workers 1 2 --repeat 3
 """
 
 from __future__ import annotations
@@ -115,6 +116,20 @@ def fallback_pack(alpha, r_max, rs=6.0, aspect=4.0, attempts=2000, seed=1):
                                seed=seed)
 
 
+def tiled(p, k):
+    """The slab ``p`` repeated k x k times (thickness k lx, width k ly): no overlaps, since a
+    slab's disks lie inside [0, lx] and it is periodic in y.  Same disk density and memory
+    footprint as a packing k times larger, but without its larger disks."""
+    from levyglass.geometry.packing import Packing
+
+    ox, oy = np.meshgrid(np.arange(k) * p.lx, np.arange(k) * p.ly, indexing="ij")
+    x = (p.x[None, :] + ox.reshape(-1, 1)).ravel()
+    y = (p.y[None, :] + oy.reshape(-1, 1)).ravel()
+    r = np.tile(p.r, k * k)
+    return Packing.from_arrays(x, y, r, k * p.lx, k * p.ly, "slab",
+                               params=dict(p.params, tiled=k), seed=p.seed)
+
+
 def get_packing(args):
     import levyglass as lg
     from levyglass.geometry.packing import load_packing
@@ -150,6 +165,8 @@ def main(argv=None):
     ap.add_argument("--fallback", action="store_true", help="use the bench's own packer")
     ap.add_argument("--attempts", type=int, default=2000)
     ap.add_argument("--cache", default="/tmp/levyglass-bench-cache")
+    ap.add_argument("--tile", type=int, default=1,
+                    help="repeat the packing k x k times (speed at a larger footprint)")
     ap.add_argument("--target-rays", type=float, default=5e6,
                     help="extrapolate the time of a run of this many rays")
     args = ap.parse_args(argv)
@@ -157,6 +174,9 @@ def main(argv=None):
     import levyglass as lg
 
     p, tag, pack_s = get_packing(args)
+    if args.tile > 1:
+        p = tiled(p, args.tile)
+        tag += f"-tiled{args.tile}x{args.tile}"
     n = int(args.rays)
     lg.transmit(p, 10, mfp=args.mfp, seed=0, workers=1)  # compile / load the cache
     p.index  # build the index outside the timing
@@ -176,7 +196,8 @@ def main(argv=None):
         sc = res.scatterings
         rate = sc / med
         out = dict(case=f"transmit alpha={args.alpha:g} r_max={args.r_max:g} rs={args.rs:g} "
-                        f"mfp={args.mfp:g}", packing=tag, n_disks=p.n,
+                        f"mfp={args.mfp:g}", packing=tag, n_disks=p.n, lx=p.lx, ly=p.ly,
+                   index_mb=round(p.index.nbytes / 2**20, 1),
                    filling=round(p.filling_fraction, 4), pack_seconds=round(pack_s, 2),
                    rays=n, workers=w, repeat=args.repeat, median_s=round(med, 4),
                    times_s=[round(t, 4) for t in times], scatterings=sc,

@@ -36,7 +36,7 @@ log = logging.getLogger(__name__)
 INJECTIONS = {"isotropic": K.INJ_ISOTROPIC, "lambertian": K.INJ_LAMBERTIAN,
               "normal": K.INJ_NORMAL}
 #: Rays per chunk (one random stream each); fixed, so results do not depend on threads.
-RAY_CHUNK = 4096
+RAY_CHUNK = 1024
 #: Walkers per chunk for ``spread``.
 WALKER_CHUNK = 1024
 #: Default bound on scatterings per ray; a ray that reaches it is reported as lost.
