@@ -70,6 +70,8 @@ def main(argv=None):
     ap.add_argument("--attempts", type=int, default=10_000)
     ap.add_argument("--method", default="random")
     ap.add_argument("--fill", type=float, default=None)
+    ap.add_argument("--sizes", type=float, nargs="+", default=[25.0, 50.0, 100.0, 200.0, 400.0],
+                    help="r_max values of the scaling case")
     a = ap.parse_args(argv)
     # compile (or load the numba cache) outside the timed runs
     run_one(1.0, 3.0, "free", 0, 100, 1.0)
@@ -80,7 +82,7 @@ def main(argv=None):
         case(1.0, 200.0, "free", a.repeat)
         case(1.0, 200.0, "trials", a.repeat, attempts=a.attempts)
     elif a.what == "scaling":
-        for rm in (25.0, 50.0, 100.0, 200.0, 400.0):
+        for rm in a.sizes:
             case(a.alpha, rm, a.strategy, a.repeat)
     elif a.what == "one":
         case(a.alpha, a.r_max, a.strategy, a.repeat, attempts=a.attempts, method=a.method, fill=a.fill)
