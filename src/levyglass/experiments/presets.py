@@ -69,6 +69,9 @@ class Scale:
         The pinned root seed.
     strategy : {"free", "trials"}
         Placement strategy of :func:`levyglass.pack` ("free": sample the free region).
+    large_fit_points : int
+        Sizes used by the "large L" fits of tab:z_mfp_max and tab:z_tutti_casi (the largest
+        ones); 0 means all sizes, which quick scale needs to keep every error under 0.05.
     """
 
     name: str
@@ -85,6 +88,7 @@ class Scale:
     alpha_series: tuple = (0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8)
     seed: int = 20130101
     strategy: str = "free"
+    large_fit_points: int = 0
 
     def to_dict(self) -> dict:
         return {f.name: (list(getattr(self, f.name)) if isinstance(getattr(self, f.name), tuple)
@@ -95,18 +99,19 @@ SCALES = {
     "quick": Scale(
         name="quick",
         r_max=(10, 14, 20, 28, 40, 57, 80),
-        r_max_small_mfp=(10, 14, 20, 28, 40),
-        rays=10_000, rays_small_mfp=4_000, samples=1, batches=1, walkers=2_000,
+        r_max_small_mfp=(10, 14, 20, 28, 40, 57, 80),
+        rays=10_000, rays_small_mfp=20_000, samples=1, batches=1, walkers=2_000,
         spread_r_max=40, spread_t_max=4_000.0,
         geometry_alphas=(0.1, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8),
     ),
     "standard": Scale(
         name="standard",
         r_max=(10, 14, 20, 28, 40, 57, 80, 113, 160, 226, 320),
-        r_max_small_mfp=(10, 14, 20, 28, 40, 57, 80, 113, 160),
-        rays=100_000, rays_small_mfp=40_000, samples=2, batches=1, walkers=10_000,
+        r_max_small_mfp=(10, 14, 20, 28, 40, 57, 80, 113, 160, 226, 320),
+        rays=100_000, rays_small_mfp=100_000, samples=2, batches=1, walkers=10_000,
         spread_r_max=200, spread_t_max=40_000.0,
         geometry_alphas=(0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8, 1.9),
+        large_fit_points=6,
     ),
     "paper": Scale(
         name="paper",
@@ -116,6 +121,7 @@ SCALES = {
         spread_r_max=1000, spread_t_max=1e6,
         geometry_alphas=(0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3,
                          1.4, 1.5, 1.6, 1.7, 1.8, 1.9),
+        large_fit_points=6,
     ),
 }
 
@@ -151,6 +157,13 @@ class Series:
     r_max: tuple | None = None   # None: the scale's series
     aspect: float = 4.0
 
+    @property
+    def coverage(self) -> float:
+        """Sum of pi r^2 of the radii tried, over the box area.  1 saturates R_S >= 4, but at
+        R_S = 2 the largest disk alone covers a fifth of the slab and the radii run out
+        before the packing is full, so there twice as many radii are tried."""
+        return 2.0 if self.rs < 3 and self.fill is None else 1.0
+
     def label(self) -> str:
         s = f"alpha={self.alpha:g}, R_S={self.rs:g}, lambda={self.mfp:g}"
         if self.fill is not None:
@@ -170,6 +183,8 @@ class Series:
         p = {"alpha": float(self.alpha), "r_max": float(r_max), "rs": float(self.rs),
              "aspect": float(self.aspect), "boundary": "periodic" if self.kind == "spread" else "slab",
              "method": self.method, "strategy": strategy}
+        if self.coverage != 1.0:
+            p["coverage"] = self.coverage
         if self.fill is not None:
             p["fill"] = float(self.fill)
         return p

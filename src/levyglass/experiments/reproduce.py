@@ -66,6 +66,8 @@ def build_tasks(ids, scale: Scale, alpha=None):
             for t in _series_tasks(s, scale):
                 tasks.setdefault(t.key, t)
 
+    from .tasks import packing_key
+
     def cost(t):
         p = t.params
         L = p["pack"]["rs"] * p["pack"]["r_max"]
@@ -74,7 +76,15 @@ def build_tasks(ids, scale: Scale, alpha=None):
         if t.kind == "spread":
             return p["n_walkers"] * max(p["times"]) / p["mfp"] ** 0.5
         return L * L * p["pack"]["aspect"] * 0.3
-    return sorted(tasks.values(), key=lambda t: (-cost(t), t.key))
+
+    # tasks on one packing stay together (a worker builds it once), biggest groups first
+    group = {}
+    for t in tasks.values():
+        g = packing_key(t.params["pack"], t.params["sample"])
+        group.setdefault(g, []).append(t)
+    gcost = {g: sum(cost(t) for t in ts) for g, ts in group.items()}
+    return [t for g in sorted(group, key=lambda g: (-gcost[g], g))
+            for t in sorted(group[g], key=lambda t: (t.kind != "geometry", t.key))]
 
 
 # =============================================================================== results access
@@ -154,9 +164,10 @@ def _fit_z(ser, lo=0):
     return fit_z(ser["L"][sl], ser["transmitted"][sl], ser["n_rays"][sl])
 
 
-def _large_lo(n):
-    """First index of the 'large L' fits (the upper half, at least 4 sizes)."""
-    return max(0, min(n - 4, n // 2))
+def _large_lo(n, scale: Scale):
+    """First index of the 'large L' fits: the scale's ``large_fit_points`` largest sizes."""
+    k = scale.large_fit_points
+    return 0 if k <= 0 or k >= n else n - k
 
 
 # =============================================================================== report objects
@@ -262,7 +273,7 @@ def an_T_series(sec: Section, res: Results, scale, alpha, out: Path, large=False
     zs = {}
     for s in _transmit_series_of(sec.preset, scale, alpha):
         ser = res.T_series(s)
-        lo = _large_lo(len(ser["L"])) if large else 0
+        lo = _large_lo(len(ser["L"]), scale) if large else 0
         fr = _fit_z(ser, lo)
         zs[s] = (fr, ser)
         h = ax.errorbar(ser["L"], ser["T"], ser["T_err"], fmt="o", ms=4, label=f"{s.label()}: z={fr.z:.2f}±{fr.z_err:.2f}")
@@ -340,7 +351,7 @@ def _an_single_step(sec, res, scale, out, alpha):
     from .. import trajectories
     from ..geometry.packing import pack
 
-    p = pack(1.0, 20, rs=3, aspect=0.5, seed=scale.seed)
+    p = pack(1.0, 10, rs=4, aspect=1.0, seed=scale.seed)
     paths = trajectories(p, 1, mfp=3.0, seed=scale.seed)
     fig, (ax,) = _subplots(size=(6, 3.5))
     from ..plots import plot_packing
@@ -669,6 +680,15 @@ def _an_z_L(sec, res, scale, out, alpha, fill=False):
         ds = w.to_dataset()
         ds.attrs.update(alpha=s.alpha, rs=s.rs, mfp=s.mfp, fill=-1.0 if s.fill is None else s.fill)
         sec.data[f"zL_{_slug(s.label())}"] = ds
+        n = len(ser["L"])
+        if n >= 5:  # z on the lower and the upper half of the sizes (sharing the middle one)
+            from ..analysis.fits import fit_z
+
+            h = n // 2
+            lo = fit_z(ser["L"][: h + 1], ser["transmitted"][: h + 1], ser["n_rays"][: h + 1])
+            hi = fit_z(ser["L"][h:], ser["transmitted"][h:], ser["n_rays"][h:])
+            sec.numbers.setdefault("z growth", {})[s.label()] = [
+                hi.z - lo.z, math.hypot(hi.z_err, lo.z_err)]
     ax.axhline(2, ls="--", color="k")
     ax.set(xscale="log", xlabel="L", ylabel="z(L)", title=sec.preset.title)
     ax.legend(fontsize=6)
@@ -720,6 +740,13 @@ def _an_z_alpha_eff(sec, res, scale, out, alpha):
                                          coords={"alpha": A})
 
 
+def _large_note(scale, why):
+    if scale.large_fit_points <= 0:
+        return (f"Fits over all sizes ({why}; at {scale.name} scale the largest sizes alone would "
+                "leave errors above 0.05).")
+    return f"Fits over the {scale.large_fit_points} largest sizes ({why})."
+
+
 def _table_z(sec, res, scale, out, alpha, rowkey, colkey, large):
     zs = an_T_series(sec, res, scale, alpha, out, large=large)
     t = Table(sec.preset.id, sec.preset.title, ("", ""), "z")
@@ -736,7 +763,7 @@ def _table_z(sec, res, scale, out, alpha, rowkey, colkey, large):
 
 def _an_z_mfp_table(sec, res, scale, out, alpha):
     _table_z(sec, res, scale, out, alpha, lambda s: s.alpha, lambda s: s.mfp, large=True)
-    sec.notes.append("Fits over the upper half of the sizes ('fits at large L', as the paper).")
+    sec.notes.append(_large_note(scale, "'fits at large L', as the paper"))
 
 
 def _an_z_rs_table(sec, res, scale, out, alpha):
@@ -747,7 +774,7 @@ def _an_z_fix_table(sec, res, scale, out, alpha):
     s_all = _transmit_series_of(sec.preset, scale, alpha)
     # the paper has f = 0.5 only at lambda = 1: skip the other f = 0.5 series in the table
     _table_z(sec, res, scale, out, alpha, lambda s: (s.mfp, s.alpha), lambda s: s.fill, large=True)
-    sec.notes.append("Fits over the upper half of the sizes (the paper quotes z at its largest size).")
+    sec.notes.append(_large_note(scale, "the paper quotes z at its largest size"))
 
 
 def _an_z_rs_fix_table(sec, res, scale, out, alpha):
@@ -759,7 +786,7 @@ def _an_ps_3lambda(sec, res, scale, out, alpha):
     for s in _transmit_series_of(sec.preset, scale, alpha):
         ser = res.T_series(s)
         if s.mfp != 1.0:
-            fr = _fit_z(ser, _large_lo(len(ser["L"])))
+            fr = _fit_z(ser, _large_lo(len(ser["L"]), scale))
             axes[0].errorbar(ser["L"], ser["T"], ser["T_err"], fmt="o", ms=3, label=f"lambda={s.mfp:g}: z={fr.z:.2f}±{fr.z_err:.2f}")
             sec.numbers[f"z at large L, lambda={s.mfp:g}"] = _zdict(fr)
         tr = res.transmission(s, s.sizes(scale)[-1])
@@ -817,21 +844,25 @@ def headline_checks(sections) -> dict:
         checks["max filling: z clearly below 2 for alpha <= 1 (max z + 2 sigma)"] = (
             float(np.max(z[low] + 2 * e[low])), bool(np.all(z[low] + 2 * e[low] < 2)))
         hi = a >= 1.6
-        if hi.any():
-            checks["max filling: z approaches 2 for alpha >= 1.6 (min z)"] = (float(z[hi].min()), bool(np.all(z[hi] > 1.75)))
+        if hi.any() and np.any(a == 1.0):
+            r = float((2 - z[hi].max()) / (2 - z[a == 1.0][0]))
+            checks["max filling: z approaches 2 beyond alpha = 1 ((2 - z) at alpha >= 1.6 over (2 - z) at alpha = 1)"] = (
+                r, bool(r < 0.6))
     for pid in ("tab:z_tutti_casi", "tab:z_d2r_f_fix"):
         if pid in by and by[pid].tables:
             rows = [r for r in by[pid].tables[0].rows if r.get("rs", 6.0) >= 4]
             zz = np.array([r["ours"] for r in rows])
             checks[f"{pid}: fixed filling z close to 2 (mean z, R_S >= 4)"] = (float(zz.mean()), bool(zz.mean() > 1.8))
-    if "fig:z_L_fix" in by:
-        grow = []
-        for k, v in by["fig:z_L_fix"].numbers.items():
-            if k.startswith("z(L)"):
-                zz = [x[0] for x in v.values()]
-                grow.append(zz[-1] - zz[0])
-        if grow:
-            checks["fixed filling: z grows with L (mean z(L_last) - z(L_first))"] = (float(np.mean(grow)), bool(np.mean(grow) > 0))
+    if "fig:z_L_fix" in by and "z growth" in by["fig:z_L_fix"].numbers:
+        g = by["fig:z_L_fix"].numbers["z growth"]
+        d = np.array([v[0] for v in g.values()])
+        e = np.array([v[1] for v in g.values()])
+        w = 1 / e ** 2
+        mean = float((w * d).sum() / w.sum())
+        err = float(1 / math.sqrt(w.sum()))
+        checks["fixed filling: z grows with L (weighted mean of z(upper half) - z(lower half))"] = (
+            mean, bool(mean > 0))
+        checks["fixed filling: ... that growth in standard errors"] = (mean / err, bool(mean / err > 2))
     if "fig:alpha_eff_exp" in by:
         c = by["fig:alpha_eff_exp"].numbers.get("corr(alpha_exp, alpha_eff) for alpha >= 0.5")
         d = by["fig:alpha_eff_exp"].numbers.get("mean |alpha_exp - alpha_eff| for alpha >= 0.5")

@@ -381,15 +381,15 @@ def run_toy(params: dict, seed: int, key: str):
 
 
 def run_geometry(params: dict, seed: int, key: str):
-    """The ``geometry`` kind: pack one sample (not cached) and record n, placed, skipped,
-    filling fraction, disk area and the sums of r and r^2.  Packing time goes to the
-    run log."""
+    """The ``geometry`` kind: pack one sample (through :func:`cached_packing`) and record n,
+    placed, skipped, filling fraction, disk area and the sums of r and r^2.  Packing time
+    goes to the run log."""
     import xarray as xr
 
-    from ..geometry.packing import pack
-
     t0 = time.perf_counter()
-    p = pack(**params["pack"], seed=params["packing_seed"])
+    # the same cache as the transport kinds: a geometry task and the ray batches of the same
+    # packing sample build it once per worker
+    p, built = cached_packing(params["pack"], params["packing_seed"])
     seconds = time.perf_counter() - t0
     st = p.stats
     ds = xr.Dataset({
@@ -402,7 +402,7 @@ def run_geometry(params: dict, seed: int, key: str):
         "sum_r": ((), np.float64(p.r.sum())),
         "sum_r2": ((), np.float64((p.r * p.r).sum())),
     })
-    return ds, {"pack_seconds": seconds}
+    return ds, {"pack_seconds": seconds, "packing_built": built}
 
 
 #: values of a transport dataset that are derived, not accumulated: dropped from results
