@@ -255,7 +255,8 @@ def test_free_finds_tiny_room_and_skips_only_without_room():
     (dict(fill=0.0), "fill"), (dict(fill=1.0), "fill"), (dict(fill=1.5), "fill"),
     (dict(n=0), "n"), (dict(coverage=0.0), "coverage"), (dict(method="shake"), "method"),
     (dict(boundary="box"), "boundary"), (dict(strategy="magic"), "strategy"),
-    (dict(attempts=0), "attempts"), (dict(rs=1.5), "rs"), (dict(seed=-1), "seed")])
+    (dict(attempts=0), "attempts"), (dict(rs=1.5), "rs"), (dict(seed=-1), "seed"),
+    (dict(boundary="periodic", rs=2.5), "rs"), (dict(aspect=0.4), "aspect")])
 def test_bad_input(kw, name):
     args = dict(alpha=1.0, r_max=5.0)
     args.update(kw)

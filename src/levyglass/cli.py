@@ -78,6 +78,10 @@ def main(argv=None) -> int:
         msg = str(e).replace("\n", " ")
         click.echo(f"levyglass: error: {msg}", err=True)
         return 2
+    except RuntimeError as e:  # a sweep whose tasks failed: the rest are stored
+        msg = str(e).replace("\n", " ")
+        click.echo(f"levyglass: error: {msg}", err=True)
+        return 1
     except KeyboardInterrupt:
         click.echo("levyglass: interrupted", err=True)
         return 130

@@ -162,7 +162,7 @@ class Series:
         """Sum of pi r^2 of the radii tried, over the box area.  1 saturates R_S >= 4, but at
         R_S = 2 the largest disk alone covers a fifth of the slab and the radii run out
         before the packing is full, so there twice as many radii are tried."""
-        return 2.0 if self.rs < 3 and self.fill is None else 1.0
+        return 2.0 if self.rs < 3 and self.fill is None and self.kind != "spread" else 1.0
 
     def label(self) -> str:
         s = f"alpha={self.alpha:g}, R_S={self.rs:g}, lambda={self.mfp:g}"
@@ -355,7 +355,7 @@ _PRESETS = [
            paper=PAPER_TABLES["tab:z_d2r"]),
     Preset("fig:res_d2r_fig", "figure", "P(r, t) scaling at R_S = 2",
            "Collapse of P(r, t) for R_S = 2, L = 2000, alpha = 1.0: spikes from the largest disk.",
-           "prt_rs2", spec={"alphas": (1.0,), "kinds": ("spread",), "rs": (2.2,)}),
+           "prt_rs2", spec={"alphas": (1.0,), "kinds": ("spread",), "rs": (3.0,)}),
     # ------------------------------------------------------------------ §V: fixed filling
     Preset("fig:z_L_fix", "figure", "z(L) at fixed filling f = 0.7",
            "z(L) for lambda = 10, 1, 0.1 and alpha = 0.8, 1.0, 1.2 at f_fix = 0.7.", "z_L_fix",

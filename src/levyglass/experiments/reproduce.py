@@ -824,8 +824,9 @@ def _an_prt_rs2(sec, res, scale, out, alpha):
     fn = f"{_slug(sec.preset.id)}.png"
     _fig(fig, out / fn)
     sec.figures.append((fn, sec.preset.what))
-    sec.notes.append("A periodic box cannot have R_S = 2 exactly (the largest disk would touch its own "
-                     "image); we use R_S = 2.2.")
+    sec.notes.append("A periodic box cannot have R_S = 2 (the largest disk would touch its own image, "
+                     "and our packer needs periods of at least 3 r_max); we use R_S = 3, the narrowest "
+                     "periodic box levyglass packs.")
 
 
 # =============================================================================== checks
@@ -914,7 +915,9 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
                "inward half-plane; the paper does not state its rule. Changing it changes T(L) by a "
                "size-independent factor at large L and so leaves z unchanged there, but it changes the "
                "small-L points.")
-    out.append("**R_S = 2 in periodic boxes.** For P(r, t) at R_S = 2 we use R_S = 2.2 (see Fig. res_d2r_fig).")
+    out.append("**R_S = 2 in periodic boxes.** For P(r, t) at R_S = 2 we use R_S = 3 (see Fig. res_d2r_fig). "
+               "R_S = 2 slabs try twice the radii of the other slabs (coverage 2): with coverage 1 the "
+               "radii run out before the slab is full, since the largest disk alone covers a fifth of it.")
     failed = [k for k, (v, ok) in checks.items() if not ok]
     if failed:
         out.append("**Headline checks that did not hold at this scale:** " + "; ".join(failed) + ".")

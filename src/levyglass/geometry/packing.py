@@ -349,9 +349,9 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
     r_max : float
         Largest radius (>= 1, units of r_min).
     rs : float
-        R_S = lx / r_max (> 0; >= 2 so that the largest disk fits a slab, > 2 periodic).
+        R_S = lx / r_max: >= 2 in a slab (the largest disk must fit), >= 3 in a periodic box.
     aspect : float
-        ly / lx (> 0).
+        ly / lx, with ly >= 3 r_max (the periodic direction).
     boundary : {"slab", "periodic"}
     fill : float in (0, 1), optional
         Fixed filling: disks are added in radius order until the filling fraction
@@ -392,10 +392,12 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
     ly = aspect * lx
     if boundary == "slab" and 2 * r_max > lx:
         raise ValueError(f"rs must be >= 2 for a slab (the largest disk must fit), got {rs}")
-    if boundary == "periodic" and 2 * r_max >= min(lx, ly):
-        raise ValueError(f"rs and rs*aspect must be > 2 for a periodic box, got rs={rs}, aspect={aspect}")
-    if 2 * r_max > ly:
-        raise ValueError(f"aspect too small: ly = {ly} is narrower than the largest disk")
+    # The placement kernels take one periodic image per neighbour; that is exact only when
+    # each period is at least 3 r_max (narrower periodic boxes were seen to fail).
+    if boundary == "periodic" and min(rs, rs * aspect) < 3.0:
+        raise ValueError(f"rs and rs*aspect must be >= 3 for a periodic box, got rs={rs}, aspect={aspect}")
+    if rs * aspect < 3.0:
+        raise ValueError(f"aspect must be >= 3/rs (the periodic width ly must be >= 3 r_max), got aspect={aspect}")
     seed = resolve_seed(seed)
     params = dict(alpha=alpha, r_max=r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
                   method=method, n=n, coverage=coverage, strategy=strategy, attempts=attempts)
