@@ -274,9 +274,9 @@ def test_transmit_sweep_matches_the_direct_api(client, tmp_path):
         g = geo.where(geo["sample"] == s, drop=True)
         assert int(g["n"].item()) == packing.n and float(g["filling_fraction"].item()) == packing.filling_fraction
     built = [e["packing_built"] for e in st.runlog() if e["event"] == "done" and "packing_built" in e]
-    # one packing per sample, preferred on one worker; the batches after the first reuse it
-    # (work stealing may rarely move a batch to the other worker, which then packs again)
-    assert len(built) == 4 and 2 <= sum(built) < 4
+    # one packing per sample, preferred on one worker; the geometry task and the batches of a
+    # sample share it (work stealing may rarely move one to the other worker, which packs again)
+    assert len(built) == 6 and 2 <= sum(built) < 6
 
 
 def test_tasks_of_one_packing_prefer_one_worker():

@@ -100,7 +100,7 @@ SCALES = {
         name="quick",
         r_max=(10, 14, 20, 28, 40, 57, 80),
         r_max_small_mfp=(10, 14, 20, 28, 40, 57, 80),
-        rays=10_000, rays_small_mfp=20_000, samples=1, batches=1, walkers=2_000,
+        rays=10_000, rays_small_mfp=30_000, samples=1, batches=1, walkers=2_000,
         spread_r_max=40, spread_t_max=4_000.0,
         geometry_alphas=(0.1, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8),
     ),
