@@ -889,7 +889,7 @@ def _jsonable(v):
 def _differences(sections, scale: Scale, checks) -> list[str]:
     """The 'where we differ' bullets, from the runs."""
     out = []
-    tabs = [t for s in sections for t in s.tables]
+    tabs = [t for s in sections for t in s.tables if t.id.startswith("tab:z")]
     big = []
     for t in tabs:
         for r in t.rows:
@@ -898,7 +898,7 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
     if big:
         d = np.array([r["ours"] - r["paper"] for _, r in big])
         sig = np.array([abs(r["diff_sigma"]) for _, r in big])
-        out.append(f"**Size.** Over {len(big)} table entries with a paper value, ours minus the paper's "
+        out.append(f"**Size.** Over {len(big)} entries of the z tables with a paper value, ours minus the paper's "
                    f"is {d.mean():+.3f} on average (median |Δ|/σ = {np.median(sig):.1f}). Our sizes reach "
                    f"L = R_S·{max(scale.r_max):g} against the paper's 6·1500 = 9000; z(L) grows with L "
                    "(see the z(L) figures), so at smaller sizes z comes out smaller. This is the main "
@@ -911,10 +911,18 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
                "distribution of the paper's uniform trials, without the cap of 10⁴ trials per disk), so "
                "disks the paper skips for lack of trials can still be placed here: our filling at "
                "maximal filling is equal or higher, and the turbid fraction correspondingly lower.")
+    ae = [r for s in sections for t in s.tables if t.id == "tab:alpha_exp_2_4_6" for r in t.rows
+          if r.get("rs", 0) >= 4 and r.get("paper") is not None]
+    if ae:
+        d_paper = np.mean([r["ours"] - r["paper"] for r in ae])
+        d_form = np.mean([r["ours"] - r["alpha_eff_formula"] for r in ae])
+        out.append(f"**alpha_exp.** At R_S = 4 and 6 our alpha_exp lie {d_paper:+.3f} from the paper's on "
+                   f"average but only {d_form:+.3f} from eq. VA_dlog's alpha_eff over our own sizes: "
+                   "alpha_eff(L) grows with L for alpha > 1/2, and our sizes are smaller.")
     out.append("**Injection rule.** Rays enter at x = 0 with a direction uniform in angle over the "
-               "inward half-plane; the paper does not state its rule. Changing it changes T(L) by a "
-               "size-independent factor at large L and so leaves z unchanged there, but it changes the "
-               "small-L points.")
+               "inward half-plane; the paper does not state its rule. `transmit(..., "
+               "injection=\"lambertian\")` offers the cosine-weighted rule; this report does not "
+               "measure the difference.")
     out.append("**R_S = 2 in periodic boxes.** For P(r, t) at R_S = 2 we use R_S = 3 (see Fig. res_d2r_fig). "
                "R_S = 2 slabs try twice the radii of the other slabs (coverage 2): with coverage 1 the "
                "radii run out before the slab is full, since the largest disk alone covers a fifth of it.")
