@@ -6,15 +6,6 @@ import sys as _sys
 
 def emit_json(obj) -> None:
     """Print one JSON object on stdout (numpy scalars and arrays converted)."""
-    import numpy as np
+    from .._json import json_default_str
 
-    def default(o):
-        if isinstance(o, np.integer):
-            return int(o)
-        if isinstance(o, np.floating):
-            return float(o)
-        if isinstance(o, np.ndarray):
-            return o.tolist()
-        return str(o)
-
-    _sys.stdout.write(_json.dumps(obj, default=default, sort_keys=True) + "\n")
+    _sys.stdout.write(_json.dumps(obj, default=json_default_str, sort_keys=True) + "\n")

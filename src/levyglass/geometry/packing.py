@@ -275,14 +275,7 @@ class Packing:
         return path
 
 
-def _json_default(o):
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+from .._json import json_default as _json_default  # noqa: E402
 
 
 def load_packing(path) -> Packing:

@@ -144,16 +144,9 @@ def _check_periods(packing):
 
 
 def _json(obj):
-    def default(o):
-        if isinstance(o, np.integer):
-            return int(o)
-        if isinstance(o, np.floating):
-            return float(o)
-        if isinstance(o, np.ndarray):
-            return o.tolist()
-        return str(o)
+    from .._json import json_default_str
 
-    return json.dumps(obj, sort_keys=True, default=default)
+    return json.dumps(obj, sort_keys=True, default=json_default_str)
 
 
 #: parameters that may differ between runs that are merged: the stream key, and the packing
