@@ -79,6 +79,10 @@ def main(argv=None) -> int:
         click.echo(f"levyglass: error: {msg}", err=True)
         return 2
     except RuntimeError as e:  # a sweep whose tasks failed: the rest are stored
+        from .experiments.sweep import SweepError
+
+        if not isinstance(e, SweepError):
+            raise
         msg = str(e).replace("\n", " ")
         click.echo(f"levyglass: error: {msg}", err=True)
         return 1
