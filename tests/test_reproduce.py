@@ -11,6 +11,7 @@ import pytest
 
 from levyglass.cli import main
 from levyglass.experiments import presets as ps
+from levyglass.experiments.store import Store
 
 HERE = Path(__file__).parent
 PAPER = HERE.parent.parent / "shared" / "paper" / "levy-glass-2d.tex"
@@ -121,9 +122,14 @@ def test_tiny_reproduction_writes_report(tmp_path):
         z, e = float(r["ours"]), float(r["err"])
         assert 1.0 < z < 2.6 and 0 < e < 0.5
     # a rerun reuses the store: nothing recomputed, same numbers
-    res2 = reproduce("quick", only=["tab:alpha_eff", "tab:z_d2r", "fig:ff"], out=out, n_workers=1,
+    def n_done():
+        return sum(r["event"] == "done" for st in (out / "store").iterdir() for r in Store.load(st).runlog())
+
+    before = n_done()
+    reproduce("quick", only=["tab:alpha_eff", "tab:z_d2r", "fig:ff"], out=out, n_workers=1,
                      progress=False, alpha=[0.8, 1.6], r_max=(5, 7, 10, 14), rays=800,
                      geometry_alphas=(0.6, 1.2))
     rows2 = list(csv.DictReader(open(out / "tables" / "tab_z_d2r.csv")))
     assert [r["ours"] for r in rows] == [r["ours"] for r in rows2]
+    assert n_done() == before
     assert any((out / "data").glob("*.nc"))

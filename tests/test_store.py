@@ -8,7 +8,6 @@ import os
 import subprocess
 import sys
 import time
-import warnings
 
 import numpy as np
 import pytest
@@ -172,8 +171,8 @@ def test_files_are_bit_identical_across_processes_and_time(tmp_path, tasks):
     time.sleep(1.1)  # HDF5 object timestamps have one-second resolution
     code = ("import sys; from levyglass.experiments.store import Store; "
             "from levyglass.experiments.tasks import *; "
-            f"ts=[toy_task(sample=s, batch=b) for s in range(3) for b in range(2)]; "
-            f"st=Store.open(sys.argv[1], {{'seed': 7}}, tasks=ts); t=ts[0]; s=derive_seed(7, t.key); "
+            "ts=[toy_task(sample=s, batch=b) for s in range(3) for b in range(2)]; "
+            "st=Store.open(sys.argv[1], {'seed': 7}, tasks=ts); t=ts[0]; s=derive_seed(7, t.key); "
             "st.write(t, execute(t.kind, t.key, t.params, s)[0], seed=s)")
     subprocess.run([sys.executable, "-c", code, str(tmp_path / "b")], check=True)
     assert _sha(a.task_path(tasks[0].key)) == _sha(tmp_path / "b" / "tasks" / a.task_path(tasks[0].key).name)

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .presets import (PRESETS, Preset, Scale, Series, get_preset, get_scale, log_times,
+from .presets import (Preset, Scale, Series, get_preset, get_scale, log_times,
                       preset_ids)
 
 __all__ = ["reproduce", "build_tasks", "ReproduceResult"]
@@ -37,7 +37,7 @@ def _series_tasks(s: Series, scale: Scale):
     from .tasks import geometry_task, spread_task, transmit_task
 
     out = []
-    for r_max in s.sizes(scale):
+    for r_max in (s.sizes(scale) if s.kind != "spread" else ()):
         pk = s.pack_params(r_max, scale.strategy)
         for sample in range(scale.samples):
             if s.kind == "geometry":
@@ -47,8 +47,6 @@ def _series_tasks(s: Series, scale: Scale):
                 per = max(1, rays // scale.batches)
                 for b in range(scale.batches):
                     out.append(transmit_task(pk, mfp=s.mfp, n_rays=per, sample=sample, batch=b))
-            elif s.kind == "spread":
-                pass
     if s.kind == "spread":
         pk = s.pack_params(scale.spread_r_max, scale.strategy)
         per = max(1, scale.walkers // scale.batches)
@@ -175,8 +173,6 @@ def _large_lo(n, scale: Scale):
 class Table:
     id: str
     title: str
-    row_names: tuple
-    col_name: str
     rows: list = field(default_factory=list)  # dicts: params..., paper, ours, err, diff_sigma
 
     def add(self, params: dict, paper, ours, err, **extra):
@@ -239,10 +235,9 @@ class ReproduceResult:
 
 
 # =============================================================================== analyses
-def _fig(ax_or_fig, path):
+def _fig(fig, path):
     import matplotlib.pyplot as plt
 
-    fig = ax_or_fig.figure if hasattr(ax_or_fig, "figure") and not hasattr(ax_or_fig, "savefig") else ax_or_fig
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -514,7 +509,7 @@ def _an_alpha_exp(sec, res, scale, out, alpha):
 
 
 def _an_alpha_exp_table(sec, res, scale, out, alpha):
-    t = Table(sec.preset.id, sec.preset.title, ("rs", "alpha"), "alpha_eff")
+    t = Table(sec.preset.id, sec.preset.title)
     for s in _geo_series(sec.preset, scale, alpha):
         fr, ae, _ = _alpha_exp_and_eff(res, s, scale)
         t.add({"rs": s.rs, "alpha": s.alpha}, sec.preset.paper.get((s.rs, s.alpha)),
@@ -592,7 +587,7 @@ def _an_T_L_scale(sec, res, scale, out, alpha):
 
 
 def _an_collapse(sec, res, scale, out, alpha):
-    from ..analysis.scaling import collapse_prt, collapse_time_transmission, fit_z_collapse
+    from ..analysis.scaling import collapse_time_transmission, fit_z_collapse
 
     sp = sec.preset.spec
     fig, axes = _subplots(2, 2)
@@ -713,8 +708,7 @@ def _an_z_alpha_eff(sec, res, scale, out, alpha):
     A, Z, ZE, AX, AXE = [], [], [], [], []
     for s in _transmit_series_of(sec.preset, scale, alpha):
         fr = _fit_z(res.T_series(s))
-        ae, _, _ = None, None, None
-        fx, ae_formula, _ = _alpha_exp_and_eff(res, Series(**{**s.__dict__, "kind": "geometry"}), scale)
+        fx, _, _ = _alpha_exp_and_eff(res, Series(**{**s.__dict__, "kind": "geometry"}), scale)
         A.append(s.alpha), Z.append(fr.z), ZE.append(fr.z_err), AX.append(fx.alpha_exp), AXE.append(fx.alpha_exp_err)
     A, Z, ZE, AX = map(np.array, (A, Z, ZE, AX))
     fig, (ax,) = _subplots()
@@ -749,7 +743,7 @@ def _large_note(scale, why):
 
 def _table_z(sec, res, scale, out, alpha, rowkey, colkey, large):
     zs = an_T_series(sec, res, scale, alpha, out, large=large)
-    t = Table(sec.preset.id, sec.preset.title, ("", ""), "z")
+    t = Table(sec.preset.id, sec.preset.title)
     for s, (fr, ser) in zs.items():
         row, col = rowkey(s), colkey(s)
         t.add({"alpha": s.alpha, "rs": s.rs, "mfp": s.mfp, "fill": s.fill},
@@ -771,8 +765,6 @@ def _an_z_rs_table(sec, res, scale, out, alpha):
 
 
 def _an_z_fix_table(sec, res, scale, out, alpha):
-    s_all = _transmit_series_of(sec.preset, scale, alpha)
-    # the paper has f = 0.5 only at lambda = 1: skip the other f = 0.5 series in the table
     _table_z(sec, res, scale, out, alpha, lambda s: (s.mfp, s.alpha), lambda s: s.fill, large=True)
     sec.notes.append(_large_note(scale, "the paper quotes z at its largest size"))
 

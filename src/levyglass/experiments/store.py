@@ -496,7 +496,6 @@ class Store:
             Keep only tasks whose (flattened) parameters have these values, e.g.
             ``{"alpha": 1.0, "r_max": 50}``.
         """
-        import xarray as xr
 
         done = sorted(self.done_keys())
         by_kind: dict[str, list] = {}
