@@ -214,9 +214,51 @@ def disk_table(packing):
     return d
 
 
+@njit(cache=True, nogil=True, _nrt=False)
+def _fill_cells(D, start, items, nx, ny, cx, cy, lx, ly, periodic, E):
+    m = 0
+    hlx = 0.5 * lx
+    hly = 0.5 * ly
+    for jy in range(ny):
+        ycw = (jy + 0.5) * cy
+        for jx in range(nx):
+            xcw = (jx + 0.5) * cx
+            c = jy * nx + jx
+            for k in range(start[c], start[c + 1]):
+                j = items[k]
+                xj = D[j, 0]
+                yj = D[j, 1]
+                dyc = yj - ycw
+                if dyc > hly:
+                    yj -= ly
+                elif dyc < -hly:
+                    yj += ly
+                if periodic:
+                    dxc = xj - xcw
+                    if dxc > hlx:
+                        xj -= lx
+                    elif dxc < -hlx:
+                        xj += lx
+                E[m, 0] = xj
+                E[m, 1] = yj
+                E[m, 2] = D[j, 2]
+                E[m, 3] = j
+                m += 1
+
+
+def cell_table(D, start, items, nx, ny, cx, cy, lx, ly, periodic):
+    """The (len(items), 4) float64 table ``[x, y, r**2, id]`` in the index's CSR order:
+    entry ``k`` is disk ``items[k]`` with its centre moved to the periodic image nearest to
+    the cell that lists it (see :func:`first_hit`).  The kernels read it instead of
+    ``items`` and ``D``: one contiguous load a candidate and no image logic in the loop."""
+    E = np.empty((items.shape[0], 4), dtype=np.float64)
+    _fill_cells(D, start, items, nx, ny, cx, cy, float(lx), float(ly), bool(periodic), E)
+    return E
+
+
 @njit(cache=True, nogil=True, inline="always")
-def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lsx, lsy,
-              D, start, items, nx, ny, cx, cy, icx, icy, lx, ly, periodic):
+def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lcx, lcy,
+              E, start, nx, ny, cx, cy, icx, icy, lx, ly, periodic):
     """First disk entered along ``p + t u``, ``0 <= t <= tlim`` (``tlim`` finite).
 
     Parameters
@@ -230,11 +272,12 @@ def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lsx, lsy,
         ``1 / ux``, ``1 / uy`` (inf for a zero component).
     tlim : float
         Search length (units of r_min).
-    last, lsx, lsy : int, float, float
-        Disk to skip (just left) with its image shift, or ``last = -1``.
-    D : ndarray of float64, shape (n, 4)
-        Disk table ``[x, y, r**2, r]`` (:func:`disk_table`).
-    start, items, nx, ny, cx, cy : index arrays and grid (see ``DiskIndex``).
+    last, lcx, lcy : int, float, float
+        Disk to skip (just left) with the centre of the image that was left, or
+        ``last = -1``.
+    E : ndarray of float64, shape (len(items), 4)
+        Per-cell entries ``[x, y, r**2, id]`` (:func:`cell_table`).
+    start, nx, ny, cx, cy : index arrays and grid (see ``DiskIndex``).
     icx, icy : float
         ``1 / cx``, ``1 / cy``.
     lx, ly : float
@@ -243,17 +286,18 @@ def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lsx, lsy,
 
     Returns
     -------
-    j, tin, tout, sx, sy : int, float, float, float, float
-        Disk id (-1 if none), entry and exit distance along the ray and the image shift of
-        the centre that is hit.
+    j, tin, tout, hx, hy : int, float, float, float, float
+        Disk id (-1 if none), entry and exit distance along the ray and the centre of the
+        image that is hit (in the frame of ``p``).
 
     Notes
     -----
     The image of a listed centre is the one nearest to the cell (the index lists a disk in
-    the cells its boundary crosses, and periods exceed 2 r_max + a cell): a row ``iy`` is
-    ``jy + qy * ny`` with ``jy`` in [0, ny); the centre (in [0, ly)) is shifted by
-    ``qy * ly`` and by one more period when it lies more than half a period from the
-    wrapped cell.  The same image seen from two cells gets the same shift.
+    the cells its boundary crosses, and periods exceed 2 r_max + a cell), stored as such
+    in ``E``: a row ``iy`` is ``jy + qy * ny`` with ``jy`` in [0, ny), and the walker is
+    tested in the frame of the wrapped row, ``py - qy * ly``.  Images of one disk are a
+    period apart, so the skipped image is recognised by its id and a centre within half a
+    period.
     """
     ix = int(np.floor(px * icx))
     iy = int(np.floor(py * icy))
@@ -281,8 +325,6 @@ def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lsx, lsy,
         sty = 0
         tmy = np.inf
         dty = np.inf
-    hlx = 0.5 * lx
-    hly = 0.5 * ly
     if iy >= 0 and iy < ny:
         qy = 0
         jy = iy
@@ -301,56 +343,42 @@ def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lsx, lsy,
         ox = qx * lx
     else:
         jx = min(max(ix, 0), nx - 1)
+    # the walker in the frame of the wrapped cell
+    wpx = px - ox
+    wpy = py - oy
     best = np.inf
     bout = np.inf
-    bj = -1
-    bsx = 0.0
-    bsy = 0.0
+    bk = -1
+    box = 0.0
+    boy = 0.0
     while True:
         c = jy * nx + jx
         k0 = start[c]
         k1 = start[c + 1]
-        if k1 > k0:
-            ycw = (jy + 0.5) * cy
-            xcw = (jx + 0.5) * cx
-            for k in range(k0, k1):
-                j = items[k]
-                xj = D[j, 0]
-                yj = D[j, 1]
-                rr = D[j, 2]
-                sy = oy
-                dyc = yj - ycw
-                if dyc > hly:
-                    sy -= ly
-                elif dyc < -hly:
-                    sy += ly
-                sx = 0.0
-                if periodic:
-                    sx = ox
-                    dxc = xj - xcw
-                    if dxc > hlx:
-                        sx -= lx
-                    elif dxc < -hlx:
-                        sx += lx
-                wx = px - (xj + sx)
-                wy = py - (yj + sy)
-                b = wx * ux + wy * uy
-                ex = wx - b * ux
-                ey = wy - b * uy
-                d = rr - (ex * ex + ey * ey)
-                # b >= 0: moving away from the centre (outside: a miss; inside: leaving);
-                # d <= 0: the line misses the disk (or is tangent to it)
-                if (b < 0.0) & (d > 0.0):
-                    sq = np.sqrt(d)
-                    c2 = wx * wx + wy * wy - rr
-                    # c2 <= 0: on or inside the boundary, moving inward: entry at t = 0
-                    tin = max(c2, 0.0) / (sq - b)
-                    if tin < best and not (j == last and sx == lsx and sy == lsy):
+        for k in range(k0, k1):
+            wx = wpx - E[k, 0]
+            wy = wpy - E[k, 1]
+            rr = E[k, 2]
+            b = wx * ux + wy * uy
+            ex = wx - b * ux
+            ey = wy - b * uy
+            d = rr - (ex * ex + ey * ey)
+            # b >= 0: moving away from the centre (outside: a miss; inside: leaving);
+            # d <= 0: the line misses the disk (or is tangent to it)
+            if (b < 0.0) & (d > 0.0):
+                sq = np.sqrt(d)
+                c2 = wx * wx + wy * wy - rr
+                # c2 <= 0: on or inside the boundary, moving inward: entry at t = 0
+                tin = max(c2, 0.0) / (sq - b)
+                if tin < best:
+                    j = int(E[k, 3])
+                    if not (j == last and abs(E[k, 0] + ox - lcx) < 0.5 * lx
+                            and abs(E[k, 1] + oy - lcy) < 0.5 * ly):
                         best = tin
                         bout = sq - b
-                        bj = j
-                        bsx = sx
-                        bsy = sy
+                        bk = k
+                        box = ox
+                        boy = oy
         texit = min(tmx, tmy)
         if best <= texit or texit >= tlim:
             break
@@ -363,10 +391,12 @@ def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lsx, lsy,
                     jx = 0
                     qx += 1
                     ox = qx * lx
+                    wpx = px - ox
                 elif jx < 0:
                     jx = nx - 1
                     qx -= 1
                     ox = qx * lx
+                    wpx = px - ox
             else:
                 jx = min(max(ix, 0), nx - 1)
         else:
@@ -377,12 +407,14 @@ def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lsx, lsy,
                 jy = 0
                 qy += 1
                 oy = qy * ly
+                wpy = py - oy
             elif jy < 0:
                 jy = ny - 1
                 qy -= 1
                 oy = qy * ly
+                wpy = py - oy
     if best <= tlim:
-        return bj, best, bout, bsx, bsy
+        return int(E[bk, 3]), best, bout, E[bk, 0] + box, E[bk, 1] + boy
     return -1, np.inf, np.inf, 0.0, 0.0
 
 
@@ -399,7 +431,7 @@ def _wall(px, ux, iux, lx, slab):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def advance(px, py, ux, uy, s, D, start, items, nx, ny, cx, cy, lx, ly, slab,
+def advance(px, py, ux, uy, s, E, start, nx, ny, cx, cy, lx, ly, slab,
             max_cross, rec, nrec, oy):
     """One step: move along ``u`` consuming ``s`` of turbid path, crossing disks freely.
 
@@ -424,7 +456,7 @@ def advance(px, py, ux, uy, s, D, start, items, nx, ny, cx, cy, lx, ly, slab,
         tw = _wall(px, ux, iux, lx, slab)
         tlim = rem if rem < tw else tw
         j, tin, tout, sx, sy = first_hit(px, py, ux, uy, iux, iuy, tlim, last, lsx, lsy,
-                                         D, start, items, nx, ny, cx, cy, icx, icy, lx, ly,
+                                         E, start, nx, ny, cx, cy, icx, icy, lx, ly,
                                          periodic)
         if j >= 0:
             if nrec < nmax:
@@ -459,7 +491,6 @@ def advance(px, py, ux, uy, s, D, start, items, nx, ny, cx, cy, lx, ly, slab,
         return px, py, l, ST_SCATTER, ncross, nrec
 
 
-@njit(cache=True, nogil=True, _nrt=False)
 def trace_segment(px, py, ux, uy, length, D, start, items, nx, ny, cx, cy, lx, ly,
                   slab, out_j, out_t):
     """Disks crossed by the straight segment ``p + t u``, ``0 <= t <= length`` (geometric
@@ -468,7 +499,15 @@ def trace_segment(px, py, ux, uy, length, D, start, items, nx, ny, cx, cy, lx, l
     Writes disk ids into ``out_j`` and ``(t_in, t_out)`` into ``out_t`` (shape (m, 2));
     returns the number of crossings (may exceed ``m``; only ``m`` are written).
     A chord cut by the segment's end is reported with ``t_out`` beyond ``length``.
+    (Builds the :func:`cell_table` of ``D`` and the index, then runs the kernel.)
     """
+    E = cell_table(D, start, items, nx, ny, cx, cy, lx, ly, not slab)
+    return _trace(float(px), float(py), float(ux), float(uy), float(length), E, start,
+                  nx, ny, float(cx), float(cy), float(lx), float(ly), bool(slab), out_j, out_t)
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _trace(px, py, ux, uy, length, E, start, nx, ny, cx, cy, lx, ly, slab, out_j, out_t):
     periodic = not slab
     iux = 1.0 / ux if ux != 0.0 else np.inf
     iuy = 1.0 / uy if uy != 0.0 else np.inf
@@ -482,7 +521,7 @@ def trace_segment(px, py, ux, uy, length, D, start, items, nx, ny, cx, cy, lx, l
         qx = px + t0 * ux
         qy = py + t0 * uy
         j, tin, tout, sx, sy = first_hit(qx, qy, ux, uy, iux, iuy, length - t0, last, lsx,
-                                         lsy, D, start, items, nx, ny, cx, cy, 1.0 / cx,
+                                         lsy, E, start, nx, ny, cx, cy, 1.0 / cx,
                                          1.0 / cy, lx, ly, periodic)
         if j < 0:
             return n
@@ -522,7 +561,7 @@ def _logbin(v, lo, inv, nb, edges):
 
 # ---------------------------------------------------------------------------- slab rays
 @njit(cache=True, nogil=True, _nrt=False)
-def transmit_chunk(state, n_rays, D, start, items, nx, ny, cx, cy, lx, ly,
+def transmit_chunk(state, n_rays, E, start, nx, ny, cx, cy, lx, ly,
                    mfp, inj, max_steps, max_cross,
                    tlo, tinv, tnb, tedges, llo, linv, lnb, ledges,
                    counts, fsums, th_t, th_r, lh, empty):
@@ -562,7 +601,7 @@ def transmit_chunk(state, n_rays, D, start, items, nx, ny, cx, cy, lx, ly,
         while True:
             e, s0, s1, s2, s3 = _zexp(s0, s1, s2, s3)
             s = e * mfp
-            px, py, l, st, nc, _ = advance(px, py, ux, uy, s, D, start, items,
+            px, py, l, st, nc, _ = advance(px, py, ux, uy, s, E, start,
                                            nx, ny, cx, cy, lx, ly, True, max_cross,
                                            empty, 0, 0.0)
             n_cross += nc
@@ -627,7 +666,7 @@ def _start_point(s0, s1, s2, s3, x, y, r, start, items, cover, nx, ny, cx, cy, l
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def spread_chunk(state, n_walk, D, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly,
+def spread_chunk(state, n_walk, E, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly,
                  mfp, max_steps, max_cross, times, r_edges,
                  counts, nt, m2, m4, prt, llo, linv, lnb, ledges, lh, fsums, empty):
     """Run ``n_walk`` walkers in a periodic box, sampling unwrapped displacements at
@@ -658,7 +697,7 @@ def spread_chunk(state, n_walk, D, x, y, r, start, items, cover, nx, ny, cx, cy,
             ux, uy, s0, s1, s2, s3 = _iso(s0, s1, s2, s3)
             e, s0, s1, s2, s3 = _zexp(s0, s1, s2, s3)
             s = e * mfp
-            qx, qy, l, st, nc, _ = advance(px, py, ux, uy, s, D, start, items,
+            qx, qy, l, st, nc, _ = advance(px, py, ux, uy, s, E, start,
                                            nx, ny, cx, cy, lx, ly, False, max_cross,
                                            empty, 0, 0.0)
             counts[C_CROSS] += nc
@@ -710,7 +749,7 @@ def spread_chunk(state, n_walk, D, x, y, r, start, items, cover, nx, ny, cx, cy,
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def path_chunk(state, D, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly, slab,
+def path_chunk(state, E, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly, slab,
                mfp, inj, max_cross, rec):
     """Path of one walker (slab: injected ray until it leaves; periodic: walker from the
     turbid region) until it ends or ``rec`` (k, 2) is full; unwrapped points.  Returns the
@@ -740,7 +779,7 @@ def path_chunk(state, D, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly, s
         # record with x offset too: shift rec afterwards is simpler via oy only, so for
         # periodic boxes points are written relative and shifted by ox here
         n0 = nrec
-        px, py, l, st, nc, nrec = advance(px, py, ux, uy, s, D, start, items,
+        px, py, l, st, nc, nrec = advance(px, py, ux, uy, s, E, start,
                                           nx, ny, cx, cy, lx, ly, slab, max_cross,
                                           rec, nrec, oy)
         for q in range(n0, nrec):

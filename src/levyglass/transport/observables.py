@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import logging
 import math
+import weakref
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
@@ -109,6 +110,21 @@ def _rows(nch, width, dtype):
     so that chunks running on different threads never share a cache line."""
     pad = (width + 7) // 8 * 8 + 8
     return np.zeros((nch, pad), dtype=dtype)[:, :width]
+
+
+_CELL_TABLES = weakref.WeakKeyDictionary()
+
+
+def _cell_table(packing):
+    """The kernels' per-cell disk table (:func:`kernels.cell_table`) of the packing's index,
+    built once per index."""
+    ix = packing.index
+    E = _CELL_TABLES.get(ix)
+    if E is None:
+        E = K.cell_table(K.disk_table(packing), ix.start, ix.items, ix.nx, ix.ny, ix.cx, ix.cy,
+                         ix.lx, ix.ly, ix.periodic_x)
+        _CELL_TABLES[ix] = E
+    return E
 
 
 def _chunks(n, size):
@@ -482,7 +498,7 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
     ledges = _log_edges("step_bins", step_bins, STEP_RANGE)
     seed = resolve_seed(seed)
     ix = packing.index
-    D = K.disk_table(packing)
+    E = _cell_table(packing)
     tlo, tinv, tnb = _bin_params(tedges)
     llo, linv, lnb = _bin_params(ledges)
     sizes = _chunks(n_rays, RAY_CHUNK)
@@ -496,7 +512,7 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
     inj = INJECTIONS[injection]
 
     def fn(i):
-        K.transmit_chunk(states[i], int(sizes[i]), D, ix.start, ix.items,
+        K.transmit_chunk(states[i], int(sizes[i]), E, ix.start,
                          ix.nx, ix.ny, ix.cx, ix.cy, ix.lx, ix.ly, mfp, inj, max_steps,
                          MAX_CROSS, tlo, tinv, tnb, tedges, llo, linv, lnb, ledges,
                          counts[i], fsums[i],
@@ -671,7 +687,7 @@ def _r_edges(r_bins, tmax):
 
 def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key, step_edges):
     ix = packing.index
-    D = K.disk_table(packing)
+    E = _cell_table(packing)
     llo, linv, lnb = _bin_params(step_edges)
     sizes = _chunks(n_walkers, WALKER_CHUNK)
     nch = sizes.size
@@ -687,7 +703,7 @@ def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key
     lh = _rows(nch, lnb + 2, np.int64)
 
     def fn(i):
-        K.spread_chunk(states[i], int(sizes[i]), D, packing.x, packing.y, packing.r, ix.start,
+        K.spread_chunk(states[i], int(sizes[i]), E, packing.x, packing.y, packing.r, ix.start,
                        ix.items, ix.cover, ix.nx, ix.ny, ix.cx, ix.cy, ix.lx, ix.ly, mfp,
                        max_steps, MAX_CROSS, times, r_edges, counts[i], samples[i], m2[i], m4[i],
                        prt[i], llo, linv, lnb, step_edges, lh[i], fsums[i], _NOREC)
@@ -819,12 +835,12 @@ def trajectories(packing, n_rays, *, mfp=1.0, seed=None, max_points=100_000,
     injection = check_choice("injection", injection, tuple(INJECTIONS))
     seed = resolve_seed(seed)
     ix = packing.index
-    D = K.disk_table(packing)
+    E = _cell_table(packing)
     states = stream_states(seed, key, n_rays)
     out = []
     for i in range(n_rays):
         rec = np.empty((max_points, 2), dtype=np.float64)
-        n = K.path_chunk(states[i], D, packing.x, packing.y, packing.r, ix.start, ix.items,
+        n = K.path_chunk(states[i], E, packing.x, packing.y, packing.r, ix.start, ix.items,
                          ix.cover, ix.nx, ix.ny, ix.cx, ix.cy, ix.lx, ix.ly,
                          packing.boundary == "slab", mfp, INJECTIONS[injection], MAX_CROSS, rec)
         out.append(rec[:n].copy())
