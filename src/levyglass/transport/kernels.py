@@ -239,25 +239,25 @@ def _fill_cells(D, start, items, nx, ny, cx, cy, lx, ly, periodic, E):
                         xj -= lx
                     elif dxc < -hlx:
                         xj += lx
-                E[m, 0] = xj
-                E[m, 1] = yj
-                E[m, 2] = D[j, 2]
-                E[m, 3] = j
-                m += 1
+                E[m] = xj
+                E[m + 1] = yj
+                E[m + 2] = D[j, 2]
+                m += 3
 
 
 def cell_table(D, start, items, nx, ny, cx, cy, lx, ly, periodic):
-    """The (len(items), 4) float64 table ``[x, y, r**2, id]`` in the index's CSR order:
-    entry ``k`` is disk ``items[k]`` with its centre moved to the periodic image nearest to
-    the cell that lists it (see :func:`first_hit`).  The kernels read it instead of
-    ``items`` and ``D``: one contiguous load a candidate and no image logic in the loop."""
-    E = np.empty((items.shape[0], 4), dtype=np.float64)
+    """The flat float64 table of ``len(items)`` rows ``[x, y, r**2]`` (row ``k`` at
+    ``3 k``) in the index's CSR order: row ``k`` is disk ``items[k]`` with its centre moved
+    to the periodic image nearest to the cell that lists it (see :func:`first_hit`).  The
+    kernels read it instead of ``items`` and ``D``: one contiguous run of loads a cell, no
+    image logic in the loop, 24 bytes an entry."""
+    E = np.empty(3 * items.shape[0], dtype=np.float64)
     _fill_cells(D, start, items, nx, ny, cx, cy, float(lx), float(ly), bool(periodic), E)
     return E
 
 
 @njit(cache=True, nogil=True, inline="always")
-def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lcx, lcy,
+def first_hit(px, py, ux, uy, iux, iuy, tlim, lcx, lcy,
               E, start, nx, ny, cx, cy, icx, icy, lx, ly, periodic):
     """First disk entered along ``p + t u``, ``0 <= t <= tlim`` (``tlim`` finite).
 
@@ -272,11 +272,10 @@ def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lcx, lcy,
         ``1 / ux``, ``1 / uy`` (inf for a zero component).
     tlim : float
         Search length (units of r_min).
-    last, lcx, lcy : int, float, float
-        Disk to skip (just left) with the centre of the image that was left, or
-        ``last = -1``.
-    E : ndarray of float64, shape (len(items), 4)
-        Per-cell entries ``[x, y, r**2, id]`` (:func:`cell_table`).
+    lcx, lcy : float
+        Centre of the disk image just left, skipped (inf: none).
+    E : ndarray of float64, shape (3 len(items),)
+        Per-cell entries ``[x, y, r**2]`` (:func:`cell_table`).
     start, nx, ny, cx, cy : index arrays and grid (see ``DiskIndex``).
     icx, icy : float
         ``1 / cx``, ``1 / cy``.
@@ -286,45 +285,67 @@ def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lcx, lcy,
 
     Returns
     -------
-    j, tin, tout, hx, hy : int, float, float, float, float
-        Disk id (-1 if none), entry and exit distance along the ray and the centre of the
-        image that is hit (in the frame of ``p``).
+    k, tin, tout, hx, hy : int, float, float, float, float
+        Entry hit (its disk is ``items[k]``; -1 if none), entry and exit distance along
+        the ray and the centre of the image that is hit (in the frame of ``p``).
+    """
+    d = _dirsetup(ux, uy, iux, iuy, cx, cy)
+    return _hit(px, py, ux, uy, d, tlim, lcx, lcy, E, start, nx, ny, cx, cy, icx, icy,
+                lx, ly, periodic)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _dirsetup(ux, uy, iux, iuy, cx, cy):
+    """The per-direction constants of the cell walk (one step has one direction):
+    ``(iux, iuy, stx, sty, fx, fy, dtx, dty)`` -- cell steps, 1 if the next boundary is
+    the upper one, and the distance between boundaries."""
+    if ux > 0.0:
+        stx = 1
+        fx = 1
+        dtx = cx * iux
+    elif ux < 0.0:
+        stx = -1
+        fx = 0
+        dtx = -cx * iux
+    else:
+        stx = 0
+        fx = 0
+        dtx = np.inf
+    if uy > 0.0:
+        sty = 1
+        fy = 1
+        dty = cy * iuy
+    elif uy < 0.0:
+        sty = -1
+        fy = 0
+        dty = -cy * iuy
+    else:
+        sty = 0
+        fy = 0
+        dty = np.inf
+    return iux, iuy, stx, sty, fx, fy, dtx, dty
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _hit(px, py, ux, uy, dirc, tlim, lcx, lcy, E, start, nx, ny, cx, cy, icx, icy,
+         lx, ly, periodic):
+    """:func:`first_hit` with the direction constants ``dirc`` of :func:`_dirsetup`.
 
     Notes
     -----
     The image of a listed centre is the one nearest to the cell (the index lists a disk in
     the cells its boundary crosses, and periods exceed 2 r_max + a cell), stored as such
     in ``E``: a row ``iy`` is ``jy + qy * ny`` with ``jy`` in [0, ny), and the walker is
-    tested in the frame of the wrapped row, ``py - qy * ly``.  Images of one disk are a
-    period apart, so the skipped image is recognised by its id and a centre within half a
-    period.
+    tested in the frame of the wrapped row, ``py - qy * ly``.  The disk just left is
+    recognised by its centre ``(lcx, lcy)`` lying inside the candidate (disks do not
+    overlap, and other images are a period away).  Indices are unsigned (no negative-index
+    wrap code in the loop).
     """
+    iux, iuy, stx, sty, fx, fy, dtx, dty = dirc
     ix = int(np.floor(px * icx))
     iy = int(np.floor(py * icy))
-    if ux > 0.0:
-        stx = 1
-        tmx = ((ix + 1) * cx - px) * iux
-        dtx = cx * iux
-    elif ux < 0.0:
-        stx = -1
-        tmx = (ix * cx - px) * iux
-        dtx = -cx * iux
-    else:
-        stx = 0
-        tmx = np.inf
-        dtx = np.inf
-    if uy > 0.0:
-        sty = 1
-        tmy = ((iy + 1) * cy - py) * iuy
-        dty = cy * iuy
-    elif uy < 0.0:
-        sty = -1
-        tmy = (iy * cy - py) * iuy
-        dty = -cy * iuy
-    else:
-        sty = 0
-        tmy = np.inf
-        dty = np.inf
+    tmx = ((ix + fx) * cx - px) * iux if stx != 0 else np.inf
+    tmy = ((iy + fy) * cy - py) * iuy if sty != 0 else np.inf
     if iy >= 0 and iy < ny:
         qy = 0
         jy = iy
@@ -343,22 +364,29 @@ def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lcx, lcy,
         ox = qx * lx
     else:
         jx = min(max(ix, 0), nx - 1)
-    # the walker in the frame of the wrapped cell
+    # the walker, and the disk just left, in the frame of the wrapped cell
     wpx = px - ox
     wpy = py - oy
+    wlx = lcx - ox
+    wly = lcy - oy
     best = np.inf
     bout = np.inf
-    bk = -1
+    bk = np.uint64(0)
+    found = False
     box = 0.0
     boy = 0.0
+    one = np.uint64(1)
+    three = np.uint64(3)
     while True:
-        c = jy * nx + jx
-        k0 = start[c]
-        k1 = start[c + 1]
-        for k in range(k0, k1):
-            wx = wpx - E[k, 0]
-            wy = wpy - E[k, 1]
-            rr = E[k, 2]
+        c = np.uint64(jy * nx + jx)
+        k = np.uint64(start[c]) * three
+        k1 = np.uint64(start[c + one]) * three
+        while k < k1:
+            ex0 = E[k]
+            ey0 = E[k + one]
+            rr = E[k + np.uint64(2)]
+            wx = wpx - ex0
+            wy = wpy - ey0
             b = wx * ux + wy * uy
             ex = wx - b * ux
             ey = wy - b * uy
@@ -371,14 +399,16 @@ def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lcx, lcy,
                 # c2 <= 0: on or inside the boundary, moving inward: entry at t = 0
                 tin = max(c2, 0.0) / (sq - b)
                 if tin < best:
-                    j = int(E[k, 3])
-                    if not (j == last and abs(E[k, 0] + ox - lcx) < 0.5 * lx
-                            and abs(E[k, 1] + oy - lcy) < 0.5 * ly):
+                    gx = wlx - ex0
+                    gy = wly - ey0
+                    if not (gx * gx + gy * gy < rr):
                         best = tin
                         bout = sq - b
                         bk = k
+                        found = True
                         box = ox
                         boy = oy
+            k += three
         texit = min(tmx, tmy)
         if best <= texit or texit >= tlim:
             break
@@ -392,11 +422,13 @@ def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lcx, lcy,
                     qx += 1
                     ox = qx * lx
                     wpx = px - ox
+                    wlx = lcx - ox
                 elif jx < 0:
                     jx = nx - 1
                     qx -= 1
                     ox = qx * lx
                     wpx = px - ox
+                    wlx = lcx - ox
             else:
                 jx = min(max(ix, 0), nx - 1)
         else:
@@ -408,13 +440,15 @@ def first_hit(px, py, ux, uy, iux, iuy, tlim, last, lcx, lcy,
                 qy += 1
                 oy = qy * ly
                 wpy = py - oy
+                wly = lcy - oy
             elif jy < 0:
                 jy = ny - 1
                 qy -= 1
                 oy = qy * ly
                 wpy = py - oy
-    if best <= tlim:
-        return int(E[bk, 3]), best, bout, E[bk, 0] + box, E[bk, 1] + boy
+                wly = lcy - oy
+    if found and best <= tlim:
+        return np.int64(bk // three), best, bout, E[bk] + box, E[bk + one] + boy
     return -1, np.inf, np.inf, 0.0, 0.0
 
 
@@ -447,18 +481,17 @@ def advance(px, py, ux, uy, s, E, start, nx, ny, cx, cy, lx, ly, slab,
     icy = 1.0 / cy
     rem = s
     l = 0.0
-    last = -1
-    lsx = 0.0
-    lsy = 0.0
+    lcx = np.inf
+    lcy = np.inf
     ncross = 0
     nmax = rec.shape[0]
+    dirc = _dirsetup(ux, uy, iux, iuy, cx, cy)
     while True:
         tw = _wall(px, ux, iux, lx, slab)
         tlim = rem if rem < tw else tw
-        j, tin, tout, sx, sy = first_hit(px, py, ux, uy, iux, iuy, tlim, last, lsx, lsy,
-                                         E, start, nx, ny, cx, cy, icx, icy, lx, ly,
-                                         periodic)
-        if j >= 0:
+        k, tin, tout, hx, hy = _hit(px, py, ux, uy, dirc, tlim, lcx, lcy,
+                                    E, start, nx, ny, cx, cy, icx, icy, lx, ly, periodic)
+        if k >= 0:
             if nrec < nmax:
                 rec[nrec, 0] = px + tin * ux
                 rec[nrec, 1] = py + tin * uy + oy
@@ -467,15 +500,14 @@ def advance(px, py, ux, uy, s, E, start, nx, ny, cx, cy, lx, ly, slab,
                 rec[nrec, 0] = px + tout * ux
                 rec[nrec, 1] = py + tout * uy + oy
                 nrec += 1
+            lcx = hx
+            lcy = hy
             px += tout * ux
             py += tout * uy
             l += tout
             rem -= tin
             if rem < 0.0:
                 rem = 0.0
-            last = j
-            lsx = sx
-            lsy = sy
             ncross += 1
             if ncross > max_cross:
                 return px, py, l, ST_STUCK, ncross, nrec
@@ -502,38 +534,37 @@ def trace_segment(px, py, ux, uy, length, D, start, items, nx, ny, cx, cy, lx, l
     (Builds the :func:`cell_table` of ``D`` and the index, then runs the kernel.)
     """
     E = cell_table(D, start, items, nx, ny, cx, cy, lx, ly, not slab)
-    return _trace(float(px), float(py), float(ux), float(uy), float(length), E, start,
+    return _trace(float(px), float(py), float(ux), float(uy), float(length), E, start, items,
                   nx, ny, float(cx), float(cy), float(lx), float(ly), bool(slab), out_j, out_t)
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _trace(px, py, ux, uy, length, E, start, nx, ny, cx, cy, lx, ly, slab, out_j, out_t):
+def _trace(px, py, ux, uy, length, E, start, items, nx, ny, cx, cy, lx, ly, slab,
+           out_j, out_t):
     periodic = not slab
     iux = 1.0 / ux if ux != 0.0 else np.inf
     iuy = 1.0 / uy if uy != 0.0 else np.inf
     t0 = 0.0
-    last = -1
-    lsx = 0.0
-    lsy = 0.0
+    lcx = np.inf
+    lcy = np.inf
     n = 0
     m = out_j.shape[0]
     while True:
         qx = px + t0 * ux
         qy = py + t0 * uy
-        j, tin, tout, sx, sy = first_hit(qx, qy, ux, uy, iux, iuy, length - t0, last, lsx,
-                                         lsy, E, start, nx, ny, cx, cy, 1.0 / cx,
-                                         1.0 / cy, lx, ly, periodic)
-        if j < 0:
+        k, tin, tout, hx, hy = first_hit(qx, qy, ux, uy, iux, iuy, length - t0, lcx, lcy,
+                                         E, start, nx, ny, cx, cy, 1.0 / cx, 1.0 / cy,
+                                         lx, ly, periodic)
+        if k < 0:
             return n
         if n < m:
-            out_j[n] = j
+            out_j[n] = items[k]
             out_t[n, 0] = t0 + tin
             out_t[n, 1] = t0 + tout
         n += 1
         t0 += tout
-        last = j
-        lsx = sx
-        lsy = sy
+        lcx = hx
+        lcy = hy
         if t0 >= length:
             return n
 

@@ -112,19 +112,49 @@ def _rows(nch, width, dtype):
     return np.zeros((nch, pad), dtype=dtype)[:, :width]
 
 
-_CELL_TABLES = weakref.WeakKeyDictionary()
+#: Cell size of the grid the ray kernels walk (units of r_min).  Wider than the index's
+#: default (2): the per-cell disk tables are contiguous, so a few more candidates a cell
+#: cost less than the extra cells and the larger memory footprint of a finer grid.
+TRANSPORT_CELL = 3.0
+
+_GRIDS = weakref.WeakKeyDictionary()
 
 
-def _cell_table(packing):
-    """The kernels' per-cell disk table (:func:`kernels.cell_table`) of the packing's index,
-    built once per index."""
-    ix = packing.index
-    E = _CELL_TABLES.get(ix)
-    if E is None:
-        E = K.cell_table(K.disk_table(packing), ix.start, ix.items, ix.nx, ix.ny, ix.cx, ix.cy,
-                         ix.lx, ix.ly, ix.periodic_x)
-        _CELL_TABLES[ix] = E
-    return E
+@dataclass(frozen=True, eq=False)
+class _Grid:
+    """What the ray kernels walk: a boundary-cell index, its per-cell disk table ``E``
+    (:func:`kernels.cell_table`) and its CSR ``start`` (int32 when it fits)."""
+
+    ix: object
+    E: np.ndarray
+    start: np.ndarray
+
+
+def _grid(packing) -> _Grid:
+    """The ray kernels' grid for ``packing`` (built once per packing index): the packing's
+    own index, or one with cells of :data:`TRANSPORT_CELL` when that is coarser and the
+    periods allow it (see :func:`_check_periods`)."""
+    from ..geometry.index import build_index, default_cell
+
+    base = packing.index
+    g = _GRIDS.get(base)
+    if g is not None:
+        return g
+    ix = base
+    cell = max(TRANSPORT_CELL, default_cell(packing.lx, packing.ly))
+    if packing.n and cell > 1.0001 * max(base.cx, base.cy):
+        need = 2.0 * float(packing.r.max()) + 2.0 * math.sqrt(2.0) * cell * 1.01
+        if packing.ly > need and (not packing.periodic_x or packing.lx > need):
+            ix = build_index(packing.x, packing.y, packing.r, packing.lx, packing.ly,
+                             packing.periodic_x, cell=cell)
+    E = K.cell_table(K.disk_table(packing), ix.start, ix.items, ix.nx, ix.ny, ix.cx, ix.cy,
+                     ix.lx, ix.ly, ix.periodic_x)
+    start = ix.start
+    if start[-1] < 2**31 - 1:
+        start = start.astype(np.int32)
+    g = _Grid(ix=ix, E=E, start=start)
+    _GRIDS[base] = g
+    return g
 
 
 def _chunks(n, size):
@@ -497,8 +527,9 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
     tedges = _log_edges("time_bins", time_bins, TIME_RANGE)
     ledges = _log_edges("step_bins", step_bins, STEP_RANGE)
     seed = resolve_seed(seed)
-    ix = packing.index
-    E = _cell_table(packing)
+    g = _grid(packing)
+    gx = g.ix
+    E = g.E
     tlo, tinv, tnb = _bin_params(tedges)
     llo, linv, lnb = _bin_params(ledges)
     sizes = _chunks(n_rays, RAY_CHUNK)
@@ -512,8 +543,8 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
     inj = INJECTIONS[injection]
 
     def fn(i):
-        K.transmit_chunk(states[i], int(sizes[i]), E, ix.start,
-                         ix.nx, ix.ny, ix.cx, ix.cy, ix.lx, ix.ly, mfp, inj, max_steps,
+        K.transmit_chunk(states[i], int(sizes[i]), E, g.start,
+                         gx.nx, gx.ny, gx.cx, gx.cy, gx.lx, gx.ly, mfp, inj, max_steps,
                          MAX_CROSS, tlo, tinv, tnb, tedges, llo, linv, lnb, ledges,
                          counts[i], fsums[i],
                          th_t[i], th_r[i], lh[i], _NOREC)
@@ -686,8 +717,9 @@ def _r_edges(r_bins, tmax):
 
 
 def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key, step_edges):
-    ix = packing.index
-    E = _cell_table(packing)
+    g = _grid(packing)
+    gx = g.ix
+    E = g.E
     llo, linv, lnb = _bin_params(step_edges)
     sizes = _chunks(n_walkers, WALKER_CHUNK)
     nch = sizes.size
@@ -703,8 +735,8 @@ def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key
     lh = _rows(nch, lnb + 2, np.int64)
 
     def fn(i):
-        K.spread_chunk(states[i], int(sizes[i]), E, packing.x, packing.y, packing.r, ix.start,
-                       ix.items, ix.cover, ix.nx, ix.ny, ix.cx, ix.cy, ix.lx, ix.ly, mfp,
+        K.spread_chunk(states[i], int(sizes[i]), E, packing.x, packing.y, packing.r, g.start,
+                       gx.items, gx.cover, gx.nx, gx.ny, gx.cx, gx.cy, gx.lx, gx.ly, mfp,
                        max_steps, MAX_CROSS, times, r_edges, counts[i], samples[i], m2[i], m4[i],
                        prt[i], llo, linv, lnb, step_edges, lh[i], fsums[i], _NOREC)
 
@@ -834,14 +866,15 @@ def trajectories(packing, n_rays, *, mfp=1.0, seed=None, max_points=100_000,
     _check_periods(packing)
     injection = check_choice("injection", injection, tuple(INJECTIONS))
     seed = resolve_seed(seed)
-    ix = packing.index
-    E = _cell_table(packing)
+    g = _grid(packing)
+    gx = g.ix
+    E = g.E
     states = stream_states(seed, key, n_rays)
     out = []
     for i in range(n_rays):
         rec = np.empty((max_points, 2), dtype=np.float64)
-        n = K.path_chunk(states[i], E, packing.x, packing.y, packing.r, ix.start, ix.items,
-                         ix.cover, ix.nx, ix.ny, ix.cx, ix.cy, ix.lx, ix.ly,
+        n = K.path_chunk(states[i], E, packing.x, packing.y, packing.r, g.start, gx.items,
+                         gx.cover, gx.nx, gx.ny, gx.cx, gx.cy, gx.lx, gx.ly,
                          packing.boundary == "slab", mfp, INJECTIONS[injection], MAX_CROSS, rec)
         out.append(rec[:n].copy())
     return out
