@@ -69,6 +69,61 @@ def _cpu_tasks(kind: str, n: int, spin: int):
 PACK = {"alpha": 1.0, "r_max": 20.0, "strategy": "trials", "attempts": 1000}
 
 
+def _cpu(pid: int) -> float:
+    """User + system CPU seconds of process ``pid`` (0 if it is gone)."""
+    import psutil
+
+    try:
+        t = psutil.Process(pid).cpu_times()
+    except psutil.Error:
+        return 0.0
+    return t.user + t.system
+
+
+def _driver_threads() -> dict:
+    """CPU seconds per thread of this (the driver) process, by thread name."""
+    import threading
+
+    import psutil
+
+    names = {t.native_id: t.name for t in threading.enumerate()}
+    out: dict = {}
+    for th in psutil.Process().threads():
+        n = names.get(th.id, "other")
+        n = n.split("-")[0] if n.startswith(("Thread", "Dask")) else n
+        out[n] = out.get(n, 0.0) + th.user_time + th.system_time
+    return out
+
+
+def _machine_cpu() -> tuple[float, float]:
+    """(busy, steal) CPU seconds of the whole machine so far, from ``/proc/stat``."""
+    try:
+        f = [int(x) for x in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    except (OSError, ValueError):  # pragma: no cover
+        return float("nan"), float("nan")
+    tck = os.sysconf("SC_CLK_TCK")
+    user, nice, system, idle, iowait, irq, softirq, steal = f[:8]
+    return (user + nice + system + irq + softirq) / tck, steal / tck
+
+
+def _cpu_snapshot(worker_pids: dict) -> dict:
+    """CPU seconds so far: the driver (client, schedulers and nannies of the LocalClusters
+    live here), its threads, the worker processes of each cluster and the whole machine."""
+    busy, steal = _machine_cpu()
+    return {"driver": _cpu(os.getpid()), "threads": _driver_threads(), "machine": busy, "steal": steal,
+            "workers": {nw: sum(_cpu(p) for p in pids) for nw, pids in worker_pids.items()}}
+
+
+def _cpu_delta(a: dict, b: dict) -> dict:
+    ours = (b["driver"] - a["driver"]) + sum(b["workers"][nw] - a["workers"][nw] for nw in b["workers"])
+    return {"driver": b["driver"] - a["driver"],
+            # CPU of everything else on the machine (other users), and stolen by the hypervisor
+            "others": (b["machine"] - a["machine"]) - ours, "steal": b["steal"] - a["steal"],
+            "threads": {k: round(v - a["threads"].get(k, 0.0), 3) for k, v in b["threads"].items()
+                        if v - a["threads"].get(k, 0.0) > 0.005},
+            "workers": {nw: b["workers"][nw] - a["workers"][nw] for nw in b["workers"]}}
+
+
 def _timed_sweep(client, tasks, root: Path, name: str, seed: int = 1) -> tuple[float, object]:
     from levyglass.experiments.sweep import run_sweep
 
@@ -86,7 +141,9 @@ def main(argv=None) -> int:
     ap.add_argument("--empty", type=int, default=200, help="empty tasks for the overhead")
     args = ap.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    from distributed import Client, LocalCluster
+    from distributed import Client
+
+    from levyglass.experiments.sweep import local_cluster
 
     for name in ("distributed", "tornado", "bokeh"):  # after importing distributed, which sets them
         logging.getLogger(name).setLevel(logging.ERROR)
@@ -103,29 +160,43 @@ def main(argv=None) -> int:
     task_s: dict[int, float] = {}
     util: dict[int, list[float]] = {}
     cpu_share: dict[int, list[float]] = {}
+    acct: dict[int, list[dict]] = {}
+    worker_pids: dict[int, list[int]] = {}
     from levyglass.experiments.tasks import transmit_task
 
     with contextlib.ExitStack() as stack:
         root = Path(stack.enter_context(tempfile.TemporaryDirectory()))
         clients = {}
         for nw in (1, 2):  # both clusters up at once (idle workers cost nothing)
-            cl = stack.enter_context(LocalCluster(n_workers=nw, threads_per_worker=1, processes=True,
-                                                  dashboard_address=None, silence_logs=logging.ERROR))
+            # the cluster run_sweep starts itself (its Dask settings included)
+            cl = stack.enter_context(local_cluster(nw))
             clients[nw] = stack.enter_context(Client(cl))
             # warm-up on every worker: imports and JIT compilation (a small packing)
             warm = [toy_task(sample=i, n=10, spin=1) for i in range(2 * nw)]
             if args.kind == "transmit":
                 warm += [transmit_task({**PACK, "r_max": 5.0}, mfp=1.0, n_rays=100, sample=i) for i in range(nw)]
             _timed_sweep(clients[nw], warm, root, f"warm{nw}")
-            walls[nw], util[nw], cpu_share[nw] = [], [], []
+            walls[nw], util[nw], cpu_share[nw], acct[nw] = [], [], [], []
+            worker_pids[nw] = list(clients[nw].run(os.getpid).values())
         # 1 and 2 workers alternate, so that a change in the machine's load hits both alike
         for r in range(args.repeat):
             for nw in (1, 2):
                 # a new root seed per repeat: new packings, none cached from the last run
+                c0 = _cpu_snapshot(worker_pids)
                 w, st = _timed_sweep(clients[nw], tasks, root, f"w{nw}r{r}", seed=100 + r)
+                d = _cpu_delta(c0, _cpu_snapshot(worker_pids))
                 done = [e for e in st.runlog() if e["event"] == "done"]
                 task_s[nw] = sum(e["seconds"] for e in done)
                 cpu = sum(e["cpu_seconds"] for e in done)
+                thread_cpu = sum(e.get("thread_cpu_seconds", float("nan")) for e in done)
+                built = sum(bool(e.get("packing_built")) for e in done)
+                # CPU accounting of the run: in tasks, the rest of the busy workers' CPU
+                # (their event loop, profiler, heartbeats, serialisation), the idle cluster's
+                # workers, and the driver (client, store writes, schedulers, nannies)
+                d.update(in_tasks=cpu, task_threads=thread_cpu, packings_built=built,
+                         busy_workers_outside_tasks=d["workers"][nw] - cpu,
+                         idle_workers=sum(v for k, v in d["workers"].items() if k != nw))
+                acct[nw].append(d)
                 walls[nw].append(w)
                 # busy: fraction of worker time spent inside tasks (the machinery's share is
                 # the rest); cpu share: CPU the tasks got over their wall time (below 1 when
@@ -135,6 +206,10 @@ def main(argv=None) -> int:
                 log.info("%d worker(s), run %d: %.2f s wall, %.2f s in tasks (workers busy %.1f%%, "
                          "tasks got %.0f%% of a core each), load %s", nw, r, w, task_s[nw],
                          100 * util[nw][-1], 100 * cpu_share[nw][-1], _load())
+                log.info("    CPU s: in tasks %.2f (task threads %.2f; %d packings built), busy workers outside tasks %.2f, idle workers %.2f, "
+                         "driver %.2f %s; other processes %.2f, steal %.2f", d["in_tasks"], thread_cpu, built,
+                         d["busy_workers_outside_tasks"], d["idle_workers"], d["driver"], d["threads"],
+                         d["others"], d["steal"])
         nw = 2
         empty = [toy_task(sample=i, n=1) for i in range(args.empty)]
         w, st = _timed_sweep(clients[nw], empty, root, "empty")
@@ -151,6 +226,8 @@ def main(argv=None) -> int:
                 "speedup": m1 / m2, "mean_task_seconds": task_s[1] / args.tasks,
                 "workers_busy": {str(k): statistics.median(v) for k, v in util.items()},
                 "task_cpu_share": {str(k): statistics.median(v) for k, v in cpu_share.items()},
+                "cpu_accounting": {str(k): [{kk: vv for kk, vv in a.items() if kk != "workers"} for a in v]
+                                   for k, v in acct.items()},
                 "load_after": _load()})
     log.info("median %.2f s on 1 worker, %.2f s on 2: speedup %.2fx (target >= 1.8); load after: %s",
              m1, m2, m1 / m2, out["load_after"])

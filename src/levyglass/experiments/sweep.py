@@ -33,7 +33,8 @@ from ..rng import resolve_seed
 from .store import Store, _canonical, encode_result
 from .tasks import Task, derive_seed, execute, resolve_params
 
-__all__ = ["run_sweep", "connect", "resolved_config", "SweepError", "CONNECT_TIMEOUT"]
+__all__ = ["run_sweep", "connect", "local_cluster", "resolved_config", "SweepError", "CONNECT_TIMEOUT",
+           "LOCAL_CLUSTER_CONFIG"]
 
 log = logging.getLogger(__name__)
 
@@ -41,6 +42,25 @@ log = logging.getLogger(__name__)
 CONNECT_TIMEOUT = 5.0
 #: seconds to wait for the first worker of a remote cluster
 WORKER_TIMEOUT = 60.0
+
+
+#: Dask settings of the LocalCluster that :func:`run_sweep` starts.  Dask's defaults poll
+#: often, which costs a tenth of a core or more on a 2-core machine -- a core that the tasks
+#: need when there is one worker per core (measured with 2 workers: the driver, holding the
+#: scheduler and the nannies, 4.7 % of a core idle, workers 3.7 % each idle and 4-5 % each
+#: busy; with these settings 1.3 %, 0.5 % and under 1 %):
+#:
+#: * the statistical profiler samples the task thread's stack every 10 ms (dashboard only);
+#: * the event-loop health tick every 20 ms on the scheduler, every nanny and worker;
+#: * the system monitor (CPU, memory, network, disk of every process) every 0.5 s;
+#: * the nanny's memory check of its worker every 0.1 s (0.5 s is still quick enough to
+#:   stop a worker that runs away with memory).
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "200ms",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "500ms",
+}
 
 
 class SweepError(RuntimeError):
@@ -92,10 +112,10 @@ def connect(*, client=None, scheduler=None, n_workers=None, timeout: float = CON
     * ``client`` given: use it (not closed afterwards);
     * ``scheduler="tcp://HOST:PORT"``: connect to that scheduler (``ValueError`` if it
       cannot be reached within ``timeout`` seconds);
-    * neither: start a ``LocalCluster(n_workers=n_workers or os.cpu_count(),
-      threads_per_worker=1, processes=True)`` and close it afterwards.
+    * neither: start :func:`local_cluster` with ``n_workers`` (default: the number of
+      cores) worker processes of 1 thread each, and close it afterwards.
     """
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if client is not None and scheduler is not None:
         raise ValueError("give either client or scheduler, not both")
@@ -121,10 +141,22 @@ def connect(*, client=None, scheduler=None, n_workers=None, timeout: float = CON
     if isinstance(n_workers, bool) or not isinstance(n_workers, int) or n_workers < 1:
         raise ValueError(f"n_workers must be a positive integer, got {n_workers!r}")
     log.info("starting a LocalCluster with %d worker process(es), 1 thread each", n_workers)
-    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                      dashboard_address=None, silence_logs=logging.ERROR) as cluster:
+    with local_cluster(n_workers) as cluster:
         with Client(cluster, set_as_default=False) as c:
             yield c
+
+
+def local_cluster(n_workers: int):
+    """A ``LocalCluster`` of ``n_workers`` worker processes, 1 thread each, no dashboard,
+    with :data:`LOCAL_CLUSTER_CONFIG` (the settings are taken when the scheduler, nannies
+    and workers are made, and the workers keep them when a nanny restarts one).
+    Use it as a context manager."""
+    import dask
+    from distributed import LocalCluster
+
+    with dask.config.set(LOCAL_CLUSTER_CONFIG):
+        return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                            dashboard_address=None, silence_logs=logging.ERROR)
 
 
 def _wait_for_workers(client, timeout: float) -> None:

@@ -515,11 +515,16 @@ def execute(kind: str, key: str, params: dict, seed: int):
         pass
     t0 = time.perf_counter()
     c0 = time.process_time()
+    h0 = time.thread_time()
     out = KINDS[kind](params, seed, key)
     ds, info = out if isinstance(out, tuple) else (out, {})
     info = dict(info)
     info["seconds"] = time.perf_counter() - t0
-    info["cpu_seconds"] = time.process_time() - c0  # below `seconds`: the core was shared
+    # below `seconds`: the core was shared.  The process's CPU includes the worker's own
+    # threads (event loop, heartbeats) meanwhile; the thread's is the task's alone (tasks
+    # run serially in the calling thread, see above)
+    info["cpu_seconds"] = time.process_time() - c0
+    info["thread_cpu_seconds"] = time.thread_time() - h0
     info["worker_host"] = socket.gethostname()
     info["worker_pid"] = os.getpid()
     try:
