@@ -38,7 +38,9 @@ live in locals and are written once per chunk.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, uint64
+from llvmlite import ir as llvmir
+from numba import njit, types, uint64
+from numba.core.extending import intrinsic
 
 from ..geometry.index import point_in_disk
 
@@ -214,7 +216,7 @@ def disk_table(packing):
     return d
 
 
-@njit(cache=True, nogil=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False, error_model="numpy")
 def _fill_cells(D, start, items, nx, ny, cx, cy, lx, ly, periodic, E):
     m = 0
     hlx = 0.5 * lx
@@ -372,9 +374,8 @@ def _hit(px, py, ux, uy, dirc, tlim, lcx, lcy, E, start, nx, ny, cx, cy, icx, ic
     best = np.inf
     bout = np.inf
     bk = np.uint64(0)
-    found = False
-    box = 0.0
-    boy = 0.0
+    bwx = 0.0
+    bwy = 0.0
     one = np.uint64(1)
     three = np.uint64(3)
     while True:
@@ -404,10 +405,9 @@ def _hit(px, py, ux, uy, dirc, tlim, lcx, lcy, E, start, nx, ny, cx, cy, icx, ic
                     if not (gx * gx + gy * gy < rr):
                         best = tin
                         bout = sq - b
+                        bwx = wx
+                        bwy = wy
                         bk = k
-                        found = True
-                        box = ox
-                        boy = oy
             k += three
         texit = min(tmx, tmy)
         if best <= texit or texit >= tlim:
@@ -447,8 +447,8 @@ def _hit(px, py, ux, uy, dirc, tlim, lcx, lcy, E, start, nx, ny, cx, cy, icx, ic
                 oy = qy * ly
                 wpy = py - oy
                 wly = lcy - oy
-    if found and best <= tlim:
-        return np.int64(bk // three), best, bout, E[bk] + box, E[bk + one] + boy
+    if best <= tlim:
+        return np.int64(bk // three), best, bout, px - bwx, py - bwy
     return -1, np.inf, np.inf, 0.0, 0.0
 
 
@@ -538,7 +538,7 @@ def trace_segment(px, py, ux, uy, length, D, start, items, nx, ny, cx, cy, lx, l
                   nx, ny, float(cx), float(cy), float(lx), float(ly), bool(slab), out_j, out_t)
 
 
-@njit(cache=True, nogil=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False, error_model="numpy")
 def _trace(px, py, ux, uy, length, E, start, items, nx, ny, cx, cy, lx, ly, slab,
            out_j, out_t):
     periodic = not slab
@@ -569,16 +569,54 @@ def _trace(px, py, ux, uy, length, E, start, items, nx, ny, cx, cy, lx, ly, slab
             return n
 
 
+@intrinsic
+def _f64_bits(typingctx, x):
+    """The bits of a float64 as an int64 (a bitcast)."""
+    if not isinstance(x, types.Float) or x.bitwidth != 64:
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], llvmir.IntType(64))
+
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def _bits_f64(typingctx, b):
+    """The float64 with the bits of an int64 (a bitcast)."""
+    if not isinstance(b, types.Integer):
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], llvmir.DoubleType())
+
+    return types.float64(types.int64), codegen
+
+
+_LN2 = 0.6931471805599453
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _approx_log(v):
+    """``log(v)`` to within 1e-3 for a positive normal float64, without a libm call: the
+    exponent from the bits plus a cubic in the mantissa."""
+    bits = _f64_bits(v)
+    e = (bits >> 52) - 1023
+    t = _bits_f64((bits & 0xFFFFFFFFFFFFF) | 0x3FF0000000000000) - 1.0
+    return (e + t + t * (1.0 - t) * (0.42086454 - 0.15638611 * t)) * _LN2
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _logbin(v, lo, inv, nb, edges):
     """Bin of ``v`` on the log-spaced ``edges`` (nb + 1 of them): 0 underflow, 1..nb the
-    bins ``[edges[k-1], edges[k])``, nb + 1 overflow.  A single-precision log gives the
-    bin to within one, then comparisons with ``edges`` make it exact."""
+    bins ``[edges[k-1], edges[k])``, nb + 1 overflow.  An approximate log
+    (:func:`_approx_log`) gives the bin (almost always exactly, else to within one), then
+    comparisons with ``edges`` make it exact."""
     if not (v >= edges[0]):
         return 0
     if v >= edges[nb]:
         return nb + 1
-    k = int((np.log(np.float32(v)) - lo) * inv)
+    k = int((_approx_log(v) - lo) * inv)
     if k < 0:
         k = 0
     elif k > nb - 1:
@@ -591,7 +629,7 @@ def _logbin(v, lo, inv, nb, edges):
 
 
 # ---------------------------------------------------------------------------- slab rays
-@njit(cache=True, nogil=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False, error_model="numpy")
 def transmit_chunk(state, n_rays, E, start, nx, ny, cx, cy, lx, ly,
                    mfp, inj, max_steps, max_cross,
                    tlo, tinv, tnb, tedges, llo, linv, lnb, ledges,
@@ -696,7 +734,7 @@ def _start_point(s0, s1, s2, s3, x, y, r, start, items, cover, nx, ny, cx, cy, l
             return px, py, s0, s1, s2, s3
 
 
-@njit(cache=True, nogil=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False, error_model="numpy")
 def spread_chunk(state, n_walk, E, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly,
                  mfp, max_steps, max_cross, times, r_edges,
                  counts, nt, m2, m4, prt, llo, linv, lnb, ledges, lh, fsums, empty):
@@ -779,7 +817,7 @@ def spread_chunk(state, n_walk, E, x, y, r, start, items, cover, nx, ny, cx, cy,
     state[3] = s3
 
 
-@njit(cache=True, nogil=True, _nrt=False)
+@njit(cache=True, nogil=True, _nrt=False, error_model="numpy")
 def path_chunk(state, E, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly, slab,
                mfp, inj, max_cross, rec):
     """Path of one walker (slab: injected ray until it leaves; periodic: walker from the

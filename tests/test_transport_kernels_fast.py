@@ -1,0 +1,76 @@
+"""The shortcuts the fast transport kernels take, against plain references: the
+bit-level log used for histogram bins, and the per-cell disk table (periodic images)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from levyglass.geometry.packing import Packing
+from levyglass.transport import kernels as K
+from levyglass.transport import observables as O
+
+
+@njit
+def _logs(v):
+    out = np.empty(v.size)
+    for i in range(v.size):
+        out[i] = K._approx_log(v[i])
+    return out
+
+
+@njit
+def _bins(v, lo, inv, nb, edges):
+    out = np.empty(v.size, dtype=np.int64)
+    for i in range(v.size):
+        out[i] = K._logbin(v[i], lo, inv, nb, edges)
+    return out
+
+
+def test_approx_log_accuracy():
+    v = np.exp(np.random.default_rng(1).uniform(-20, 20, 200_000))
+    v = np.concatenate([v, [1.0, 2.0, 0.5, np.nextafter(2.0, 0), np.nextafter(1.0, 2)]])
+    assert np.abs(_logs(v) - np.log(v)).max() < 1e-3
+
+
+def test_logbin_exact_at_edges():
+    rng = np.random.default_rng(2)
+    for lo_hi, per in ((O.STEP_RANGE, 10), (O.TIME_RANGE, 10), ((-1.0, 2.0), 7)):
+        e = O._log_edges("b", per, lo_hi)
+        lo, inv, nb = O._bin_params(e)
+        v = np.concatenate([np.exp(rng.uniform(np.log(e[0]) - 2, np.log(e[-1]) + 2, 100_000)),
+                            e, np.nextafter(e, 0), np.nextafter(e, np.inf),
+                            [0.0, -1.0, np.nan, np.inf]])
+        ref = np.searchsorted(e, v, side="right")
+        ref = np.where(v >= e[-1], nb + 1, ref)
+        ref = np.where(np.isnan(v), 0, ref)
+        assert np.array_equal(_bins(v, lo, inv, nb, e), ref)
+
+
+def test_cell_table_images():
+    # disks near the periodic edges are stored at the image nearest to each listing cell
+    for boundary in ("slab", "periodic"):
+        xe = 29.0 if boundary == "periodic" else 26.5  # across the x period, or not
+        x = np.array([5.0, 20.0, xe, 15.0])
+        y = np.array([0.5, 23.7, 12.0, 12.0])
+        r = np.array([2.0, 1.5, 3.0, 1.0])
+        p = Packing.from_arrays(x, y, r, 30.0, 24.0, boundary)
+        g = O._grid(p)
+        ix = g.ix
+        E = g.E.reshape(-1, 3)
+        assert E.shape[0] == ix.items.size
+        for c in range(ix.nx * ix.ny):
+            jy, jx = divmod(c, ix.nx)
+            for k in range(ix.start[c], ix.start[c + 1]):
+                j = ix.items[k]
+                assert E[k, 2] == r[j] ** 2
+                # the stored centre is an image of disk j, within half a period of the cell
+                dy = E[k, 1] - y[j]
+                assert abs(dy / p.ly - round(dy / p.ly)) < 1e-12
+                assert abs(E[k, 1] - (jy + 0.5) * ix.cy) <= 0.5 * p.ly
+                dx = E[k, 0] - x[j]
+                if boundary == "slab":
+                    assert dx == 0.0
+                else:
+                    assert abs(dx / p.lx - round(dx / p.lx)) < 1e-12
+                    assert abs(E[k, 0] - (jx + 0.5) * ix.cx) <= 0.5 * p.lx
