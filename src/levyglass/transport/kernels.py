@@ -184,6 +184,34 @@ def _iso(s0, s1, s2, s3):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _iso_inv(s0, s1, s2, s3):
+    """:func:`_iso` (the same draws and direction) with the reciprocals of the components
+    for the cell walk: ``(ux, uy, 1/ux, 1/uy, state)``, the three divisions independent
+    (``1/ux = q / (a^2 - b^2)``; inf for a zero component)."""
+    while True:
+        bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
+        a = float(bits >> uint64(32)) * _INV32 * 2.0 - 1.0
+        b = float(bits & uint64(0xFFFFFFFF)) * _INV32 * 2.0 - 1.0
+        q = a * a + b * b
+        if q > 0.0 and q <= 1.0:
+            break
+    iq = 1.0 / q
+    A = a * a - b * b
+    B = 2.0 * a * b
+    ux = A * iq
+    uy = B * iq
+    iux = q / A if ux != 0.0 else np.inf
+    iuy = q / B if uy != 0.0 else np.inf
+    return ux, uy, iux, iuy, s0, s1, s2, s3
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _recip(u):
+    """``1 / u``, inf for 0."""
+    return 1.0 / u if u != 0.0 else np.inf
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _inject(mode, s0, s1, s2, s3):
     """First direction at x = 0 into the slab (ux > 0)."""
     if mode == INJ_NORMAL:
@@ -299,32 +327,15 @@ def first_hit(px, py, ux, uy, iux, iuy, tlim, lcx, lcy,
 @njit(cache=True, nogil=True, inline="always")
 def _dirsetup(ux, uy, iux, iuy, cx, cy):
     """The per-direction constants of the cell walk (one step has one direction):
-    ``(iux, iuy, stx, sty, fx, fy, dtx, dty)`` -- cell steps, 1 if the next boundary is
-    the upper one, and the distance between boundaries."""
-    if ux > 0.0:
-        stx = 1
-        fx = 1
-        dtx = cx * iux
-    elif ux < 0.0:
-        stx = -1
-        fx = 0
-        dtx = -cx * iux
-    else:
-        stx = 0
-        fx = 0
-        dtx = np.inf
-    if uy > 0.0:
-        sty = 1
-        fy = 1
-        dty = cy * iuy
-    elif uy < 0.0:
-        sty = -1
-        fy = 0
-        dty = -cy * iuy
-    else:
-        sty = 0
-        fy = 0
-        dty = np.inf
+    ``(iux, iuy, stx, sty, fx, fy, dtx, dty)`` -- cell steps (-1, 0, 1), 1 if the next
+    boundary is the upper one, and the distance between boundaries (inf for a zero
+    component).  Branch-free: the signs of a fresh direction are unpredictable."""
+    fx = int(ux > 0.0)
+    fy = int(uy > 0.0)
+    stx = fx - int(ux < 0.0)
+    sty = fy - int(uy < 0.0)
+    dtx = cx * abs(iux)
+    dty = cy * abs(iuy)
     return iux, iuy, stx, sty, fx, fy, dtx, dty
 
 
@@ -393,8 +404,9 @@ def _hit(px, py, ux, uy, dirc, tlim, lcx, lcy, E, start, nx, ny, cx, cy, icx, ic
             ey = wy - b * uy
             d = rr - (ex * ex + ey * ey)
             # b >= 0: moving away from the centre (outside: a miss; inside: leaving);
-            # d <= 0: the line misses the disk (or is tangent to it)
-            if (b < 0.0) & (d > 0.0):
+            # d <= 0: the line misses the disk (or is tangent to it).  One comparison
+            # for b < 0 and d > 0: the outcome is unpredictable, so one branch, not two.
+            if min(-b, d) > 0.0:
                 sq = np.sqrt(d)
                 c2 = wx * wx + wy * wy - rr
                 # c2 <= 0: on or inside the boundary, moving inward: entry at t = 0
@@ -410,7 +422,8 @@ def _hit(px, py, ux, uy, dirc, tlim, lcx, lcy, E, start, nx, ny, cx, cy, icx, ic
                         bk = k
             k += three
         texit = min(tmx, tmy)
-        if best <= texit or texit >= tlim:
+        # stop when best <= texit or texit >= tlim (one branch; a - b > 0 iff a > b)
+        if not (min(best - texit, tlim - texit) > 0.0):
             break
         if tmx < tmy:
             ix += stx
@@ -453,21 +466,19 @@ def _hit(px, py, ux, uy, dirc, tlim, lcx, lcy, E, start, nx, ny, cx, cy, icx, ic
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _wall(px, ux, iux, lx, slab):
-    """Distance to the wall ahead (inf in a periodic box or when moving along y)."""
-    if not slab:
+def _wall(px, ux, iux, xw, slab):
+    """Distance to the wall ahead, ``xw`` (lx when moving to +x, else 0); inf in a periodic
+    box or when moving along y.  Branch-free in the sign of ``ux``."""
+    if not slab or ux == 0.0:
         return np.inf
-    if ux > 0.0:
-        return max((lx - px) * iux, 0.0)
-    if ux < 0.0:
-        return max(-px * iux, 0.0)
-    return np.inf
+    return max((xw - px) * iux, 0.0)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def advance(px, py, ux, uy, s, E, start, nx, ny, cx, cy, lx, ly, slab,
+def advance(px, py, ux, uy, iux, iuy, s, E, start, nx, ny, cx, cy, lx, ly, slab,
             max_cross, rec, nrec, oy):
-    """One step: move along ``u`` consuming ``s`` of turbid path, crossing disks freely.
+    """One step: move along ``u`` (reciprocals ``iux, iuy``, inf for a zero component)
+    consuming ``s`` of turbid path, crossing disks freely.
 
     Returns ``(px, py, l, status, ncross, nrec)``: the end point, the path length ``l``
     (``s`` plus the chords, or less if a wall was reached), the status (``ST_*``), the
@@ -475,8 +486,6 @@ def advance(px, py, ux, uy, s, E, start, nx, ny, cx, cy, lx, ly, slab,
     disk entry and exit points (y shifted by ``oy``) are appended to it.
     """
     periodic = not slab
-    iux = 1.0 / ux if ux != 0.0 else np.inf
-    iuy = 1.0 / uy if uy != 0.0 else np.inf
     icx = 1.0 / cx
     icy = 1.0 / cy
     rem = s
@@ -486,8 +495,9 @@ def advance(px, py, ux, uy, s, E, start, nx, ny, cx, cy, lx, ly, slab,
     ncross = 0
     nmax = rec.shape[0]
     dirc = _dirsetup(ux, uy, iux, iuy, cx, cy)
+    xw = lx if ux > 0.0 else 0.0
     while True:
-        tw = _wall(px, ux, iux, lx, slab)
+        tw = _wall(px, ux, iux, xw, slab)
         tlim = rem if rem < tw else tw
         k, tin, tout, hx, hy = _hit(px, py, ux, uy, dirc, tlim, lcx, lcy,
                                     E, start, nx, ny, cx, cy, icx, icy, lx, ly, periodic)
@@ -665,12 +675,14 @@ def transmit_chunk(state, n_rays, E, start, nx, ny, cx, cy, lx, ly,
         py = _u01(bits) * ly
         px = 0.0
         ux, uy, s0, s1, s2, s3 = _inject(inj, s0, s1, s2, s3)
+        iux = _recip(ux)
+        iuy = _recip(uy)
         t = 0.0
         nsc = 0
         while True:
             e, s0, s1, s2, s3 = _zexp(s0, s1, s2, s3)
             s = e * mfp
-            px, py, l, st, nc, _ = advance(px, py, ux, uy, s, E, start,
+            px, py, l, st, nc, _ = advance(px, py, ux, uy, iux, iuy, s, E, start,
                                            nx, ny, cx, cy, lx, ly, True, max_cross,
                                            empty, 0, 0.0)
             n_cross += nc
@@ -702,7 +714,7 @@ def transmit_chunk(state, n_rays, E, start, nx, ny, cx, cy, lx, ly,
             if nsc >= max_steps:
                 n_lost += 1
                 break
-            ux, uy, s0, s1, s2, s3 = _iso(s0, s1, s2, s3)
+            ux, uy, iux, iuy, s0, s1, s2, s3 = _iso_inv(s0, s1, s2, s3)
         n_sc += nsc
     counts[C_TRANSMITTED] += n_tr
     counts[C_REFLECTED] += n_re
@@ -763,10 +775,10 @@ def spread_chunk(state, n_walk, E, x, y, r, start, items, cover, nx, ny, cx, cy,
         nsc = 0
         lost = False
         while k < ntimes:
-            ux, uy, s0, s1, s2, s3 = _iso(s0, s1, s2, s3)
+            ux, uy, iux, iuy, s0, s1, s2, s3 = _iso_inv(s0, s1, s2, s3)
             e, s0, s1, s2, s3 = _zexp(s0, s1, s2, s3)
             s = e * mfp
-            qx, qy, l, st, nc, _ = advance(px, py, ux, uy, s, E, start,
+            qx, qy, l, st, nc, _ = advance(px, py, ux, uy, iux, iuy, s, E, start,
                                            nx, ny, cx, cy, lx, ly, False, max_cross,
                                            empty, 0, 0.0)
             counts[C_CROSS] += nc
@@ -833,10 +845,12 @@ def path_chunk(state, E, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly, s
         py = _u01(bits) * ly
         px = 0.0
         ux, uy, s0, s1, s2, s3 = _inject(inj, s0, s1, s2, s3)
+        iux = _recip(ux)
+        iuy = _recip(uy)
     else:
         px, py, s0, s1, s2, s3 = _start_point(s0, s1, s2, s3, x, y, r, start, items, cover,
                                               nx, ny, cx, cy, lx, ly)
-        ux, uy, s0, s1, s2, s3 = _iso(s0, s1, s2, s3)
+        ux, uy, iux, iuy, s0, s1, s2, s3 = _iso_inv(s0, s1, s2, s3)
     rec[0, 0] = px
     rec[0, 1] = py
     nrec = 1
@@ -848,7 +862,7 @@ def path_chunk(state, E, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly, s
         # record with x offset too: shift rec afterwards is simpler via oy only, so for
         # periodic boxes points are written relative and shifted by ox here
         n0 = nrec
-        px, py, l, st, nc, nrec = advance(px, py, ux, uy, s, E, start,
+        px, py, l, st, nc, nrec = advance(px, py, ux, uy, iux, iuy, s, E, start,
                                           nx, ny, cx, cy, lx, ly, slab, max_cross,
                                           rec, nrec, oy)
         for q in range(n0, nrec):
@@ -866,7 +880,7 @@ def path_chunk(state, E, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly, s
             wx = np.floor(px / lx) * lx
             px -= wx
             ox += wx
-        ux, uy, s0, s1, s2, s3 = _iso(s0, s1, s2, s3)
+        ux, uy, iux, iuy, s0, s1, s2, s3 = _iso_inv(s0, s1, s2, s3)
     state[0] = s0
     state[1] = s1
     state[2] = s2
