@@ -52,7 +52,7 @@ import time
 import numpy as np
 from numba import njit, prange
 
-from ..rng import next_double, stream_states
+from ..rng import bits_to_double, next_double, stream_states, xoshiro_step
 from .index import _classify, image_shift
 from .packing import OVERLAP_TOL, Packing
 from .radii import beta_of, radii
@@ -181,7 +181,7 @@ def _yrange(yc, rr, cy, ny):
     return iy0, iy1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _count_cells(xi, yi, ri, nx, ny, cx, cy, periodic, tol):
     ix0, ix1 = _xrange(xi, ri, cx, nx, periodic)
     iy0, iy1 = _yrange(yi, ri, cy, ny)
@@ -193,7 +193,7 @@ def _count_cells(xi, yi, ri, nx, ny, cx, cy, periodic, tol):
     return m
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _insert(i, xi, yi, ri, head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, tol):
     """List disk ``i`` in the cells its boundary crosses, mark the cells it covers."""
     ix0, ix1 = _xrange(xi, ri, cx, nx, periodic)
@@ -235,7 +235,7 @@ def _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
     return s > 0.0 and dx * dx + dy * dy < s * s
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly, periodic, tol):
     """Id of a disk that a disk of radius ``rr`` centred at (px, py) would overlap, or -1.
 
@@ -280,7 +280,7 @@ def _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly
 
 
 # ----------------------------------------------------------------------------- free-region cells
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _bucket_of(key, rad, k_from):
     """Smallest k >= k_from with rad[k] < key (rad descending); len(rad) if none."""
     lo = k_from
@@ -294,14 +294,14 @@ def _bucket_of(key, rad, k_from):
     return lo
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _alive_add(c, alive, apos, nalive):
     apos[c] = nalive
     alive[nalive] = c
     return nalive + 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _alive_remove(c, alive, apos, nalive):
     p = apos[c]
     last = alive[nalive - 1]
@@ -311,10 +311,10 @@ def _alive_remove(c, alive, apos, nalive):
     return nalive - 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _bucket_put(c, key, rad, k_from, bhead, bnext, inb):
-    if inb[c]:
-        return
+    if inb[c] or key[c] <= rad[rad.shape[0] - 1]:
+        return  # already waiting, or no radius left can fit here
     b = _bucket_of(key[c], rad, k_from)
     if b < rad.shape[0]:
         bnext[c] = bhead[b]
@@ -322,7 +322,7 @@ def _bucket_put(c, key, rad, k_from, bhead, bnext, inb):
         inb[c] = 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _kill_around(xj, yj, rj, rcur, kcur, rad, key, alive, apos, nalive, bhead, bnext, inb, bbst,
                  nx, ny, cx, cy, periodic):
     """Lower the keys of the cells disk j covers once inflated by ``rcur`` and kill them;
@@ -349,7 +349,7 @@ def _kill_around(xj, yj, rj, rcur, kcur, rad, key, alive, apos, nalive, bhead, b
     return nalive
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _gather(x0, y0, w, h, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
             periodic, gstamp, gcount, gx, gy, gr):
     """Disks whose surface comes within ``reach`` of the rectangle [x0, x0+w] x [y0, y0+h],
@@ -389,6 +389,156 @@ def _gather(x0, y0, w, h, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _box_eval(bx, by, bw, bh, cap, gx, gy, gr, lst, s0, n, slab, lx):
+    """(phi at the box centre, an upper bound of phi over the box), from disks lst[s0:s0+n]."""
+    qx = bx + 0.5 * bw
+    qy = by + 0.5 * bh
+    v = cap
+    u = cap
+    if slab:
+        v = min(v, qx, lx - qx)
+        u = min(u, bx + bw, lx - bx)
+    for t in range(s0, s0 + n):
+        j = lst[t]
+        dx = qx - gx[j]
+        dy = qy - gy[j]
+        d = np.sqrt(dx * dx + dy * dy) - gr[j]
+        if d < v:
+            v = d
+        fx = max(abs(gx[j] - bx), abs(gx[j] - bx - bw))
+        fy = max(abs(gy[j] - by), abs(gy[j] - by - bh))
+        e = np.sqrt(fx * fx + fy * fy) - gr[j]
+        if e < u:
+            u = e
+    return v, u
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _prune(bx, by, bw, bh, u, gx, gy, gr, lst, s0, n, dst):
+    """Copy to lst[dst:] the disks of lst[s0:s0+n] that can be the nearest somewhere in the
+    box: those whose lower bound ``mindist - r`` over the box does not exceed the box's upper
+    bound ``u`` (any other disk is farther than some listed disk at every point of the box,
+    so dropping it leaves phi unchanged there).  Returns how many."""
+    k = 0
+    for t in range(s0, s0 + n):
+        j = lst[t]
+        qx = min(max(gx[j], bx), bx + bw)
+        qy = min(max(gy[j], by), by + bh)
+        lb = np.sqrt((qx - gx[j]) ** 2 + (qy - gy[j]) ** 2) - gr[j]
+        if lb <= u:
+            lst[dst + k] = j
+            k += 1
+    return k
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _lower(bx, by, bw, bh, gx, gy, gr, lst, s0, n, slab, lx):
+    """A lower bound of phi over the box (disks lst[s0:s0+n] and the slab walls)."""
+    v = _BIG
+    if slab:
+        v = min(bx, lx - bx - bw)
+    for t in range(s0, s0 + n):
+        j = lst[t]
+        qx = min(max(gx[j], bx), bx + bw)
+        qy = min(max(gy[j], by), by + bh)
+        lb = np.sqrt((qx - gx[j]) ** 2 + (qy - gy[j]) ** 2) - gr[j]
+        if lb < v:
+            v = lb
+    return v
+
+
+_MAXD = 40
+#: Frames of the depth-first stacks (at most 3 pending siblings a level, plus the root).
+_NFRAME = 3 * _MAXD + 8
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _pick(cum, n, u):
+    """First index i < n with cum[i] > u (cum increasing)."""
+    lo = 0
+    hi = n - 1
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if cum[mid] > u:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+@njit(cache=True, nogil=True)
+def _bb_lst(gcap):
+    """Disk-list buffer of :func:`_room_boxes` for up to gcap disks
+    (at most four live lists a level of the depth-first search, plus the root's two)."""
+    return np.empty((4 * _MAXD + 4) * gcap, dtype=np.int32)
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _room_boxes(x0, y0, w, h, rr, cap, gx, gy, gr, m, slab, lx, dmax, ox, oy, od, nout,
+                sx, sy, sd, ss, sn, su, lst):
+    """Sub-boxes of the rectangle that may hold centres with phi > rr: every box of depth
+    ``dmax`` (side 2**-dmax of the rectangle's) whose upper bound exceeds rr, or a coarser box
+    whose lower bound already does (all of it is room).  Their union contains the whole
+    room.  Appends (x, y, depth) to ox, oy, od from index ``nout`` while there is space and
+    returns the new count (which may exceed the space: then call again with larger arrays)."""
+    for t in range(m):
+        lst[t] = t
+    v, root = _box_eval(x0, y0, w, h, cap, gx, gy, gr, lst, 0, m, slab, lx)
+    if root <= rr:
+        return nout
+    n0 = _prune(x0, y0, w, h, root, gx, gy, gr, lst, 0, m, m)
+    sx[0] = x0
+    sy[0] = y0
+    sd[0] = 0
+    ss[0] = m
+    sn[0] = n0
+    top = 1
+    while top > 0:
+        top -= 1
+        bx = sx[top]
+        by = sy[top]
+        d = sd[top]
+        s0 = ss[top]
+        n = sn[top]
+        sc = 0.5 ** d
+        bw = w * sc
+        bh = h * sc
+        if d >= dmax or _lower(bx, by, bw, bh, gx, gy, gr, lst, s0, n, slab, lx) > rr:
+            if nout < ox.shape[0]:
+                ox[nout] = bx
+                oy[nout] = by
+                od[nout] = d
+            nout += 1
+            continue
+        ltop = s0 + n
+        bw *= 0.5
+        bh *= 0.5
+        for q in range(4):
+            cxq = bx + bw * (q & 1)
+            cyq = by + bh * (q >> 1)
+            v, uq = _box_eval(cxq, cyq, bw, bh, cap, gx, gy, gr, lst, s0, n, slab, lx)
+            if uq <= rr:
+                continue
+            if top >= _NFRAME:
+                # out of frames (cannot happen for dmax <= _MAXD): keep the box whole
+                if nout < ox.shape[0]:
+                    ox[nout] = cxq
+                    oy[nout] = cyq
+                    od[nout] = d + 1
+                nout += 1
+                continue
+            k = _prune(cxq, cyq, bw, bh, uq, gx, gy, gr, lst, s0, n, ltop)
+            sx[top] = cxq
+            sy[top] = cyq
+            sd[top] = d + 1
+            ss[top] = ltop
+            sn[top] = k
+            top += 1
+            ltop += k
+    return nout
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _phi(qx, qy, cap, gx, gy, gr, m, slab, lx):
     v = cap
     if slab:
@@ -414,7 +564,7 @@ def _ub(x0, y0, w, h, cap, gx, gy, gr, m, slab, lx):
     return v
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _heap_push(hu, hx, hy, hw, hh, hd, size, u, bx, by, bw, bh, bd):
     i = size
     hu[i] = u
@@ -437,7 +587,7 @@ def _heap_push(hu, hx, hy, hw, hh, hd, size, u, bx, by, bw, bh, bd):
     return size + 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _heap_pop(hu, hx, hy, hw, hh, hd, size):
     size -= 1
     hu[0] = hu[size]
@@ -466,27 +616,39 @@ def _heap_pop(hu, hx, hy, hw, hh, hd, size):
     return size
 
 
-@njit(cache=True, nogil=True)
-def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, stop_above, hu, hx, hy,
-                 hw, hh, hd, floor_=-1e300):
+@njit(cache=True, nogil=True, _nrt=False)
+def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, kcur, hu, hx, hy,
+                 hw, hh, hd):
     """Best-first branch and bound for f* = max over the rectangle of min(phi, cap).
 
-    Returns (lo, hi): lo = phi at a point of the rectangle, hi >= f* (hi - lo <= tol
-    unless the node budget ran out, when hi is the largest bound left).  With
-    ``stop_above`` the search ends as soon as a point with phi > rcur is found, and it
-    also ends once every bound left is <= ``floor_`` (then hi <= max(floor_, lo + tol)).
+    Returns (lo, hi): lo = phi at a point of the rectangle and hi >= f*.  The search stops
+    as soon as the answer is as sharp as its use needs:
+
+    * ``hi - lo <= tol`` (always enough);
+    * room (lo > rcur): once hi - lo <= (lo - rcur) / 4, so that lo - rcur, the room's
+      excess radius that sizes the sampling boxes, is known to 25 %;
+    * no room (hi <= rcur): once no radius still to come (``rad[kcur+1:]``, descending)
+      lies in [lo, hi): the key hi then revives the cell at exactly the radius lo would,
+      so a sharper bound would change nothing (and never before hi <= rcur).
+
     hu ... hd are the heap's work arrays (allocated once by the caller)."""
     maxd = 40
     hcap = hu.shape[0]
+    nr = rad.shape[0]
     best = _phi(x0 + 0.5 * w, y0 + 0.5 * h, cap, gx, gy, gr, m, slab, lx)
     root = _ub(x0, y0, w, h, cap, gx, gy, gr, m, slab, lx)
-    if stop_above and best > rcur:
-        return best, root
+    # thr: stop once every bound is <= thr (see the docstring); recomputed when best improves
+    thr = -_BIG
+    if best <= rcur:
+        b = _bucket_of(best, rad, kcur + 1)
+        thr = rad[b - 1] if b - 1 >= kcur + 1 else rcur
     deep = -_BIG
     size = _heap_push(hu, hx, hy, hw, hh, hd, 0, root, x0, y0, w, h, 0)
     while size > 0:
         u = hu[0]
-        if u <= best + tol or u <= floor_:
+        if u <= best + tol or u <= thr:
+            break
+        if best > rcur and u - best <= 0.25 * (best - rcur):
             break
         if size + 4 > hcap:
             break
@@ -502,17 +664,23 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, stop_abo
             continue
         hw2 = 0.5 * bw
         hh2 = 0.5 * bh
+        improved = False
         for q in range(4):
             cxq = bx + hw2 * (q & 1)
             cyq = by + hh2 * (q >> 1)
             v = _phi(cxq + 0.5 * hw2, cyq + 0.5 * hh2, cap, gx, gy, gr, m, slab, lx)
             if v > best:
                 best = v
-                if stop_above and best > rcur:
-                    return best, root
+                improved = True
             uq = _ub(cxq, cyq, hw2, hh2, cap, gx, gy, gr, m, slab, lx)
             if uq > best + tol:
                 size = _heap_push(hu, hx, hy, hw, hh, hd, size, uq, cxq, cyq, hw2, hh2, bd + 1)
+        if improved:
+            if best > rcur:
+                thr = -_BIG
+            elif kcur + 1 < nr:
+                b = _bucket_of(best, rad, kcur + 1)
+                thr = rad[b - 1] if b - 1 >= kcur + 1 else rcur
     hi = best + tol
     if size > 0 and hu[0] > hi:
         hi = hu[0]
@@ -526,7 +694,7 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, stop_abo
 
 
 # ----------------------------------------------------------------------------- close / roll
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _nearest(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly, periodic):
     """(j, gap) of the disk whose surface is nearest to the disk (px, py, rr), or (-1, inf)."""
     perx = lx if periodic else 0.0
@@ -563,7 +731,7 @@ def _nearest(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly
     return bj, best - rr
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _move_close(px, py, rr, eps, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
                 periodic, tol):
     """Move toward the nearest neighbour to gap ``eps``; returns (qx, qy, nb) where nb is
@@ -643,7 +811,7 @@ def _entry(phi_c, a, th0, sig):
     return d
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _roll(qx, qy, rr, eps, nb, sig, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
           periodic, tol):
     """Roll the disk (qx, qy, rr) around disk ``nb`` (direction sig = +-1), keeping its
@@ -726,7 +894,7 @@ def _roll(qx, qy, rr, eps, nb, sig, x, y, r, head, cover, item, nxt, nx, ny, cx,
     return nqx, nqy
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _nearest_excluding(px, py, rr, nb, eps, x, y, r, head, cover, item, nxt, nx, ny, cx, cy,
                        lx, ly, periodic):
     """A disk other than nb within gap ``eps`` (1e-9 slack) of the disk (px, py, rr), or -1."""
@@ -755,7 +923,7 @@ def _nearest_excluding(px, py, rr, nb, eps, x, y, r, head, cover, item, nxt, nx,
 
 
 # ----------------------------------------------------------------------------- the kernel
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _wrap(v, period):
     v = v - period * np.floor(v / period)
     if v >= period:
@@ -763,6 +931,95 @@ def _wrap(v, period):
     if v < 0.0:
         v = 0.0
     return v
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic):
+    """Mark the pixels that lie wholly within ``rj + rmin`` of the centre (xj, yj) (minus a
+    safety margin): a centre anywhere in such a pixel overlaps disk j, whatever its radius
+    (>= rmin).  Pixels come in tiles of 8 x 8, one uint64 a tile (``tiles``), and a tile
+    whose 64 pixels are all marked gets its bit in ``full``.  Rows wrap in y, columns in x
+    when periodic (nbx and nby are multiples of 8)."""
+    R = rj + rmin - OVERLAP_TOL - 1e-7
+    if R <= 0.0:
+        return
+    ntx = nbx >> 3
+    iy0 = int(np.floor((yj - R) / hy))
+    iy1 = int(np.floor((yj + R) / hy))
+    for iy in range(iy0, iy1 + 1):
+        y0 = iy * hy
+        fy = max(abs(yj - y0), abs(yj - y0 - hy))
+        if fy >= R:
+            continue
+        W = np.sqrt(R * R - fy * fy)
+        ix0 = int(np.ceil((xj - W) / hx))
+        ix1 = int(np.floor((xj + W) / hx)) - 1
+        if not periodic:
+            ix0 = max(ix0, 0)
+            ix1 = min(ix1, nbx - 1)
+        elif ix1 - ix0 + 1 > nbx:
+            ix0 = 0
+            ix1 = nbx - 1
+        wy = iy % nby
+        if wy < 0:
+            wy += nby
+        trow = (wy >> 3) * ntx
+        sh = (wy & 7) << 3
+        for ix in range(ix0, ix1 + 1):
+            wx = ix % nbx
+            if wx < 0:
+                wx += nbx
+            t = trow + (wx >> 3)
+            v = tiles[t] | (np.uint64(1) << np.uint64(sh + (wx & 7)))
+            tiles[t] = v
+            if v == np.uint64(0xFFFFFFFFFFFFFFFF):
+                full[t >> 3] |= np.uint8(1 << (t & 7))
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _uniform_trials(rr, attempts, state, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+                    periodic, tol, tiles, full, nbx, nby, hx, hy, tc):
+    """The paper's rule for one disk: up to ``attempts`` uniform positions, the first free of
+    overlap is kept.  Returns (px, py, trials used), px = -1 if none was free.  The bitmap
+of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the tile's).  (A separate
+    function without reference counting: called from the kernel's loop, every call to
+    :func:`_overlap` would otherwise incref and decref its eight arrays.)"""
+    span = lx if periodic else lx - 2.0 * rr
+    off = 0.0 if periodic else rr
+    ihx = 1.0 / hx
+    ihy = 1.0 / hy
+    ntx = nbx >> 3
+    s0 = state[0]
+    s1 = state[1]
+    s2 = state[2]
+    s3 = state[3]
+    for a in range(attempts):
+        u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        px = off + bits_to_double(u) * span
+        u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        py = bits_to_double(u) * ly
+        # a pixel lying wholly within rj + r_min of some centre: sure overlap
+        bx = min(int(px * ihx), nbx - 1)
+        by = min(int(py * ihy), nby - 1)
+        t = (by >> 3) * ntx + (bx >> 3)
+        if full[t >> 3] & (1 << (t & 7)):
+            continue
+        tc[0] += 1
+        if (tiles[t] >> np.uint64(((by & 7) << 3) + (bx & 7))) & np.uint64(1):
+            continue
+        tc[1] += 1
+        if _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+                    periodic, tol) == -1:
+            state[0] = s0
+            state[1] = s1
+            state[2] = s2
+            state[3] = s3
+            return px, py, a + 1
+    state[0] = s0
+    state[1] = s1
+    state[2] = s2
+    state[3] = s3
+    return -1.0, 0.0, attempts
 
 
 @njit(cache=True, nogil=True)
@@ -796,6 +1053,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         inb = np.zeros(ncell, dtype=np.uint8)
         rej = np.zeros(ncell, dtype=np.uint8)
         bbst = np.full(ncell, -1, dtype=np.int32)
+        blo = np.zeros(ncell, dtype=np.float32)
         bhead = np.full(n + 1, -1, dtype=np.int32)
     else:
         key = np.empty(1)
@@ -805,7 +1063,23 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         inb = np.zeros(1, dtype=np.uint8)
         rej = np.zeros(1, dtype=np.uint8)
         bbst = np.full(1, -1, dtype=np.int32)
+        blo = np.zeros(1, dtype=np.float32)
         bhead = np.full(1, -1, dtype=np.int32)
+    rmin = rad[n - 1] if n > 0 else 1.0
+    if not free:
+        # pixels of about rmin / 5 (at most ~4e9 of them) in tiles of 8 x 8
+        hpix = max(rmin / 5.0, np.sqrt(lx * ly / 4.0e9))
+        nbx = 8 * max(1, int(np.ceil(lx / (8.0 * hpix))))
+        nby = 8 * max(1, int(np.ceil(ly / (8.0 * hpix))))
+    else:
+        nbx = 8
+        nby = 8
+    ntile = (nbx >> 3) * (nby >> 3)
+    tcount = np.zeros(2, dtype=np.int64)
+    tiles = np.zeros(ntile, dtype=np.uint64)
+    full = np.zeros((ntile + 7) // 8, dtype=np.uint8)
+    pxw = lx / nbx
+    pxh = ly / nby
     nalive = 0
     gstamp = np.full(n + nf, -1, dtype=np.int32)
     gcount = 0
@@ -813,6 +1087,13 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     gx = np.empty(gcap)
     gy = np.empty(gcap)
     gr = np.empty(gcap)
+    sx = np.empty(_NFRAME)
+    sy = np.empty(_NFRAME)
+    sd = np.empty(_NFRAME, dtype=np.int64)
+    ss = np.empty(_NFRAME, dtype=np.int64)
+    sn = np.empty(_NFRAME, dtype=np.int64)
+    su = np.empty(_NFRAME)
+    lst = _bb_lst(gcap)
     hcap = 4096
     hu = np.empty(hcap)
     hx = np.empty(hcap)
@@ -853,6 +1134,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         if free:
             nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, rad, key, alive, apos, nalive,
                                   bhead, bnext, inb, bbst, nx, ny, cx, cy, periodic)
+        else:
+            _mark_blocked(fx[i], fy[i], fr[i], rmin, tiles, full, nbx, nby, pxw, pxh, periodic)
         area += np.pi * fr[i] * fr[i]
         m += 1
     placed = 0
@@ -863,9 +1146,13 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     fallbacks = 0
     leaftests = 0
     reached = 0
-    leafx = np.empty(1)
-    leafy = np.empty(1)
-    leafp = np.empty(1, dtype=np.int64)
+    nrev = 0
+    lcap = 1024
+    leafx = np.empty(lcap)
+    leafy = np.empty(lcap)
+    leafd = np.empty(lcap, dtype=np.int64)
+    leafc = np.empty(lcap)
+    diag0 = np.sqrt(cx * cx + cy * cy)
     ix = 0
     iy = 0
     for k in range(n):
@@ -885,6 +1172,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             c = bhead[k]
             bhead[k] = -1
             while c >= 0:
+                nrev += 1
                 cn = bnext[c]
                 inb[c] = 0
                 bnext[c] = -1
@@ -897,11 +1185,10 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             consec = 0
             limit = 16 + nalive // 4
             nleaf = 0
-            depth = 0
-            lw = cx
-            lh = cy
+            extra = -1  # < 0: sampling whole live cells; >= 0: sampling room boxes
+            reach = rr + cx + cy + 1e-6
             while True:
-                if nleaf == 0 and depth == 0:
+                if extra < 0:
                     if nalive == 0:
                         break
                     c = alive[int(next_double(state) * nalive)]
@@ -909,13 +1196,14 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                     iy = c // nx
                     px = (ix + next_double(state)) * cx
                     py = (iy + next_double(state)) * cy
-                elif nleaf > 0:
-                    t = int(next_double(state) * nleaf)
-                    px = leafx[t] + next_double(state) * lw
-                    py = leafy[t] + next_double(state) * lh
-                    c = -1
                 else:
-                    break  # refined to nothing: no room
+                    if nleaf == 0:
+                        break  # refined to nothing: no room
+                    t = _pick(leafc, nleaf, next_double(state) * leafc[nleaf - 1])
+                    sc = 0.5 ** leafd[t]
+                    px = leafx[t] + next_double(state) * cx * sc
+                    py = leafy[t] + next_double(state) * cy * sc
+                    c = -1
                 trials += 1
                 if py >= ly:
                     py -= ly
@@ -934,21 +1222,20 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                     if rej[c] >= _BB_AFTER and bbst[c] < 0:
                         rej[c] = 0
                         bbcalls += 1
-                        reach = rr + cx + cy + 1e-6
-                        gcount += 1
-                        g = _gather(ix * cx, iy * cy, cx, cy, reach, ox, oy, orr, head, cover, item, nxt,
-                                    nx, ny, cx, cy, lx, ly, periodic, gstamp, gcount, gx, gy, gr)
-                        if g > gcap:
-                            gcap = 2 * g
-                            gx = np.empty(gcap)
-                            gy = np.empty(gcap)
-                            gr = np.empty(gcap)
+                        while True:
                             gcount += 1
                             g = _gather(ix * cx, iy * cy, cx, cy, reach, ox, oy, orr, head, cover,
                                         item, nxt, nx, ny, cx, cy, lx, ly, periodic, gstamp, gcount,
                                         gx, gy, gr)
+                            if g <= gcap:
+                                break
+                            gcap = 2 * g
+                            gx = np.empty(gcap)
+                            gy = np.empty(gcap)
+                            gr = np.empty(gcap)
+                            lst = _bb_lst(gcap)
                         lo, hi = _free_radius(ix * cx, iy * cy, cx, cy, rr, reach, gx, gy, gr, g,
-                                              slab, lx, BB_TOL, False, hu, hx, hy, hw, hh, hd)
+                                              slab, lx, BB_TOL, rad, k, hu, hx, hy, hw, hh, hd)
                         if hi < key[c]:
                             key[c] = hi
                         if lo <= rr:
@@ -957,11 +1244,13 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                             _bucket_put(c, key, rad, k + 1, bhead, bnext, inb)
                         else:
                             bbst[c] = placed
+                            blo[c] = lo
                 if consec >= limit:
-                    # only tiny rooms left (or none): certify every live cell, then refine
+                    # only small rooms left (or none): certify every live cell, then sample
+                    # from boxes that enclose the rooms, sized to each room's excess radius
                     fallbacks += 1
                     consec = 0
-                    if depth == 0:
+                    if extra < 0:
                         q = 0
                         while q < nalive:
                             c2 = alive[q]
@@ -970,7 +1259,6 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                                 continue
                             ix2 = c2 % nx
                             iy2 = c2 // nx
-                            reach = rr + cx + cy + 1e-6
                             while True:
                                 gcount += 1
                                 g = _gather(ix2 * cx, iy2 * cy, cx, cy, reach, ox, oy, orr, head, cover,
@@ -982,9 +1270,10 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                                 gx = np.empty(gcap)
                                 gy = np.empty(gcap)
                                 gr = np.empty(gcap)
+                                lst = _bb_lst(gcap)
                             bbcalls += 1
                             lo, hi = _free_radius(ix2 * cx, iy2 * cy, cx, cy, rr, reach, gx, gy, gr,
-                                                  g, slab, lx, BB_TOL, False, hu, hx, hy, hw, hh, hd)
+                                                  g, slab, lx, BB_TOL, rad, k, hu, hx, hy, hw, hh, hd)
                             if hi < key[c2]:
                                 key[c2] = hi
                             if lo <= rr:
@@ -992,79 +1281,71 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                                 _bucket_put(c2, key, rad, k + 1, bhead, bnext, inb)
                             else:
                                 bbst[c2] = placed
+                                blo[c2] = lo
                                 q += 1
                         if nalive == 0:
                             break
-                        # leaves: the live cells themselves, refined below
-                        leafx = np.empty(nalive)
-                        leafy = np.empty(nalive)
-                        leafp = np.empty(nalive, dtype=np.int64)
-                        for q in range(nalive):
-                            c2 = alive[q]
-                            leafx[q] = (c2 % nx) * cx
-                            leafy[q] = (c2 // nx) * cy
-                            leafp[q] = c2
-                        nleaf = nalive
-                    # refine every leaf in 4 x 4, keeping those that may hold room
-                    if depth >= 12:
-                        nleaf = 0
-                        depth = 1
-                        break
-                    depth += 1
-                    leaftests += 16 * nleaf
-                    nlx = np.empty(16 * nleaf)
-                    nly = np.empty(16 * nleaf)
-                    nlp = np.empty(16 * nleaf, dtype=np.int64)
-                    nw = lw * 0.25
-                    nh = lh * 0.25
-                    cnt = 0
-                    lastp = -1
-                    g = 0
-                    reach = rr + cx + cy + 1e-6
+                        extra = 0
+                    else:
+                        extra += 1
+                        if extra > _MAXD:
+                            nleaf = 0
+                            break
+                    nleaf = 0
+                    for q in range(nalive):
+                        c2 = alive[q]
+                        e = blo[c2] - rr
+                        dd = 0
+                        if e <= 0.0:
+                            dd = 8
+                        elif 2.0 * e < diag0:
+                            dd = int(np.ceil(np.log2(diag0 / (2.0 * e))))
+                        dd = min(dd + extra, _MAXD)
+                        ix2 = c2 % nx
+                        iy2 = c2 // nx
+                        while True:
+                            gcount += 1
+                            g = _gather(ix2 * cx, iy2 * cy, cx, cy, reach, ox, oy, orr, head, cover,
+                                        item, nxt, nx, ny, cx, cy, lx, ly, periodic, gstamp,
+                                        gcount, gx, gy, gr)
+                            if g <= gcap:
+                                break
+                            gcap = 2 * g
+                            gx = np.empty(gcap)
+                            gy = np.empty(gcap)
+                            gr = np.empty(gcap)
+                            lst = _bb_lst(gcap)
+                        while True:
+                            cnt = _room_boxes(ix2 * cx, iy2 * cy, cx, cy, rr, reach, gx, gy, gr, g,
+                                              slab, lx, dd, leafx, leafy, leafd, nleaf,
+                                              sx, sy, sd, ss, sn, su, lst)
+                            if cnt <= lcap:
+                                break
+                            lcap = 2 * cnt
+                            t1 = np.empty(lcap)
+                            t1[:nleaf] = leafx[:nleaf]
+                            leafx = t1
+                            t2 = np.empty(lcap)
+                            t2[:nleaf] = leafy[:nleaf]
+                            leafy = t2
+                            t3 = np.empty(lcap, dtype=np.int64)
+                            t3[:nleaf] = leafd[:nleaf]
+                            leafd = t3
+                            leafc = np.empty(lcap)
+                        nleaf = cnt
+                    leaftests += nleaf
+                    acc = 0.0
                     for q in range(nleaf):
-                        pc = leafp[q]
-                        if pc != lastp:
-                            # the disks that matter for the parent cell matter for its leaves
-                            lastp = pc
-                            while True:
-                                gcount += 1
-                                g = _gather((pc % nx) * cx, (pc // nx) * cy, cx, cy, reach, ox, oy,
-                                            orr, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
-                                            periodic, gstamp, gcount, gx, gy, gr)
-                                if g <= gcap:
-                                    break
-                                gcap = 2 * g
-                                gx = np.empty(gcap)
-                                gy = np.empty(gcap)
-                                gr = np.empty(gcap)
-                        for s in range(16):
-                            sx0 = leafx[q] + nw * (s & 3)
-                            sy0 = leafy[q] + nh * (s >> 2)
-                            if _ub(sx0, sy0, nw, nh, reach, gx, gy, gr, g, slab, lx) > rr:
-                                nlx[cnt] = sx0
-                                nly[cnt] = sy0
-                                nlp[cnt] = pc
-                                cnt += 1
-                    leafx = nlx[:cnt].copy()
-                    leafy = nly[:cnt].copy()
-                    leafp = nlp[:cnt].copy()
-                    nleaf = cnt
-                    lw = nw
-                    lh = nh
+                        acc += 0.25 ** leafd[q]
+                        leafc[q] = acc
                     limit = 16 + nleaf // 4
                     if nleaf == 0:
                         break
         else:
-            span = lx if periodic else lx - 2.0 * rr
-            off = 0.0 if periodic else rr
-            for a in range(attempts):
-                px = off + next_double(state) * span
-                py = next_double(state) * ly
-                trials += 1
-                if _overlap(px, py, rr, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy, lx,
-                            ly, periodic, tol) == -1:
-                    ok = True
-                    break
+            px, py, a = _uniform_trials(rr, attempts, state, ox, oy, orr, head, cover, item, nxt,
+                                        nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby, pxw, pxh, tcount)
+            trials += a
+            ok = px >= 0.0
         if not ok:
             skipped += 1
             continue
@@ -1107,6 +1388,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         if free:
             nalive = _kill_around(px, py, rr, rr, k, rad, key, alive, apos, nalive, bhead, bnext,
                                   inb, bbst, nx, ny, cx, cy, periodic)
+        else:
+            _mark_blocked(px, py, rr, rmin, tiles, full, nbx, nby, pxw, pxh, periodic)
         area += np.pi * rr * rr
         m += 1
         placed += 1
@@ -1120,6 +1403,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     stats[5] = fallbacks
     stats[6] = reached
     stats[7] = leaftests
+    stats[8] = nrev
+    stats[9] = tcount[1]
     return m
 
 
@@ -1182,7 +1467,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     ox = np.empty(n_out)
     oy = np.empty(n_out)
     orr = np.empty(n_out)
-    stats = np.zeros(8, dtype=np.int64)
+    stats = np.zeros(10, dtype=np.int64)
     # entries of the boundary lists if every disk were placed (a bound; the kernel grows it)
     cmin = min(lx / nx, ly / ny)
     span = np.floor(2.0 * np.concatenate([rad, fr]) / cmin)
@@ -1195,7 +1480,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     secs = time.perf_counter() - t0
     st = dict(placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
               trials=int(stats[3]), bb_calls=int(stats[4]), fallbacks=int(stats[5]), leaf_tests=int(stats[7]),
-              fill_reached=bool(stats[6]), seconds=secs, strategy=strategy, method=method,
+              fill_reached=bool(stats[6]), revivals=int(stats[8]), full_tests=int(stats[9]), seconds=secs, strategy=strategy, method=method,
               n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
     return ox[:m].copy(), oy[:m].copy(), orr[:m].copy(), st
 

@@ -1,0 +1,162 @@
+"""The placement engine's building blocks against brute force: the paper's trial rule
+(bit for bit, same random stream), the blocked-pixel bitmap, the room boxes and the
+branch-and-bound free radius of the "free" strategy."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from levyglass.geometry import placement as P
+from levyglass.geometry.packing import OVERLAP_TOL
+from levyglass.geometry.radii import radii
+from levyglass.rng import next_double, stream_states
+
+
+def reference_trials(rad, lx, ly, periodic, attempts, seed):
+    """The paper's rule in plain numpy: each disk tries up to ``attempts`` uniform
+    positions drawn from the kernel's stream; the first free of overlap is kept."""
+    state = stream_states(int(seed), "placement", 1)[0].copy()
+    xs, ys, rs = [], [], []
+    for rr in rad:
+        span = lx if periodic else lx - 2.0 * rr
+        off = 0.0 if periodic else rr
+        for _ in range(attempts):
+            px = off + next_double(state) * span
+            py = next_double(state) * ly
+            if xs:
+                x = np.array(xs)
+                y = np.array(ys)
+                r = np.array(rs)
+                dx = np.abs(x - px)
+                if periodic:
+                    dx = np.minimum(dx, lx - dx)
+                dy = np.abs(y - py)
+                dy = np.minimum(dy, ly - dy)
+                s = rr + r - OVERLAP_TOL
+                if np.any(dx * dx + dy * dy < s * s):
+                    continue
+            xs.append(px)
+            ys.append(py)
+            rs.append(rr)
+            break
+    return np.array(xs), np.array(ys), np.array(rs)
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_trials_kernel_is_the_paper_rule_bit_for_bit(periodic):
+    # the bitmap and the index only skip work: every decision, so every position, is the
+    # one the plain rule makes with the same random numbers
+    rad = radii(260, 6.0, 1.0)
+    lx, ly = 24.0, 48.0
+    x, y, r, st_ = P.place_radii(rad, lx, ly, "periodic" if periodic else "slab",
+                                 strategy="trials", attempts=150, seed=7)
+    xr, yr, rr = reference_trials(rad, lx, ly, periodic, 150, 7)
+    assert st_["skipped"] > 20  # the tail was reached: many disks found no room
+    np.testing.assert_array_equal(r, rr)
+    np.testing.assert_array_equal(x, xr)
+    np.testing.assert_array_equal(y, yr)
+
+
+@settings(deadline=None, max_examples=40)
+@given(xj=st.floats(-3.0, 40.0), yj=st.floats(-3.0, 70.0), rj=st.floats(0.2, 9.0),
+       periodic=st.booleans())
+def test_marked_pixels_lie_wholly_within_reach(xj, yj, rj, periodic):
+    lx, ly, rmin = 32.0, 64.0, 1.0
+    nbx, nby = 8 * 12, 8 * 20
+    hx, hy = lx / nbx, ly / nby
+    ntile = (nbx >> 3) * (nby >> 3)
+    tiles = np.zeros(ntile, dtype=np.uint64)
+    full = np.zeros((ntile + 7) // 8, dtype=np.uint8)
+    P._mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic)
+    iy, ix = np.mgrid[0:nby, 0:nbx]
+    t = (iy >> 3) * (nbx >> 3) + (ix >> 3)
+    bit = ((tiles[t] >> ((iy & 7) * 8 + (ix & 7)).astype(np.uint64)) & np.uint64(1)).astype(bool)
+    # farthest corner of every pixel from the nearest image of the centre
+    far2 = np.full(bit.shape, np.inf)
+    shifts_x = [-lx, 0.0, lx] if periodic else [0.0]
+    for sx in shifts_x:
+        for sy in (-ly, 0.0, ly):
+            cx, cy = xj + sx, yj + sy
+            fx = np.maximum(np.abs(cx - ix * hx), np.abs(cx - (ix + 1) * hx))
+            fy = np.maximum(np.abs(cy - iy * hy), np.abs(cy - (iy + 1) * hy))
+            far2 = np.minimum(far2, fx * fx + fy * fy)
+    reach = rj + rmin - OVERLAP_TOL
+    assert np.all(far2[bit] < reach * reach)  # sound: a marked pixel is a sure overlap
+    # and nearly complete: the pixels well inside are marked
+    inner = far2 < (reach - 1e-6) ** 2
+    if inner.any():
+        assert bit[inner].mean() > 0.999
+    # full tiles are exactly the tiles with 64 marked pixels
+    words_full = tiles == np.uint64(0xFFFFFFFFFFFFFFFF)
+    flags = ((full[np.arange(ntile) >> 3] >> (np.arange(ntile) & 7)) & 1).astype(bool)
+    np.testing.assert_array_equal(flags, words_full)
+
+
+def random_disks(rng, n, box):
+    gx = rng.uniform(-1.0, box + 1.0, n)
+    gy = rng.uniform(-1.0, box + 1.0, n)
+    gr = rng.uniform(0.05, 0.6, n)
+    return gx, gy, gr
+
+
+def phi_brute(px, py, gx, gy, gr, cap):
+    d = np.sqrt((px[:, None] - gx) ** 2 + (py[:, None] - gy) ** 2) - gr
+    return np.minimum(d.min(axis=1), cap)
+
+
+@settings(deadline=None, max_examples=30)
+@given(seed=st.integers(0, 10**6), n=st.integers(3, 14))
+def test_free_radius_brackets_the_true_maximum(seed, n):
+    rng = np.random.default_rng(seed)
+    gx, gy, gr = random_disks(rng, n, 1.0)
+    cap = 3.0
+    hu, hx, hy, hw, hh = (np.empty(4096) for _ in range(5))
+    hd = np.empty(4096, dtype=np.int64)
+    rad = np.linspace(0.6, 0.001, 5000)
+    k = int(rng.integers(0, 4000))
+    rcur = rad[k]
+    lo, hi = P._free_radius(0.0, 0.0, 1.0, 1.0, rcur, cap, gx, gy, gr, n, False, 1.0, 1e-9,
+                            rad, k, hu, hx, hy, hw, hh, hd)
+    q = rng.uniform(0.0, 1.0, (20000, 2))
+    f = phi_brute(q[:, 0], q[:, 1], gx, gy, gr, cap).max()
+    assert lo <= hi + 1e-15
+    assert hi >= f - 1e-12  # hi bounds the maximum (lo is phi at a point, so lo <= max)
+    if lo <= rcur:
+        # no room: hi revives the cell at the radius the true maximum would, since no
+        # radius still to come lies between lo <= f* and hi
+        assert hi <= rcur + 1e-12
+
+        def revival(v):
+            return np.searchsorted(-rad[k + 1:], -v, side="right")
+        assert revival(hi) == revival(lo) or hi - lo <= 1e-9
+    else:
+        assert lo > rcur  # a proven room
+
+
+@settings(deadline=None, max_examples=30)
+@given(seed=st.integers(0, 10**6), n=st.integers(3, 14), dmax=st.integers(0, 9))
+def test_room_boxes_contain_every_room_point(seed, n, dmax):
+    rng = np.random.default_rng(seed)
+    gx, gy, gr = random_disks(rng, n, 1.0)
+    cap = 3.0
+    q = rng.uniform(0.0, 1.0, (40000, 2))
+    ph = phi_brute(q[:, 0], q[:, 1], gx, gy, gr, cap)
+    rr = float(np.quantile(ph, 0.9))  # a radius that fits in about a tenth of the cell
+    ox = np.empty(1 << 16)
+    oy = np.empty(1 << 16)
+    od = np.empty(1 << 16, dtype=np.int64)
+    sx, sy, su = (np.empty(P._NFRAME) for _ in range(3))
+    sd, ss, sn = (np.empty(P._NFRAME, dtype=np.int64) for _ in range(3))
+    lst = P._bb_lst(64)
+    m = P._room_boxes(0.0, 0.0, 1.0, 1.0, rr, cap, gx, gy, gr, n, False, 1.0, dmax, ox, oy, od, 0,
+                      sx, sy, sd, ss, sn, su, lst)
+    assert 0 < m <= ox.size
+    side = 0.5 ** od[:m]
+    room = q[ph > rr]
+    inside = ((room[:, None, 0] >= ox[:m]) & (room[:, None, 0] <= ox[:m] + side)
+              & (room[:, None, 1] >= oy[:m]) & (room[:, None, 1] <= oy[:m] + side))
+    assert inside.any(axis=1).all()  # the boxes cover the room
+    assert np.all(od[:m] <= dmax)
+    # boxes do not overlap (their union is sampled by area)
+    area = float(np.sum(side * side))
+    assert area <= 1.0 + 1e-12
