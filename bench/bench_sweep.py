@@ -66,6 +66,9 @@ def _cpu_tasks(kind: str, n: int, spin: int):
             for i in range(n)]
 
 
+#: a run is quiet when other processes and steal took under this share of the machine
+QUIET = 0.05
+
 PACK = {"alpha": 1.0, "r_max": 20.0, "strategy": "trials", "attempts": 1000}
 
 
@@ -231,6 +234,28 @@ def main(argv=None) -> int:
                 "load_after": _load()})
     log.info("median %.2f s on 1 worker, %.2f s on 2: speedup %.2fx (target >= 1.8); load after: %s",
              m1, m2, m1 / m2, out["load_after"])
+    # quiet pairs: repeats in which other processes and the hypervisor took under 5 % of the
+    # machine during both runs -- on a shared machine the only fair comparison
+    ncpu = os.cpu_count() or 1
+
+    def quiet(nw, r):
+        a = acct[nw][r]
+        return (a["others"] + a["steal"]) / (walls[nw][r] * ncpu) < QUIET
+
+    pairs = [r for r in range(args.repeat) if quiet(1, r) and quiet(2, r)]
+    out["quiet_pairs"] = [[walls[1][r], walls[2][r]] for r in pairs]
+    if pairs:
+        out["speedup_quiet"] = statistics.median(walls[1][r] / walls[2][r] for r in pairs)
+        # CPU a task's own thread needed, 2 workers over 1: above 1 when two busy cores slow
+        # each other (shared caches, memory bandwidth, clock)
+        out["task_cpu_2_over_1"] = statistics.median(acct[2][r]["task_threads"] / acct[1][r]["task_threads"]
+                                                     for r in pairs)
+        log.info("%d quiet pair(s) (others + steal < %.0f%% of the machine): speedup %.2fx; a task's own "
+                 "CPU on 2 workers / on 1: %.2f", len(pairs), 100 * QUIET, out["speedup_quiet"],
+                 out["task_cpu_2_over_1"])
+    else:
+        log.info("no quiet pair (others + steal < %.0f%% of the machine in both runs): rerun when the "
+                 "machine is idle", 100 * QUIET)
     sys.stdout.write(json.dumps(out, sort_keys=True) + "\n")
     return 0
 

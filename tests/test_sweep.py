@@ -292,3 +292,23 @@ def test_tasks_of_one_packing_prefer_one_worker():
             by_sample.setdefault(t.params["sample"], set()).add(x)
     assert by_sample == {0: {"a"}, 1: {"b"}, 2: {"a"}}
     assert w[-1] is None and _preferred_workers(ts, ["a"]) == [None] * len(ts)
+
+
+def test_local_cluster_polls_less():
+    """The LocalCluster run_sweep starts has Dask's profiler off and its polls slowed down
+    (they cost a tenth of a core on 2 cores); the workers keep the settings."""
+    import dask
+
+    from levyglass.experiments.sweep import LOCAL_CLUSTER_CONFIG, local_cluster
+
+    def settings():
+        import dask
+
+        return {k: dask.config.get(k) for k in LOCAL_CLUSTER_CONFIG}
+
+    assert dask.config.get("distributed.worker.profile.enabled") is True  # the default, untouched here
+    with local_cluster(1) as cluster, distributed.Client(cluster) as c:
+        assert list(c.run(settings).values()) == [LOCAL_CLUSTER_CONFIG]
+        assert c.scheduler_info()["workers"] and all(
+            w["nthreads"] == 1 for w in c.scheduler_info()["workers"].values())
+    assert dask.config.get("distributed.worker.profile.enabled") is True
