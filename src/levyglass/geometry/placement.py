@@ -7,7 +7,11 @@ is bit-identical whatever the number of threads):
 
 ``"trials"`` (the paper's rule)
     Each disk tries up to ``attempts`` uniform positions; the first one free of overlap
-    is kept, otherwise the disk is skipped.
+    is kept, otherwise the disk is skipped.  A bitmap of pixels of ~r_min/5 marks those
+    lying wholly within ``r_j + r_min`` of a placed centre (a sure overlap for any radius),
+    in 8 x 8 tiles with one "all marked" bit a tile (small enough to stay in cache): most
+    trials of the tail end at that bit, and only ~1 % reach the exact overlap test.  The
+    decisions, so the packing, are exactly those of the plain rule with the same stream.
 
 ``"free"`` (default)
     Samples only from the part of the box where the current disk may still go, so the
@@ -26,10 +30,12 @@ is bit-identical whatever the number of threads):
     that sharp key or proves room (a point with ``phi > r``).  Sampling is uniform over
     the live cells (all of the same area) followed by the exact overlap test, i.e.
     rejection sampling from a superset of the valid region, which is exact.  If a disk
-    keeps being rejected (only tiny rooms left), every live cell is certified by the
-    branch-and-bound and sampling moves to equal-area sub-cells that may still hold room,
-    refined as needed; the disk is skipped only when none is left (room narrower than
-    ``BB_TOL`` counts as none).
+    keeps being rejected (only small rooms left), every live cell is certified by the
+    branch-and-bound, which also gives its room's excess radius ``lo - r``; each live cell
+    is then cut into quadtree boxes of about that size that may hold room (disk lists
+    pruned box by box), and sampling is uniform over their union (boxes drawn by area),
+    refined one level at a time if it keeps failing; the disk is skipped only when no box
+    is left (room narrower than ``BB_TOL`` counts as none).
 
 The overlap test uses a dynamic boundary-cell grid like :mod:`levyglass.geometry.index`:
 per cell a ``cover`` id of a disk containing the whole cell (an instant reject for most
@@ -1028,7 +1034,10 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     """Place disks of radii ``rad`` (descending) after the fixed disks (fx, fy, fr).
 
     Writes the placed disks (fixed ones first) into ox, oy, orr and returns how many.
-    ``stats``: [placed, skipped, tried, trials, bb_calls, fallbacks, reached(0/1), leaf_tests].
+    ``stats``: [placed, skipped, tried, trials, bb_calls, fallbacks, reached(0/1), room_boxes,
+    revivals, full_tests]: ``room_boxes`` the boxes enumerated to sample small rooms,
+    ``revivals`` cells taken out of a radius bucket, ``full_tests`` the trials of "trials"
+    that the blocked-pixel bitmap could not reject.
     """
     n = rad.shape[0]
     nf = fx.shape[0]
@@ -1402,7 +1411,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     stats[4] = bbcalls
     stats[5] = fallbacks
     stats[6] = reached
-    stats[7] = leaftests
+    stats[7] = leaftests  # room boxes
     stats[8] = nrev
     stats[9] = tcount[1]
     return m
@@ -1479,7 +1488,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
                      _METHOD_CODE[method], int(attempts), fa, state, ox, oy, orr, stats, cap0)
     secs = time.perf_counter() - t0
     st = dict(placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
-              trials=int(stats[3]), bb_calls=int(stats[4]), fallbacks=int(stats[5]), leaf_tests=int(stats[7]),
+              trials=int(stats[3]), bb_calls=int(stats[4]), fallbacks=int(stats[5]), room_boxes=int(stats[7]),
               fill_reached=bool(stats[6]), revivals=int(stats[8]), full_tests=int(stats[9]), seconds=secs, strategy=strategy, method=method,
               n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
     return ox[:m].copy(), oy[:m].copy(), orr[:m].copy(), st
