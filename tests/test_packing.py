@@ -297,3 +297,16 @@ def test_cli_plot_packing(tmp_path):
     png = tmp_path / "p.png"
     assert main(["plot", "packing", str(out), "-o", str(png)]) == 0
     assert png.stat().st_size > 1000
+
+
+@settings(deadline=None, max_examples=8)
+@given(rs_extra=st.floats(0.0, 1.0), strategy=st.sampled_from(["free", "trials"]),
+       method=st.sampled_from(["random", "close"]), seed=st.integers(0, 10**6))
+def test_narrow_periodic_boxes_are_valid(rs_extra, strategy, method, seed):
+    # periods down to 2 r_max + 4: neighbours are seen through every periodic image
+    r_max = 12.0
+    rs = (2 * r_max + 4) / r_max + rs_extra
+    p = pack(1.0, r_max, rs=rs, aspect=1.0, boundary="periodic", strategy=strategy, method=method,
+             attempts=300, seed=seed)
+    check_geometry(p)
+    assert p.filling_fraction > 0.75

@@ -342,9 +342,10 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
     r_max : float
         Largest radius (>= 1, units of r_min).
     rs : float
-        R_S = lx / r_max: >= 2 in a slab (the largest disk must fit), >= 3 in a periodic box.
+        R_S = lx / r_max: >= 2 in a slab (the largest disk must fit); a periodic box needs
+        lx >= 2 r_max + 4.
     aspect : float
-        ly / lx, with ly >= 3 r_max (the periodic direction).
+        ly / lx, with ly >= 2 r_max + 4 (the periodic direction).
     boundary : {"slab", "periodic"}
     fill : float in (0, 1), optional
         Fixed filling: disks are added in radius order until the filling fraction
@@ -385,12 +386,13 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
     ly = aspect * lx
     if boundary == "slab" and 2 * r_max > lx:
         raise ValueError(f"rs must be >= 2 for a slab (the largest disk must fit), got {rs}")
-    # The placement kernels take one periodic image per neighbour; that is exact only when
-    # each period is at least 3 r_max (narrower periodic boxes were seen to fail).
-    if boundary == "periodic" and min(rs, rs * aspect) < 3.0:
-        raise ValueError(f"rs and rs*aspect must be >= 3 for a periodic box, got rs={rs}, aspect={aspect}")
-    if rs * aspect < 3.0:
-        raise ValueError(f"aspect must be >= 3/rs (the periodic width ly must be >= 3 r_max), got aspect={aspect}")
+    # a period must hold the largest disk with a few grid cells to spare (the kernels'
+    # cell ranges then never wrap onto themselves)
+    if boundary == "periodic" and lx < 2 * r_max + 4:
+        raise ValueError(f"rs must be >= 2 + 4/r_max for a periodic box (lx >= 2 r_max + 4), got rs={rs}")
+    if ly < 2 * r_max + 4:
+        raise ValueError(f"aspect must be >= (2 r_max + 4)/(rs r_max) (the periodic width ly must be "
+                         f">= 2 r_max + 4), got aspect={aspect}")
     seed = resolve_seed(seed)
     params = dict(alpha=alpha, r_max=r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
                   method=method, n=n, coverage=coverage, strategy=strategy, attempts=attempts)

@@ -359,13 +359,14 @@ def _kill_around(xj, yj, rj, rcur, kcur, rad, key, alive, apos, nalive, bhead, b
 def _gather(x0, y0, w, h, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
             periodic, gstamp, gcount, gx, gy, gr):
     """Disks whose surface comes within ``reach`` of the rectangle [x0, x0+w] x [y0, y0+h],
-    as image-shifted centres (relative to the rectangle's centre) in gx, gy, gr.
+    as centres in the rectangle's frame (x0, y0 as given, not wrapped) in gx, gy, gr.  Every
+    periodic image within reach is listed, so that boxes as narrow as 2 r_max stay exact.
     Returns how many (the buffers must be long enough: see the caller)."""
-    perx = lx if periodic else 0.0
     xm = x0 + 0.5 * w
     ym = y0 + 0.5 * h
     ix0, ix1 = _xrange(xm, 0.5 * w + reach, cx, nx, periodic)
     iy0, iy1 = _yrange(ym, 0.5 * h + reach, cy, ny)
+    nsx = 1 if periodic else 0
     m = 0
     for iy in range(iy0, iy1 + 1):
         wy = iy % ny
@@ -376,17 +377,24 @@ def _gather(x0, y0, w, h, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy
             while True:
                 if j >= 0 and gstamp[j] != gcount:
                     gstamp[j] = gcount
-                    xj = x[j] + image_shift(x[j], xm, perx)
-                    yj = y[j] + image_shift(y[j], ym, ly)
-                    qx = min(max(xj, x0), x0 + w)
-                    qy = min(max(yj, y0), y0 + h)
-                    dmin = np.sqrt((qx - xj) ** 2 + (qy - yj) ** 2) - r[j]
-                    if dmin < reach:
-                        if m < gx.shape[0]:
-                            gx[m] = xj
-                            gy[m] = yj
-                            gr[m] = r[j]
-                        m += 1
+                    bx = x[j] + image_shift(x[j], xm, lx if periodic else 0.0)
+                    by = y[j] + image_shift(y[j], ym, ly)
+                    # images other than the nearest are farther than half a period
+                    kx = nsx if 0.5 * (lx - w) - r[j] < reach else 0
+                    ky = 1 if 0.5 * (ly - h) - r[j] < reach else 0
+                    for sxi in range(-kx, kx + 1):
+                        xj = bx + sxi * lx
+                        qx = min(max(xj, x0), x0 + w)
+                        for syi in range(-ky, ky + 1):
+                            yj = by + syi * ly
+                            qy = min(max(yj, y0), y0 + h)
+                            dmin = np.sqrt((qx - xj) ** 2 + (qy - yj) ** 2) - r[j]
+                            if dmin < reach:
+                                if m < gx.shape[0]:
+                                    gx[m] = xj
+                                    gy[m] = yj
+                                    gr[m] = r[j]
+                                m += 1
                 if e < 0:
                     break
                 j = item[e]
