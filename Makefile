@@ -22,8 +22,11 @@ test: $(VENV)/.installed
 test-slow: $(VENV)/.installed
 	$(PY) -m pytest -q -m slow
 
+# the speed figures of BENCHMARKS.md (about 10 minutes on 2 quiet cores)
 bench: $(VENV)/.installed
-	$(PY) bench/run_all.py
+	$(PY) bench/bench_pack.py target --repeat 3
+	$(PY) bench/bench_transport.py --r-max 50 --rays 1e5 --workers 1 2 --repeat 5
+	$(PY) bench/bench_sweep.py --repeat 3
 
 clean:
 	rm -rf $(VENV) results .pytest_cache

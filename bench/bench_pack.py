@@ -32,11 +32,16 @@ def _load():
 def run_one(alpha, r_max, strategy, seed, attempts, coverage, method="random", fill=None):
     from levyglass import pack
 
+    import time
+
+    c0 = time.process_time()
     p = pack(alpha, r_max, strategy=strategy, seed=seed, attempts=attempts, coverage=coverage,
              method=method, fill=fill)
+    cpu = time.process_time() - c0
     s = p.stats
-    return dict(seconds=s["seconds"], seconds_total=s["seconds_total"], placed=s["placed"],
-                skipped=s["skipped"], n_radii=s["n_radii"], trials=s["trials"],
+    return dict(seconds=s["seconds"], seconds_total=s["seconds_total"], cpu_seconds=cpu,
+                placed=s["placed"], skipped=s["skipped"], n_radii=s["n_radii"], trials=s["trials"],
+                full_tests=s["full_tests"], bb_calls=s["bb_calls"], room_boxes=s["room_boxes"],
                 filling=p.filling_fraction)
 
 
@@ -50,6 +55,9 @@ def case(alpha, r_max, strategy, repeat, attempts=10_000, coverage=1.0, method="
     out = dict(alpha=alpha, r_max=r_max, strategy=strategy, method=method, fill=fill, repeat=repeat,
                seconds_median=med, seconds_all=[r["seconds"] for r in runs],
                seconds_total_median=statistics.median(r["seconds_total"] for r in runs),
+               cpu_seconds_median=statistics.median(r["cpu_seconds"] for r in runs),
+               ns_per_trial=1e9 * statistics.median(r["seconds"] / r["trials"] for r in runs),
+               full_test_fraction=statistics.median(r["full_tests"] / r["trials"] for r in runs),
                n_radii=runs[0]["n_radii"], placed_median=statistics.median(r["placed"] for r in runs),
                placed_per_s=statistics.median(r["placed"] / r["seconds"] for r in runs),
                filling_median=statistics.median(r["filling"] for r in runs),
