@@ -16,6 +16,7 @@ log-spaced bins with explicit underflow and overflow counts.
 
 from __future__ import annotations
 
+import itertools
 import json
 import logging
 import math
@@ -94,14 +95,27 @@ def _bin_params(edges):
 
 
 def _run(fn, n_chunks, workers):
-    """Call ``fn(i)`` for every chunk on ``workers`` threads (fn releases the GIL)."""
+    """Call ``fn(i)`` for every chunk on ``workers`` threads, this one included (fn
+    releases the GIL); chunks are handed out one at a time, in order.  The kernel is
+    compiled (or loaded) once: numba serialises compilation."""
     if workers <= 1 or n_chunks <= 1:
         for i in range(n_chunks):
             fn(i)
         return
-    fn(0)  # in this thread: compiles (or loads) the kernel once
-    with ThreadPoolExecutor(max_workers=min(workers, n_chunks - 1)) as ex:
-        for f in [ex.submit(fn, i) for i in range(1, n_chunks)]:
+    nxt = itertools.count()  # next() is atomic under the GIL
+
+    def work():
+        while True:
+            i = next(nxt)
+            if i >= n_chunks:
+                return
+            fn(i)
+
+    nthreads = min(workers, n_chunks)
+    with ThreadPoolExecutor(max_workers=nthreads - 1) as ex:
+        futs = [ex.submit(work) for _ in range(nthreads - 1)]
+        work()
+        for f in futs:
             f.result()
 
 
