@@ -1038,8 +1038,12 @@ of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the 
 
 @njit(cache=True, nogil=True)
 def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attempts, fill_area,
-                 state, ox, oy, orr, stats, cap0):
+                 state, ox, oy, orr, stats, head, cover, item, nxt, key, apos, alive, bnext, inb,
+                 rej, bbst, blo, bhead, gstamp, tiles, full, tdims):
     """Place disks of radii ``rad`` (descending) after the fixed disks (fx, fy, fr).
+
+    The big work arrays come from :func:`_kernel_arrays` (numpy allocates them, with huge
+    pages where the system allows it).
 
     Writes the placed disks (fixed ones first) into ox, oy, orr and returns how many.
     ``stats``: [placed, skipped, tried, trials, bb_calls, fallbacks, reached(0/1), room_boxes,
@@ -1055,50 +1059,15 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     tol = OVERLAP_TOL
     itol = 1e-9 * max(1.0, lx, ly)
     slab = not periodic
-    head = np.full(ncell, -1, dtype=np.int32)
-    cover = np.full(ncell, -1, dtype=np.int32)
-    cap = max(1024, cap0)
-    item = np.empty(cap, dtype=np.int32)
-    nxt = np.empty(cap, dtype=np.int32)
+    cap = item.shape[0]
     nent = 0
-    # free-region cells
-    if free:
-        key = np.empty(ncell)
-        apos = np.full(ncell, -1, dtype=np.int32)
-        alive = np.empty(ncell, dtype=np.int32)
-        bnext = np.full(ncell, -1, dtype=np.int32)
-        inb = np.zeros(ncell, dtype=np.uint8)
-        rej = np.zeros(ncell, dtype=np.uint8)
-        bbst = np.full(ncell, -1, dtype=np.int32)
-        blo = np.zeros(ncell, dtype=np.float32)
-        bhead = np.full(n + 1, -1, dtype=np.int32)
-    else:
-        key = np.empty(1)
-        apos = np.full(1, -1, dtype=np.int32)
-        alive = np.empty(1, dtype=np.int32)
-        bnext = np.full(1, -1, dtype=np.int32)
-        inb = np.zeros(1, dtype=np.uint8)
-        rej = np.zeros(1, dtype=np.uint8)
-        bbst = np.full(1, -1, dtype=np.int32)
-        blo = np.zeros(1, dtype=np.float32)
-        bhead = np.full(1, -1, dtype=np.int32)
+    nbx = tdims[0]
+    nby = tdims[1]
     rmin = rad[n - 1] if n > 0 else 1.0
-    if not free:
-        # pixels of about rmin / 5 (at most ~4e9 of them) in tiles of 8 x 8
-        hpix = max(rmin / 5.0, np.sqrt(lx * ly / 4.0e9))
-        nbx = 8 * max(1, int(np.ceil(lx / (8.0 * hpix))))
-        nby = 8 * max(1, int(np.ceil(ly / (8.0 * hpix))))
-    else:
-        nbx = 8
-        nby = 8
-    ntile = (nbx >> 3) * (nby >> 3)
     tcount = np.zeros(2, dtype=np.int64)
-    tiles = np.zeros(ntile, dtype=np.uint64)
-    full = np.zeros((ntile + 7) // 8, dtype=np.uint8)
     pxw = lx / nbx
     pxh = ly / nby
     nalive = 0
-    gstamp = np.full(n + nf, -1, dtype=np.int32)
     gcount = 0
     gcap = 256
     gx = np.empty(gcap)
@@ -1438,6 +1407,45 @@ def _grid(lx, ly, cell):
     return nx, ny
 
 
+def _kernel_arrays(rad, fr, lx, ly, nx, ny, free):
+    """The kernel's big work arrays, allocated (and initialised) by numpy."""
+    ncell = nx * ny
+    n = rad.size
+    head = np.full(ncell, -1, dtype=np.int32)
+    cover = np.full(ncell, -1, dtype=np.int32)
+    # entries of the boundary lists if every disk were placed (a bound; the kernel grows it)
+    cmin = min(lx / nx, ly / ny)
+    span = np.floor(2.0 * np.concatenate([rad, fr]) / cmin)
+    cap0 = max(1024, int(np.sum(np.minimum((span + 2.0) ** 2, 4.0 * (span + 3.0)))) + 1024)
+    item = np.empty(cap0, dtype=np.int32)
+    nxt = np.empty(cap0, dtype=np.int32)
+    m = ncell if free else 1
+    key = np.empty(m)
+    apos = np.full(m, -1, dtype=np.int32)
+    alive = np.empty(m, dtype=np.int32)
+    bnext = np.full(m, -1, dtype=np.int32)
+    inb = np.zeros(m, dtype=np.uint8)
+    rej = np.zeros(m, dtype=np.uint8)
+    bbst = np.full(m, -1, dtype=np.int32)
+    blo = np.zeros(m, dtype=np.float32)
+    bhead = np.full(n + 1 if free else 1, -1, dtype=np.int32)
+    gstamp = np.full(n + fr.size, -1, dtype=np.int32)
+    if free:
+        nbx = nby = 8
+    else:
+        # blocked-pixel bitmap: pixels of about r_min / 5 (at most ~4e9) in tiles of 8 x 8
+        rmin = float(rad[-1]) if n else 1.0
+        hpix = max(rmin / 5.0, math.sqrt(lx * ly / 4.0e9))
+        nbx = 8 * max(1, int(math.ceil(lx / (8.0 * hpix))))
+        nby = 8 * max(1, int(math.ceil(ly / (8.0 * hpix))))
+    ntile = (nbx >> 3) * (nby >> 3)
+    tiles = np.zeros(ntile, dtype=np.uint64)
+    full = np.zeros((ntile + 7) // 8, dtype=np.uint8)
+    tdims = np.array([nbx, nby], dtype=np.int64)
+    return (head, cover, item, nxt, key, apos, alive, bnext, inb, rej, bbst, blo, bhead, gstamp,
+            tiles, full, tdims)
+
+
 def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random",
                 attempts=10_000, seed=0, fill_area=None, cell=None, fixed=None):
     """Place disks of the given radii (descending) in a box; the engine of :func:`place`.
@@ -1485,15 +1493,12 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     oy = np.empty(n_out)
     orr = np.empty(n_out)
     stats = np.zeros(10, dtype=np.int64)
-    # entries of the boundary lists if every disk were placed (a bound; the kernel grows it)
-    cmin = min(lx / nx, ly / ny)
-    span = np.floor(2.0 * np.concatenate([rad, fr]) / cmin)
-    cap0 = int(np.sum(np.minimum((span + 2.0) ** 2, 4.0 * (span + 3.0)))) + 1024
+    arrays = _kernel_arrays(rad, fr, lx, ly, nx, ny, free)
     state = stream_states(int(seed), "placement", 1)[0].copy()
     fa = math.inf if fill_area is None else float(fill_area)
     t0 = time.perf_counter()
     m = _pack_kernel(rad, fx, fy, fr, float(lx), float(ly), periodic, nx, ny, free,
-                     _METHOD_CODE[method], int(attempts), fa, state, ox, oy, orr, stats, cap0)
+                     _METHOD_CODE[method], int(attempts), fa, state, ox, oy, orr, stats, *arrays)
     secs = time.perf_counter() - t0
     st = dict(placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
               trials=int(stats[3]), bb_calls=int(stats[4]), fallbacks=int(stats[5]), room_boxes=int(stats[7]),
