@@ -1,8 +1,9 @@
 """Numba kernels for rays and walkers in Lévy packings (paper §II, Fig. 2).
 
 Why this module exists: the paper's runs need ~10^11 scattering events, so the walk is
-compiled and kept tight.  Everything here takes plain arrays (the packing's ``x, y, r**2``
-and the CSR arrays of :mod:`levyglass.geometry.index`) and writes plain tallies; the
+compiled and kept tight.  Everything here takes plain arrays (the per-cell disk table of
+:func:`cell_table`, built from the packing and the CSR arrays of
+:mod:`levyglass.geometry.index`) and writes plain tallies; the
 Python side (:mod:`levyglass.transport.observables`) validates, splits work into chunks
 and reduces.
 
@@ -14,6 +15,8 @@ path, or at a wall of a slab (x = 0 reflection, x = lx transmission).
 
 Finding the next disk.  The index lists in each cell the disks whose boundary crosses
 it, so a walker in the turbid region can only enter a disk through a listed boundary.
+:func:`cell_table` copies, cell by cell in the index's CSR order, the listed disks'
+``[x, y, r**2]`` with each centre moved to the periodic image nearest to the cell.
 :func:`first_hit` walks the cells along the segment (Amanatides-Woo) and tests the listed
 disks; a disk listed in a cell may be entered beyond that cell, so the nearest candidate
 is kept and accepted once its entry is no farther than the current cell's exit.
@@ -21,8 +24,9 @@ Ray/disk test with ``w = p - c``, ``b = w.u``, ``c2 = w.w - R^2``,
 ``D = R^2 - |w - b u|^2`` (the perpendicular form, accurate for near-tangent rays):
 a miss if ``D <= 0``; if the walker is on or inside the disk (``c2 <= 0``) it enters at
 t = 0 only when moving inward (``b < 0``), otherwise it is leaving and the disk is
-ignored.  The disk just left is skipped until the next scattering (a line crosses a convex
-disk once), which makes tangent chords, exits and the 1e-4 gaps of close packings robust.
+ignored.  The disk just left is skipped in the next search (a line crosses a convex disk
+once; it is recognised by its centre lying inside the candidate), which makes tangent
+chords, exits and the 1e-4 gaps of close packings robust.
 
 Random numbers: each chunk of walkers owns a xoshiro256** state (see :mod:`levyglass.rng`);
 the generator is inlined here on local variables (the same stream as ``rng.next_u64``).
@@ -32,7 +36,13 @@ directions from von Neumann's rejection (no trigonometry).
 Speed notes: the kernels that loop run with ``_nrt=False`` (they allocate nothing), so no
 reference counts are touched in the hot loop -- with them, atomic increments on shared
 array headers cost a quarter of the time on one core and serialised two threads.  Tallies
-live in locals and are written once per chunk.
+live in locals and are written once per chunk.  The cell walk reads one contiguous table
+(no ``items -> disk`` indirection, no image arithmetic), uses unsigned indices (no
+negative-index code) and avoids unpredictable branches where they cost most: one
+comparison for "moving towards the disk and not missing it", one for "the walk may stop",
+branch-free direction constants; histogram bins come from a bit-level log.  Measured
+alternatives that did not pay: a 4-wide vector test of padded blocks of disks, a
+branch-free scalar test, float32 tables, fused multiply-adds.
 """
 
 from __future__ import annotations
