@@ -355,7 +355,7 @@ _PRESETS = [
            paper=PAPER_TABLES["tab:z_d2r"]),
     Preset("fig:res_d2r_fig", "figure", "P(r, t) scaling at R_S = 2",
            "Collapse of P(r, t) for R_S = 2, L = 2000, alpha = 1.0: spikes from the largest disk.",
-           "prt_rs2", spec={"alphas": (1.0,), "kinds": ("spread",), "rs": (3.0,)}),
+           "prt_rs2", spec={"alphas": (1.0,), "kinds": ("spread",), "rs": (2.2,)}),
     # ------------------------------------------------------------------ §V: fixed filling
     Preset("fig:z_L_fix", "figure", "z(L) at fixed filling f = 0.7",
            "z(L) for lambda = 10, 1, 0.1 and alpha = 0.8, 1.0, 1.2 at f_fix = 0.7.", "z_L_fix",

@@ -816,9 +816,9 @@ def _an_prt_rs2(sec, res, scale, out, alpha):
     fn = f"{_slug(sec.preset.id)}.png"
     _fig(fig, out / fn)
     sec.figures.append((fn, sec.preset.what))
-    sec.notes.append("A periodic box cannot have R_S = 2 (the largest disk would touch its own image, "
-                     "and our packer needs periods of at least 3 r_max); we use R_S = 3, the narrowest "
-                     "periodic box levyglass packs.")
+    sec.notes.append("A periodic box cannot have R_S = 2 exactly (the largest disk would touch its own "
+                     "image, and transport needs each period to exceed 2 r_max plus two index cells); "
+                     "we use R_S = 2.2.")
 
 
 # =============================================================================== checks
