@@ -160,3 +160,15 @@ def test_room_boxes_contain_every_room_point(seed, n, dmax):
     # boxes do not overlap (their union is sampled by area)
     area = float(np.sum(side * side))
     assert area <= 1.0 + 1e-12
+
+
+def test_bucket_of_is_the_first_smaller_radius():
+    rng = np.random.default_rng(0)
+    for n in [1, 2, 3, 5, 17, 100, 1000]:
+        rad = np.sort(rng.choice(rng.uniform(1, 5, n), n))[::-1].copy()  # with ties
+        for k_from in range(0, n + 1, max(1, n // 50)):
+            for key in list(rng.uniform(0.5, 5.5, 20)) + list(rad[::max(1, n // 20)]):
+                ref = k_from
+                while ref < n and not rad[ref] < key:
+                    ref += 1
+                assert P._bucket_of(key, rad, k_from) == ref

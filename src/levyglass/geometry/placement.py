@@ -288,16 +288,19 @@ def _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly
 # ----------------------------------------------------------------------------- free-region cells
 @njit(cache=True, nogil=True, _nrt=False)
 def _bucket_of(key, rad, k_from):
-    """Smallest k >= k_from with rad[k] < key (rad descending); len(rad) if none."""
-    lo = k_from
-    hi = rad.shape[0]
-    while lo < hi:
-        mid = (lo + hi) // 2
-        if rad[mid] < key:
-            hi = mid
-        else:
-            lo = mid + 1
-    return lo
+    """Smallest k >= k_from with rad[k] < key (rad descending); len(rad) if none.
+
+    A branch-free binary search: the comparison selects the next base with a conditional
+    move, so random keys cost no mispredicted branches."""
+    base = k_from
+    n = rad.shape[0] - k_from
+    while n > 1:
+        half = n >> 1
+        base = base + half if rad[base + half - 1] >= key else base
+        n -= half
+    if n == 1 and rad[base] >= key:
+        base += 1
+    return base
 
 
 @njit(cache=True, nogil=True, _nrt=False)
