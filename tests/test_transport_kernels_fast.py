@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from levyglass.geometry.index import build_index
 from levyglass.geometry.packing import Packing
 from levyglass.transport import kernels as K
 from levyglass.transport import observables as O
@@ -56,7 +57,10 @@ def test_cell_table_images():
         r = np.array([2.0, 1.5, 3.0, 1.0])
         p = Packing.from_arrays(x, y, r, 30.0, 24.0, boundary)
         g = O._grid(p)
-        ix = g.ix
+        assert g.cell == O.TRANSPORT_CELL  # the rays' own grid, not the packing's index
+        ix = build_index(p.x, p.y, p.r, p.lx, p.ly, p.periodic_x, cell=g.cell)
+        assert (ix.nx, ix.ny, ix.cx, ix.cy) == (g.nx, g.ny, g.cx, g.cy)
+        assert np.array_equal(ix.start, g.start)
         E = g.E.reshape(-1, 3)
         assert E.shape[0] == ix.items.size
         for c in range(ix.nx * ix.ny):

@@ -136,12 +136,26 @@ _GRIDS = weakref.WeakKeyDictionary()
 
 @dataclass(frozen=True, eq=False)
 class _Grid:
-    """What the ray kernels walk: a boundary-cell index, its per-cell disk table ``E``
-    (:func:`kernels.cell_table`) and its CSR ``start`` (int32 when it fits)."""
+    """What the ray kernels walk: the grid of a boundary-cell index (built with target
+    cell ``cell``, ``None`` for the packing's own), its per-cell disk table ``E``
+    (:func:`kernels.cell_table`) and CSR ``start`` (int32 when it fits), and for periodic
+    boxes the index's ``items`` and ``cover`` (to draw starting points; empty for slabs,
+    whose own index arrays are then not kept)."""
 
-    ix: object
+    nx: int
+    ny: int
+    cx: float
+    cy: float
+    lx: float
+    ly: float
+    cell: float | None
     E: np.ndarray
     start: np.ndarray
+    items: np.ndarray
+    cover: np.ndarray
+
+
+_NOINT = np.empty(0, dtype=np.int32)
 
 
 def _grid(packing) -> _Grid:
@@ -155,18 +169,22 @@ def _grid(packing) -> _Grid:
     if g is not None:
         return g
     ix = base
+    used = None
     cell = max(TRANSPORT_CELL, default_cell(packing.lx, packing.ly))
     if packing.n and cell > 1.0001 * max(base.cx, base.cy):
         need = 2.0 * float(packing.r.max()) + 2.0 * math.sqrt(2.0) * cell * 1.01
         if packing.ly > need and (not packing.periodic_x or packing.lx > need):
             ix = build_index(packing.x, packing.y, packing.r, packing.lx, packing.ly,
                              packing.periodic_x, cell=cell)
+            used = cell
     E = K.cell_table(K.disk_table(packing), ix.start, ix.items, ix.nx, ix.ny, ix.cx, ix.cy,
                      ix.lx, ix.ly, ix.periodic_x)
     start = ix.start
     if start[-1] < 2**31 - 1:
         start = start.astype(np.int32)
-    g = _Grid(ix=ix, E=E, start=start)
+    items, cover = (ix.items, ix.cover) if ix.periodic_x else (_NOINT, _NOINT)
+    g = _Grid(nx=ix.nx, ny=ix.ny, cx=ix.cx, cy=ix.cy, lx=ix.lx, ly=ix.ly, cell=used, E=E,
+              start=start, items=items, cover=cover)
     _GRIDS[base] = g
     return g
 
@@ -542,7 +560,6 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
     ledges = _log_edges("step_bins", step_bins, STEP_RANGE)
     seed = resolve_seed(seed)
     g = _grid(packing)
-    gx = g.ix
     E = g.E
     tlo, tinv, tnb = _bin_params(tedges)
     llo, linv, lnb = _bin_params(ledges)
@@ -558,7 +575,7 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
 
     def fn(i):
         K.transmit_chunk(states[i], int(sizes[i]), E, g.start,
-                         gx.nx, gx.ny, gx.cx, gx.cy, gx.lx, gx.ly, mfp, inj, max_steps,
+                         g.nx, g.ny, g.cx, g.cy, g.lx, g.ly, mfp, inj, max_steps,
                          MAX_CROSS, tlo, tinv, tnb, tedges, llo, linv, lnb, ledges,
                          counts[i], fsums[i],
                          th_t[i], th_r[i], lh[i], _NOREC)
@@ -732,7 +749,6 @@ def _r_edges(r_bins, tmax):
 
 def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key, step_edges):
     g = _grid(packing)
-    gx = g.ix
     E = g.E
     llo, linv, lnb = _bin_params(step_edges)
     sizes = _chunks(n_walkers, WALKER_CHUNK)
@@ -750,7 +766,7 @@ def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key
 
     def fn(i):
         K.spread_chunk(states[i], int(sizes[i]), E, packing.x, packing.y, packing.r, g.start,
-                       gx.items, gx.cover, gx.nx, gx.ny, gx.cx, gx.cy, gx.lx, gx.ly, mfp,
+                       g.items, g.cover, g.nx, g.ny, g.cx, g.cy, g.lx, g.ly, mfp,
                        max_steps, MAX_CROSS, times, r_edges, counts[i], samples[i], m2[i], m4[i],
                        prt[i], llo, linv, lnb, step_edges, lh[i], fsums[i], _NOREC)
 
@@ -881,14 +897,13 @@ def trajectories(packing, n_rays, *, mfp=1.0, seed=None, max_points=100_000,
     injection = check_choice("injection", injection, tuple(INJECTIONS))
     seed = resolve_seed(seed)
     g = _grid(packing)
-    gx = g.ix
     E = g.E
     states = stream_states(seed, key, n_rays)
     out = []
     for i in range(n_rays):
         rec = np.empty((max_points, 2), dtype=np.float64)
-        n = K.path_chunk(states[i], E, packing.x, packing.y, packing.r, g.start, gx.items,
-                         gx.cover, gx.nx, gx.ny, gx.cx, gx.cy, gx.lx, gx.ly,
+        n = K.path_chunk(states[i], E, packing.x, packing.y, packing.r, g.start, g.items,
+                         g.cover, g.nx, g.ny, g.cx, g.cy, g.lx, g.ly,
                          packing.boundary == "slab", mfp, INJECTIONS[injection], MAX_CROSS, rec)
         out.append(rec[:n].copy())
     return out
