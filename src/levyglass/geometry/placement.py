@@ -17,7 +17,10 @@ is bit-identical whatever the number of threads):
     Samples only from the part of the box where the current disk may still go, so the
     accepted position has exactly the distribution of ``"trials"`` with infinitely many
     attempts (uniform over the valid region), and a disk is skipped only when no room
-    is left for it.  The box is cut in square-ish cells.  Each cell ``C`` carries a key,
+    is left for it.  While rooms are large each disk first makes up to ``HEAD_TRIALS``
+    uniform trials (with the bitmap of ``"trials"``); an accepted trial is uniform over the
+    valid region too.  The first disk that fails them builds the free-region cells below
+    from the packing so far, and every later disk uses them.  The box is cut in square-ish cells.  Each cell ``C`` carries a key,
     an upper bound of its *free radius* ``f*(C) = max_{p in C} phi(p)`` where
     ``phi(p) = min_j(|p - c_j| - r_j)`` (and the distance to the slab walls): a disk of
     radius ``r`` fits somewhere in ``C`` iff ``f*(C) > r``.  Cells whose key is ``<= r``
@@ -67,6 +70,12 @@ __all__ = ["place", "place_radii", "n_for_coverage", "sum_r2", "BB_TOL"]
 
 #: Precision of the branch-and-bound free radius of a cell (units of r_min).
 BB_TOL = 1e-7
+#: "free": uniform trials a disk makes while the rooms are large (phase A), before the
+#: free-region cells are built.
+HEAD_TRIALS = 2000
+#: Cap of phi in a cell's branch and bound, and reach of the disks it gathers, beyond the
+#: current radius (units of the cell's half-perimeter): only phi > r matters for a decision.
+_REACH = 0.25
 #: Rejections in one cell before its free radius is computed exactly.
 _BB_AFTER = 2
 #: Largest number of cells of the placement grid (memory: ~33 bytes a cell).
@@ -951,6 +960,30 @@ def _wrap(v, period):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
+def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, rad, nx, ny, cx, cy,
+                 lx, slab, periodic):
+    """Free-region cells for disk k (radius rr) given the m disks placed so far: keys from
+    the walls, then lowered by every disk (:func:`_kill_around`); live cells are those whose
+    key exceeds rr, the others wait in their radius bucket.  Returns the live count."""
+    nalive = 0
+    for iy in range(ny):
+        for ix in range(nx):
+            c = iy * nx + ix
+            if slab:
+                key[c] = min((ix + 1) * cx, lx - ix * cx)
+            else:
+                key[c] = _BIG
+            if key[c] > rr:
+                nalive = _alive_add(c, alive, apos, nalive)
+            else:
+                _bucket_put(c, key, rad, k, bhead, bnext, inb)
+    for i in range(m):
+        nalive = _kill_around(x[i], y[i], r[i], rr, k - 1, rad, key, alive, apos, nalive, bhead,
+                              bnext, inb, bbst, nx, ny, cx, cy, periodic)
+    return nalive
+
+
+@njit(cache=True, nogil=True, _nrt=False)
 def _mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic):
     """Mark the pixels that lie wholly within ``rj + rmin`` of the centre (xj, yj) (minus a
     safety margin): a centre anywhere in such a pixel overlaps disk j, whatever its radius
@@ -1042,7 +1075,7 @@ of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the 
 @njit(cache=True, nogil=True)
 def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attempts, fill_area,
                  state, ox, oy, orr, stats, head, cover, item, nxt, key, apos, alive, bnext, inb,
-                 rej, bbst, blo, bhead, gstamp, tiles, full, tdims):
+                 rej, bbst, blo, bhead, gstamp, tiles, full, tdims, head_trials):
     """Place disks of radii ``rad`` (descending) after the fixed disks (fx, fy, fr).
 
     The big work arrays come from :func:`_kernel_arrays` (numpy allocates them, with huge
@@ -1050,9 +1083,10 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
 
     Writes the placed disks (fixed ones first) into ox, oy, orr and returns how many.
     ``stats``: [placed, skipped, tried, trials, bb_calls, fallbacks, reached(0/1), room_boxes,
-    revivals, full_tests]: ``room_boxes`` the boxes enumerated to sample small rooms,
-    ``revivals`` cells taken out of a radius bucket, ``full_tests`` the trials of "trials"
-    that the blocked-pixel bitmap could not reject.
+    revivals, full_tests, cells_from]: ``room_boxes`` the boxes enumerated to sample small
+    rooms, ``revivals`` cells taken out of a radius bucket, ``full_tests`` the uniform trials
+    that the blocked-pixel bitmap could not reject, ``cells_from`` the disk at which "free"
+    built its free-region cells (-1 for "trials").
     """
     n = rad.shape[0]
     nf = fx.shape[0]
@@ -1091,18 +1125,12 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     hh = np.empty(hcap)
     hd = np.empty(hcap, dtype=np.int64)
     r0 = rad[0] if n > 0 else 1.0
-    if free:
-        for iy in range(ny):
-            for ix in range(nx):
-                c = iy * nx + ix
-                if slab:
-                    key[c] = min((ix + 1) * cx, lx - ix * cx)
-                else:
-                    key[c] = _BIG
-                if key[c] > r0:
-                    nalive = _alive_add(c, alive, apos, nalive)
-                else:
-                    _bucket_put(c, key, rad, 0, bhead, bnext, inb)
+    # "free" starts with plain trials (phase A) when head_trials > 0; the free-region cells
+    # are built when a disk first fails them (phase B)
+    phase_a = free and head_trials > 0
+    if free and not phase_a:
+        nalive = _build_cells(r0, 0, 0, ox, oy, orr, key, alive, apos, bhead, bnext, inb, bbst, rad,
+                              nx, ny, cx, cy, lx, slab, periodic)
     m = 0
     area = 0.0
     for i in range(nf):
@@ -1120,7 +1148,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             nxt = t2
             cap = ncap
         nent = _insert(m, fx[i], fy[i], fr[i], head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
-        if free:
+        if free and not phase_a:
             nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, rad, key, alive, apos, nalive,
                                   bhead, bnext, inb, bbst, nx, ny, cx, cy, periodic)
         else:
@@ -1156,7 +1184,19 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         ok = False
         px = 0.0
         py = 0.0
-        if free:
+        if phase_a:
+            px, py, a = _uniform_trials(rr, head_trials, state, ox, oy, orr, head, cover, item, nxt,
+                                        nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby,
+                                        pxw, pxh, tcount)
+            trials += a
+            ok = px >= 0.0
+            if not ok:
+                # rooms got small: build the free-region cells from the packing so far
+                phase_a = False
+                nalive = _build_cells(rr, k, m, ox, oy, orr, key, alive, apos, bhead, bnext, inb,
+                                      bbst, rad, nx, ny, cx, cy, lx, slab, periodic)
+                stats[10] = k
+        if free and not ok:
             # revive the cells whose key exceeds this radius
             c = bhead[k]
             bhead[k] = -1
@@ -1175,7 +1215,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             limit = 16 + nalive // 4
             nleaf = 0
             extra = -1  # < 0: sampling whole live cells; >= 0: sampling room boxes
-            reach = rr + cx + cy + 1e-6
+            reach = rr + _REACH * (cx + cy) + 1e-6
             while True:
                 if extra < 0:
                     if nalive == 0:
@@ -1330,7 +1370,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                     limit = 16 + nleaf // 4
                     if nleaf == 0:
                         break
-        else:
+        elif not free:
             px, py, a = _uniform_trials(rr, attempts, state, ox, oy, orr, head, cover, item, nxt,
                                         nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby, pxw, pxh, tcount)
             trials += a
@@ -1374,7 +1414,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             nxt = t2
             cap = ncap
         nent = _insert(m, px, py, rr, head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
-        if free:
+        if free and not phase_a:
             nalive = _kill_around(px, py, rr, rr, k, rad, key, alive, apos, nalive, bhead, bnext,
                                   inb, bbst, nx, ny, cx, cy, periodic)
         else:
@@ -1394,6 +1434,10 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     stats[7] = leaftests  # room boxes
     stats[8] = nrev
     stats[9] = tcount[1]
+    if not free:
+        stats[10] = -1
+    elif phase_a:
+        stats[10] = n  # never left phase A
     return m
 
 
@@ -1410,7 +1454,7 @@ def _grid(lx, ly, cell):
     return nx, ny
 
 
-def _kernel_arrays(rad, fr, lx, ly, nx, ny, free):
+def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
     """The kernel's big work arrays, allocated (and initialised) by numpy."""
     ncell = nx * ny
     n = rad.size
@@ -1433,7 +1477,7 @@ def _kernel_arrays(rad, fr, lx, ly, nx, ny, free):
     blo = np.zeros(m, dtype=np.float32)
     bhead = np.full(n + 1 if free else 1, -1, dtype=np.int32)
     gstamp = np.full(n + fr.size, -1, dtype=np.int32)
-    if free:
+    if free and head_trials == 0:
         nbx = nby = 8
     else:
         # blocked-pixel bitmap: pixels of about r_min / 5 (at most ~4e9) in tiles of 8 x 8
@@ -1450,7 +1494,8 @@ def _kernel_arrays(rad, fr, lx, ly, nx, ny, free):
 
 
 def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random",
-                attempts=10_000, seed=0, fill_area=None, cell=None, fixed=None):
+                attempts=10_000, seed=0, fill_area=None, cell=None, fixed=None,
+                head_trials=HEAD_TRIALS):
     """Place disks of the given radii (descending) in a box; the engine of :func:`place`.
 
     Parameters
@@ -1468,6 +1513,9 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
         Grid cell (units of r_min); by default 1 for "free" and 2 for "trials".
     fixed : tuple of arrays (x, y, r), optional
         Disks already in the box (they come first in the result; for tests).
+    head_trials : int
+        "free" only: uniform trials a disk makes before the free-region cells are built
+        (0: build them at once).  Exact either way; see the module docstring.
 
     Returns
     -------
@@ -1495,17 +1543,18 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     ox = np.empty(n_out)
     oy = np.empty(n_out)
     orr = np.empty(n_out)
-    stats = np.zeros(10, dtype=np.int64)
-    arrays = _kernel_arrays(rad, fr, lx, ly, nx, ny, free)
+    stats = np.zeros(11, dtype=np.int64)
+    arrays = _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials)
     state = stream_states(int(seed), "placement", 1)[0].copy()
     fa = math.inf if fill_area is None else float(fill_area)
     t0 = time.perf_counter()
     m = _pack_kernel(rad, fx, fy, fr, float(lx), float(ly), periodic, nx, ny, free,
-                     _METHOD_CODE[method], int(attempts), fa, state, ox, oy, orr, stats, *arrays)
+                     _METHOD_CODE[method], int(attempts), fa, state, ox, oy, orr, stats, *arrays,
+                     int(head_trials))
     secs = time.perf_counter() - t0
     st = dict(placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
               trials=int(stats[3]), bb_calls=int(stats[4]), fallbacks=int(stats[5]), room_boxes=int(stats[7]),
-              fill_reached=bool(stats[6]), revivals=int(stats[8]), full_tests=int(stats[9]), seconds=secs, strategy=strategy, method=method,
+              fill_reached=bool(stats[6]), revivals=int(stats[8]), full_tests=int(stats[9]), cells_from=int(stats[10]), seconds=secs, strategy=strategy, method=method,
               n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
     return ox[:m].copy(), oy[:m].copy(), orr[:m].copy(), st
 
