@@ -1083,10 +1083,11 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
 
     Writes the placed disks (fixed ones first) into ox, oy, orr and returns how many.
     ``stats``: [placed, skipped, tried, trials, bb_calls, fallbacks, reached(0/1), room_boxes,
-    revivals, full_tests, cells_from]: ``room_boxes`` the boxes enumerated to sample small
+    revivals, full_tests, cells_from, pixel_tests]: ``room_boxes`` the boxes enumerated to sample small
     rooms, ``revivals`` cells taken out of a radius bucket, ``full_tests`` the uniform trials
     that the blocked-pixel bitmap could not reject, ``cells_from`` the disk at which "free"
-    built its free-region cells (-1 for "trials").
+    built its free-region cells (-1 for "trials"), ``pixel_tests`` the uniform trials that
+    landed in a tile not wholly marked.
     """
     n = rad.shape[0]
     nf = fx.shape[0]
@@ -1434,6 +1435,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     stats[7] = leaftests  # room boxes
     stats[8] = nrev
     stats[9] = tcount[1]
+    stats[11] = tcount[0]
     if not free:
         stats[10] = -1
     elif phase_a:
@@ -1543,7 +1545,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     ox = np.empty(n_out)
     oy = np.empty(n_out)
     orr = np.empty(n_out)
-    stats = np.zeros(11, dtype=np.int64)
+    stats = np.zeros(12, dtype=np.int64)
     arrays = _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials)
     state = stream_states(int(seed), "placement", 1)[0].copy()
     fa = math.inf if fill_area is None else float(fill_area)
@@ -1554,7 +1556,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     secs = time.perf_counter() - t0
     st = dict(placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
               trials=int(stats[3]), bb_calls=int(stats[4]), fallbacks=int(stats[5]), room_boxes=int(stats[7]),
-              fill_reached=bool(stats[6]), revivals=int(stats[8]), full_tests=int(stats[9]), cells_from=int(stats[10]), seconds=secs, strategy=strategy, method=method,
+              fill_reached=bool(stats[6]), revivals=int(stats[8]), full_tests=int(stats[9]), cells_from=int(stats[10]), pixel_tests=int(stats[11]), seconds=secs, strategy=strategy, method=method,
               n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
     return ox[:m].copy(), oy[:m].copy(), orr[:m].copy(), st
 
