@@ -1093,7 +1093,6 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     nf = fx.shape[0]
     cx = lx / nx
     cy = ly / ny
-    ncell = nx * ny
     tol = OVERLAP_TOL
     itol = 1e-9 * max(1.0, lx, ly)
     slab = not periodic

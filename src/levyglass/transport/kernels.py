@@ -53,6 +53,7 @@ from numba import njit, types, uint64
 from numba.core.extending import intrinsic
 
 from ..geometry.index import point_in_disk
+from ..rng import bits_to_double, xoshiro_step
 
 __all__ = [
     "INJ_ISOTROPIC", "INJ_LAMBERTIAN", "INJ_NORMAL",
@@ -93,29 +94,9 @@ _INV32 = 1.0 / 4294967296.0
 
 
 # ---------------------------------------------------------------------------- rng
-@njit(cache=True, nogil=True, inline="always")
-def _rotl(x, k):
-    return (x << uint64(k)) | (x >> uint64(64 - k))
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _xo(s0, s1, s2, s3):
-    """One xoshiro256** step on local state: (bits, s0, s1, s2, s3)."""
-    result = _rotl(s1 * uint64(5), 7) * uint64(9)
-    t = s1 << uint64(17)
-    s2 ^= s0
-    s3 ^= s1
-    s1 ^= s2
-    s0 ^= s3
-    s2 ^= t
-    s3 = _rotl(s3, 45)
-    return result, s0, s1, s2, s3
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _u01(bits):
-    """[0, 1) from the top 53 bits."""
-    return float(bits >> uint64(11)) * _INV53
+# xoshiro256** on local state (the stream of levyglass.rng.next_u64) and [0, 1) from 53 bits
+_xo = xoshiro_step
+_u01 = bits_to_double
 
 
 def _zig_tables():
