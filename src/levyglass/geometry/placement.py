@@ -414,6 +414,25 @@ def _gather(x0, y0, w, h, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy
     return m
 
 
+@njit(cache=True, nogil=True)
+def _gather_cell(c, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly, periodic,
+                 gstamp, gcount, gx, gy, gr, lst):
+    """:func:`_gather` for grid cell ``c``, growing the buffers (and the disk-list buffer of
+    :func:`_room_boxes`) when they are too short.  Returns (g, gcount, gx, gy, gr, lst)."""
+    x0 = (c % nx) * cx
+    y0 = (c // nx) * cy
+    while True:
+        gcount += 1
+        g = _gather(x0, y0, cx, cy, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+                    periodic, gstamp, gcount, gx, gy, gr)
+        if g <= gx.shape[0]:
+            return g, gcount, gx, gy, gr, lst
+        gx = np.empty(2 * g)
+        gy = np.empty(2 * g)
+        gr = np.empty(2 * g)
+        lst = _bb_lst(2 * g)
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _box_eval(bx, by, bw, bh, cap, gx, gy, gr, lst, s0, n, slab, lx):
     """(phi at the box centre, an upper bound of phi over the box), from disks lst[s0:s0+n]."""
@@ -1251,18 +1270,9 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                     if rej[c] >= _BB_AFTER and bbst[c] < 0:
                         rej[c] = 0
                         bbcalls += 1
-                        while True:
-                            gcount += 1
-                            g = _gather(ix * cx, iy * cy, cx, cy, reach, ox, oy, orr, head, cover,
-                                        item, nxt, nx, ny, cx, cy, lx, ly, periodic, gstamp, gcount,
-                                        gx, gy, gr)
-                            if g <= gcap:
-                                break
-                            gcap = 2 * g
-                            gx = np.empty(gcap)
-                            gy = np.empty(gcap)
-                            gr = np.empty(gcap)
-                            lst = _bb_lst(gcap)
+                        g, gcount, gx, gy, gr, lst = _gather_cell(
+                            c, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+                            periodic, gstamp, gcount, gx, gy, gr, lst)
                         lo, hi = _free_radius(ix * cx, iy * cy, cx, cy, rr, reach, gx, gy, gr, g,
                                               slab, lx, BB_TOL, rad, k, hu, hx, hy, hw, hh, hd)
                         if hi < key[c]:
@@ -1288,18 +1298,9 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                                 continue
                             ix2 = c2 % nx
                             iy2 = c2 // nx
-                            while True:
-                                gcount += 1
-                                g = _gather(ix2 * cx, iy2 * cy, cx, cy, reach, ox, oy, orr, head, cover,
-                                            item, nxt, nx, ny, cx, cy, lx, ly, periodic, gstamp,
-                                            gcount, gx, gy, gr)
-                                if g <= gcap:
-                                    break
-                                gcap = 2 * g
-                                gx = np.empty(gcap)
-                                gy = np.empty(gcap)
-                                gr = np.empty(gcap)
-                                lst = _bb_lst(gcap)
+                            g, gcount, gx, gy, gr, lst = _gather_cell(
+                                c2, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy, lx,
+                                ly, periodic, gstamp, gcount, gx, gy, gr, lst)
                             bbcalls += 1
                             lo, hi = _free_radius(ix2 * cx, iy2 * cy, cx, cy, rr, reach, gx, gy, gr,
                                                   g, slab, lx, BB_TOL, rad, k, hu, hx, hy, hw, hh, hd)
@@ -1332,18 +1333,9 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                         dd = min(dd + extra, _MAXD)
                         ix2 = c2 % nx
                         iy2 = c2 // nx
-                        while True:
-                            gcount += 1
-                            g = _gather(ix2 * cx, iy2 * cy, cx, cy, reach, ox, oy, orr, head, cover,
-                                        item, nxt, nx, ny, cx, cy, lx, ly, periodic, gstamp,
-                                        gcount, gx, gy, gr)
-                            if g <= gcap:
-                                break
-                            gcap = 2 * g
-                            gx = np.empty(gcap)
-                            gy = np.empty(gcap)
-                            gr = np.empty(gcap)
-                            lst = _bb_lst(gcap)
+                        g, gcount, gx, gy, gr, lst = _gather_cell(
+                            c2, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+                            periodic, gstamp, gcount, gx, gy, gr, lst)
                         while True:
                             cnt = _room_boxes(ix2 * cx, iy2 * cy, cx, cy, rr, reach, gx, gy, gr, g,
                                               slab, lx, dd, leafx, leafy, leafd, nleaf,
