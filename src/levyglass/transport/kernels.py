@@ -160,16 +160,23 @@ def _zexp(s0, s1, s2, s3):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _iso(s0, s1, s2, s3):
-    """Isotropic unit vector without trigonometry (von Neumann): a point (a, b) uniform
-    in the unit disk gives the angle 2*atan2(b, a), uniform on the circle."""
+def _disk_point(s0, s1, s2, s3):
+    """A point (a, b) uniform in the unit disk (0 excluded) from 32-bit halves of one draw
+    each try, and q = a^2 + b^2: (a, b, q, state)."""
     while True:
         bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
         a = float(bits >> uint64(32)) * _INV32 * 2.0 - 1.0
         b = float(bits & uint64(0xFFFFFFFF)) * _INV32 * 2.0 - 1.0
         q = a * a + b * b
         if q > 0.0 and q <= 1.0:
-            break
+            return a, b, q, s0, s1, s2, s3
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _iso(s0, s1, s2, s3):
+    """Isotropic unit vector without trigonometry (von Neumann): a point (a, b) uniform
+    in the unit disk gives the angle 2*atan2(b, a), uniform on the circle."""
+    a, b, q, s0, s1, s2, s3 = _disk_point(s0, s1, s2, s3)
     iq = 1.0 / q
     return (a * a - b * b) * iq, 2.0 * a * b * iq, s0, s1, s2, s3
 
@@ -179,13 +186,7 @@ def _iso_inv(s0, s1, s2, s3):
     """:func:`_iso` (the same draws and direction) with the reciprocals of the components
     for the cell walk: ``(ux, uy, 1/ux, 1/uy, state)``, the three divisions independent
     (``1/ux = q / (a^2 - b^2)``; inf for a zero component)."""
-    while True:
-        bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
-        a = float(bits >> uint64(32)) * _INV32 * 2.0 - 1.0
-        b = float(bits & uint64(0xFFFFFFFF)) * _INV32 * 2.0 - 1.0
-        q = a * a + b * b
-        if q > 0.0 and q <= 1.0:
-            break
+    a, b, q, s0, s1, s2, s3 = _disk_point(s0, s1, s2, s3)
     iq = 1.0 / q
     A = a * a - b * b
     B = 2.0 * a * b
