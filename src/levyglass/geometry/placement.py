@@ -459,6 +459,15 @@ def _box_eval(bx, by, bw, bh, cap, gx, gy, gr, lst, s0, n, slab, lx):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _disk_lower(bx, by, bw, bh, xj, yj, rj):
+    """Distance from the box to the surface of disk j (negative inside): a lower bound of
+    phi_j over the box."""
+    qx = min(max(xj, bx), bx + bw)
+    qy = min(max(yj, by), by + bh)
+    return np.sqrt((qx - xj) ** 2 + (qy - yj) ** 2) - rj
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _prune(bx, by, bw, bh, u, gx, gy, gr, lst, s0, n, dst):
     """Copy to lst[dst:] the disks of lst[s0:s0+n] that can be the nearest somewhere in the
     box: those whose lower bound ``mindist - r`` over the box does not exceed the box's upper
@@ -467,10 +476,7 @@ def _prune(bx, by, bw, bh, u, gx, gy, gr, lst, s0, n, dst):
     k = 0
     for t in range(s0, s0 + n):
         j = lst[t]
-        qx = min(max(gx[j], bx), bx + bw)
-        qy = min(max(gy[j], by), by + bh)
-        lb = np.sqrt((qx - gx[j]) ** 2 + (qy - gy[j]) ** 2) - gr[j]
-        if lb <= u:
+        if _disk_lower(bx, by, bw, bh, gx[j], gy[j], gr[j]) <= u:
             lst[dst + k] = j
             k += 1
     return k
@@ -484,9 +490,7 @@ def _lower(bx, by, bw, bh, gx, gy, gr, lst, s0, n, slab, lx):
         v = min(bx, lx - bx - bw)
     for t in range(s0, s0 + n):
         j = lst[t]
-        qx = min(max(gx[j], bx), bx + bw)
-        qy = min(max(gy[j], by), by + bh)
-        lb = np.sqrt((qx - gx[j]) ** 2 + (qy - gy[j]) ** 2) - gr[j]
+        lb = _disk_lower(bx, by, bw, bh, gx[j], gy[j], gr[j])
         if lb < v:
             v = lb
     return v
