@@ -249,6 +249,37 @@ def test_free_finds_tiny_room_and_skips_only_without_room():
     assert st_t["skipped"] == 1
 
 
+def test_free_fills_every_tiny_room_in_turn():
+    # 24 holes of free radius 1.001 between 12 disks; five disks of slowly decreasing radius
+    # each take a hole (the later ones from room boxes cached for a slightly smaller
+    # radius): all are placed, none overlaps, and the last one's hole is uniform over the 24
+    fx, fy, fr, lx, ly = _lattice(3.0, 1e-3)
+    rad = np.array([1.0008, 1.0006, 1.0004, 1.0002, 1.0])
+    last = []
+    for s in range(240):
+        x, y, r, st_ = place_radii(rad, lx, ly, "periodic", strategy="free", seed=s,
+                                   fixed=(fx, fy, fr))
+        assert st_["placed"] == 5 and st_["fallbacks"] > 0
+        p = Packing.from_arrays(x, y, r, lx, ly, "periodic")
+        assert kdtree_overlaps(p) == 0
+        last.append((x[-1], y[-1]))
+    # group the positions (minimum image) into holes: disks only go into the 24 holes
+    centres, counts = [], []
+    for px, py in last:
+        for i, (hx, hy) in enumerate(centres):
+            dx = (px - hx + lx / 2) % lx - lx / 2
+            dy = (py - hy + ly / 2) % ly - ly / 2
+            if dx * dx + dy * dy < 0.25:
+                counts[i] += 1
+                break
+        else:
+            centres.append((px, py))
+            counts.append(1)
+    assert len(centres) <= 24
+    counts = np.array(counts + [0] * (24 - len(centres)))
+    assert stats.chisquare(counts).pvalue > 1e-4
+
+
 @pytest.mark.parametrize("kw,name", [
     (dict(alpha=0.0), "alpha"), (dict(alpha=-1.0), "alpha"), (dict(r_max=0.5), "r_max"),
     (dict(rs=0.0), "rs"), (dict(rs=-2.0), "rs"), (dict(aspect=0.0), "aspect"),

@@ -10,6 +10,7 @@ from levyglass.geometry import placement as P
 from levyglass.geometry.packing import OVERLAP_TOL
 from levyglass.geometry.radii import radii
 from levyglass.rng import next_double, stream_states
+from scipy.spatial import cKDTree
 
 
 def reference_trials(rad, lx, ly, periodic, attempts, seed):
@@ -44,17 +45,72 @@ def reference_trials(rad, lx, ly, periodic, attempts, seed):
 
 @pytest.mark.parametrize("periodic", [False, True])
 def test_trials_kernel_is_the_paper_rule_bit_for_bit(periodic):
-    # the bitmap and the index only skip work: every decision, so every position, is the
-    # one the plain rule makes with the same random numbers
+    # literal mode: the bitmap and the index only skip work, so every decision, hence every
+    # position, is the one the plain rule makes with the same random numbers
     rad = radii(260, 6.0, 1.0)
     lx, ly = 24.0, 48.0
     x, y, r, st_ = P.place_radii(rad, lx, ly, "periodic" if periodic else "slab",
-                                 strategy="trials", attempts=150, seed=7)
+                                 strategy="trials", attempts=150, seed=7, literal=True)
     xr, yr, rr = reference_trials(rad, lx, ly, periodic, 150, 7)
     assert st_["skipped"] > 20  # the tail was reached: many disks found no room
     np.testing.assert_array_equal(r, rr)
     np.testing.assert_array_equal(x, xr)
     np.testing.assert_array_equal(y, yr)
+
+
+def _dense_slab():
+    # a well-filled slab: most tiles of the bitmap are full, some rooms are left
+    rad = radii(400, 6.0, 1.0)
+    x, y, r, _ = P.place_radii(rad, 24.0, 48.0, "slab", strategy="trials", attempts=100, seed=3)
+    return x, y, r, 24.0, 48.0
+
+
+def _free_fraction(x, y, r, lx, ly, rr, npts=2_000_000, seed=0):
+    """Fraction of the centre region D = [rr, lx - rr] x [0, ly) where a disk of radius rr
+    fits, and the fitting points (plain Monte Carlo with a k-d tree, y periodic)."""
+    rng = np.random.default_rng(seed)
+    q = np.column_stack([rng.uniform(rr, lx - rr, npts), rng.uniform(0.0, ly, npts)])
+    tree = cKDTree(q)
+    ok = np.ones(npts, dtype=bool)
+    for sy in (-ly, 0.0, ly):
+        hits = tree.query_ball_point(np.column_stack([x, np.mod(y, ly) + sy]),
+                                     rr + r - OVERLAP_TOL, workers=-1)
+        for h in hits:
+            ok[h] = False
+    return ok.mean(), q[ok]
+
+
+def test_skipping_full_tiles_keeps_the_law_of_the_paper_rule():
+    # the skip-ahead sampler (default) against the exact law of the literal rule: a disk
+    # with A attempts is placed with probability 1 - (1-p)^A, uses E min(G, A) =
+    # (1 - (1-p)^A) / p trials, and lands uniformly over where it fits
+    x, y, r, lx, ly = _dense_slab()
+    rr = 1.0
+    p, good = _free_fraction(x, y, r, lx, ly, rr)
+    assert 1e-4 < p < 0.05
+    A = int(round(0.7 / p))
+    P_ok = 1.0 - (1.0 - p) ** A
+    n = 1500
+    placed, trials, xs = 0, [], []
+    for s in range(n):
+        xo, yo, ro, st_ = P.place_radii(np.array([rr]), lx, ly, "slab", strategy="trials",
+                                        attempts=A, seed=100 + s, fixed=(x, y, r))
+        trials.append(st_["trials"])
+        if st_["placed"]:
+            placed += 1
+            xs.append((xo[-1], yo[-1]))
+    sig = np.sqrt(P_ok * (1.0 - P_ok) / n)
+    assert abs(placed / n - P_ok) < 4.0 * sig
+    t = np.array(trials, dtype=float)
+    assert abs(t.mean() - P_ok / p) < 4.0 * t.std() / np.sqrt(n)
+    # positions: the k-d tree of the fitting Monte-Carlo points has them all nearby, and
+    # the mean position is that of the free region
+    xs = np.array(xs)
+    d, _ = cKDTree(good).query(xs)
+    assert d.max() < 0.1
+    for c in (0, 1):
+        se = good[:, c].std() / np.sqrt(len(xs))
+        assert abs(xs[:, c].mean() - good[:, c].mean()) < 4.0 * se
 
 
 @settings(deadline=None, max_examples=40)
@@ -67,7 +123,13 @@ def test_marked_pixels_lie_wholly_within_reach(xj, yj, rj, periodic):
     ntile = (nbx >> 3) * (nby >> 3)
     tiles = np.zeros(ntile, dtype=np.uint64)
     full = np.zeros((ntile + 7) // 8, dtype=np.uint8)
-    P._mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic)
+    ntl = np.arange(ntile, dtype=np.int32)
+    tpos = np.arange(ntile, dtype=np.int32)
+    colnf = np.full((nbx >> 3) + 1, nby >> 3, dtype=np.int64)
+    colnf[-1] = ntile
+    P._mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic, ntl, tpos, colnf)
+    # marking again changes nothing (a full tile leaves the open list once)
+    P._mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic, ntl, tpos, colnf)
     iy, ix = np.mgrid[0:nby, 0:nbx]
     t = (iy >> 3) * (nbx >> 3) + (ix >> 3)
     bit = ((tiles[t] >> ((iy & 7) * 8 + (ix & 7)).astype(np.uint64)) & np.uint64(1)).astype(bool)
@@ -90,6 +152,13 @@ def test_marked_pixels_lie_wholly_within_reach(xj, yj, rj, periodic):
     words_full = tiles == np.uint64(0xFFFFFFFFFFFFFFFF)
     flags = ((full[np.arange(ntile) >> 3] >> (np.arange(ntile) & 7)) & 1).astype(bool)
     np.testing.assert_array_equal(flags, words_full)
+    # the open list holds exactly the other tiles, with consistent positions and counts
+    nopen = colnf[-1]
+    open_ = np.sort(ntl[:nopen])
+    np.testing.assert_array_equal(open_, np.flatnonzero(~words_full))
+    np.testing.assert_array_equal(tpos[ntl[:nopen]], np.arange(nopen))
+    cols = np.bincount(open_ % (nbx >> 3), minlength=nbx >> 3)
+    np.testing.assert_array_equal(colnf[:-1], cols)
 
 
 def random_disks(rng, n, box):
@@ -115,8 +184,10 @@ def test_free_radius_brackets_the_true_maximum(seed, n):
     rad = np.linspace(0.6, 0.001, 5000)
     k = int(rng.integers(0, 4000))
     rcur = rad[k]
+    hs, hn = (np.empty(4096, dtype=np.int64) for _ in range(2))
+    bl = np.empty(int(rng.integers(n, 400)), dtype=np.int32)  # also when it fills up
     lo, hi = P._free_radius(0.0, 0.0, 1.0, 1.0, rcur, cap, gx, gy, gr, n, False, 1.0, 1e-9,
-                            rad, k, hu, hx, hy, hw, hh, hd)
+                            rad, k, hu, hx, hy, hw, hh, hd, hs, hn, bl)
     q = rng.uniform(0.0, 1.0, (20000, 2))
     f = phi_brute(q[:, 0], q[:, 1], gx, gy, gr, cap).max()
     assert lo <= hi + 1e-15

@@ -114,9 +114,12 @@ def bits_to_double(bits):
     return float(bits >> uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def next_u64(s):
-    """Advance the xoshiro256** state ``s`` (uint64[4]) and return 64 random bits."""
+    """Advance the xoshiro256** state ``s`` (uint64[4]) and return 64 random bits.
+
+    These three are compiled without reference counting: a caller's hot loop would
+    otherwise incref and decref ``s`` at every draw."""
     result = _rotl(s[1] * uint64(5), 7) * uint64(9)
     t = s[1] << uint64(17)
     s[2] ^= s[0]
@@ -128,13 +131,13 @@ def next_u64(s):
     return result
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def next_double(s):
     """A double uniform on [0, 1) with 53 random bits."""
     return float(next_u64(s) >> uint64(11)) * (1.0 / 9007199254740992.0)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def next_exponential(s, mean):
     """An exponential variate of the given mean (never infinite: 1 - u > 0)."""
     return -mean * np.log(1.0 - next_double(s))

@@ -9,16 +9,21 @@ is bit-identical whatever the number of threads):
     Each disk tries up to ``attempts`` uniform positions; the first one free of overlap
     is kept, otherwise the disk is skipped.  A bitmap of pixels of ~r_min/5 marks those
     lying wholly within ``r_j + r_min`` of a placed centre (a sure overlap for any radius),
-    in 8 x 8 tiles with one "all marked" bit a tile (small enough to stay in cache): most
-    trials of the tail end at that bit, and only ~1 % reach the exact overlap test.  The
-    decisions, so the packing, are exactly those of the plain rule with the same stream.
+    in 8 x 8 tiles.  A tile whose 64 pixels are all marked is *full*; the open tiles are
+    kept in a list (with counts by tile column).  The trials that would land in full tiles
+    (95 % of the tail's) are never drawn: the number of them before the next trial in an
+    open tile is geometric with the open fraction q of the centre region, and that trial is
+    uniform over the open tiles (:func:`_skip_trials`).  The number of trials a disk uses
+    and where it lands have exactly the law of the plain rule; ``literal=True`` draws every
+    trial (same decisions as a plain implementation on the same stream; the tests compare
+    both with it).
 
 ``"free"`` (default)
     Samples only from the part of the box where the current disk may still go, so the
     accepted position has exactly the distribution of ``"trials"`` with infinitely many
     attempts (uniform over the valid region), and a disk is skipped only when no room
     is left for it.  While rooms are large each disk first makes up to ``HEAD_TRIALS``
-    uniform trials (with the bitmap of ``"trials"``); an accepted trial is uniform over the
+    uniform trials (as ``"trials"`` does); an accepted trial is uniform over the
     valid region too.  The first disk that fails them builds the free-region cells below
     from the packing so far, and every later disk uses them.  The box is cut in square-ish cells.  Each cell ``C`` carries a key,
     an upper bound of its *free radius* ``f*(C) = max_{p in C} phi(p)`` where
@@ -38,7 +43,10 @@ is bit-identical whatever the number of threads):
     is then cut into quadtree boxes of about that size that may hold room (disk lists
     pruned box by box), and sampling is uniform over their union (boxes drawn by area),
     refined one level at a time if it keeps failing; the disk is skipped only when no box
-    is left (room narrower than ``BB_TOL`` counts as none).
+    is left (room narrower than ``BB_TOL`` counts as none).  A cell's boxes are computed
+    for a radius a quarter of its room's excess below the current one, so they cover its
+    room for the next disks too, and are kept (in a pool) until a disk is placed within
+    reach of the cell or the radius falls below theirs.
 
 The overlap test uses a dynamic boundary-cell grid like :mod:`levyglass.geometry.index`:
 per cell a ``cover`` id of a disk containing the whole cell (an instant reject for most
@@ -80,6 +88,8 @@ _REACH = 0.25
 _BB_AFTER = 2
 #: Largest number of cells of the placement grid (memory: ~33 bytes a cell).
 _MAX_CELLS = 60_000_000
+# cached room boxes are computed for rb = r - _CACHE_SLACK * (excess radius of the room)
+_CACHE_SLACK = 0.25
 _BIG = 1e300
 _EPS_LO = 1e-4
 _EPS_HI = 0.25
@@ -342,9 +352,10 @@ def _bucket_put(c, key, rad, k_from, bhead, bnext, inb):
 
 @njit(cache=True, nogil=True, _nrt=False)
 def _kill_around(xj, yj, rj, rcur, kcur, rad, key, alive, apos, nalive, bhead, bnext, inb, bbst,
-                 nx, ny, cx, cy, periodic):
+                 coff, nx, ny, cx, cy, periodic):
     """Lower the keys of the cells disk j covers once inflated by ``rcur`` and kill them;
-    forget the room proofs of the cells it reaches (``bbst = -1``)."""
+    forget the room proofs and cached room boxes of the cells it reaches (``bbst = -1``,
+    ``coff = -1``)."""
     R = rj + rcur
     ix0, ix1 = _xrange(xj, R, cx, nx, periodic)
     iy0, iy1 = _yrange(yj, R, cy, ny)
@@ -358,6 +369,7 @@ def _kill_around(xj, yj, rj, rcur, kcur, rad, key, alive, apos, nalive, bhead, b
             u = np.sqrt(fx * fx + fy * fy) - rj
             c = wy * nx + (ix % nx)
             bbst[c] = -1
+            coff[c] = -1
             if u <= rcur:
                 if u < key[c]:
                     key[c] = u
@@ -414,23 +426,21 @@ def _gather(x0, y0, w, h, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy
     return m
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)
 def _gather_cell(c, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly, periodic,
-                 gstamp, gcount, gx, gy, gr, lst):
-    """:func:`_gather` for grid cell ``c``, growing the buffers (and the disk-list buffer of
-    :func:`_room_boxes`) when they are too short.  Returns (g, gcount, gx, gy, gr, lst)."""
-    x0 = (c % nx) * cx
-    y0 = (c // nx) * cy
-    while True:
-        gcount += 1
-        g = _gather(x0, y0, cx, cy, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
-                    periodic, gstamp, gcount, gx, gy, gr)
-        if g <= gx.shape[0]:
-            return g, gcount, gx, gy, gr, lst
-        gx = np.empty(2 * g)
-        gy = np.empty(2 * g)
-        gr = np.empty(2 * g)
-        lst = _bb_lst(2 * g)
+                 gstamp, gc, gx, gy, gr):
+    """:func:`_gather` for grid cell ``c`` under a new stamp (``gc[0] += 1``).  Returns how
+    many disks there are; if more than the buffers hold, the caller grows them
+    (:func:`_gbuffers`) and calls again."""
+    gc[0] += 1
+    return _gather((c % nx) * cx, (c // nx) * cy, cx, cy, reach, x, y, r, head, cover, item, nxt,
+                   nx, ny, cx, cy, lx, ly, periodic, gstamp, gc[0], gx, gy, gr)
+
+
+@njit(cache=True, nogil=True)
+def _gbuffers(g):
+    """Buffers for g gathered disks: gx, gy, gr and the disk lists of :func:`_room_boxes`."""
+    return np.empty(g), np.empty(g), np.empty(g), _bb_lst(g)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -587,64 +597,37 @@ def _room_boxes(x0, y0, w, h, rr, cap, gx, gy, gr, m, slab, lx, dmax, ox, oy, od
     return nout
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _phi(qx, qy, cap, gx, gy, gr, m, slab, lx):
-    v = cap
-    if slab:
-        v = min(v, qx, lx - qx)
-    for t in range(m):
-        d = np.sqrt((qx - gx[t]) ** 2 + (qy - gy[t]) ** 2) - gr[t]
-        if d < v:
-            v = d
-    return v
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _ub(x0, y0, w, h, cap, gx, gy, gr, m, slab, lx):
-    v = cap
-    if slab:
-        v = min(v, x0 + w, lx - x0)
-    for t in range(m):
-        fx = max(abs(gx[t] - x0), abs(gx[t] - x0 - w))
-        fy = max(abs(gy[t] - y0), abs(gy[t] - y0 - h))
-        d = np.sqrt(fx * fx + fy * fy) - gr[t]
-        if d < v:
-            v = d
-    return v
-
-
 @njit(cache=True, nogil=True, _nrt=False)
-def _heap_push(hu, hx, hy, hw, hh, hd, size, u, bx, by, bw, bh, bd):
+def _heap_push(hu, hx, hy, hw, hh, hd, hs, hn, size, u, bx, by, bw, bh, bd, bs, bn):
     i = size
+    while i > 0:
+        p = (i - 1) >> 1
+        if hu[p] >= u:
+            break
+        hu[i] = hu[p]
+        hx[i] = hx[p]
+        hy[i] = hy[p]
+        hw[i] = hw[p]
+        hh[i] = hh[p]
+        hd[i] = hd[p]
+        hs[i] = hs[p]
+        hn[i] = hn[p]
+        i = p
     hu[i] = u
     hx[i] = bx
     hy[i] = by
     hw[i] = bw
     hh[i] = bh
     hd[i] = bd
-    while i > 0:
-        p = (i - 1) >> 1
-        if hu[p] >= hu[i]:
-            break
-        hu[p], hu[i] = hu[i], hu[p]
-        hx[p], hx[i] = hx[i], hx[p]
-        hy[p], hy[i] = hy[i], hy[p]
-        hw[p], hw[i] = hw[i], hw[p]
-        hh[p], hh[i] = hh[i], hh[p]
-        hd[p], hd[i] = hd[i], hd[p]
-        i = p
+    hs[i] = bs
+    hn[i] = bn
     return size + 1
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _heap_pop(hu, hx, hy, hw, hh, hd, size):
+def _heap_pop(hu, hx, hy, hw, hh, hd, hs, hn, size):
     size -= 1
-    hu[0] = hu[size]
-    hx[0] = hx[size]
-    hy[0] = hy[size]
-    hw[0] = hw[size]
-    hh[0] = hh[size]
-    hd[0] = hd[size]
+    u = hu[size]
     i = 0
     while True:
         lft = 2 * i + 1
@@ -653,21 +636,31 @@ def _heap_pop(hu, hx, hy, hw, hh, hd, size):
         c = lft
         if lft + 1 < size and hu[lft + 1] > hu[lft]:
             c = lft + 1
-        if hu[i] >= hu[c]:
+        if u >= hu[c]:
             break
-        hu[c], hu[i] = hu[i], hu[c]
-        hx[c], hx[i] = hx[i], hx[c]
-        hy[c], hy[i] = hy[i], hy[c]
-        hw[c], hw[i] = hw[i], hw[c]
-        hh[c], hh[i] = hh[i], hh[c]
-        hd[c], hd[i] = hd[i], hd[c]
+        hu[i] = hu[c]
+        hx[i] = hx[c]
+        hy[i] = hy[c]
+        hw[i] = hw[c]
+        hh[i] = hh[c]
+        hd[i] = hd[c]
+        hs[i] = hs[c]
+        hn[i] = hn[c]
         i = c
+    hu[i] = u
+    hx[i] = hx[size]
+    hy[i] = hy[size]
+    hw[i] = hw[size]
+    hh[i] = hh[size]
+    hd[i] = hd[size]
+    hs[i] = hs[size]
+    hn[i] = hn[size]
     return size
 
 
 @njit(cache=True, nogil=True, _nrt=False)
 def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, kcur, hu, hx, hy,
-                 hw, hh, hd):
+                 hw, hh, hd, hs, hn, bl):
     """Best-first branch and bound for f* = max over the rectangle of min(phi, cap).
 
     Returns (lo, hi): lo = phi at a point of the rectangle and hi >= f*.  The search stops
@@ -680,19 +673,30 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, kcu
       lies in [lo, hi): the key hi then revives the cell at exactly the radius lo would,
       so a sharper bound would change nothing (and never before hi <= rcur).
 
-    hu ... hd are the heap's work arrays (allocated once by the caller)."""
+    Every box carries the list of the disks that can be nearest somewhere in it (pruned
+    from its parent's, :func:`_prune`), in ``bl`` (append-only; when it is full a child
+    shares its parent's list).  hu ... hn are the heap's work arrays; ``bl`` must hold at
+    least ``m`` entries (both allocated once by the caller)."""
     maxd = 40
     hcap = hu.shape[0]
     nr = rad.shape[0]
-    best = _phi(x0 + 0.5 * w, y0 + 0.5 * h, cap, gx, gy, gr, m, slab, lx)
-    root = _ub(x0, y0, w, h, cap, gx, gy, gr, m, slab, lx)
+    nb = bl.shape[0]
+    for t in range(m):
+        bl[t] = t
+    best, root = _box_eval(x0, y0, w, h, cap, gx, gy, gr, bl, 0, m, slab, lx)
+    ltop = m
+    n0 = m
+    if ltop + m <= nb:
+        n0 = _prune(x0, y0, w, h, root, gx, gy, gr, bl, 0, m, ltop)
+    s00 = ltop if ltop + m <= nb else 0
+    ltop += n0 if s00 > 0 else 0
     # thr: stop once every bound is <= thr (see the docstring); recomputed when best improves
     thr = -_BIG
     if best <= rcur:
         b = _bucket_of(best, rad, kcur + 1)
         thr = rad[b - 1] if b - 1 >= kcur + 1 else rcur
     deep = -_BIG
-    size = _heap_push(hu, hx, hy, hw, hh, hd, 0, root, x0, y0, w, h, 0)
+    size = _heap_push(hu, hx, hy, hw, hh, hd, hs, hn, 0, root, x0, y0, w, h, 0, s00, n0)
     while size > 0:
         u = hu[0]
         if u <= best + tol or u <= thr:
@@ -706,7 +710,9 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, kcu
         bw = hw[0]
         bh = hh[0]
         bd = hd[0]
-        size = _heap_pop(hu, hx, hy, hw, hh, hd, size)
+        s0 = hs[0]
+        n = hn[0]
+        size = _heap_pop(hu, hx, hy, hw, hh, hd, hs, hn, size)
         if bd >= maxd:
             if u > deep:
                 deep = u
@@ -717,13 +723,19 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, kcu
         for q in range(4):
             cxq = bx + hw2 * (q & 1)
             cyq = by + hh2 * (q >> 1)
-            v = _phi(cxq + 0.5 * hw2, cyq + 0.5 * hh2, cap, gx, gy, gr, m, slab, lx)
+            v, uq = _box_eval(cxq, cyq, hw2, hh2, cap, gx, gy, gr, bl, s0, n, slab, lx)
             if v > best:
                 best = v
                 improved = True
-            uq = _ub(cxq, cyq, hw2, hh2, cap, gx, gy, gr, m, slab, lx)
             if uq > best + tol:
-                size = _heap_push(hu, hx, hy, hw, hh, hd, size, uq, cxq, cyq, hw2, hh2, bd + 1)
+                if ltop + n <= nb:
+                    k = _prune(cxq, cyq, hw2, hh2, uq, gx, gy, gr, bl, s0, n, ltop)
+                    size = _heap_push(hu, hx, hy, hw, hh, hd, hs, hn, size, uq, cxq, cyq, hw2, hh2,
+                                      bd + 1, ltop, k)
+                    ltop += k
+                else:
+                    size = _heap_push(hu, hx, hy, hw, hh, hd, hs, hn, size, uq, cxq, cyq, hw2, hh2,
+                                      bd + 1, s0, n)
         if improved:
             if best > rcur:
                 thr = -_BIG
@@ -983,7 +995,7 @@ def _wrap(v, period):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, rad, nx, ny, cx, cy,
+def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, coff, rad, nx, ny, cx, cy,
                  lx, slab, periodic):
     """Free-region cells for disk k (radius rr) given the m disks placed so far: keys from
     the walls, then lowered by every disk (:func:`_kill_around`); live cells are those whose
@@ -1002,17 +1014,19 @@ def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, r
                 _bucket_put(c, key, rad, k, bhead, bnext, inb)
     for i in range(m):
         nalive = _kill_around(x[i], y[i], r[i], rr, k - 1, rad, key, alive, apos, nalive, bhead,
-                              bnext, inb, bbst, nx, ny, cx, cy, periodic)
+                              bnext, inb, bbst, coff, nx, ny, cx, cy, periodic)
     return nalive
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic):
+def _mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic, ntl, tpos, colnf):
     """Mark the pixels that lie wholly within ``rj + rmin`` of the centre (xj, yj) (minus a
     safety margin): a centre anywhere in such a pixel overlaps disk j, whatever its radius
     (>= rmin).  Pixels come in tiles of 8 x 8, one uint64 a tile (``tiles``), and a tile
-    whose 64 pixels are all marked gets its bit in ``full``.  Rows wrap in y, columns in x
-    when periodic (nbx and nby are multiples of 8)."""
+    whose 64 pixels are all marked gets its bit in ``full`` and leaves the list of open
+    tiles (``ntl[:colnf[-1]]``, positions ``tpos``; ``colnf[j]`` counts the open tiles of
+    tile column j).  Rows wrap in y, columns in x when periodic (nbx and nby are multiples
+    of 8)."""
     R = rj + rmin - OVERLAP_TOL - 1e-7
     if R <= 0.0:
         return
@@ -1043,10 +1057,116 @@ def _mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic):
             if wx < 0:
                 wx += nbx
             t = trow + (wx >> 3)
-            v = tiles[t] | (np.uint64(1) << np.uint64(sh + (wx & 7)))
+            old = tiles[t]
+            v = old | (np.uint64(1) << np.uint64(sh + (wx & 7)))
             tiles[t] = v
-            if v == np.uint64(0xFFFFFFFFFFFFFFFF):
+            if v == np.uint64(0xFFFFFFFFFFFFFFFF) and old != v:
                 full[t >> 3] |= np.uint8(1 << (t & 7))
+                # the tile leaves the open list (swap with the last)
+                last = colnf[ntx] - 1
+                p = tpos[t]
+                u = ntl[last]
+                ntl[p] = u
+                tpos[u] = p
+                tpos[t] = -1
+                colnf[ntx] = last
+                colnf[wx >> 3] -= 1
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _skip_trials(rr, attempts, state, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+                 periodic, tol, tiles, nbx, nby, hx, hy, tc, ntl, colnf):
+    """The paper's rule for one disk, up to ``attempts`` uniform positions over the centre
+    region D (the first free of overlap is kept), drawn without materialising the trials
+    that land in full tiles (sure overlaps): with q the fraction of D covered by open tiles,
+    the number of trials before the next one in an open tile is geometric, P(g) = (1-q)^g q,
+    and that trial is uniform over (open tiles) ∩ D.  The number of trials used and the
+    position kept have exactly the law of the literal rule (:func:`_uniform_trials`); only
+    the random stream is spent differently.  Returns (px, py, trials used), px = -1 if none
+    was free."""
+    ntx = nbx >> 3
+    nopen = colnf[ntx]
+    if nopen == 0:
+        return -1.0, 0.0, attempts
+    tw = 8.0 * hx  # tiles: 8 x 8 pixels of hx x hy
+    th = 8.0 * hy
+    span = lx if periodic else lx - 2.0 * rr
+    off = 0.0 if periodic else rr
+    if span <= 0.0:
+        return -1.0, 0.0, attempts
+    # open area inside D, in tile units: whole columns inside D count fully, the (at most
+    # two a side) columns cut by D's edges by their fraction
+    a_open = float(nopen)
+    if not periodic:
+        j0 = int(off / tw)  # first column not wholly left of off
+        j1 = min(int((off + span) / tw), ntx - 1)  # column holding the right edge
+        for j in range(0, j0):
+            a_open -= colnf[j]
+        for j in range(j1 + 1, ntx):
+            a_open -= colnf[j]
+        for j in (j0, j1):
+            f = (min((j + 1) * tw, off + span) - max(j * tw, off)) / tw
+            if f < 0.0:
+                f = 0.0
+            a_open -= (1.0 - f) * colnf[j]
+            if j0 == j1:
+                break
+    q = a_open * (tw * th) / (span * ly)
+    if q <= 0.0:
+        return -1.0, 0.0, attempts
+    lq = np.log1p(-q) if q < 1.0 else -np.inf
+    s0 = state[0]
+    s1 = state[1]
+    s2 = state[2]
+    s3 = state[3]
+    a = 0
+    while True:
+        # trials in full tiles before the next one in an open tile
+        u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        if q < 1.0:
+            g = np.log(1.0 - bits_to_double(u)) / lq
+            if g >= attempts - a:
+                a = attempts
+                break
+            a += int(g)
+        a += 1
+        # uniform over (open tiles) ∩ D: a uniform open tile, a uniform point in it,
+        # redrawn (the same trial) while outside D
+        while True:
+            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+            t = ntl[min(int(bits_to_double(u) * nopen), nopen - 1)]
+            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+            fx = 8.0 * bits_to_double(u)  # in [0, 8): the pixel column in the tile is int(fx)
+            px = (8 * (t % ntx) + fx) * hx
+            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+            fy = 8.0 * bits_to_double(u)
+            py = (8 * (t // ntx) + fy) * hy
+            if periodic or (px >= off and px <= off + span):
+                break
+        if py >= ly:
+            py -= ly
+        if periodic and px >= lx:
+            px -= lx
+        tc[0] += 1
+        if (tiles[t] >> np.uint64((int(fy) << 3) + int(fx))) & np.uint64(1):
+            if a >= attempts:
+                break
+            continue
+        tc[1] += 1
+        if _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+                    periodic, tol) == -1:
+            state[0] = s0
+            state[1] = s1
+            state[2] = s2
+            state[3] = s3
+            return px, py, a
+        if a >= attempts:
+            break
+    state[0] = s0
+    state[1] = s1
+    state[2] = s2
+    state[3] = s3
+    return -1.0, 0.0, attempts
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -1098,7 +1218,8 @@ of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the 
 @njit(cache=True, nogil=True)
 def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attempts, fill_area,
                  state, ox, oy, orr, stats, head, cover, item, nxt, key, apos, alive, bnext, inb,
-                 rej, bbst, blo, bhead, gstamp, tiles, full, tdims, head_trials):
+                 rej, bbst, blo, bhead, gstamp, tiles, full, tdims, ntl, tpos, colnf, coff,
+                 head_trials, literal):
     """Place disks of radii ``rad`` (descending) after the fixed disks (fx, fy, fr).
 
     The big work arrays come from :func:`_kernel_arrays` (numpy allocates them, with huge
@@ -1106,11 +1227,13 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
 
     Writes the placed disks (fixed ones first) into ox, oy, orr and returns how many.
     ``stats``: [placed, skipped, tried, trials, bb_calls, fallbacks, reached(0/1), room_boxes,
-    revivals, full_tests, cells_from, pixel_tests]: ``room_boxes`` the boxes enumerated to sample small
+    revivals, full_tests, cells_from, pixel_tests, fallback_cells, box_builds]: ``room_boxes``
+    the boxes enumerated to sample small
     rooms, ``revivals`` cells taken out of a radius bucket, ``full_tests`` the uniform trials
     that the blocked-pixel bitmap could not reject, ``cells_from`` the disk at which "free"
     built its free-region cells (-1 for "trials"), ``pixel_tests`` the uniform trials that
-    landed in a tile not wholly marked.
+    landed in a tile not wholly marked, ``fallback_cells`` the live cells summed over the
+    ``box_builds`` times the room boxes were gathered.
     """
     n = rad.shape[0]
     nf = fx.shape[0]
@@ -1128,7 +1251,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     pxw = lx / nbx
     pxh = ly / nby
     nalive = 0
-    gcount = 0
+    gc = np.zeros(1, dtype=np.int64)  # the stamp of the current gathering
     gcap = 256
     gx = np.empty(gcap)
     gy = np.empty(gcap)
@@ -1147,12 +1270,14 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     hw = np.empty(hcap)
     hh = np.empty(hcap)
     hd = np.empty(hcap, dtype=np.int64)
+    hs = np.empty(hcap, dtype=np.int64)
+    hn = np.empty(hcap, dtype=np.int64)
     r0 = rad[0] if n > 0 else 1.0
     # "free" starts with plain trials (phase A) when head_trials > 0; the free-region cells
     # are built when a disk first fails them (phase B)
     phase_a = free and head_trials > 0
     if free and not phase_a:
-        nalive = _build_cells(r0, 0, 0, ox, oy, orr, key, alive, apos, bhead, bnext, inb, bbst, rad,
+        nalive = _build_cells(r0, 0, 0, ox, oy, orr, key, alive, apos, bhead, bnext, inb, bbst, coff, rad,
                               nx, ny, cx, cy, lx, slab, periodic)
     m = 0
     area = 0.0
@@ -1173,9 +1298,10 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         nent = _insert(m, fx[i], fy[i], fr[i], head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
         if free and not phase_a:
             nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, rad, key, alive, apos, nalive,
-                                  bhead, bnext, inb, bbst, nx, ny, cx, cy, periodic)
+                                  bhead, bnext, inb, bbst, coff, nx, ny, cx, cy, periodic)
         else:
-            _mark_blocked(fx[i], fy[i], fr[i], rmin, tiles, full, nbx, nby, pxw, pxh, periodic)
+            _mark_blocked(fx[i], fy[i], fr[i], rmin, tiles, full, nbx, nby, pxw, pxh, periodic,
+                          ntl, tpos, colnf)
         area += np.pi * fr[i] * fr[i]
         m += 1
     placed = 0
@@ -1193,12 +1319,17 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     leafd = np.empty(lcap, dtype=np.int64)
     leafc = np.empty(lcap)
     diag0 = np.sqrt(cx * cx + cy * cy)
+    # pool of cached room boxes: a header (rb, count, -1 - cell) then the boxes (x, y, depth)
+    plen = 0
+    px_ = np.empty(1 << 15)
+    py_ = np.empty(1 << 15)
+    pd_ = np.empty(1 << 15, dtype=np.int64)
     ix = 0
     iy = 0
     for k in range(n):
-        if gcount > 2_000_000_000:
+        if gc[0] > 2_000_000_000:
             gstamp[:] = -1
-            gcount = 0
+            gc[0] = 0
         if area >= fill_area:
             reached = 1
             break
@@ -1208,16 +1339,21 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         px = 0.0
         py = 0.0
         if phase_a:
-            px, py, a = _uniform_trials(rr, head_trials, state, ox, oy, orr, head, cover, item, nxt,
-                                        nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby,
-                                        pxw, pxh, tcount)
+            if literal:
+                px, py, a = _uniform_trials(rr, head_trials, state, ox, oy, orr, head, cover, item,
+                                            nxt, nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full,
+                                            nbx, nby, pxw, pxh, tcount)
+            else:
+                px, py, a = _skip_trials(rr, head_trials, state, ox, oy, orr, head, cover, item, nxt,
+                                         nx, ny, cx, cy, lx, ly, periodic, tol, tiles, nbx, nby, pxw,
+                                         pxh, tcount, ntl, colnf)
             trials += a
             ok = px >= 0.0
             if not ok:
                 # rooms got small: build the free-region cells from the packing so far
                 phase_a = False
                 nalive = _build_cells(rr, k, m, ox, oy, orr, key, alive, apos, bhead, bnext, inb,
-                                      bbst, rad, nx, ny, cx, cy, lx, slab, periodic)
+                                      bbst, coff, rad, nx, ny, cx, cy, lx, slab, periodic)
                 stats[10] = k
         if free and not ok:
             # revive the cells whose key exceeds this radius
@@ -1274,11 +1410,15 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                     if rej[c] >= _BB_AFTER and bbst[c] < 0:
                         rej[c] = 0
                         bbcalls += 1
-                        g, gcount, gx, gy, gr, lst = _gather_cell(
-                            c, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
-                            periodic, gstamp, gcount, gx, gy, gr, lst)
+                        g = _gather_cell(c, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx,
+                            cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
+                        if g > gx.shape[0]:
+                            gx, gy, gr, lst = _gbuffers(2 * g)
+                            g = _gather_cell(c, reach, ox, oy, orr, head, cover, item, nxt, nx, ny,
+                                cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
                         lo, hi = _free_radius(ix * cx, iy * cy, cx, cy, rr, reach, gx, gy, gr, g,
-                                              slab, lx, BB_TOL, rad, k, hu, hx, hy, hw, hh, hd)
+                                              slab, lx, BB_TOL, rad, k, hu, hx, hy, hw, hh, hd, hs,
+                                              hn, lst)
                         if hi < key[c]:
                             key[c] = hi
                         if lo <= rr:
@@ -1302,12 +1442,16 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                                 continue
                             ix2 = c2 % nx
                             iy2 = c2 // nx
-                            g, gcount, gx, gy, gr, lst = _gather_cell(
-                                c2, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy, lx,
-                                ly, periodic, gstamp, gcount, gx, gy, gr, lst)
+                            g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx, ny,
+                                cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
+                            if g > gx.shape[0]:
+                                gx, gy, gr, lst = _gbuffers(2 * g)
+                                g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx,
+                                    ny, cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
                             bbcalls += 1
                             lo, hi = _free_radius(ix2 * cx, iy2 * cy, cx, cy, rr, reach, gx, gy, gr,
-                                                  g, slab, lx, BB_TOL, rad, k, hu, hx, hy, hw, hh, hd)
+                                                  g, slab, lx, BB_TOL, rad, k, hu, hx, hy, hw, hh,
+                                                  hd, hs, hn, lst)
                             if hi < key[c2]:
                                 key[c2] = hi
                             if lo <= rr:
@@ -1326,7 +1470,93 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                             nleaf = 0
                             break
                     nleaf = 0
-                    for q in range(nalive):
+                    stats[12] += nalive
+                    stats[13] += 1
+                    if extra == 0:
+                        # boxes cached per cell: computed for a radius rb a little below rr
+                        # they cover the cell's room for every radius >= rb, until a disk
+                        # is placed within reach (_kill_around drops them)
+                        done = False
+                        while not done:
+                            done = True
+                            for q in range(nalive):
+                                c2 = alive[q]
+                                o = coff[c2]
+                                if (o >= 0 and o < plen and pd_[o] == -1 - c2
+                                        and rr >= px_[o]):
+                                    continue
+                                e = blo[c2] - rr
+                                rb = rr - _CACHE_SLACK * e if e > 0.0 else rr
+                                dd = 8
+                                eb = blo[c2] - rb
+                                if eb > 0.0:
+                                    dd = 0
+                                    if 2.0 * eb < diag0:
+                                        dd = int(np.ceil(np.log2(diag0 / (2.0 * eb))))
+                                dd = min(dd, _MAXD)
+                                ix2 = c2 % nx
+                                iy2 = c2 // nx
+                                g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx,
+                                    ny, cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
+                                if g > gx.shape[0]:
+                                    gx, gy, gr, lst = _gbuffers(2 * g)
+                                    g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt,
+                                        nx, ny, cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
+                                while True:
+                                    cnt = _room_boxes(ix2 * cx, iy2 * cy, cx, cy, rb, reach, gx, gy,
+                                                      gr, g, slab, lx, dd, leafx, leafy, leafd, 0,
+                                                      sx, sy, sd, ss, sn, su, lst)
+                                    if cnt <= lcap:
+                                        break
+                                    lcap = 2 * cnt
+                                    leafx = np.empty(lcap)
+                                    leafy = np.empty(lcap)
+                                    leafd = np.empty(lcap, dtype=np.int64)
+                                    leafc = np.empty(lcap)
+                                leaftests += cnt
+                                if plen + 1 + cnt > px_.shape[0]:
+                                    # pool full: start it afresh (stale offsets fail the owner
+                                    # check) and redo the pass, in a larger pool if it was
+                                    # more than half full
+                                    if 2 * (plen + 1 + cnt) > px_.shape[0]:
+                                        # (a pass that still overflows grows it again)
+                                        pcap = 2 * (plen + 1 + cnt)
+                                        px_ = np.empty(pcap)
+                                        py_ = np.empty(pcap)
+                                        pd_ = np.empty(pcap, dtype=np.int64)
+                                    plen = 0
+                                    done = False
+                                    break
+                                coff[c2] = plen
+                                px_[plen] = rb
+                                py_[plen] = cnt
+                                pd_[plen] = -1 - c2
+                                for t in range(cnt):
+                                    px_[plen + 1 + t] = leafx[t]
+                                    py_[plen + 1 + t] = leafy[t]
+                                    pd_[plen + 1 + t] = leafd[t]
+                                plen += 1 + cnt
+                        for q in range(nalive):
+                            o = coff[alive[q]]
+                            cnt = int(py_[o])
+                            if nleaf + cnt > lcap:
+                                lcap = 2 * (nleaf + cnt)
+                                t1 = np.empty(lcap)
+                                t1[:nleaf] = leafx[:nleaf]
+                                leafx = t1
+                                t2 = np.empty(lcap)
+                                t2[:nleaf] = leafy[:nleaf]
+                                leafy = t2
+                                t3 = np.empty(lcap, dtype=np.int64)
+                                t3[:nleaf] = leafd[:nleaf]
+                                leafd = t3
+                                leafc = np.empty(lcap)
+                            for t in range(cnt):
+                                leafx[nleaf] = px_[o + 1 + t]
+                                leafy[nleaf] = py_[o + 1 + t]
+                                leafd[nleaf] = pd_[o + 1 + t]
+                                nleaf += 1
+                    for q in range(nalive if extra > 0 else 0):
                         c2 = alive[q]
                         e = blo[c2] - rr
                         dd = 0
@@ -1337,9 +1567,12 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                         dd = min(dd + extra, _MAXD)
                         ix2 = c2 % nx
                         iy2 = c2 // nx
-                        g, gcount, gx, gy, gr, lst = _gather_cell(
-                            c2, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
-                            periodic, gstamp, gcount, gx, gy, gr, lst)
+                        g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx,
+                            cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
+                        if g > gx.shape[0]:
+                            gx, gy, gr, lst = _gbuffers(2 * g)
+                            g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx, ny,
+                                cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
                         while True:
                             cnt = _room_boxes(ix2 * cx, iy2 * cy, cx, cy, rr, reach, gx, gy, gr, g,
                                               slab, lx, dd, leafx, leafy, leafd, nleaf,
@@ -1357,8 +1590,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                             t3[:nleaf] = leafd[:nleaf]
                             leafd = t3
                             leafc = np.empty(lcap)
+                        leaftests += cnt - nleaf
                         nleaf = cnt
-                    leaftests += nleaf
                     acc = 0.0
                     for q in range(nleaf):
                         acc += 0.25 ** leafd[q]
@@ -1367,8 +1600,14 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                     if nleaf == 0:
                         break
         elif not free:
-            px, py, a = _uniform_trials(rr, attempts, state, ox, oy, orr, head, cover, item, nxt,
-                                        nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby, pxw, pxh, tcount)
+            if literal:
+                px, py, a = _uniform_trials(rr, attempts, state, ox, oy, orr, head, cover, item, nxt,
+                                            nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full, nbx,
+                                            nby, pxw, pxh, tcount)
+            else:
+                px, py, a = _skip_trials(rr, attempts, state, ox, oy, orr, head, cover, item, nxt,
+                                         nx, ny, cx, cy, lx, ly, periodic, tol, tiles, nbx, nby, pxw,
+                                         pxh, tcount, ntl, colnf)
             trials += a
             ok = px >= 0.0
         if not ok:
@@ -1412,9 +1651,10 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         nent = _insert(m, px, py, rr, head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
         if free and not phase_a:
             nalive = _kill_around(px, py, rr, rr, k, rad, key, alive, apos, nalive, bhead, bnext,
-                                  inb, bbst, nx, ny, cx, cy, periodic)
+                                  inb, bbst, coff, nx, ny, cx, cy, periodic)
         else:
-            _mark_blocked(px, py, rr, rmin, tiles, full, nbx, nby, pxw, pxh, periodic)
+            _mark_blocked(px, py, rr, rmin, tiles, full, nbx, nby, pxw, pxh, periodic, ntl, tpos,
+                          colnf)
         area += np.pi * rr * rr
         m += 1
         placed += 1
@@ -1486,13 +1726,19 @@ def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
     tiles = np.zeros(ntile, dtype=np.uint64)
     full = np.zeros((ntile + 7) // 8, dtype=np.uint8)
     tdims = np.array([nbx, nby], dtype=np.int64)
+    # open (not full) tiles: a list with positions, and their count by tile column (last: all)
+    ntl = np.arange(ntile, dtype=np.int32)
+    tpos = np.arange(ntile, dtype=np.int32)
+    colnf = np.full((nbx >> 3) + 1, nby >> 3, dtype=np.int64)
+    colnf[-1] = ntile
+    coff = np.full(m, -1, dtype=np.int32 if m < 2**31 else np.int64)
     return (head, cover, item, nxt, key, apos, alive, bnext, inb, rej, bbst, blo, bhead, gstamp,
-            tiles, full, tdims)
+            tiles, full, tdims, ntl, tpos, colnf, coff)
 
 
 def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random",
                 attempts=10_000, seed=0, fill_area=None, cell=None, fixed=None,
-                head_trials=HEAD_TRIALS):
+                head_trials=HEAD_TRIALS, literal=False):
     """Place disks of the given radii (descending) in a box; the engine of :func:`place`.
 
     Parameters
@@ -1513,6 +1759,10 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     head_trials : int
         "free" only: uniform trials a disk makes before the free-region cells are built
         (0: build them at once).  Exact either way; see the module docstring.
+    literal : bool
+        Draw every uniform trial one by one (the paper's rule as written, kept as the
+        reference the tests compare with) instead of skipping the trials that land in full
+        tiles (same law of trials and positions, far fewer random numbers in the tail).
 
     Returns
     -------
@@ -1540,16 +1790,16 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     ox = np.empty(n_out)
     oy = np.empty(n_out)
     orr = np.empty(n_out)
-    stats = np.zeros(12, dtype=np.int64)
+    stats = np.zeros(14, dtype=np.int64)
     arrays = _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials)
     state = stream_states(int(seed), "placement", 1)[0].copy()
     fa = math.inf if fill_area is None else float(fill_area)
     t0 = time.perf_counter()
     m = _pack_kernel(rad, fx, fy, fr, float(lx), float(ly), periodic, nx, ny, free,
                      _METHOD_CODE[method], int(attempts), fa, state, ox, oy, orr, stats, *arrays,
-                     int(head_trials))
+                     int(head_trials), bool(literal))
     secs = time.perf_counter() - t0
-    st = dict(placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
+    st = dict(fallback_cells=int(stats[12]), box_builds=int(stats[13]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
               trials=int(stats[3]), bb_calls=int(stats[4]), fallbacks=int(stats[5]), room_boxes=int(stats[7]),
               fill_reached=bool(stats[6]), revivals=int(stats[8]), full_tests=int(stats[9]), cells_from=int(stats[10]), pixel_tests=int(stats[11]), seconds=secs, strategy=strategy, method=method,
               n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
