@@ -127,25 +127,29 @@ def test_marked_pixels_lie_wholly_within_reach(xj, yj, rj, periodic):
     tpos = np.arange(ntile, dtype=np.int32)
     colnf = np.full((nbx >> 3) + 1, nby >> 3, dtype=np.int64)
     colnf[-1] = ntile
-    P._mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic, ntl, tpos, colnf)
-    # marking again changes nothing (a full tile leaves the open list once)
-    P._mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic, ntl, tpos, colnf)
+    args = (tiles, full, nbx, nby, hx, hy, periodic, ntl, tpos, colnf)
+    P._mark_blocked(xj, yj, rj, rmin, *args)
+    # a second disk, then the first again (which changes nothing)
+    P._mark_blocked(xj + 1.7, yj - 0.9, 0.5 * rj, rmin, *args)
+    P._mark_blocked(xj, yj, rj, rmin, *args)
     iy, ix = np.mgrid[0:nby, 0:nbx]
     t = (iy >> 3) * (nbx >> 3) + (ix >> 3)
     bit = ((tiles[t] >> ((iy & 7) * 8 + (ix & 7)).astype(np.uint64)) & np.uint64(1)).astype(bool)
-    # farthest corner of every pixel from the nearest image of the centre
-    far2 = np.full(bit.shape, np.inf)
+    # margin of every pixel: reach minus the farthest corner's distance from the nearest
+    # image of a centre (> 0: the pixel lies wholly within that disk's reach)
+    margin = np.full(bit.shape, -np.inf)
     shifts_x = [-lx, 0.0, lx] if periodic else [0.0]
-    for sx in shifts_x:
-        for sy in (-ly, 0.0, ly):
-            cx, cy = xj + sx, yj + sy
-            fx = np.maximum(np.abs(cx - ix * hx), np.abs(cx - (ix + 1) * hx))
-            fy = np.maximum(np.abs(cy - iy * hy), np.abs(cy - (iy + 1) * hy))
-            far2 = np.minimum(far2, fx * fx + fy * fy)
-    reach = rj + rmin - OVERLAP_TOL
-    assert np.all(far2[bit] < reach * reach)  # sound: a marked pixel is a sure overlap
+    for xc, yc, rc in ((xj, yj, rj), (xj + 1.7, yj - 0.9, 0.5 * rj)):
+        reach = rc + rmin - OVERLAP_TOL
+        for sx in shifts_x:
+            for sy in (-ly, 0.0, ly):
+                cx, cy = xc + sx, yc + sy
+                fx = np.maximum(np.abs(cx - ix * hx), np.abs(cx - (ix + 1) * hx))
+                fy = np.maximum(np.abs(cy - iy * hy), np.abs(cy - (iy + 1) * hy))
+                margin = np.maximum(margin, reach - np.sqrt(fx * fx + fy * fy))
+    assert np.all(margin[bit] > 0.0)  # sound: a marked pixel is a sure overlap
     # and nearly complete: the pixels well inside are marked
-    inner = far2 < (reach - 1e-6) ** 2
+    inner = margin > 1e-6
     if inner.any():
         assert bit[inner].mean() > 0.999
     # full tiles are exactly the tiles with 64 marked pixels

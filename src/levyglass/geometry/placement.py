@@ -486,7 +486,13 @@ def _prune(bx, by, bw, bh, u, gx, gy, gr, lst, s0, n, dst):
     k = 0
     for t in range(s0, s0 + n):
         j = lst[t]
-        if _disk_lower(bx, by, bw, bh, gx[j], gy[j], gr[j]) <= u:
+        # _disk_lower(...) <= u without the square root (a hair of slack keeps ties)
+        w = u + gr[j]
+        if w < 0.0:
+            continue
+        qx = min(max(gx[j], bx), bx + bw) - gx[j]
+        qy = min(max(gy[j], by), by + bh) - gy[j]
+        if qx * qx + qy * qy <= w * w * (1.0 + 1e-12) + 1e-300:
             lst[dst + k] = j
             k += 1
     return k
@@ -730,6 +736,18 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, kcu
             if uq > best + tol:
                 if ltop + n <= nb:
                     k = _prune(cxq, cyq, hw2, hh2, uq, gx, gy, gr, bl, s0, n, ltop)
+                    if k == 1 and uq <= cap and (not slab or min(cxq, lx - cxq - hw2) >= uq):
+                        # one disk is nearest all over the box and no wall comes closer:
+                        # phi is its distance, largest at the farthest corner, where it
+                        # equals uq (the same formula as _box_eval's)
+                        j = bl[ltop]
+                        fx = max(abs(gx[j] - cxq), abs(gx[j] - cxq - hw2))
+                        fy = max(abs(gy[j] - cyq), abs(gy[j] - cyq - hh2))
+                        if np.sqrt(fx * fx + fy * fy) - gr[j] == uq:
+                            if uq > best:
+                                best = uq
+                                improved = True
+                            continue
                     size = _heap_push(hu, hx, hy, hw, hh, hd, hs, hn, size, uq, cxq, cyq, hw2, hh2,
                                       bd + 1, ltop, k)
                     ltop += k
@@ -1047,30 +1065,49 @@ def _mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic, ntl
         elif ix1 - ix0 + 1 > nbx:
             ix0 = 0
             ix1 = nbx - 1
+        if ix1 < ix0:
+            continue
         wy = iy % nby
         if wy < 0:
             wy += nby
         trow = (wy >> 3) * ntx
-        sh = (wy & 7) << 3
-        for ix in range(ix0, ix1 + 1):
-            wx = ix % nbx
-            if wx < 0:
-                wx += nbx
-            t = trow + (wx >> 3)
-            old = tiles[t]
-            v = old | (np.uint64(1) << np.uint64(sh + (wx & 7)))
-            tiles[t] = v
-            if v == np.uint64(0xFFFFFFFFFFFFFFFF) and old != v:
-                full[t >> 3] |= np.uint8(1 << (t & 7))
-                # the tile leaves the open list (swap with the last)
-                last = colnf[ntx] - 1
-                p = tpos[t]
-                u = ntl[last]
-                ntl[p] = u
-                tpos[u] = p
-                tpos[t] = -1
-                colnf[ntx] = last
-                colnf[wx >> 3] -= 1
+        sh = np.uint64((wy & 7) << 3)
+        # the run ix0..ix1, wrapped into at most two runs within [0, nbx)
+        a0 = ix0 % nbx
+        if a0 < 0:
+            a0 += nbx
+        b0 = a0 + (ix1 - ix0)
+        for seg in range(2):
+            if seg == 0:
+                lo = a0
+                hi = min(b0, nbx - 1)
+            else:
+                if b0 < nbx:
+                    break
+                lo = 0
+                hi = b0 - nbx
+            # a byte of a tile word at a time: the row's 8 pixels in tile column tcol
+            for tcol in range(lo >> 3, (hi >> 3) + 1):
+                p0 = max(lo, tcol << 3) & 7
+                p1 = min(hi, (tcol << 3) + 7) & 7
+                mask = np.uint64(((1 << (p1 + 1)) - 1) ^ ((1 << p0) - 1)) << sh
+                t = trow + tcol
+                old = tiles[t]
+                v = old | mask
+                if v == old:
+                    continue
+                tiles[t] = v
+                if v == np.uint64(0xFFFFFFFFFFFFFFFF):
+                    full[t >> 3] |= np.uint8(1 << (t & 7))
+                    # the tile leaves the open list (swap with the last)
+                    last = colnf[ntx] - 1
+                    p = tpos[t]
+                    u = ntl[last]
+                    ntl[p] = u
+                    tpos[u] = p
+                    tpos[t] = -1
+                    colnf[ntx] = last
+                    colnf[tcol] -= 1
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -1273,6 +1310,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     hs = np.empty(hcap, dtype=np.int64)
     hn = np.empty(hcap, dtype=np.int64)
     r0 = rad[0] if n > 0 else 1.0
+    rmin0 = rmin if nf == 0 else min(rmin, fr.min())  # the smallest radius in the box
     # "free" starts with plain trials (phase A) when head_trials > 0; the free-region cells
     # are built when a disk first fails them (phase B)
     phase_a = free and head_trials > 0
@@ -1313,11 +1351,10 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     leaftests = 0
     reached = 0
     nrev = 0
-    lcap = 1024
-    leafx = np.empty(lcap)
-    leafy = np.empty(lcap)
-    leafd = np.empty(lcap, dtype=np.int64)
-    leafc = np.empty(lcap)
+    leafx = np.empty(1024)
+    leafy = np.empty(1024)
+    leafd = np.empty(1024, dtype=np.int64)
+    leafc = np.empty(1024)
     diag0 = np.sqrt(cx * cx + cy * cy)
     # pool of cached room boxes: a header (rb, count, -1 - cell) then the boxes (x, y, depth)
     plen = 0
@@ -1326,7 +1363,19 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     pd_ = np.empty(1 << 15, dtype=np.int64)
     ix = 0
     iy = 0
-    for k in range(n):
+    # growing a work array inside the sampling loops would make numba reference-count every
+    # array those loops touch at every iteration: they only ask for it (need_l, need_p), and
+    # the disk is sampled afresh with the larger arrays (rejection sampling keeps no memory,
+    # so this changes no law)
+    need_l = 0
+    need_p = 0
+    redo = False
+    k = -1
+    while True:
+        if not redo:
+            k += 1
+        if k >= n:
+            break
         if gc[0] > 2_000_000_000:
             gstamp[:] = -1
             gc[0] = 0
@@ -1334,7 +1383,9 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             reached = 1
             break
         rr = rad[k]
-        tried += 1
+        if not redo:
+            tried += 1
+        redo = False
         ok = False
         px = 0.0
         py = 0.0
@@ -1375,6 +1426,13 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             nleaf = 0
             extra = -1  # < 0: sampling whole live cells; >= 0: sampling room boxes
             reach = rr + _REACH * (cx + cy) + 1e-6
+            # images of disks whose surface comes within reach of a cell: each holds a disk
+            # of radius rmin0 within reach + 2 rmin0 of the cell, and those are disjoint
+            rho = reach + 2.0 * rmin0
+            gbound = int(1.05 * (cx * cy + 2.0 * rho * (cx + cy) + np.pi * rho * rho)
+                         / (np.pi * rmin0 * rmin0)) + 16
+            if gbound > gx.shape[0]:
+                gx, gy, gr, lst = _gbuffers(gbound)
             while True:
                 if extra < 0:
                     if nalive == 0:
@@ -1413,9 +1471,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                         g = _gather_cell(c, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx,
                             cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
                         if g > gx.shape[0]:
-                            gx, gy, gr, lst = _gbuffers(2 * g)
-                            g = _gather_cell(c, reach, ox, oy, orr, head, cover, item, nxt, nx, ny,
-                                cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
+                            raise RuntimeError("levyglass: the gather bound was exceeded")
                         lo, hi = _free_radius(ix * cx, iy * cy, cx, cy, rr, reach, gx, gy, gr, g,
                                               slab, lx, BB_TOL, rad, k, hu, hx, hy, hw, hh, hd, hs,
                                               hn, lst)
@@ -1445,9 +1501,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                             g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx, ny,
                                 cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
                             if g > gx.shape[0]:
-                                gx, gy, gr, lst = _gbuffers(2 * g)
-                                g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx,
-                                    ny, cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
+                                raise RuntimeError("levyglass: the gather bound was exceeded")
                             bbcalls += 1
                             lo, hi = _free_radius(ix2 * cx, iy2 * cy, cx, cy, rr, reach, gx, gy, gr,
                                                   g, slab, lx, BB_TOL, rad, k, hu, hx, hy, hw, hh,
@@ -1499,20 +1553,13 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                                 g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx,
                                     ny, cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
                                 if g > gx.shape[0]:
-                                    gx, gy, gr, lst = _gbuffers(2 * g)
-                                    g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt,
-                                        nx, ny, cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
-                                while True:
-                                    cnt = _room_boxes(ix2 * cx, iy2 * cy, cx, cy, rb, reach, gx, gy,
-                                                      gr, g, slab, lx, dd, leafx, leafy, leafd, 0,
-                                                      sx, sy, sd, ss, sn, su, lst)
-                                    if cnt <= lcap:
-                                        break
-                                    lcap = 2 * cnt
-                                    leafx = np.empty(lcap)
-                                    leafy = np.empty(lcap)
-                                    leafd = np.empty(lcap, dtype=np.int64)
-                                    leafc = np.empty(lcap)
+                                    raise RuntimeError("levyglass: the gather bound was exceeded")
+                                cnt = _room_boxes(ix2 * cx, iy2 * cy, cx, cy, rb, reach, gx, gy,
+                                                  gr, g, slab, lx, dd, leafx, leafy, leafd, 0,
+                                                  sx, sy, sd, ss, sn, su, lst)
+                                if cnt > leafx.shape[0]:
+                                    need_l = 2 * cnt
+                                    break
                                 leaftests += cnt
                                 if plen + 1 + cnt > px_.shape[0]:
                                     # pool full: start it afresh (stale offsets fail the owner
@@ -1520,10 +1567,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                                     # more than half full
                                     if 2 * (plen + 1 + cnt) > px_.shape[0]:
                                         # (a pass that still overflows grows it again)
-                                        pcap = 2 * (plen + 1 + cnt)
-                                        px_ = np.empty(pcap)
-                                        py_ = np.empty(pcap)
-                                        pd_ = np.empty(pcap, dtype=np.int64)
+                                        need_p = 2 * (plen + 1 + cnt)
                                     plen = 0
                                     done = False
                                     break
@@ -1536,21 +1580,16 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                                     py_[plen + 1 + t] = leafy[t]
                                     pd_[plen + 1 + t] = leafd[t]
                                 plen += 1 + cnt
+                            if need_l > 0 or need_p > 0:
+                                break
+                        if need_l > 0 or need_p > 0:
+                            break
                         for q in range(nalive):
                             o = coff[alive[q]]
                             cnt = int(py_[o])
-                            if nleaf + cnt > lcap:
-                                lcap = 2 * (nleaf + cnt)
-                                t1 = np.empty(lcap)
-                                t1[:nleaf] = leafx[:nleaf]
-                                leafx = t1
-                                t2 = np.empty(lcap)
-                                t2[:nleaf] = leafy[:nleaf]
-                                leafy = t2
-                                t3 = np.empty(lcap, dtype=np.int64)
-                                t3[:nleaf] = leafd[:nleaf]
-                                leafd = t3
-                                leafc = np.empty(lcap)
+                            if nleaf + cnt > leafx.shape[0]:
+                                need_l = 2 * (nleaf + cnt)
+                                break
                             for t in range(cnt):
                                 leafx[nleaf] = px_[o + 1 + t]
                                 leafy[nleaf] = py_[o + 1 + t]
@@ -1570,28 +1609,17 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                         g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx,
                             cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
                         if g > gx.shape[0]:
-                            gx, gy, gr, lst = _gbuffers(2 * g)
-                            g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx, ny,
-                                cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
-                        while True:
-                            cnt = _room_boxes(ix2 * cx, iy2 * cy, cx, cy, rr, reach, gx, gy, gr, g,
-                                              slab, lx, dd, leafx, leafy, leafd, nleaf,
-                                              sx, sy, sd, ss, sn, su, lst)
-                            if cnt <= lcap:
-                                break
-                            lcap = 2 * cnt
-                            t1 = np.empty(lcap)
-                            t1[:nleaf] = leafx[:nleaf]
-                            leafx = t1
-                            t2 = np.empty(lcap)
-                            t2[:nleaf] = leafy[:nleaf]
-                            leafy = t2
-                            t3 = np.empty(lcap, dtype=np.int64)
-                            t3[:nleaf] = leafd[:nleaf]
-                            leafd = t3
-                            leafc = np.empty(lcap)
+                            raise RuntimeError("levyglass: the gather bound was exceeded")
+                        cnt = _room_boxes(ix2 * cx, iy2 * cy, cx, cy, rr, reach, gx, gy, gr, g,
+                                          slab, lx, dd, leafx, leafy, leafd, nleaf,
+                                          sx, sy, sd, ss, sn, su, lst)
+                        if cnt > leafx.shape[0]:
+                            need_l = 2 * cnt
+                            break
                         leaftests += cnt - nleaf
                         nleaf = cnt
+                    if need_l > 0 or need_p > 0:
+                        break
                     acc = 0.0
                     for q in range(nleaf):
                         acc += 0.25 ** leafd[q]
@@ -1599,6 +1627,21 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                     limit = 16 + nleaf // 4
                     if nleaf == 0:
                         break
+            if need_l > 0 or need_p > 0:
+                if need_l > leafx.shape[0]:
+                    leafx = np.empty(need_l)
+                    leafy = np.empty(need_l)
+                    leafd = np.empty(need_l, dtype=np.int64)
+                    leafc = np.empty(need_l)
+                if need_p > px_.shape[0]:
+                    px_ = np.empty(need_p)
+                    py_ = np.empty(need_p)
+                    pd_ = np.empty(need_p, dtype=np.int64)
+                    plen = 0
+                need_l = 0
+                need_p = 0
+                redo = True
+                continue
         elif not free:
             if literal:
                 px, py, a = _uniform_trials(rr, attempts, state, ox, oy, orr, head, cover, item, nxt,
