@@ -1531,6 +1531,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                         # they cover the cell's room for every radius >= rb, until a disk
                         # is placed within reach (_kill_around drops them)
                         done = False
+                        fresh = False  # the pool was started afresh for this disk
                         while not done:
                             done = True
                             for q in range(nalive):
@@ -1563,12 +1564,12 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                                 leaftests += cnt
                                 if plen + 1 + cnt > px_.shape[0]:
                                     # pool full: start it afresh (stale offsets fail the owner
-                                    # check) and redo the pass, in a larger pool if it was
-                                    # more than half full
-                                    if 2 * (plen + 1 + cnt) > px_.shape[0]:
-                                        # (a pass that still overflows grows it again)
-                                        need_p = 2 * (plen + 1 + cnt)
+                                    # check) and redo the pass; if it was started afresh in
+                                    # this pass already, the live cells need more: grow it
+                                    if fresh:
+                                        need_p = 2 * px_.shape[0]
                                     plen = 0
+                                    fresh = True
                                     done = False
                                     break
                                 coff[c2] = plen
