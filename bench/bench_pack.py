@@ -5,10 +5,12 @@ prints one JSON line: the median over ``--repeat`` runs of the kernel time, disk
 per second, filling fraction, peak RSS of the process and the machine load (``uptime``)
 at the time, because this 2-core machine is shared and timings are noisy.
 
-    python bench/bench_pack.py target            # alpha 1, r_max 200, coverage 1: trials and free
+    python bench/bench_pack.py target [--literal] # alpha 1, r_max 200, coverage 1: free, trials
+                                                 # (and trials drawn one by one)
     python bench/bench_pack.py scaling           # free: time vs n over r_max = 25 .. 400
     python bench/bench_pack.py big --alpha 1.0   # r_max 1500 slab (each case in its own process)
     python bench/bench_pack.py one --alpha 2.8 --r-max 1500 --strategy free [--fill 0.7]
+    (--strategy: free, trials, or trials-literal)
 """
 
 from __future__ import annotations
@@ -35,14 +37,30 @@ def run_one(alpha, r_max, strategy, seed, attempts, coverage, method="random", f
     import time
 
     c0 = time.process_time()
-    p = pack(alpha, r_max, strategy=strategy, seed=seed, attempts=attempts, coverage=coverage,
-             method=method, fill=fill)
+    if strategy == "trials-literal":
+        # the paper's rule drawing every trial (the reference the skip-ahead is tested against)
+        import numpy as np
+        from levyglass.geometry.placement import n_for_coverage, place_radii
+        from levyglass.geometry.radii import radii
+
+        lx = 6.0 * r_max
+        ly = 4.0 * lx
+        rad = radii(n_for_coverage(r_max, alpha, coverage * lx * ly), r_max, alpha)
+        t0 = time.perf_counter()
+        x, y, r, s = place_radii(rad, lx, ly, "slab", strategy="trials", attempts=attempts,
+                                 seed=seed, literal=True)
+        s["seconds_total"] = time.perf_counter() - t0
+        filling = float(np.pi * np.sum(r * r) / (lx * ly))
+    else:
+        p = pack(alpha, r_max, strategy=strategy, seed=seed, attempts=attempts, coverage=coverage,
+                 method=method, fill=fill)
+        s = p.stats
+        filling = p.filling_fraction
     cpu = time.process_time() - c0
-    s = p.stats
     return dict(seconds=s["seconds"], seconds_total=s["seconds_total"], cpu_seconds=cpu,
                 placed=s["placed"], skipped=s["skipped"], n_radii=s["n_radii"], trials=s["trials"],
                 full_tests=s["full_tests"], bb_calls=s["bb_calls"], room_boxes=s["room_boxes"],
-                filling=p.filling_fraction)
+                filling=filling)
 
 
 def case(alpha, r_max, strategy, repeat, attempts=10_000, coverage=1.0, method="random", fill=None):
@@ -78,6 +96,8 @@ def main(argv=None):
     ap.add_argument("--attempts", type=int, default=10_000)
     ap.add_argument("--method", default="random")
     ap.add_argument("--fill", type=float, default=None)
+    ap.add_argument("--literal", action="store_true",
+                    help="target: also time the trials drawn one by one (the paper's rule as written)")
     ap.add_argument("--sizes", type=float, nargs="+", default=[25.0, 50.0, 100.0, 200.0, 400.0],
                     help="r_max values of the scaling case")
     a = ap.parse_args(argv)
@@ -89,6 +109,8 @@ def main(argv=None):
     if a.what == "target":
         case(1.0, 200.0, "free", a.repeat)
         case(1.0, 200.0, "trials", a.repeat, attempts=a.attempts)
+        if a.literal:
+            case(1.0, 200.0, "trials-literal", a.repeat, attempts=a.attempts)
     elif a.what == "scaling":
         for rm in a.sizes:
             case(a.alpha, rm, a.strategy, a.repeat)
