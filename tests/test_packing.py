@@ -92,6 +92,15 @@ def test_same_seed_same_packing(strategy):
     assert not np.array_equal(a.x[: min(a.n, c.n)], c.x[: min(a.n, c.n)])
 
 
+def test_progress_bar_changes_nothing(capsys):
+    # with progress the kernel runs in a thread of its own; the packing is the same
+    a = pack(1.0, 12.0, strategy="free", seed=5)
+    b = pack(1.0, 12.0, strategy="free", seed=5, progress=True)
+    for k in "xyr":
+        assert np.array_equal(getattr(a, k), getattr(b, k))
+    assert a.stats["placed"] == b.stats["placed"]
+
+
 def test_same_packing_with_one_thread(tmp_path):
     code = ("import sys, numpy as np; from levyglass import pack; "
             "p = pack(1.0, 6.0, method='close', seed=21); np.save(sys.argv[1], np.stack([p.x, p.y, p.r]))")
@@ -110,6 +119,16 @@ def test_save_load_round_trip(tmp_path):
         assert np.array_equal(getattr(p, k), getattr(q, k))
     assert (q.lx, q.ly, q.boundary, q.seed) == (p.lx, p.ly, p.boundary, p.seed)
     assert q.params == p.params and q.stats["placed"] == p.stats["placed"]
+
+
+def test_fresh_seed_is_recorded_and_round_trips(tmp_path):
+    # seed=None draws 128 bits of OS entropy; the file keeps them exactly
+    p = pack(1.0, 5.0, seed=None)
+    assert p.seed > 2**64
+    q = load_packing(p.save(tmp_path / "fresh.h5"))
+    assert q.seed == p.seed
+    again = pack(1.0, 5.0, seed=q.seed)
+    assert np.array_equal(again.x, p.x)
 
 
 def test_bad_files_are_refused_with_their_name(tmp_path):

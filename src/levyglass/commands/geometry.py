@@ -34,13 +34,16 @@ def register(cli, plot):
     @click.option("-o", "--output", "output", type=click.Path(dir_okay=False), required=True,
                   help="HDF5 file to write.")
     @click.option("--json", "as_json", is_flag=True, help="Print one JSON summary object.")
-    def pack_cmd(alpha, r_max, rs, aspect, boundary, fill, method, strategy, attempts, n,
+    @click.pass_context
+    def pack_cmd(ctx, alpha, r_max, rs, aspect, boundary, fill, method, strategy, attempts, n,
                  coverage, seed, output, as_json):
         """Pack Lévy-distributed disks and save them to an HDF5 file."""
         from ..geometry.packing import pack
 
+        quiet = bool((ctx.obj or {}).get("quiet"))
         p = pack(alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill, method=method,
-                 n=n, coverage=coverage, seed=seed, strategy=strategy, attempts=attempts)
+                 n=n, coverage=coverage, seed=seed, strategy=strategy, attempts=attempts,
+                 progress=not quiet)
         p.save(output)
         s = p.summary()
         s["file"] = str(output)

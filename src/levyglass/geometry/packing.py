@@ -263,7 +263,8 @@ class Packing:
                 f.attrs["ly"] = self.ly
                 f.attrs["boundary"] = self.boundary
                 f.attrs["n"] = self.n
-                f.attrs["seed"] = -1 if self.seed is None else int(self.seed)
+                # decimal text: a fresh seed is 128 bits of OS entropy, too wide for int64
+                f.attrs["seed"] = str(-1 if self.seed is None else int(self.seed))
                 f.attrs["params"] = json.dumps(self.params, sort_keys=True, default=_json_default)
                 f.attrs["stats"] = json.dumps(self.stats, sort_keys=True, default=_json_default)
                 for name in ("x", "y", "r"):

@@ -1383,6 +1383,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             reached = 1
             break
         rr = rad[k]
+        if (k & 1023) == 0:
+            stats[14] = k  # progress, read by the caller's thread
         if not redo:
             tried += 1
         redo = False
@@ -1782,7 +1784,7 @@ def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
 
 def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random",
                 attempts=10_000, seed=0, fill_area=None, cell=None, fixed=None,
-                head_trials=HEAD_TRIALS, literal=False):
+                head_trials=HEAD_TRIALS, literal=False, progress=False):
     """Place disks of the given radii (descending) in a box; the engine of :func:`place`.
 
     Parameters
@@ -1807,6 +1809,8 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
         Draw every uniform trial one by one (the paper's rule as written, kept as the
         reference the tests compare with) instead of skipping the trials that land in full
         tiles (same law of trials and positions, far fewer random numbers in the tail).
+    progress : bool
+        Show a progress bar (tqdm, on a terminal only) of the radii gone through.
 
     Returns
     -------
@@ -1834,14 +1838,17 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     ox = np.empty(n_out)
     oy = np.empty(n_out)
     orr = np.empty(n_out)
-    stats = np.zeros(14, dtype=np.int64)
+    stats = np.zeros(15, dtype=np.int64)
     arrays = _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials)
     state = stream_states(int(seed), "placement", 1)[0].copy()
     fa = math.inf if fill_area is None else float(fill_area)
     t0 = time.perf_counter()
-    m = _pack_kernel(rad, fx, fy, fr, float(lx), float(ly), periodic, nx, ny, free,
-                     _METHOD_CODE[method], int(attempts), fa, state, ox, oy, orr, stats, *arrays,
-                     int(head_trials), bool(literal))
+    args = (rad, fx, fy, fr, float(lx), float(ly), periodic, nx, ny, free, _METHOD_CODE[method],
+            int(attempts), fa, state, ox, oy, orr, stats, *arrays, int(head_trials), bool(literal))
+    if progress:
+        m = _with_progress(args, stats, rad.size)
+    else:
+        m = _pack_kernel(*args)
     secs = time.perf_counter() - t0
     st = dict(fallback_cells=int(stats[12]), box_builds=int(stats[13]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
               trials=int(stats[3]), bb_calls=int(stats[4]), fallbacks=int(stats[5]), room_boxes=int(stats[7]),
@@ -1850,11 +1857,41 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     return ox[:m].copy(), oy[:m].copy(), orr[:m].copy(), st
 
 
-def place(params, seed, *, lx, ly, cell=None, progress=False) -> Packing:
-    """Build the packing :func:`levyglass.pack` asked for (arguments already validated).
+def _with_progress(args, stats, n):
+    """Run the kernel (it releases the GIL) in a thread while this one shows its progress
+    (``stats[14]``, the radius reached) as a tqdm bar with an ETA."""
+    import threading
 
-    ``progress`` is accepted for API symmetry; the kernel runs without a progress bar.
-    """
+    from tqdm.auto import tqdm
+
+    out = []
+
+    def run():
+        try:
+            out.append(_pack_kernel(*args))
+        except BaseException as e:  # re-raised in the caller's thread
+            out.append(e)
+
+    th = threading.Thread(target=run, name="levyglass-pack", daemon=True)
+    with tqdm(total=n, desc="packing", unit="disk", unit_scale=True, disable=None,
+              mininterval=1.0) as bar:
+        th.start()
+        done = 0
+        while th.is_alive():
+            th.join(0.5)
+            k = int(stats[14])
+            if k > done:
+                bar.update(k - done)
+                done = k
+        bar.update(max(0, int(stats[2]) - done))
+    if isinstance(out[0], BaseException):
+        raise out[0]
+    return out[0]
+
+
+def place(params, seed, *, lx, ly, cell=None, progress=False) -> Packing:
+    """Build the packing :func:`levyglass.pack` asked for (arguments already validated);
+    ``progress`` shows a progress bar (on a terminal)."""
     t0 = time.perf_counter()
     n = params.get("n")
     if n is None:
@@ -1864,7 +1901,7 @@ def place(params, seed, *, lx, ly, cell=None, progress=False) -> Packing:
     fill_area = None if fill is None else fill * lx * ly
     x, y, r, st = place_radii(rad, lx, ly, params["boundary"], strategy=params["strategy"],
                               method=params["method"], attempts=params["attempts"], seed=seed,
-                              fill_area=fill_area, cell=cell)
+                              fill_area=fill_area, cell=cell, progress=progress)
     st["seconds_total"] = time.perf_counter() - t0
     if fill is not None and not st["fill_reached"]:
         got = float(np.pi * np.sum(r * r) / (lx * ly))
