@@ -62,6 +62,16 @@ def test_seed_fixes_result_whatever_the_workers():
     assert np.array_equal(s1.sum_r2, s2.sum_r2) and np.array_equal(s1.p_rt, s2.p_rt)
 
 
+def test_progress_bar_changes_nothing():
+    n = 3 * RAY_CHUNK + 17
+    a = lg.transmit(SLAB, n, seed=5, workers=2)
+    b = lg.transmit(SLAB, n, seed=5, workers=2, progress=True)
+    _same_transmission(a, b)
+    s1 = lg.spread(BOX, 2500, [1.0, 10.0], seed=5, workers=2)
+    s2 = lg.spread(BOX, 2500, [1.0, 10.0], seed=5, workers=2, progress=True)
+    assert np.array_equal(s1.sum_r2, s2.sum_r2) and np.array_equal(s1.p_rt, s2.p_rt)
+
+
 _SUB = r"""
 import json, sys
 sys.path.insert(0, {here!r})

@@ -78,13 +78,14 @@ def register(cli, plot):
     @click.option("--max-steps", type=float, default=1e9, show_default=True,
                   help="Scatterings after which a ray is counted as lost.")
     @_common
-    def transmit_cmd(packing, rays, injection, max_steps, mfp, seed, workers, as_json, output):
+    @click.pass_context
+    def transmit_cmd(ctx, packing, rays, injection, max_steps, mfp, seed, workers, as_json, output):
         """Send rays through the slab PACKING: T, R, exit times, step lengths (paper §IV.A)."""
         from ..transport.observables import transmit
 
         p = _load(packing)
         t = transmit(p, rays, mfp=mfp, seed=seed, workers=workers, injection=injection,
-                     max_steps=max_steps)
+                     max_steps=max_steps, progress=not (ctx.obj or {}).get("quiet"))
         _write(t.to_dataset(), output)
         if as_json:
             emit_json(dict(t.summary(), packing=str(packing)))
@@ -102,13 +103,14 @@ def register(cli, plot):
                   help="Sampling times: 1,10,100 or log:1:1e4:20 (repeatable).")
     @click.option("--r-bins", type=int, default=100, show_default=True, help="Radial bins of P(r,t).")
     @_common
-    def spread_cmd(packing, walkers, times, r_bins, mfp, seed, workers, as_json, output):
+    @click.pass_context
+    def spread_cmd(ctx, packing, walkers, times, r_bins, mfp, seed, workers, as_json, output):
         """Walkers in the periodic box PACKING: MSD(t) and P(r, t) (paper §IV.B)."""
         from ..transport.observables import spread
 
         p = _load(packing)
         s = spread(p, walkers, parse_times(times), mfp=mfp, seed=seed, workers=workers,
-                   r_bins=r_bins)
+                   r_bins=r_bins, progress=not (ctx.obj or {}).get("quiet"))
         _write(s.to_dataset(), output)
         if as_json:
             emit_json(dict(packing=str(packing), n_walkers=s.n_walkers, lost=s.lost, seed=s.seed,

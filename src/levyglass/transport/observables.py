@@ -94,10 +94,27 @@ def _bin_params(edges):
     return lo, inv, nb
 
 
-def _run(fn, n_chunks, workers):
+def _run(fn, n_chunks, workers, sizes=None, desc=None):
     """Call ``fn(i)`` for every chunk on ``workers`` threads, this one included (fn
     releases the GIL); chunks are handed out one at a time, in order.  The kernel is
-    compiled (or loaded) once: numba serialises compilation."""
+    compiled (or loaded) once: numba serialises compilation.  With ``desc``, a progress bar
+    (tqdm, on a terminal only) counts ``sizes[i]`` rays or walkers as chunk i ends."""
+    if desc is not None:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=int(np.sum(sizes)), desc=desc, unit="ray" if desc == "rays" else "walker",
+                   unit_scale=True, disable=None, mininterval=1.0)
+        inner = fn
+
+        def fn(i):
+            inner(i)
+            bar.update(int(sizes[i]))  # tqdm serialises updates with its own lock
+
+        try:
+            _run(fn, n_chunks, workers)
+        finally:
+            bar.close()
+        return
     if workers <= 1 or n_chunks <= 1:
         for i in range(n_chunks):
             fn(i)
@@ -508,7 +525,7 @@ def _packing_params(packing):
 
 def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="isotropic",
              max_steps=MAX_STEPS, time_bins=None, step_bins=None, record=0,
-             key="transmit") -> Transmission:
+             key="transmit", progress=False) -> Transmission:
     """Send ``n_rays`` rays through a slab and tally where and when they leave (paper §IV).
 
     A ray enters at x = 0 with y uniform in [0, ly) and a first direction set by
@@ -544,6 +561,8 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
         (k, 2) arrays; at most ``max_points`` = 100000 points each).
     key : str or tuple
         Stream key: runs with the same seed and different keys are independent.
+    progress : bool
+        Show a progress bar with an ETA (tqdm, on a terminal only); the result is the same.
 
     Returns
     -------
@@ -580,7 +599,7 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
                          counts[i], fsums[i],
                          th_t[i], th_r[i], lh[i], _NOREC)
 
-    _run(fn, nch, workers)
+    _run(fn, nch, workers, sizes, "rays" if progress else None)
     c = counts.sum(axis=0)
     f = np.zeros(K.F_NSUM)
     for i in range(nch):  # fixed order
@@ -747,7 +766,8 @@ def _r_edges(r_bins, tmax):
     return e
 
 
-def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key, step_edges):
+def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key, step_edges,
+          progress=False):
     g = _grid(packing)
     E = g.E
     llo, linv, lnb = _bin_params(step_edges)
@@ -770,7 +790,7 @@ def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key
                        max_steps, MAX_CROSS, times, r_edges, counts[i], samples[i], m2[i], m4[i],
                        prt[i], llo, linv, lnb, step_edges, lh[i], fsums[i], _NOREC)
 
-    _run(fn, nch, workers)
+    _run(fn, nch, workers, sizes, "walkers" if progress else None)
     s2 = np.zeros(nt_)
     s4 = np.zeros(nt_)
     f = np.zeros(K.F_NSUM)
@@ -782,7 +802,7 @@ def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key
 
 
 def spread(packing, n_walkers, times, *, mfp=1.0, seed=None, workers=None, r_bins=None,
-           max_steps=MAX_STEPS, key="spread") -> Spread:
+           max_steps=MAX_STEPS, key="spread", progress=False) -> Spread:
     """Mean square displacement and P(r, t) of walkers in a periodic box (paper §IV.B).
 
     Walkers start uniformly in the turbid region with an isotropic direction and follow the
@@ -799,7 +819,7 @@ def spread(packing, n_walkers, times, *, mfp=1.0, seed=None, workers=None, r_bin
         Sampling times, >= 0 and strictly increasing (time = path length, units of r_min).
     mfp : float
         λ (> 0).
-    seed, workers, key
+    seed, workers, key, progress
         As for :func:`transmit`.
     r_bins : int or array_like, optional
         Number of radial bins (default 100: a first bin [0, 1e-3) then log-spaced up to
@@ -822,7 +842,8 @@ def spread(packing, n_walkers, times, *, mfp=1.0, seed=None, workers=None, r_bin
     r_edges = _r_edges(r_bins, float(times[-1]))
     seed = resolve_seed(seed)
     c, samples, s2, s4, prt, _, _ = _walk(packing, n_walkers, times, mfp, seed, workers, r_edges,
-                                          max_steps, key, _log_edges("step_bins", None, STEP_RANGE))
+                                          max_steps, key, _log_edges("step_bins", None, STEP_RANGE),
+                                          progress)
     params = dict(max_steps=max_steps, max_cross=MAX_CROSS, key=key, chunk=WALKER_CHUNK,
                   **_packing_params(packing))
     res = Spread(times=times, n_walkers=n_walkers, lost=int(c[K.C_LOST]),
