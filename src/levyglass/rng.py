@@ -109,6 +109,15 @@ def xoshiro_step(s0, s1, s2, s3):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def store_state(s, s0, s1, s2, s3):
+    """Write a state held in locals (see :func:`xoshiro_step`) back to its array."""
+    s[0] = s0
+    s[1] = s1
+    s[2] = s2
+    s[3] = s3
+
+
+@njit(cache=True, nogil=True, inline="always")
 def bits_to_double(bits):
     """A double uniform on [0, 1) from the top 53 of 64 random bits."""
     return float(bits >> uint64(11)) * (1.0 / 9007199254740992.0)

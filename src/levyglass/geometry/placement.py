@@ -69,7 +69,7 @@ import time
 import numpy as np
 from numba import njit, prange
 
-from ..rng import bits_to_double, next_double, stream_states, xoshiro_step
+from ..rng import bits_to_double, next_double, store_state, stream_states, xoshiro_step
 from .index import _classify, image_shift
 from .packing import OVERLAP_TOL, Packing
 from .radii import beta_of, radii
@@ -603,21 +603,28 @@ def _room_boxes(x0, y0, w, h, rr, cap, gx, gy, gr, m, slab, lx, dmax, ox, oy, od
     return nout
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _heap_copy(hu, hx, hy, hw, hh, hd, hs, hn, i, j):
+    """Entry j of the heap's arrays to slot i."""
+    hu[i] = hu[j]
+    hx[i] = hx[j]
+    hy[i] = hy[j]
+    hw[i] = hw[j]
+    hh[i] = hh[j]
+    hd[i] = hd[j]
+    hs[i] = hs[j]
+    hn[i] = hn[j]
+
+
 @njit(cache=True, nogil=True, _nrt=False)
 def _heap_push(hu, hx, hy, hw, hh, hd, hs, hn, size, u, bx, by, bw, bh, bd, bs, bn):
+    """Add a box (bound u; origin, size, depth, disk list bs:bs+bn) to the max-heap."""
     i = size
     while i > 0:
         p = (i - 1) >> 1
         if hu[p] >= u:
             break
-        hu[i] = hu[p]
-        hx[i] = hx[p]
-        hy[i] = hy[p]
-        hw[i] = hw[p]
-        hh[i] = hh[p]
-        hd[i] = hd[p]
-        hs[i] = hs[p]
-        hn[i] = hn[p]
+        _heap_copy(hu, hx, hy, hw, hh, hd, hs, hn, i, p)
         i = p
     hu[i] = u
     hx[i] = bx
@@ -632,6 +639,7 @@ def _heap_push(hu, hx, hy, hw, hh, hd, hs, hn, size, u, bx, by, bw, bh, bd, bs, 
 
 @njit(cache=True, nogil=True, _nrt=False)
 def _heap_pop(hu, hx, hy, hw, hh, hd, hs, hn, size):
+    """Drop the top of the max-heap (read it first); returns the new size."""
     size -= 1
     u = hu[size]
     i = 0
@@ -644,23 +652,9 @@ def _heap_pop(hu, hx, hy, hw, hh, hd, hs, hn, size):
             c = lft + 1
         if u >= hu[c]:
             break
-        hu[i] = hu[c]
-        hx[i] = hx[c]
-        hy[i] = hy[c]
-        hw[i] = hw[c]
-        hh[i] = hh[c]
-        hd[i] = hd[c]
-        hs[i] = hs[c]
-        hn[i] = hn[c]
+        _heap_copy(hu, hx, hy, hw, hh, hd, hs, hn, i, c)
         i = c
-    hu[i] = u
-    hx[i] = hx[size]
-    hy[i] = hy[size]
-    hw[i] = hw[size]
-    hh[i] = hh[size]
-    hd[i] = hd[size]
-    hs[i] = hs[size]
-    hn[i] = hn[size]
+    _heap_copy(hu, hx, hy, hw, hh, hd, hs, hn, i, size)
     return size
 
 
@@ -1192,17 +1186,11 @@ def _skip_trials(rr, attempts, state, x, y, r, head, cover, item, nxt, nx, ny, c
         tc[1] += 1
         if _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
                     periodic, tol) == -1:
-            state[0] = s0
-            state[1] = s1
-            state[2] = s2
-            state[3] = s3
+            store_state(state, s0, s1, s2, s3)
             return px, py, a
         if a >= attempts:
             break
-    state[0] = s0
-    state[1] = s1
-    state[2] = s2
-    state[3] = s3
+    store_state(state, s0, s1, s2, s3)
     return -1.0, 0.0, attempts
 
 
@@ -1240,15 +1228,9 @@ of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the 
         tc[1] += 1
         if _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
                     periodic, tol) == -1:
-            state[0] = s0
-            state[1] = s1
-            state[2] = s2
-            state[3] = s3
+            store_state(state, s0, s1, s2, s3)
             return px, py, a + 1
-    state[0] = s0
-    state[1] = s1
-    state[2] = s2
-    state[3] = s3
+    store_state(state, s0, s1, s2, s3)
     return -1.0, 0.0, attempts
 
 
