@@ -92,6 +92,16 @@ def test_same_seed_same_packing(strategy):
     assert not np.array_equal(a.x[: min(a.n, c.n)], c.x[: min(a.n, c.n)])
 
 
+def test_free_grows_its_buffers_between_disks():
+    # the room-box buffers start small: growing them re-samples the disk (counted in
+    # "redos"); the packing stays valid and the same seed still gives the same packing
+    a = pack(1.0, 20.0, strategy="free", seed=1)
+    b = pack(1.0, 20.0, strategy="free", seed=1)
+    assert a.stats["redos"] >= 1
+    assert kdtree_overlaps(a) == 0
+    assert np.array_equal(a.x, b.x)
+
+
 def test_progress_bar_changes_nothing(capsys):
     # with progress the kernel runs in a thread of its own; the packing is the same
     a = pack(1.0, 12.0, strategy="free", seed=5)

@@ -1252,7 +1252,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     that the blocked-pixel bitmap could not reject, ``cells_from`` the disk at which "free"
     built its free-region cells (-1 for "trials"), ``pixel_tests`` the uniform trials that
     landed in a tile not wholly marked, ``fallback_cells`` the live cells summed over the
-    ``box_builds`` times the room boxes were gathered.
+    ``box_builds`` times the room boxes were gathered; [14] the radius reached (progress),
+    [15] ``redos``: disks sampled afresh after their box buffers grew.
     """
     n = rad.shape[0]
     nf = fx.shape[0]
@@ -1626,6 +1627,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                 need_l = 0
                 need_p = 0
                 redo = True
+                stats[15] += 1
                 continue
         elif not free:
             if literal:
@@ -1820,7 +1822,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     ox = np.empty(n_out)
     oy = np.empty(n_out)
     orr = np.empty(n_out)
-    stats = np.zeros(15, dtype=np.int64)
+    stats = np.zeros(16, dtype=np.int64)
     arrays = _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials)
     state = stream_states(int(seed), "placement", 1)[0].copy()
     fa = math.inf if fill_area is None else float(fill_area)
@@ -1832,7 +1834,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     else:
         m = _pack_kernel(*args)
     secs = time.perf_counter() - t0
-    st = dict(fallback_cells=int(stats[12]), box_builds=int(stats[13]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
+    st = dict(fallback_cells=int(stats[12]), box_builds=int(stats[13]), redos=int(stats[15]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
               trials=int(stats[3]), bb_calls=int(stats[4]), fallbacks=int(stats[5]), room_boxes=int(stats[7]),
               fill_reached=bool(stats[6]), revivals=int(stats[8]), full_tests=int(stats[9]), cells_from=int(stats[10]), pixel_tests=int(stats[11]), seconds=secs, strategy=strategy, method=method,
               n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
