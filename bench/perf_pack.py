@@ -1,0 +1,74 @@
+"""Where a packing spends its time, by numba function (Linux ``perf``; issue: Lévy packings).
+
+Why this script exists: numba's JIT code has no symbols for ``perf``, so a profile shows only
+addresses.  This script compiles the kernel afresh (into a temporary numba cache, so that
+the LLVM module and its function addresses are at hand), runs the packing in a thread,
+samples its own process with ``perf record`` for ``--seconds`` and attributes every sample
+to the function whose code holds it.
+
+    python bench/perf_pack.py --alpha 1.0 --r-max 200 --strategy free --seconds 6
+"""
+
+from __future__ import annotations
+
+import argparse
+import bisect
+import collections
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import threading
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--alpha", type=float, default=1.0)
+    ap.add_argument("--r-max", type=float, default=200.0)
+    ap.add_argument("--strategy", default="free")
+    ap.add_argument("--seconds", type=float, default=6.0)
+    ap.add_argument("--top", type=int, default=14)
+    a = ap.parse_args(argv)
+    os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="levyglass-perf-")
+    from levyglass.geometry import placement as P
+    from levyglass.geometry.radii import radii
+
+    lx = 6.0 * a.r_max
+    ly = 4.0 * lx
+    rad = radii(P.n_for_coverage(a.r_max, a.alpha, lx * ly), a.r_max, a.alpha)
+    P.place_radii(rad[:100], lx / 10, ly / 10, "slab", strategy=a.strategy, seed=1)  # compile
+    syms = {}
+    for cres in P._pack_kernel.overloads.values():
+        lib = cres.library
+        for f in lib._final_module.functions:
+            if not f.is_declaration:
+                addr = lib._codegen._engine.get_function_address(f.name)
+                if addr:
+                    syms[f.name] = addr
+    th = threading.Thread(target=P.place_radii, args=(rad, lx, ly, "slab"),
+                          kwargs=dict(strategy=a.strategy, seed=1), daemon=True)
+    th.start()
+    data = os.path.join(os.environ["NUMBA_CACHE_DIR"], "perf.data")
+    subprocess.run(["perf", "record", "-F", "999", "-p", str(os.getpid()), "-o", data, "--",
+                    "sleep", str(a.seconds)], check=True, capture_output=True)
+    out = subprocess.run(["perf", "script", "-i", data, "-F", "ip"], check=True,
+                         capture_output=True, text=True).stdout.split()
+    items = sorted((addr, name) for name, addr in syms.items())
+    addrs = [x for x, _ in items]
+    cnt = collections.Counter()
+    for tok in out:
+        ip = int(tok, 16)
+        i = bisect.bisect_right(addrs, ip) - 1
+        name = items[i][1] if i >= 0 and ip - addrs[i] < 2_000_000 else "?"
+        m = re.search(r"placement\d+(_[a-z_]+)B", name) or re.search(r"\d([A-Za-z_]+)B\d", name)
+        cnt[m.group(1) if m else name[:40]] += 1
+    tot = max(1, len(out))
+    for name, c in cnt.most_common(a.top):
+        print(f"{100.0 * c / tot:5.1f} %  {name}")
+    print(f"({tot} samples; '?' is code outside the kernel's module)", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
