@@ -99,10 +99,14 @@ def test_skipping_full_tiles_keeps_the_law_of_the_paper_rule():
         if st_["placed"]:
             placed += 1
             xs.append((xo[-1], yo[-1]))
-    sig = np.sqrt(P_ok * (1.0 - P_ok) / n)
+    # errors: the sample's own, and that of p from the Monte Carlo (propagated)
+    se_p = np.sqrt(p * (1.0 - p) / 2_000_000)
+    dP = A * (1.0 - p) ** (A - 1) * se_p
+    sig = np.sqrt(P_ok * (1.0 - P_ok) / n + dP**2)
     assert abs(placed / n - P_ok) < 4.0 * sig
     t = np.array(trials, dtype=float)
-    assert abs(t.mean() - P_ok / p) < 4.0 * t.std() / np.sqrt(n)
+    dE = abs((A * (1.0 - p) ** (A - 1) * p - P_ok) / p**2) * se_p
+    assert abs(t.mean() - P_ok / p) < 4.0 * np.sqrt(t.var() / n + dE**2)
     # positions: the k-d tree of the fitting Monte-Carlo points has them all nearby, and
     # the mean position is that of the free region
     xs = np.array(xs)

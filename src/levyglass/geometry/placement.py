@@ -429,12 +429,15 @@ def _gather(x0, y0, w, h, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy
 @njit(cache=True, nogil=True, _nrt=False)
 def _gather_cell(c, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly, periodic,
                  gstamp, gc, gx, gy, gr):
-    """:func:`_gather` for grid cell ``c`` under a new stamp (``gc[0] += 1``).  Returns how
-    many disks there are; if more than the buffers hold, the caller grows them
-    (:func:`_gbuffers`) and calls again."""
+    """:func:`_gather` for grid cell ``c`` under a new stamp (``gc[0] += 1``); returns how
+    many disks there are.  The kernel sizes the buffers from a bound before each disk
+    (:func:`_gbuffers`), so more than they hold is an internal error."""
     gc[0] += 1
-    return _gather((c % nx) * cx, (c // nx) * cy, cx, cy, reach, x, y, r, head, cover, item, nxt,
-                   nx, ny, cx, cy, lx, ly, periodic, gstamp, gc[0], gx, gy, gr)
+    g = _gather((c % nx) * cx, (c // nx) * cy, cx, cy, reach, x, y, r, head, cover, item, nxt,
+                nx, ny, cx, cy, lx, ly, periodic, gstamp, gc[0], gx, gy, gr)
+    if g > gx.shape[0]:
+        raise RuntimeError("levyglass: the gather bound was exceeded")
+    return g
 
 
 @njit(cache=True, nogil=True)
@@ -515,6 +518,17 @@ def _lower(bx, by, bw, bh, gx, gy, gr, lst, s0, n, slab, lx):
 _MAXD = 40
 #: Frames of the depth-first stacks (at most 3 pending siblings a level, plus the root).
 _NFRAME = 3 * _MAXD + 8
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _box_depth(e, diag0):
+    """Quadtree depth of room boxes for a room of excess radius e in a cell of diagonal
+    diag0: boxes of about e across (8 levels when the excess is unknown, e <= 0)."""
+    if e <= 0.0:
+        return 8
+    if 2.0 * e >= diag0:
+        return 0
+    return int(np.ceil(np.log2(diag0 / (2.0 * e))))
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -1234,6 +1248,17 @@ of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the 
     return -1.0, 0.0, attempts
 
 
+@njit(cache=True, nogil=True, _nrt=False)
+def _trials(literal, rr, attempts, state, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+            periodic, tol, tiles, full, nbx, nby, hx, hy, tc, ntl, colnf):
+    """One disk's uniform trials: every one drawn (``literal``) or the sure failures skipped."""
+    if literal:
+        return _uniform_trials(rr, attempts, state, x, y, r, head, cover, item, nxt, nx, ny, cx,
+                               cy, lx, ly, periodic, tol, tiles, full, nbx, nby, hx, hy, tc)
+    return _skip_trials(rr, attempts, state, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx,
+                        ly, periodic, tol, tiles, nbx, nby, hx, hy, tc, ntl, colnf)
+
+
 @njit(cache=True, nogil=True)
 def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attempts, fill_area,
                  state, ox, oy, orr, stats, head, cover, item, nxt, key, apos, alive, bnext, inb,
@@ -1246,14 +1271,15 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
 
     Writes the placed disks (fixed ones first) into ox, oy, orr and returns how many.
     ``stats``: [placed, skipped, tried, trials, bb_calls, fallbacks, reached(0/1), room_boxes,
-    revivals, full_tests, cells_from, pixel_tests, fallback_cells, box_builds]: ``room_boxes``
+    revivals, full_tests, cells_from, pixel_tests, fallback_cells, -, progress, redos]:
+    ``room_boxes``
     the boxes enumerated to sample small
     rooms, ``revivals`` cells taken out of a radius bucket, ``full_tests`` the uniform trials
     that the blocked-pixel bitmap could not reject, ``cells_from`` the disk at which "free"
     built its free-region cells (-1 for "trials"), ``pixel_tests`` the uniform trials that
     landed in a tile not wholly marked, ``fallback_cells`` the live cells summed over the
-    ``box_builds`` times the room boxes were gathered; [14] the radius reached (progress),
-    [15] ``redos``: disks sampled afresh after their box buffers grew.
+    fallbacks that gathered room boxes, ``progress`` the radius reached (read by the caller's
+    thread), ``redos`` the disks sampled afresh after their box buffers grew.
     """
     n = rad.shape[0]
     nf = fx.shape[0]
@@ -1375,14 +1401,9 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         px = 0.0
         py = 0.0
         if phase_a:
-            if literal:
-                px, py, a = _uniform_trials(rr, head_trials, state, ox, oy, orr, head, cover, item,
-                                            nxt, nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full,
-                                            nbx, nby, pxw, pxh, tcount)
-            else:
-                px, py, a = _skip_trials(rr, head_trials, state, ox, oy, orr, head, cover, item, nxt,
-                                         nx, ny, cx, cy, lx, ly, periodic, tol, tiles, nbx, nby, pxw,
-                                         pxh, tcount, ntl, colnf)
+            px, py, a = _trials(literal, rr, head_trials, state, ox, oy, orr, head, cover, item,
+                                nxt, nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby,
+                                pxw, pxh, tcount, ntl, colnf)
             trials += a
             ok = px >= 0.0
             if not ok:
@@ -1455,8 +1476,6 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                         bbcalls += 1
                         g = _gather_cell(c, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx,
                             cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
-                        if g > gx.shape[0]:
-                            raise RuntimeError("levyglass: the gather bound was exceeded")
                         lo, hi = _free_radius(ix * cx, iy * cy, cx, cy, rr, reach, gx, gy, gr, g,
                                               slab, lx, BB_TOL, rad, k, hu, hx, hy, hw, hh, hd, hs,
                                               hn, lst)
@@ -1485,8 +1504,6 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                             iy2 = c2 // nx
                             g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx, ny,
                                 cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
-                            if g > gx.shape[0]:
-                                raise RuntimeError("levyglass: the gather bound was exceeded")
                             bbcalls += 1
                             lo, hi = _free_radius(ix2 * cx, iy2 * cy, cx, cy, rr, reach, gx, gy, gr,
                                                   g, slab, lx, BB_TOL, rad, k, hu, hx, hy, hw, hh,
@@ -1510,7 +1527,6 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                             break
                     nleaf = 0
                     stats[12] += nalive
-                    stats[13] += 1
                     if extra == 0:
                         # boxes cached per cell: computed for a radius rb a little below rr
                         # they cover the cell's room for every radius >= rb, until a disk
@@ -1527,19 +1543,11 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                                     continue
                                 e = blo[c2] - rr
                                 rb = rr - _CACHE_SLACK * e if e > 0.0 else rr
-                                dd = 8
-                                eb = blo[c2] - rb
-                                if eb > 0.0:
-                                    dd = 0
-                                    if 2.0 * eb < diag0:
-                                        dd = int(np.ceil(np.log2(diag0 / (2.0 * eb))))
-                                dd = min(dd, _MAXD)
+                                dd = min(_box_depth(blo[c2] - rb, diag0), _MAXD)
                                 ix2 = c2 % nx
                                 iy2 = c2 // nx
                                 g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx,
                                     ny, cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
-                                if g > gx.shape[0]:
-                                    raise RuntimeError("levyglass: the gather bound was exceeded")
                                 cnt = _room_boxes(ix2 * cx, iy2 * cy, cx, cy, rb, reach, gx, gy,
                                                   gr, g, slab, lx, dd, leafx, leafy, leafd, 0,
                                                   sx, sy, sd, ss, sn, su, lst)
@@ -1583,19 +1591,11 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                                 nleaf += 1
                     for q in range(nalive if extra > 0 else 0):
                         c2 = alive[q]
-                        e = blo[c2] - rr
-                        dd = 0
-                        if e <= 0.0:
-                            dd = 8
-                        elif 2.0 * e < diag0:
-                            dd = int(np.ceil(np.log2(diag0 / (2.0 * e))))
-                        dd = min(dd + extra, _MAXD)
+                        dd = min(_box_depth(blo[c2] - rr, diag0) + extra, _MAXD)
                         ix2 = c2 % nx
                         iy2 = c2 // nx
                         g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx,
                             cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
-                        if g > gx.shape[0]:
-                            raise RuntimeError("levyglass: the gather bound was exceeded")
                         cnt = _room_boxes(ix2 * cx, iy2 * cy, cx, cy, rr, reach, gx, gy, gr, g,
                                           slab, lx, dd, leafx, leafy, leafd, nleaf,
                                           sx, sy, sd, ss, sn, su, lst)
@@ -1630,14 +1630,9 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                 stats[15] += 1
                 continue
         elif not free:
-            if literal:
-                px, py, a = _uniform_trials(rr, attempts, state, ox, oy, orr, head, cover, item, nxt,
-                                            nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full, nbx,
-                                            nby, pxw, pxh, tcount)
-            else:
-                px, py, a = _skip_trials(rr, attempts, state, ox, oy, orr, head, cover, item, nxt,
-                                         nx, ny, cx, cy, lx, ly, periodic, tol, tiles, nbx, nby, pxw,
-                                         pxh, tcount, ntl, colnf)
+            px, py, a = _trials(literal, rr, attempts, state, ox, oy, orr, head, cover, item, nxt,
+                                nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby, pxw,
+                                pxh, tcount, ntl, colnf)
             trials += a
             ok = px >= 0.0
         if not ok:
@@ -1834,7 +1829,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     else:
         m = _pack_kernel(*args)
     secs = time.perf_counter() - t0
-    st = dict(fallback_cells=int(stats[12]), box_builds=int(stats[13]), redos=int(stats[15]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
+    st = dict(fallback_cells=int(stats[12]), redos=int(stats[15]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
               trials=int(stats[3]), bb_calls=int(stats[4]), fallbacks=int(stats[5]), room_boxes=int(stats[7]),
               fill_reached=bool(stats[6]), revivals=int(stats[8]), full_tests=int(stats[9]), cells_from=int(stats[10]), pixel_tests=int(stats[11]), seconds=secs, strategy=strategy, method=method,
               n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
