@@ -288,7 +288,7 @@ def test_free_fills_every_tiny_room_in_turn():
     for s in range(240):
         x, y, r, st_ = place_radii(rad, lx, ly, "periodic", strategy="free", seed=s,
                                    fixed=(fx, fy, fr))
-        assert st_["placed"] == 5 and st_["fallbacks"] > 0
+        assert st_["placed"] == 5 and st_["box_builds"] > 0
         p = Packing.from_arrays(x, y, r, lx, ly, "periodic")
         assert kdtree_overlaps(p) == 0
         last.append((x[-1], y[-1]))

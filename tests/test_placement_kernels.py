@@ -212,6 +212,73 @@ def test_free_radius_brackets_the_true_maximum(seed, n):
         assert lo > rcur  # a proven room
 
 
+def _refined_max(f, x0, y0, w, h, starts=6, steps=14):
+    """The maximum of f over the box by a 201 x 201 grid, then zooming in on the best
+    points (an independent numerical optimum, accurate to ~1e-13 for cone-like maxima)."""
+    xs = np.linspace(x0, x0 + w, 201)
+    ys = np.linspace(y0, y0 + h, 201)
+    X, Y = np.meshgrid(xs, ys)
+    F = f(X, Y)
+    best = F.max()
+    for i in np.argsort(F.ravel())[-starts:]:
+        cx, cy, s = X.ravel()[i], Y.ravel()[i], w / 100
+        for _ in range(steps):
+            xs = np.clip(np.linspace(cx - s, cx + s, 41), x0, x0 + w)
+            ys = np.clip(np.linspace(cy - s, cy + s, 41), y0, y0 + h)
+            X2, Y2 = np.meshgrid(xs, ys)
+            F2 = f(X2, Y2)
+            j = np.argmax(F2)
+            cx, cy = X2.ravel()[j], Y2.ravel()[j]
+            best = max(best, F2.ravel()[j])
+            s /= 8
+    return best
+
+
+@settings(deadline=None, max_examples=60)
+@given(seed=st.integers(0, 10**6), n=st.integers(2, 3), spread=st.sampled_from([0.5, 2.0, 6.0]))
+def test_exact_box_maximum_of_two_or_three_disks(seed, n, spread):
+    # the closed-form maximum of phi over a box (corners, crossings on the edges, the
+    # Apollonius point) against an independent numerical optimum
+    rng = np.random.default_rng(seed)
+    gx = rng.uniform(0.5 - spread, 0.5 + spread, n)
+    gy = rng.uniform(0.5 - spread, 0.5 + spread, n)
+    gr = rng.uniform(0.05, 0.3 * spread + 0.2, n)
+    lst = np.arange(n, dtype=np.int32)
+    ex = P._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n)
+    if ex == -P._BIG:
+        return  # degenerate (collinear centres): the caller refines instead
+
+    def f(X, Y):
+        d = np.sqrt((X[..., None] - gx) ** 2 + (Y[..., None] - gy) ** 2) - gr
+        return d.min(axis=-1)
+    ref = _refined_max(f, 0.0, 0.0, 1.0, 1.0)
+    assert ref <= ex + 1e-9  # nothing in the box beats it
+    assert ex <= ref + 1e-9  # and it is attained (phi at a point of the box)
+
+
+def test_free_radius_matches_a_refined_maximum():
+    # the branch and bound (exact leaves included) brackets the maximum as sharply as
+    # the radii still to come need
+    rng = np.random.default_rng(3)
+    hu, hx, hy, hw, hh = (np.empty(4096) for _ in range(5))
+    hd, hs, hn = (np.empty(4096, dtype=np.int64) for _ in range(3))
+    rad = np.linspace(3.0, 1e-3, 200_001)  # radii to come, 1.5e-5 apart
+    for _ in range(40):
+        n = int(rng.integers(3, 10))
+        gx, gy, gr = random_disks(rng, n, 1.0)
+        bl = np.empty(400, dtype=np.int32)
+        lo, hi = P._free_radius(0.0, 0.0, 1.0, 1.0, 3.0, 3.0, gx, gy, gr, n, False, 1.0, 1e-9,
+                                rad, 0, hu, hx, hy, hw, hh, hd, hs, hn, bl)
+
+        def f(X, Y):
+            d = np.sqrt((X[..., None] - gx) ** 2 + (Y[..., None] - gy) ** 2) - gr
+            return np.minimum(d.min(axis=-1), 3.0)
+        ref = _refined_max(f, 0.0, 0.0, 1.0, 1.0)
+        assert lo <= ref + 1e-9 and ref <= hi + 1e-9
+        # no room for 3.0: sharp enough that no radius to come lies between lo and hi
+        assert hi - lo <= 1.5e-5 + 1e-9
+
+
 @settings(deadline=None, max_examples=30)
 @given(seed=st.integers(0, 10**6), n=st.integers(3, 14), dmax=st.integers(0, 9))
 def test_room_boxes_contain_every_room_point(seed, n, dmax):

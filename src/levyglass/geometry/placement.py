@@ -86,10 +86,12 @@ HEAD_TRIALS = 2000
 _REACH = 0.25
 #: Rejections in one cell before its free radius is computed exactly.
 _BB_AFTER = 2
+#: Rejections in one boxed cell (since its boxes were built) before they are refined.
+_BOX_REJ = 32
 #: Largest number of cells of the placement grid (memory: ~33 bytes a cell).
 _MAX_CELLS = 60_000_000
 # cached room boxes are computed for rb = r - _CACHE_SLACK * (excess radius of the room)
-_CACHE_SLACK = 0.25
+_CACHE_SLACK = 1.0
 _BIG = 1e300
 _EPS_LO = 1e-4
 _EPS_HI = 0.25
@@ -352,10 +354,11 @@ def _bucket_put(c, key, rad, k_from, bhead, bnext, inb):
 
 @njit(cache=True, nogil=True, _nrt=False)
 def _kill_around(xj, yj, rj, rcur, kcur, rad, key, alive, apos, nalive, bhead, bnext, inb, bbst,
-                 coff, nx, ny, cx, cy, periodic):
+                 nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst):
     """Lower the keys of the cells disk j covers once inflated by ``rcur`` and kill them;
-    forget the room proofs and cached room boxes of the cells it reaches (``bbst = -1``,
-    ``coff = -1``)."""
+    forget the room proofs of the cells it reaches (``bbst = -1``).  The room boxes of the
+    cells it reaches but does not kill are kept: a new disk only shrinks a room, so they
+    still cover it."""
     R = rj + rcur
     ix0, ix1 = _xrange(xj, R, cx, nx, periodic)
     iy0, iy1 = _yrange(yj, R, cy, ny)
@@ -369,14 +372,365 @@ def _kill_around(xj, yj, rj, rcur, kcur, rad, key, alive, apos, nalive, bhead, b
             u = np.sqrt(fx * fx + fy * fy) - rj
             c = wy * nx + (ix % nx)
             bbst[c] = -1
-            coff[c] = -1
             if u <= rcur:
                 if u < key[c]:
                     key[c] = u
-                    if apos[c] >= 0:
-                        nalive = _alive_remove(c, alive, apos, nalive)
-                    _bucket_put(c, key, rad, kcur + 1, bhead, bnext, inb)
+                    nalive = _drop_cell(c, key, rad, kcur, alive, apos, nalive, bhead, bnext,
+                                        inb, sw, fw, scell, fstk, fst)
     return nalive
+
+
+# ----------------------------------------------------------------------------- boxed cells
+# A live cell is either *whole* (apos >= 0: its place in ``alive``; sampled uniformly, weight
+# one cell area) or *boxed* (apos = -2 - slot: sampled from its cached room boxes, weight
+# their total area, in a Fenwick tree over slots).  fst = [free slots on the stack, boxed
+# cells, slots ever used, tree updates since its last rebuild].
+@njit(cache=True, nogil=True, _nrt=False)
+def _fen_add(fw, s, d):
+    n = fw.shape[0] - 1
+    i = s + 1
+    while i <= n:
+        fw[i] += d
+        i += i & (-i)
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _fen_find(fw, u):
+    """(slot, remainder): the slot s whose weight interval [W(<s), W(<=s)) holds u; the tree
+    size fw.shape[0] - 1 is a power of two (a slot >= that size: u beyond the total)."""
+    n = fw.shape[0] - 1
+    pos = 0
+    step = n
+    while step > 0:
+        q = pos + step
+        if q <= n and fw[q] <= u:
+            pos = q
+            u -= fw[q]
+        step >>= 1
+    return pos, u
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _fen_build(fw, sw):
+    """The tree afresh from the slot weights (sheds the rounding of many updates)."""
+    n = sw.shape[0]
+    fw[0] = 0.0
+    for i in range(1, n + 1):
+        fw[i] = sw[i - 1]
+    for i in range(1, n + 1):
+        j = i + (i & (-i))
+        if j <= n:
+            fw[j] += fw[i]
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _unbox(c, apos, sw, fw, scell, fstk, fst):
+    """Take boxed cell c out of the tree (it is then neither whole nor boxed: apos = -1)."""
+    s = -2 - apos[c]
+    _fen_add(fw, s, -sw[s])
+    sw[s] = 0.0
+    scell[s] = -1
+    fstk[fst[0]] = s
+    fst[0] += 1
+    fst[1] -= 1
+    fst[3] += 1
+    apos[c] = -1
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _pool_compact(px_, py_, pd_, plen, coff, apos):
+    """Slide the boxes of the boxed cells to the front of the pool (dropping what other cells
+    left there); returns the new length."""
+    o = 0
+    dst = 0
+    while o < plen:
+        cnt = int(py_[o])
+        c = -1 - pd_[o]
+        if apos[c] <= -2 and coff[c] == o:
+            if dst != o:
+                for t in range(cnt + 1):
+                    px_[dst + t] = px_[o + t]
+                    py_[dst + t] = py_[o + t]
+                    pd_[dst + t] = pd_[o + t]
+                coff[c] = dst
+            dst += cnt + 1
+        o += cnt + 1
+    return dst
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _drop_cell(c, key, rad, k, alive, apos, nalive, bhead, bnext, inb, sw, fw, scell, fstk, fst):
+    """Cell c (whole or boxed) has no room for the current radius: off to its bucket."""
+    if apos[c] >= 0:
+        nalive = _alive_remove(c, alive, apos, nalive)
+    elif apos[c] <= -2:
+        _unbox(c, apos, sw, fw, scell, fstk, fst)
+    _bucket_put(c, key, rad, k + 1, bhead, bnext, inb)
+    return nalive
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _rb_list(c, b, rbh, rbl, ent_c, ent_n, est):
+    """List boxed cell c in rb bucket b (an entry from the free list; est = [free head,
+    entries used]).  An entry of bucket b is current only while rbl[c] == b: a cell listed
+    anew leaves its old entry behind, to be dropped when its bucket comes."""
+    if rbl[c] == b:
+        return
+    e = est[0]
+    if e >= 0:
+        est[0] = ent_n[e]
+    else:
+        e = est[1]
+        est[1] += 1
+    ent_c[e] = c
+    ent_n[e] = rbh[b]
+    rbh[b] = e
+    rbl[c] = b
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _box_cell(c, rr, k, deeper, placed, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy,
+              lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
+              rad, key, alive, apos, nalive, bhead, bnext, inb, bbst, blo, xd, rej, rbh, rbl, ent_c, ent_n, est,
+              coff, px_, py_, pd_, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw,
+              scell, fstk, fst, w4, diag0, io):
+    """(Re)build the room boxes of live cell c for the current radius rr (index k).
+
+    A cell without a room proof (``bbst < 0``) first gets one from the branch and bound,
+    or is killed with its sharp key.  Its boxes are computed for a radius rb a little below
+    rr (:data:`_CACHE_SLACK` of the room's excess radius), so they cover the cell's room for
+    every radius >= rb; the cell is listed in the rb bucket of the first radius below rb,
+    where they are rebuilt.  ``deeper``: the cell's boxes kept failing, refine them a level.
+    Returns (code, nalive): 0 killed, 1 boxed, 2 leaf buffer too small (size in io[3]),
+    3 pool too small (io[4]), 4 no free slot, 5 no free rb-bucket entry; on 2-5 nothing was
+    changed but the key and the room proof."""
+    boxed = apos[c] <= -2
+    if not boxed and fst[0] == 0 and fst[2] >= sw.shape[0]:
+        return 4, nalive
+    if est[0] < 0 and est[1] >= ent_c.shape[0]:
+        return 5, nalive
+    slab = not periodic
+    ix = c % nx
+    iy = c // nx
+    g = -1
+    xe = 0  # extra depth (beyond the room's size) of the boxes, kept only if they are built
+    if bbst[c] < 0 or deeper:
+        # a room proof; when the boxes kept failing, a fresh one too: a disk placed beyond
+        # reach since the last (which keeps the proof) may still have shrunk the room
+        g = _gather_cell(c, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+                         periodic, gstamp, gc, gx, gy, gr)
+        io[0] += 1
+        lo, hi = _free_radius(ix * cx, iy * cy, cx, cy, rr, reach, gx, gy, gr, g, slab, lx,
+                              BB_TOL, rad, k, hu, hx, hy, hw, hh, hd, hs, hn, lst)
+        if hi < key[c]:
+            key[c] = hi
+        if lo <= rr:
+            bbst[c] = -1
+            return 0, _drop_cell(c, key, rad, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
+                                 scell, fstk, fst)
+        if deeper and bbst[c] >= 0 and lo - rr > 0.5 * (blo[c] - rr):
+            xe = xd[c] + 1  # the room is as large as thought: the boxes were too coarse
+        bbst[c] = placed
+        blo[c] = lo
+    e = blo[c] - rr
+    rb = rr - _CACHE_SLACK * e if e > 0.0 else rr
+    dd = _box_depth(blo[c] - rb, diag0) + xe
+    if dd > _MAXD:
+        # refined to the limit and still failing: a room that narrow counts as none
+        if rr < key[c]:
+            key[c] = rr
+        bbst[c] = -1
+        return 0, _drop_cell(c, key, rad, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
+                             scell, fstk, fst)
+    if g < 0:
+        g = _gather_cell(c, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+                         periodic, gstamp, gc, gx, gy, gr)
+    cnt = _room_boxes(ix * cx, iy * cy, cx, cy, rb, reach, gx, gy, gr, g, slab, lx, dd,
+                      leafx, leafy, leafd, 0, sx, sy, sd, ss, sn, su, lst)
+    if cnt > leafx.shape[0]:
+        io[3] = 2 * cnt
+        return 2, nalive
+    if cnt == 0:
+        # every box is bounded by rb: so is the free radius
+        if rb < key[c]:
+            key[c] = rb
+        bbst[c] = -1
+        return 0, _drop_cell(c, key, rad, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
+                             scell, fstk, fst)
+    plen = pst[0]
+    if plen + 1 + cnt > px_.shape[0]:
+        plen = _pool_compact(px_, py_, pd_, plen, coff, apos)
+        pst[0] = plen
+        if 2 * (plen + 1 + cnt) > px_.shape[0]:
+            io[4] = 2 * (plen + 1 + cnt)
+            return 3, nalive
+    io[1] += cnt
+    io[2] += 1
+    o = plen
+    coff[c] = o
+    px_[o] = rb
+    py_[o] = cnt
+    pd_[o] = -1 - c
+    w = 0.0
+    for t in range(cnt):
+        px_[o + 1 + t] = leafx[t]
+        py_[o + 1 + t] = leafy[t]
+        pd_[o + 1 + t] = leafd[t]
+        w += w4[leafd[t]]
+    pst[0] = o + 1 + cnt
+    if boxed:
+        s = -2 - apos[c]
+        _fen_add(fw, s, w - sw[s])
+        sw[s] = w
+    else:
+        nalive = _alive_remove(c, alive, apos, nalive)
+        if fst[0] > 0:
+            fst[0] -= 1
+            s = fstk[fst[0]]
+        else:
+            s = fst[2]
+            fst[2] += 1
+        scell[s] = c
+        sw[s] = w
+        _fen_add(fw, s, w)
+        apos[c] = -2 - s
+        fst[1] += 1
+    fst[3] += 1
+    rej[c] = 0
+    xd[c] = xe
+    b = _bucket_of(rb, rad, k + 1)
+    if b < rad.shape[0]:
+        _rb_list(c, b, rbh, rbl, ent_c, ent_n, est)
+    else:
+        rbl[c] = -1
+    return 1, nalive
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _free_disk(k, rr, reach, placed, state, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
+               lx, ly, periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
+               rad, key, alive, apos, nalive, bhead, bnext, inb, bbst, blo, xd, rej, rbh, rbl,
+               ent_c, ent_n, est, coff, px_, py_, pd_, pst, leafx, leafy, leafd, sx, sy, sd, ss,
+               sn, su, sw, fw, scell, fstk, fst, w4, h4, diag0, io, stats, fio):
+    """"Free", phase B: draw the position of disk k (radius rr) uniformly over where it fits.
+
+    Revives the cells of its radius bucket, rebuilds the room boxes that no longer cover
+    their rooms (rb bucket k), then samples: a whole live cell (weight one cell) or a boxed
+    cell's boxes (their area), uniformly over the union, followed by the exact overlap test,
+    i.e. rejection sampling from a superset of the valid region.  Cells that keep rejecting
+    get a room proof and boxes (:func:`_box_cell`).  Returns (code, nalive, px, py): code 1
+    placed at (px, py), 0 no room left, >= 2 a work array must grow first (then call again:
+    rejection sampling keeps no memory).  fio counts trials and revivals.  No reference
+    counting in here (no allocation), so nothing is incref'd in the loops."""
+    n = rad.shape[0]
+    slab = not periodic
+    px = 0.0
+    py = 0.0
+    # revive the cells whose key exceeds this radius
+    c = bhead[k]
+    bhead[k] = -1
+    while c >= 0:
+        fio[1] += 1
+        cn = bnext[c]
+        inb[c] = 0
+        bnext[c] = -1
+        if key[c] > rr:
+            nalive = _alive_add(c, alive, apos, nalive)
+            rej[c] = 0
+        else:
+            _bucket_put(c, key, rad, k + 1, bhead, bnext, inb)
+        c = cn
+    if fst[3] > sw.shape[0]:
+        _fen_build(fw, sw)
+        fst[3] = 0
+    # boxes computed for a radius above this one no longer cover their rooms: rebuild
+    code = 1
+    while rbh[k] >= 0:
+        e = rbh[k]
+        c = ent_c[e]
+        rbh[k] = ent_n[e]
+        ent_n[e] = est[0]
+        est[0] = e
+        if rbl[c] != k:
+            continue  # left behind when c was listed anew (or unboxed)
+        rbl[c] = -1
+        if apos[c] > -2:
+            continue
+        if px_[coff[c]] > rr:
+            stats[12] += 1
+            code, nalive = _box_cell(
+                c, rr, k, False, placed, reach, ox, oy, orr, head, cover, item, nxt,
+                nx, ny, cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx,
+                hy, hw, hh, hd, hs, hn, rad, key, alive, apos, nalive, bhead, bnext,
+                inb, bbst, blo, xd, rej, rbh, rbl, ent_c, ent_n, est, coff, px_, py_,
+                pd_, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell,
+                fstk, fst, w4, diag0, io)
+            if code >= 2:
+                # back on this list (in the entry just freed): again after the growth
+                _rb_list(c, k, rbh, rbl, ent_c, ent_n, est)
+                break
+        else:
+            b = _bucket_of(px_[coff[c]], rad, k + 1)
+            if b < n:
+                _rb_list(c, b, rbh, rbl, ent_c, ent_n, est)
+    ns = sw.shape[0]
+    # sampling: a whole live cell (weight 1) or a boxed cell's boxes (their area),
+    # uniform over the union, then the exact overlap test: rejection sampling from a
+    # superset of the valid region
+    while code < 2:
+        nb = fst[1]
+        if nalive == 0 and nb == 0:
+            return 0, nalive, px, py  # no room left for this radius
+        wb = fw[ns] if nb > 0 else 0.0
+        if wb < 0.0:
+            wb = 0.0
+        u = next_double(state) * (nalive + wb)
+        inbox = u >= nalive
+        if not inbox:
+            c = alive[min(int(u), nalive - 1)]
+            ix = c % nx
+            iy = c // nx
+            px = (ix + next_double(state)) * cx
+            py = (iy + next_double(state)) * cy
+        else:
+            sl, v = _fen_find(fw, u - nalive)
+            if sl >= ns or scell[sl] < 0:
+                fio[0] += 1  # rounding at the end of the tree: draw again
+                continue
+            c = scell[sl]
+            o = coff[c] + 1
+            t = 0
+            cnt = int(py_[o - 1])
+            acc = 0.0
+            while t < cnt - 1:
+                acc += w4[pd_[o + t]]
+                if acc > v:
+                    break
+                t += 1
+            sc = h4[pd_[o + t]]
+            px = px_[o + t] + next_double(state) * cx * sc
+            py = py_[o + t] + next_double(state) * cy * sc
+        fio[0] += 1
+        if py >= ly:
+            py -= ly
+        if slab and (px < rr or px > lx - rr):
+            j = -2
+        else:
+            j = _overlap(px, py, rr, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
+                         lx, ly, periodic, tol)
+        if j == -1:
+            return 1, nalive, px, py
+        if rej[c] < 255:
+            rej[c] += 1
+        if rej[c] >= (_BOX_REJ if inbox else _BB_AFTER):
+            rej[c] = 0
+            code, nalive = _box_cell(
+                c, rr, k, inbox, placed, reach, ox, oy, orr, head, cover, item, nxt, nx,
+                ny, cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw,
+                hh, hd, hs, hn, rad, key, alive, apos, nalive, bhead, bnext, inb, bbst, blo,
+                xd, rej, rbh, rbl, ent_c, ent_n, est, coff, px_, py_, pd_, pst, leafx, leafy, leafd, sx,
+                sy, sd, ss, sn, su, sw, fw, scell, fstk, fst, w4, diag0, io)
+    return code, nalive, px, py
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -672,6 +1026,180 @@ def _heap_pop(hu, hx, hy, hw, hh, hd, hs, hn, size):
     return size
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _phi_list(px, py, gx, gy, gr, lst, s0, n):
+    """min over disks lst[s0:s0+n] of the distance from (px, py) to the disk's surface."""
+    v = _BIG
+    for t in range(s0, s0 + n):
+        j = lst[t]
+        d = np.sqrt((px - gx[j]) ** 2 + (py - gy[j]) ** 2) - gr[j]
+        if d < v:
+            v = d
+    return v
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _exact_max(bx, by, bw, bh, gx, gy, gr, lst, s0, n):
+    """The maximum over the box of phi = min_j (|p - c_j| - r_j), j in lst[s0:s0+n], n = 2 or
+    3 (no walls, no cap), or -_BIG when a degenerate case makes it unsafe (then refine).
+
+    phi restricted to a line is a minimum of convex functions, so on an edge its maximum
+    is at an end or where two of them cross; inside the box a local maximum needs three
+    equal terms (an Apollonius point: with two, the gradients would have to be opposite,
+    which is a saddle).  Every candidate is computed in closed form, polished by Newton
+    steps on the well-conditioned equations, clamped into the box and evaluated there:
+    the result is phi at a point of the box (a lower bound) and, up to rounding, f*."""
+    best = -_BIG
+    # corners
+    for q in range(4):
+        v = _phi_list(bx + bw * (q & 1), by + bh * (q >> 1), gx, gy, gr, lst, s0, n)
+        if v > best:
+            best = v
+    # crossings of two terms on the four edges
+    for ed in range(4):
+        if ed == 0:
+            p0x, p0y, dx, dy = bx, by, bw, 0.0
+        elif ed == 1:
+            p0x, p0y, dx, dy = bx, by + bh, bw, 0.0
+        elif ed == 2:
+            p0x, p0y, dx, dy = bx, by, 0.0, bh
+        else:
+            p0x, p0y, dx, dy = bx + bw, by, 0.0, bh
+        a2 = dx * dx + dy * dy
+        for ia in range(s0, s0 + n):
+            i = lst[ia]
+            ax = p0x - gx[i]
+            ay = p0y - gy[i]
+            a1 = 2.0 * (dx * ax + dy * ay)
+            a0 = ax * ax + ay * ay
+            for jb in range(ia + 1, s0 + n):
+                j = lst[jb]
+                ex = p0x - gx[j]
+                ey = p0y - gy[j]
+                b1 = 2.0 * (dx * ex + dy * ey)
+                b0 = ex * ex + ey * ey
+                dl = gr[i] - gr[j]
+                m = a1 - b1
+                qq = a0 - b0 - dl * dl
+                c2 = m * m - 4.0 * dl * dl * a2
+                c1 = 2.0 * m * qq - 4.0 * dl * dl * b1
+                c0 = qq * qq - 4.0 * dl * dl * b0
+                nr = 0
+                t1 = 0.0
+                t2 = 0.0
+                if abs(c2) > 1e-14 * (abs(c1) + abs(c0)) and c2 != 0.0:
+                    disc = c1 * c1 - 4.0 * c2 * c0
+                    if disc >= 0.0:
+                        sq = np.sqrt(disc)
+                        w = -0.5 * (c1 + sq if c1 >= 0.0 else c1 - sq)
+                        t1 = w / c2
+                        nr = 1
+                        if w != 0.0:
+                            t2 = c0 / w
+                            nr = 2
+                elif c1 != 0.0:
+                    t1 = -c0 / c1
+                    nr = 1
+                for rt in range(nr):
+                    t = t1 if rt == 0 else t2
+                    if not (t > -0.5 and t < 1.5):
+                        continue
+                    # Newton on g(t) = |p - c_i| - |p - c_j| - (r_i - r_j)
+                    for _ in range(3):
+                        sa = np.sqrt(max(a2 * t * t + a1 * t + a0, 1e-300))
+                        sb = np.sqrt(max(a2 * t * t + b1 * t + b0, 1e-300))
+                        gv = sa - sb - dl
+                        gd = (2.0 * a2 * t + a1) / (2.0 * sa) - (2.0 * a2 * t + b1) / (2.0 * sb)
+                        if gd == 0.0:
+                            break
+                        t -= gv / gd
+                    if t < 0.0:
+                        t = 0.0
+                    elif t > 1.0:
+                        t = 1.0
+                    v = _phi_list(p0x + t * dx, p0y + t * dy, gx, gy, gr, lst, s0, n)
+                    if v > best:
+                        best = v
+    if n == 3:
+        i1 = lst[s0]
+        i2 = lst[s0 + 1]
+        i3 = lst[s0 + 2]
+        ux = gx[i2] - gx[i1]
+        uy = gy[i2] - gy[i1]
+        vx = gx[i3] - gx[i1]
+        vy = gy[i3] - gy[i1]
+        det = 4.0 * (ux * vy - uy * vx)
+        if abs(det) <= 1e-9 * 4.0 * (ux * ux + uy * uy + vx * vx + vy * vy):
+            return -_BIG  # nearly collinear centres: refine instead
+        r1 = gr[i1]
+        # 2 (c_i - c_1) . p' = |c_i - c_1|^2 + r1^2 - ri^2 + 2 rho (r1 - ri)   (p' = p - c_1)
+        u1 = ux * ux + uy * uy + r1 * r1 - gr[i2] * gr[i2]
+        u2 = vx * vx + vy * vy + r1 * r1 - gr[i3] * gr[i3]
+        w1 = 2.0 * (r1 - gr[i2])
+        w2 = 2.0 * (r1 - gr[i3])
+        # p' = P + rho Q
+        pxx = (2.0 * vy * u1 - 2.0 * uy * u2) / det
+        pyy = (-2.0 * vx * u1 + 2.0 * ux * u2) / det
+        qxx = (2.0 * vy * w1 - 2.0 * uy * w2) / det
+        qyy = (-2.0 * vx * w1 + 2.0 * ux * w2) / det
+        e2 = qxx * qxx + qyy * qyy - 1.0
+        e1 = 2.0 * (pxx * qxx + pyy * qyy - r1)
+        e0 = pxx * pxx + pyy * pyy - r1 * r1
+        nr = 0
+        s1 = 0.0
+        s2 = 0.0
+        if e2 != 0.0:
+            disc = e1 * e1 - 4.0 * e2 * e0
+            if disc >= 0.0:
+                sq = np.sqrt(disc)
+                w = -0.5 * (e1 + sq if e1 >= 0.0 else e1 - sq)
+                s1 = w / e2
+                nr = 1
+                if w != 0.0:
+                    s2 = e0 / w
+                    nr = 2
+        elif e1 != 0.0:
+            s1 = -e0 / e1
+            nr = 1
+        for rt in range(nr):
+            rho = s1 if rt == 0 else s2
+            qx = gx[i1] + pxx + rho * qxx
+            qy = gy[i1] + pyy + rho * qyy
+            if not (qx > bx - bw and qx < bx + 2.0 * bw and qy > by - bh and qy < by + 2.0 * bh):
+                continue
+            # Newton on |p - c_i| - r_i - rho = 0, i = 1..3 (unknowns p, rho)
+            for _ in range(3):
+                d1x = qx - gx[i1]
+                d1y = qy - gy[i1]
+                d2x = qx - gx[i2]
+                d2y = qy - gy[i2]
+                d3x = qx - gx[i3]
+                d3y = qy - gy[i3]
+                n1 = np.sqrt(d1x * d1x + d1y * d1y)
+                n2 = np.sqrt(d2x * d2x + d2y * d2y)
+                n3 = np.sqrt(d3x * d3x + d3y * d3y)
+                if n1 == 0.0 or n2 == 0.0 or n3 == 0.0:
+                    break
+                # eliminate rho: f_a = (n1 - r1) - (n2 - r2), f_b = (n1 - r1) - (n3 - r3)
+                fa = n1 - r1 - n2 + gr[i2]
+                fb = n1 - r1 - n3 + gr[i3]
+                jax = d1x / n1 - d2x / n2
+                jay = d1y / n1 - d2y / n2
+                jbx = d1x / n1 - d3x / n3
+                jby = d1y / n1 - d3y / n3
+                dj = jax * jby - jay * jbx
+                if dj == 0.0:
+                    break
+                qx -= (fa * jby - fb * jay) / dj
+                qy -= (-fa * jbx + fb * jax) / dj
+            qx = min(max(qx, bx), bx + bw)
+            qy = min(max(qy, by), by + bh)
+            v = _phi_list(qx, qy, gx, gy, gr, lst, s0, n)
+            if v > best:
+                best = v
+    return best
+
+
 @njit(cache=True, nogil=True, _nrt=False)
 def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, kcur, hu, hx, hy,
                  hw, hh, hd, hs, hn, bl):
@@ -744,16 +1272,22 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, kcu
             if uq > best + tol:
                 if ltop + n <= nb:
                     k = _prune(cxq, cyq, hw2, hh2, uq, gx, gy, gr, bl, s0, n, ltop)
-                    if k == 1 and uq <= cap and (not slab or min(cxq, lx - cxq - hw2) >= uq):
-                        # one disk is nearest all over the box and no wall comes closer:
-                        # phi is its distance, largest at the farthest corner, where it
-                        # equals uq (the same formula as _box_eval's)
-                        j = bl[ltop]
-                        fx = max(abs(gx[j] - cxq), abs(gx[j] - cxq - hw2))
-                        fy = max(abs(gy[j] - cyq), abs(gy[j] - cyq - hh2))
-                        if np.sqrt(fx * fx + fy * fy) - gr[j] == uq:
-                            if uq > best:
-                                best = uq
+                    if (k >= 1 and k <= 3 and uq <= cap
+                            and (not slab or min(cxq, lx - cxq - hw2) >= uq)):
+                        # at most three disks can be nearest in the box and no wall comes
+                        # closer: its maximum of phi in closed form
+                        if k == 1:
+                            # phi is the one disk's distance, largest at the farthest
+                            # corner, where it equals uq (the same formula as _box_eval's)
+                            j = bl[ltop]
+                            fx = max(abs(gx[j] - cxq), abs(gx[j] - cxq - hw2))
+                            fy = max(abs(gy[j] - cyq), abs(gy[j] - cyq - hh2))
+                            ex = uq if np.sqrt(fx * fx + fy * fy) - gr[j] == uq else -_BIG
+                        else:
+                            ex = _exact_max(cxq, cyq, hw2, hh2, gx, gy, gr, bl, ltop, k)
+                        if ex > -_BIG:
+                            if ex > best:
+                                best = ex
                                 improved = True
                             continue
                     size = _heap_push(hu, hx, hy, hw, hh, hd, hs, hn, size, uq, cxq, cyq, hw2, hh2,
@@ -1021,8 +1555,8 @@ def _wrap(v, period):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, coff, rad, nx, ny, cx, cy,
-                 lx, slab, periodic):
+def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, rad, nx, ny, cx, cy,
+                 lx, slab, periodic, sw, fw, scell, fstk, fst):
     """Free-region cells for disk k (radius rr) given the m disks placed so far: keys from
     the walls, then lowered by every disk (:func:`_kill_around`); live cells are those whose
     key exceeds rr, the others wait in their radius bucket.  Returns the live count."""
@@ -1040,7 +1574,7 @@ def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, c
                 _bucket_put(c, key, rad, k, bhead, bnext, inb)
     for i in range(m):
         nalive = _kill_around(x[i], y[i], r[i], rr, k - 1, rad, key, alive, apos, nalive, bhead,
-                              bnext, inb, bbst, coff, nx, ny, cx, cy, periodic)
+                              bnext, inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst)
     return nalive
 
 
@@ -1263,23 +1797,22 @@ def _trials(literal, rr, attempts, state, x, y, r, head, cover, item, nxt, nx, n
 def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attempts, fill_area,
                  state, ox, oy, orr, stats, head, cover, item, nxt, key, apos, alive, bnext, inb,
                  rej, bbst, blo, bhead, gstamp, tiles, full, tdims, ntl, tpos, colnf, coff,
-                 head_trials, literal):
+                 xd, rbh, rbl, head_trials, literal):
     """Place disks of radii ``rad`` (descending) after the fixed disks (fx, fy, fr).
 
     The big work arrays come from :func:`_kernel_arrays` (numpy allocates them, with huge
     pages where the system allows it).
 
     Writes the placed disks (fixed ones first) into ox, oy, orr and returns how many.
-    ``stats``: [placed, skipped, tried, trials, bb_calls, fallbacks, reached(0/1), room_boxes,
-    revivals, full_tests, cells_from, pixel_tests, fallback_cells, -, progress, redos]:
-    ``room_boxes``
-    the boxes enumerated to sample small
-    rooms, ``revivals`` cells taken out of a radius bucket, ``full_tests`` the uniform trials
+    ``stats``: [placed, skipped, tried, trials, bb_calls, box_builds, reached(0/1), room_boxes,
+    revivals, full_tests, cells_from, pixel_tests, box_rebuilds, -, progress, redos]:
+    ``box_builds`` the times a cell's room boxes were computed, ``room_boxes`` the boxes they
+    gave, ``revivals`` cells taken out of a radius bucket, ``full_tests`` the uniform trials
     that the blocked-pixel bitmap could not reject, ``cells_from`` the disk at which "free"
     built its free-region cells (-1 for "trials"), ``pixel_tests`` the uniform trials that
-    landed in a tile not wholly marked, ``fallback_cells`` the live cells summed over the
-    fallbacks that gathered room boxes, ``progress`` the radius reached (read by the caller's
-    thread), ``redos`` the disks sampled afresh after their box buffers grew.
+    landed in a tile not wholly marked, ``box_rebuilds`` the box builds because the radius
+    fell below the one they were computed for, ``progress`` the radius reached (read by the
+    caller's thread), ``redos`` the disks sampled afresh after a work array grew.
     """
     n = rad.shape[0]
     nf = fx.shape[0]
@@ -1320,12 +1853,32 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     hn = np.empty(hcap, dtype=np.int64)
     r0 = rad[0] if n > 0 else 1.0
     rmin0 = rmin if nf == 0 else min(rmin, fr.min())  # the smallest radius in the box
+    # boxed cells: slot weights, their Fenwick tree (size a power of two), owners, free slots
+    scap = 1 << 6  # (small starts: every growth path is taken in small packings too)
+    sw = np.zeros(scap)
+    fw = np.zeros(scap + 1)
+    scell = np.full(scap, -1, dtype=np.int32)
+    fstk = np.empty(scap, dtype=np.int32)
+    fst = np.zeros(4, dtype=np.int64)
+    w4 = np.empty(_MAXD + 1)  # area of a box of depth d, in cells
+    h4 = np.empty(_MAXD + 1)  # its side, in cell sides
+    for d in range(_MAXD + 1):
+        h4[d] = 0.5 ** d
+        w4[d] = h4[d] * h4[d]
+    # rb-bucket entries (cell, next) and [free-list head, entries used]
+    ecap = 1 << 6
+    ent_c = np.empty(ecap, dtype=np.int32)
+    ent_n = np.empty(ecap, dtype=np.int32)
+    est = np.array([-1, 0], dtype=np.int64)
+    io = np.zeros(5, dtype=np.int64)  # bb calls, room boxes, box builds, needs (leaf, pool)
+    pst = np.zeros(1, dtype=np.int64)  # pool length
+    fio = np.zeros(2, dtype=np.int64)  # trials and revivals of _free_disk
     # "free" starts with plain trials (phase A) when head_trials > 0; the free-region cells
     # are built when a disk first fails them (phase B)
     phase_a = free and head_trials > 0
     if free and not phase_a:
-        nalive = _build_cells(r0, 0, 0, ox, oy, orr, key, alive, apos, bhead, bnext, inb, bbst, coff, rad,
-                              nx, ny, cx, cy, lx, slab, periodic)
+        nalive = _build_cells(r0, 0, 0, ox, oy, orr, key, alive, apos, bhead, bnext, inb, bbst, rad,
+                              nx, ny, cx, cy, lx, slab, periodic, sw, fw, scell, fstk, fst)
     m = 0
     area = 0.0
     for i in range(nf):
@@ -1345,7 +1898,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         nent = _insert(m, fx[i], fy[i], fr[i], head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
         if free and not phase_a:
             nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, rad, key, alive, apos, nalive,
-                                  bhead, bnext, inb, bbst, coff, nx, ny, cx, cy, periodic)
+                                  bhead, bnext, inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell,
+                                  fstk, fst)
         else:
             _mark_blocked(fx[i], fy[i], fr[i], rmin, tiles, full, nbx, nby, pxw, pxh, periodic,
                           ntl, tpos, colnf)
@@ -1355,29 +1909,19 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     skipped = 0
     tried = 0
     trials = 0
-    bbcalls = 0
-    fallbacks = 0
-    leaftests = 0
     reached = 0
     nrev = 0
-    leafx = np.empty(1024)
-    leafy = np.empty(1024)
-    leafd = np.empty(1024, dtype=np.int64)
-    leafc = np.empty(1024)
+    leafx = np.empty(64)
+    leafy = np.empty(64)
+    leafd = np.empty(64, dtype=np.int64)
     diag0 = np.sqrt(cx * cx + cy * cy)
     # pool of cached room boxes: a header (rb, count, -1 - cell) then the boxes (x, y, depth)
-    plen = 0
-    px_ = np.empty(1 << 15)
-    py_ = np.empty(1 << 15)
-    pd_ = np.empty(1 << 15, dtype=np.int64)
-    ix = 0
-    iy = 0
-    # growing a work array inside the sampling loops would make numba reference-count every
-    # array those loops touch at every iteration: they only ask for it (need_l, need_p), and
-    # the disk is sampled afresh with the larger arrays (rejection sampling keeps no memory,
-    # so this changes no law)
-    need_l = 0
-    need_p = 0
+    px_ = np.empty(1 << 10)
+    py_ = np.empty(1 << 10)
+    pd_ = np.empty(1 << 10, dtype=np.int64)
+    # growing a work array inside the sampling loop would make numba reference-count every
+    # array the loop touches at every iteration: the loop only asks for it (code >= 2), and
+    # the disk is sampled afresh with the larger arrays
     redo = False
     k = -1
     while True:
@@ -1410,27 +1954,10 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                 # rooms got small: build the free-region cells from the packing so far
                 phase_a = False
                 nalive = _build_cells(rr, k, m, ox, oy, orr, key, alive, apos, bhead, bnext, inb,
-                                      bbst, coff, rad, nx, ny, cx, cy, lx, slab, periodic)
+                                      bbst, rad, nx, ny, cx, cy, lx, slab, periodic, sw, fw, scell,
+                                      fstk, fst)
                 stats[10] = k
         if free and not ok:
-            # revive the cells whose key exceeds this radius
-            c = bhead[k]
-            bhead[k] = -1
-            while c >= 0:
-                nrev += 1
-                cn = bnext[c]
-                inb[c] = 0
-                bnext[c] = -1
-                if key[c] > rr:
-                    nalive = _alive_add(c, alive, apos, nalive)
-                    rej[c] = 0
-                else:
-                    _bucket_put(c, key, rad, k + 1, bhead, bnext, inb)
-                c = cn
-            consec = 0
-            limit = 16 + nalive // 4
-            nleaf = 0
-            extra = -1  # < 0: sampling whole live cells; >= 0: sampling room boxes
             reach = rr + _REACH * (cx + cy) + 1e-6
             # images of disks whose surface comes within reach of a cell: each holds a disk
             # of radius rmin0 within reach + 2 rmin0 of the cell, and those are disjoint
@@ -1439,193 +1966,58 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                          / (np.pi * rmin0 * rmin0)) + 16
             if gbound > gx.shape[0]:
                 gx, gy, gr, lst = _gbuffers(gbound)
-            while True:
-                if extra < 0:
-                    if nalive == 0:
-                        break
-                    c = alive[int(next_double(state) * nalive)]
-                    ix = c % nx
-                    iy = c // nx
-                    px = (ix + next_double(state)) * cx
-                    py = (iy + next_double(state)) * cy
-                else:
-                    if nleaf == 0:
-                        break  # refined to nothing: no room
-                    t = _pick(leafc, nleaf, next_double(state) * leafc[nleaf - 1])
-                    sc = 0.5 ** leafd[t]
-                    px = leafx[t] + next_double(state) * cx * sc
-                    py = leafy[t] + next_double(state) * cy * sc
-                    c = -1
-                trials += 1
-                if py >= ly:
-                    py -= ly
-                if slab and (px < rr or px > lx - rr):
-                    j = -2
-                else:
-                    j = _overlap(px, py, rr, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
-                                 lx, ly, periodic, tol)
-                if j == -1:
-                    ok = True
-                    break
-                consec += 1
-                if c >= 0:
-                    if rej[c] < 255:
-                        rej[c] += 1
-                    if rej[c] >= _BB_AFTER and bbst[c] < 0:
-                        rej[c] = 0
-                        bbcalls += 1
-                        g = _gather_cell(c, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx,
-                            cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
-                        lo, hi = _free_radius(ix * cx, iy * cy, cx, cy, rr, reach, gx, gy, gr, g,
-                                              slab, lx, BB_TOL, rad, k, hu, hx, hy, hw, hh, hd, hs,
-                                              hn, lst)
-                        if hi < key[c]:
-                            key[c] = hi
-                        if lo <= rr:
-                            # no room here for this radius (up to BB_TOL)
-                            nalive = _alive_remove(c, alive, apos, nalive)
-                            _bucket_put(c, key, rad, k + 1, bhead, bnext, inb)
-                        else:
-                            bbst[c] = placed
-                            blo[c] = lo
-                if consec >= limit:
-                    # only small rooms left (or none): certify every live cell, then sample
-                    # from boxes that enclose the rooms, sized to each room's excess radius
-                    fallbacks += 1
-                    consec = 0
-                    if extra < 0:
-                        q = 0
-                        while q < nalive:
-                            c2 = alive[q]
-                            if bbst[c2] >= 0:
-                                q += 1
-                                continue
-                            ix2 = c2 % nx
-                            iy2 = c2 // nx
-                            g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx, ny,
-                                cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
-                            bbcalls += 1
-                            lo, hi = _free_radius(ix2 * cx, iy2 * cy, cx, cy, rr, reach, gx, gy, gr,
-                                                  g, slab, lx, BB_TOL, rad, k, hu, hx, hy, hw, hh,
-                                                  hd, hs, hn, lst)
-                            if hi < key[c2]:
-                                key[c2] = hi
-                            if lo <= rr:
-                                nalive = _alive_remove(c2, alive, apos, nalive)
-                                _bucket_put(c2, key, rad, k + 1, bhead, bnext, inb)
-                            else:
-                                bbst[c2] = placed
-                                blo[c2] = lo
-                                q += 1
-                        if nalive == 0:
-                            break
-                        extra = 0
-                    else:
-                        extra += 1
-                        if extra > _MAXD:
-                            nleaf = 0
-                            break
-                    nleaf = 0
-                    stats[12] += nalive
-                    if extra == 0:
-                        # boxes cached per cell: computed for a radius rb a little below rr
-                        # they cover the cell's room for every radius >= rb, until a disk
-                        # is placed within reach (_kill_around drops them)
-                        done = False
-                        fresh = False  # the pool was started afresh for this disk
-                        while not done:
-                            done = True
-                            for q in range(nalive):
-                                c2 = alive[q]
-                                o = coff[c2]
-                                if (o >= 0 and o < plen and pd_[o] == -1 - c2
-                                        and rr >= px_[o]):
-                                    continue
-                                e = blo[c2] - rr
-                                rb = rr - _CACHE_SLACK * e if e > 0.0 else rr
-                                dd = min(_box_depth(blo[c2] - rb, diag0), _MAXD)
-                                ix2 = c2 % nx
-                                iy2 = c2 // nx
-                                g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx,
-                                    ny, cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
-                                cnt = _room_boxes(ix2 * cx, iy2 * cy, cx, cy, rb, reach, gx, gy,
-                                                  gr, g, slab, lx, dd, leafx, leafy, leafd, 0,
-                                                  sx, sy, sd, ss, sn, su, lst)
-                                if cnt > leafx.shape[0]:
-                                    need_l = 2 * cnt
-                                    break
-                                leaftests += cnt
-                                if plen + 1 + cnt > px_.shape[0]:
-                                    # pool full: start it afresh (stale offsets fail the owner
-                                    # check) and redo the pass; if it was started afresh in
-                                    # this pass already, the live cells need more: grow it
-                                    if fresh:
-                                        need_p = 2 * px_.shape[0]
-                                    plen = 0
-                                    fresh = True
-                                    done = False
-                                    break
-                                coff[c2] = plen
-                                px_[plen] = rb
-                                py_[plen] = cnt
-                                pd_[plen] = -1 - c2
-                                for t in range(cnt):
-                                    px_[plen + 1 + t] = leafx[t]
-                                    py_[plen + 1 + t] = leafy[t]
-                                    pd_[plen + 1 + t] = leafd[t]
-                                plen += 1 + cnt
-                            if need_l > 0 or need_p > 0:
-                                break
-                        if need_l > 0 or need_p > 0:
-                            break
-                        for q in range(nalive):
-                            o = coff[alive[q]]
-                            cnt = int(py_[o])
-                            if nleaf + cnt > leafx.shape[0]:
-                                need_l = 2 * (nleaf + cnt)
-                                break
-                            for t in range(cnt):
-                                leafx[nleaf] = px_[o + 1 + t]
-                                leafy[nleaf] = py_[o + 1 + t]
-                                leafd[nleaf] = pd_[o + 1 + t]
-                                nleaf += 1
-                    for q in range(nalive if extra > 0 else 0):
-                        c2 = alive[q]
-                        dd = min(_box_depth(blo[c2] - rr, diag0) + extra, _MAXD)
-                        ix2 = c2 % nx
-                        iy2 = c2 // nx
-                        g = _gather_cell(c2, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx,
-                            cy, lx, ly, periodic, gstamp, gc, gx, gy, gr)
-                        cnt = _room_boxes(ix2 * cx, iy2 * cy, cx, cy, rr, reach, gx, gy, gr, g,
-                                          slab, lx, dd, leafx, leafy, leafd, nleaf,
-                                          sx, sy, sd, ss, sn, su, lst)
-                        if cnt > leafx.shape[0]:
-                            need_l = 2 * cnt
-                            break
-                        leaftests += cnt - nleaf
-                        nleaf = cnt
-                    if need_l > 0 or need_p > 0:
-                        break
-                    acc = 0.0
-                    for q in range(nleaf):
-                        acc += 0.25 ** leafd[q]
-                        leafc[q] = acc
-                    limit = 16 + nleaf // 4
-                    if nleaf == 0:
-                        break
-            if need_l > 0 or need_p > 0:
-                if need_l > leafx.shape[0]:
-                    leafx = np.empty(need_l)
-                    leafy = np.empty(need_l)
-                    leafd = np.empty(need_l, dtype=np.int64)
-                    leafc = np.empty(need_l)
-                if need_p > px_.shape[0]:
-                    px_ = np.empty(need_p)
-                    py_ = np.empty(need_p)
-                    pd_ = np.empty(need_p, dtype=np.int64)
-                    plen = 0
-                need_l = 0
-                need_p = 0
+            code, nalive, px, py = _free_disk(
+                k, rr, reach, placed, state, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
+                lx, ly, periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs,
+                hn, rad, key, alive, apos, nalive, bhead, bnext, inb, bbst, blo, xd, rej, rbh,
+                rbl, ent_c, ent_n, est, coff, px_, py_, pd_, pst, leafx, leafy, leafd, sx, sy, sd,
+                ss, sn, su, sw, fw, scell, fstk, fst, w4, h4, diag0, io, stats, fio)
+            trials += fio[0]
+            nrev += fio[1]
+            fio[0] = 0
+            fio[1] = 0
+            ok = code == 1
+            if code >= 2:
+                # a buffer was too small: grow it and sample the disk afresh (rejection
+                # sampling keeps no memory, so this changes no law)
+                if code == 2 and io[3] > leafx.shape[0]:
+                    leafx = np.empty(io[3])
+                    leafy = np.empty(io[3])
+                    leafd = np.empty(io[3], dtype=np.int64)
+                elif code == 3:
+                    pl = pst[0]
+                    t1 = np.empty(io[4])
+                    t1[:pl] = px_[:pl]
+                    px_ = t1
+                    t2 = np.empty(io[4])
+                    t2[:pl] = py_[:pl]
+                    py_ = t2
+                    t3 = np.empty(io[4], dtype=np.int64)
+                    t3[:pl] = pd_[:pl]
+                    pd_ = t3
+                elif code == 4:
+                    s2 = 2 * sw.shape[0]
+                    t4 = np.zeros(s2)
+                    ns = sw.shape[0]
+                    t4[:ns] = sw
+                    sw = t4
+                    t5 = np.full(s2, -1, dtype=np.int32)
+                    t5[:ns] = scell
+                    scell = t5
+                    t6 = np.empty(s2, dtype=np.int32)
+                    t6[:ns] = fstk
+                    fstk = t6
+                    fw = np.zeros(s2 + 1)
+                    _fen_build(fw, sw)
+                    fst[3] = 0
+                elif code == 5:
+                    e2 = 2 * ent_c.shape[0]
+                    t7 = np.empty(e2, dtype=np.int32)
+                    t7[:ent_c.shape[0]] = ent_c
+                    ent_c = t7
+                    t8 = np.empty(e2, dtype=np.int32)
+                    t8[:ent_n.shape[0]] = ent_n
+                    ent_n = t8
                 redo = True
                 stats[15] += 1
                 continue
@@ -1676,7 +2068,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         nent = _insert(m, px, py, rr, head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
         if free and not phase_a:
             nalive = _kill_around(px, py, rr, rr, k, rad, key, alive, apos, nalive, bhead, bnext,
-                                  inb, bbst, coff, nx, ny, cx, cy, periodic)
+                                  inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst)
         else:
             _mark_blocked(px, py, rr, rmin, tiles, full, nbx, nby, pxw, pxh, periodic, ntl, tpos,
                           colnf)
@@ -1689,10 +2081,10 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     stats[1] = skipped
     stats[2] = tried
     stats[3] = trials
-    stats[4] = bbcalls
-    stats[5] = fallbacks
+    stats[4] = io[0]
+    stats[5] = io[2]
     stats[6] = reached
-    stats[7] = leaftests  # room boxes
+    stats[7] = io[1]
     stats[8] = nrev
     stats[9] = tcount[1]
     stats[11] = tcount[0]
@@ -1736,7 +2128,7 @@ def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
     inb = np.zeros(m, dtype=np.uint8)
     rej = np.zeros(m, dtype=np.uint8)
     bbst = np.full(m, -1, dtype=np.int32)
-    blo = np.zeros(m, dtype=np.float32)
+    blo = np.zeros(m)
     bhead = np.full(n + 1 if free else 1, -1, dtype=np.int32)
     gstamp = np.full(n + fr.size, -1, dtype=np.int32)
     if free and head_trials == 0:
@@ -1756,9 +2148,12 @@ def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
     tpos = np.arange(ntile, dtype=np.int32)
     colnf = np.full((nbx >> 3) + 1, nby >> 3, dtype=np.int64)
     colnf[-1] = ntile
-    coff = np.full(m, -1, dtype=np.int32 if m < 2**31 else np.int64)
+    coff = np.full(m, -1, dtype=np.int32)  # offset of a boxed cell's boxes in the pool
+    xd = np.zeros(m, dtype=np.uint8)  # extra depth of a cell's room boxes
+    rbl = np.full(m, -1, dtype=np.int32)  # the rb bucket a boxed cell is listed in
+    rbh = np.full(n + 1 if free else 1, -1, dtype=np.int32)
     return (head, cover, item, nxt, key, apos, alive, bnext, inb, rej, bbst, blo, bhead, gstamp,
-            tiles, full, tdims, ntl, tpos, colnf, coff)
+            tiles, full, tdims, ntl, tpos, colnf, coff, xd, rbh, rbl)
 
 
 def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random",
@@ -1829,8 +2224,8 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     else:
         m = _pack_kernel(*args)
     secs = time.perf_counter() - t0
-    st = dict(fallback_cells=int(stats[12]), redos=int(stats[15]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
-              trials=int(stats[3]), bb_calls=int(stats[4]), fallbacks=int(stats[5]), room_boxes=int(stats[7]),
+    st = dict(box_rebuilds=int(stats[12]), redos=int(stats[15]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
+              trials=int(stats[3]), bb_calls=int(stats[4]), box_builds=int(stats[5]), room_boxes=int(stats[7]),
               fill_reached=bool(stats[6]), revivals=int(stats[8]), full_tests=int(stats[9]), cells_from=int(stats[10]), pixel_tests=int(stats[11]), seconds=secs, strategy=strategy, method=method,
               n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
     return ox[:m].copy(), oy[:m].copy(), orr[:m].copy(), st
