@@ -309,6 +309,57 @@ def test_free_fills_every_tiny_room_in_turn():
     assert stats.chisquare(counts).pvalue > 1e-4
 
 
+def test_free_draws_rooms_in_proportion_to_their_area():
+    # shrinking one lattice disk widens the six holes around it: their rooms for a disk of
+    # radius 1 are ~2.8 times the other eighteen's (areas from a fine grid of phi).  The
+    # disk lands in a hole with probability proportional to its room's area (rooms drawn
+    # through the boxed cells' Fenwick tree by their boxes' area, then rejection)
+    fx, fy, fr, lx, ly = _lattice(3.0, 1e-3)
+    fr = fr.copy()
+    fr[4] -= 2e-3
+    a = lx / 3
+    X, Y, R = [], [], []
+    for sx in (-1, 0, 1):
+        for sy in (-1, 0, 1):
+            X += list(fx + sx * lx)
+            Y += list(fy + sy * ly)
+            R += list(fr)
+    X, Y, R = np.array(X), np.array(Y), np.array(R)
+    holes = []
+    for j in range(4):
+        for i in range(3):
+            x0, y0 = (i + 0.5 * (j % 2)) * a, j * a * math.sqrt(3.0) / 2
+            for s in (1, -1):
+                holes.append(((x0 + a / 2) % lx, (y0 + s * a / (2 * math.sqrt(3.0))) % ly))
+    holes = np.array(holes)
+    h = 1.2e-2
+    g = np.linspace(-h, h, 801)
+    areas = []
+    for hx, hy in holes:
+        GX, GY = np.meshgrid(hx + g, hy + g)
+        ph = (np.sqrt((GX[..., None] - X) ** 2 + (GY[..., None] - Y) ** 2) - R).min(-1)
+        assert ph[0].max() < 1 and ph[-1].max() < 1 and ph[:, 0].max() < 1 and ph[:, -1].max() < 1
+        areas.append((ph > 1.0).mean())
+    areas = np.array(areas)
+    assert 2.5 < areas.max() / areas.min() < 3.1
+    counts = np.zeros(len(holes))
+    for seed in range(300):
+        x, y, r, st_ = place_radii(np.array([1.0]), lx, ly, "periodic", strategy="free",
+                                   seed=seed, fixed=(fx, fy, fr))
+        assert st_["placed"] == 1
+        dx = (x[-1] - holes[:, 0] + lx / 2) % lx - lx / 2
+        dy = (y[-1] - holes[:, 1] + ly / 2) % ly - ly / 2
+        i = int(np.argmin(dx * dx + dy * dy))
+        assert dx[i] ** 2 + dy[i] ** 2 < h * h
+        counts[i] += 1
+    expected = 300 * areas / areas.sum()
+    assert stats.chisquare(counts, expected).pvalue > 1e-4
+    big = areas > 2 * areas.min()
+    p_big = areas[big].sum() / areas.sum()
+    se = math.sqrt(p_big * (1 - p_big) / 300)
+    assert abs(counts[big].sum() / 300 - p_big) < 4 * se
+
+
 @pytest.mark.parametrize("kw,name", [
     (dict(alpha=0.0), "alpha"), (dict(alpha=-1.0), "alpha"), (dict(r_max=0.5), "r_max"),
     (dict(rs=0.0), "rs"), (dict(rs=-2.0), "rs"), (dict(aspect=0.0), "aspect"),

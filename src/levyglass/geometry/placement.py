@@ -35,18 +35,22 @@ is bit-identical whatever the number of threads):
     current radius (single-disk bound ``maxdist(C, c_j) - r_j``).  Cells covered only by
     a union of disks are found when a sampled point is rejected there: a branch-and-bound
     over the cell computes ``f*(C)`` to within ``BB_TOL`` and either kills the cell with
-    that sharp key or proves room (a point with ``phi > r``).  Sampling is uniform over
-    the live cells (all of the same area) followed by the exact overlap test, i.e.
-    rejection sampling from a superset of the valid region, which is exact.  If a disk
-    keeps being rejected (only small rooms left), every live cell is certified by the
-    branch-and-bound, which also gives its room's excess radius ``lo - r``; each live cell
-    is then cut into quadtree boxes of about that size that may hold room (disk lists
-    pruned box by box), and sampling is uniform over their union (boxes drawn by area),
-    refined one level at a time if it keeps failing; the disk is skipped only when no box
-    is left (room narrower than ``BB_TOL`` counts as none).  A cell's boxes are computed
-    for a radius a quarter of its room's excess below the current one, so they cover its
-    room for the next disks too, and are kept (in a pool) until a disk is placed within
-    reach of the cell or the radius falls below theirs.
+    that sharp key or proves room (a point with ``phi > r``); the branch and bound resolves
+    a box in closed form once at most three disks can be nearest in it (corners, crossings
+    on the edges, the Apollonius point).  A cell with a room proof is then *boxed*: cut
+    into quadtree boxes of about its room's excess radius ``lo - r`` that may hold room
+    (disk lists pruned box by box), computed for a radius ``rb = r - (lo - r)`` so that
+    they cover its room for the next disks too.  Sampling is uniform over the union of the
+    whole live cells and the boxed cells' boxes (a cell drawn by its boxes' area through a
+    Fenwick tree, then a box, then a point), followed by the exact overlap test, i.e.
+    rejection sampling from a superset of the valid region, which is exact.  A placed disk
+    kills the cells it covers and voids the room proofs within reach; the boxes it only
+    touches still cover what is left of their rooms.  Boxes are rebuilt when the radius
+    falls below their ``rb`` (cells wait in buckets by ``rb``), and refined a level, with a
+    fresh room proof, when a cell's boxes keep failing; a disk is skipped only when no live
+    cell is left (room narrower than ``BB_TOL``, or than boxes refined to 2**-40 of a cell,
+    counts as none).  The work per disk is bounded by the cells near it and those it draws,
+    never by the number of live cells.
 
 The overlap test uses a dynamic boundary-cell grid like :mod:`levyglass.geometry.index`:
 per cell a ``cover`` id of a disk containing the whole cell (an instant reject for most
@@ -90,7 +94,7 @@ _BB_AFTER = 2
 _BOX_REJ = 32
 #: Largest number of cells of the placement grid (memory: ~33 bytes a cell).
 _MAX_CELLS = 60_000_000
-# cached room boxes are computed for rb = r - _CACHE_SLACK * (excess radius of the room)
+#: Room boxes are computed for rb = r - _CACHE_SLACK * (excess radius of the room).
 _CACHE_SLACK = 1.0
 _BIG = 1e300
 _EPS_LO = 1e-4
@@ -356,7 +360,7 @@ def _bucket_put(c, key, rad, k_from, bhead, bnext, inb):
 def _kill_around(xj, yj, rj, rcur, kcur, rad, key, alive, apos, nalive, bhead, bnext, inb, bbst,
                  nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst):
     """Lower the keys of the cells disk j covers once inflated by ``rcur`` and kill them;
-    forget the room proofs of the cells it reaches (``bbst = -1``).  The room boxes of the
+    forget the room proofs of the boxed cells it reaches (``bbst = 0``).  The room boxes of the
     cells it reaches but does not kill are kept: a new disk only shrinks a room, so they
     still cover it."""
     R = rj + rcur
@@ -371,7 +375,8 @@ def _kill_around(xj, yj, rj, rcur, kcur, rad, key, alive, apos, nalive, bhead, b
             fx = max(abs(xj - x0), abs(xj - x0 - cx))
             u = np.sqrt(fx * fx + fy * fy) - rj
             c = wy * nx + (ix % nx)
-            bbst[c] = -1
+            if apos[c] <= -2:
+                bbst[-2 - apos[c]] = 0
             if u <= rcur:
                 if u < key[c]:
                     key[c] = u
@@ -438,21 +443,20 @@ def _unbox(c, apos, sw, fw, scell, fstk, fst):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _pool_compact(px_, py_, pd_, plen, coff, apos):
+def _pool_compact(pool, plen, coff, apos):
     """Slide the boxes of the boxed cells to the front of the pool (dropping what other cells
-    left there); returns the new length."""
+    left there); returns the new length.  A segment is a header ``count << 32 | cell`` and
+    the boxes, each ``depth | ix << 5 | iy << 34`` (integer position at that depth)."""
     o = 0
     dst = 0
     while o < plen:
-        cnt = int(py_[o])
-        c = -1 - pd_[o]
-        if apos[c] <= -2 and coff[c] == o:
+        cnt = pool[o] >> 32
+        c = pool[o] & 0xFFFFFFFF
+        if apos[c] <= -2 and coff[-2 - apos[c]] == o:
             if dst != o:
                 for t in range(cnt + 1):
-                    px_[dst + t] = px_[o + t]
-                    py_[dst + t] = py_[o + t]
-                    pd_[dst + t] = pd_[o + t]
-                coff[c] = dst
+                    pool[dst + t] = pool[o + t]
+                coff[-2 - apos[c]] = dst
             dst += cnt + 1
         o += cnt + 1
     return dst
@@ -470,11 +474,13 @@ def _drop_cell(c, key, rad, k, alive, apos, nalive, bhead, bnext, inb, sw, fw, s
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _rb_list(c, b, rbh, rbl, ent_c, ent_n, est):
+def _rb_list(c, b, apos, rbh, rbl, ent_c, ent_n, est):
     """List boxed cell c in rb bucket b (an entry from the free list; est = [free head,
-    entries used]).  An entry of bucket b is current only while rbl[c] == b: a cell listed
-    anew leaves its old entry behind, to be dropped when its bucket comes."""
-    if rbl[c] == b:
+    entries used]).  An entry of bucket b is current only while c is boxed and its slot's
+    rbl is b: a cell listed anew (or unboxed) leaves its old entry behind, to be dropped
+    when its bucket comes."""
+    sl = -2 - apos[c]
+    if rbl[sl] == b:
         return
     e = est[0]
     if e >= 0:
@@ -485,36 +491,43 @@ def _rb_list(c, b, rbh, rbl, ent_c, ent_n, est):
     ent_c[e] = c
     ent_n[e] = rbh[b]
     rbh[b] = e
-    rbl[c] = b
+    rbl[sl] = b
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _box_cell(c, rr, k, deeper, placed, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy,
+def _box_cell(c, rr, k, deeper, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy,
               lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
-              rad, key, alive, apos, nalive, bhead, bnext, inb, bbst, blo, xd, rej, rbh, rbl, ent_c, ent_n, est,
-              coff, px_, py_, pd_, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw,
-              scell, fstk, fst, w4, diag0, io):
+              rad, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
+              pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst,
+              bbst, blo, xd, coff, rbl, rbs, w4, diag0, io):
     """(Re)build the room boxes of live cell c for the current radius rr (index k).
 
-    A cell without a room proof (``bbst < 0``) first gets one from the branch and bound,
-    or is killed with its sharp key.  Its boxes are computed for a radius rb a little below
-    rr (:data:`_CACHE_SLACK` of the room's excess radius), so they cover the cell's room for
-    every radius >= rb; the cell is listed in the rb bucket of the first radius below rb,
-    where they are rebuilt.  ``deeper``: the cell's boxes kept failing, refine them a level.
+    A whole cell, or a boxed one whose room proof a disk voided (``bbst == 0``), first gets
+    one from the branch and bound, or is killed with its sharp key.  Its boxes are computed
+    for a radius rb a little below rr (:data:`_CACHE_SLACK` of the room's excess radius), so
+    they cover the cell's room for every radius >= rb; the cell is listed in the rb bucket
+    of the first radius below rb, where they are rebuilt.  ``deeper``: the cell's boxes
+    kept failing: a fresh proof, and a level finer if the room is as large as thought.
+    The room proof (bbst, blo), extra depth (xd), boxes' offset (coff), rb bucket (rbl)
+    and rb (rbs) are kept by slot: only boxed cells have them.
     Returns (code, nalive): 0 killed, 1 boxed, 2 leaf buffer too small (size in io[3]),
     3 pool too small (io[4]), 4 no free slot, 5 no free rb-bucket entry; on 2-5 nothing was
-    changed but the key and the room proof."""
+    changed but the key."""
     boxed = apos[c] <= -2
     if not boxed and fst[0] == 0 and fst[2] >= sw.shape[0]:
         return 4, nalive
     if est[0] < 0 and est[1] >= ent_c.shape[0]:
         return 5, nalive
+    sl = -2 - apos[c] if boxed else -1
+    proof = boxed and bbst[sl] != 0
     slab = not periodic
     ix = c % nx
     iy = c // nx
     g = -1
     xe = 0  # extra depth (beyond the room's size) of the boxes, kept only if they are built
-    if bbst[c] < 0 or deeper:
+    if proof and not deeper:
+        lo = blo[sl]
+    else:
         # a room proof; when the boxes kept failing, a fresh one too: a disk placed beyond
         # reach since the last (which keeps the proof) may still have shrunk the room
         g = _gather_cell(c, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
@@ -525,27 +538,25 @@ def _box_cell(c, rr, k, deeper, placed, reach, x, y, r, head, cover, item, nxt, 
         if hi < key[c]:
             key[c] = hi
         if lo <= rr:
-            bbst[c] = -1
             return 0, _drop_cell(c, key, rad, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
                                  scell, fstk, fst)
-        if deeper and bbst[c] >= 0 and lo - rr > 0.5 * (blo[c] - rr):
-            xe = xd[c] + 1  # the room is as large as thought: the boxes were too coarse
-        bbst[c] = placed
-        blo[c] = lo
-    e = blo[c] - rr
+        if deeper and proof and lo - rr > 0.5 * (blo[sl] - rr):
+            xe = xd[sl] + 1  # the room is as large as thought: the boxes were too coarse
+    e = lo - rr
     rb = rr - _CACHE_SLACK * e if e > 0.0 else rr
-    dd = _box_depth(blo[c] - rb, diag0) + xe
+    dd = _box_depth(lo - rb, diag0) + xe
     if dd > _MAXD:
         # refined to the limit and still failing: a room that narrow counts as none
         if rr < key[c]:
             key[c] = rr
-        bbst[c] = -1
         return 0, _drop_cell(c, key, rad, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
                              scell, fstk, fst)
     if g < 0:
         g = _gather_cell(c, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
                          periodic, gstamp, gc, gx, gy, gr)
-    cnt = _room_boxes(ix * cx, iy * cy, cx, cy, rb, reach, gx, gy, gr, g, slab, lx, dd,
+    x0 = ix * cx
+    y0 = iy * cy
+    cnt = _room_boxes(x0, y0, cx, cy, rb, reach, gx, gy, gr, g, slab, lx, dd,
                       leafx, leafy, leafd, 0, sx, sy, sd, ss, sn, su, lst)
     if cnt > leafx.shape[0]:
         io[3] = 2 * cnt
@@ -554,64 +565,68 @@ def _box_cell(c, rr, k, deeper, placed, reach, x, y, r, head, cover, item, nxt, 
         # every box is bounded by rb: so is the free radius
         if rb < key[c]:
             key[c] = rb
-        bbst[c] = -1
         return 0, _drop_cell(c, key, rad, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
                              scell, fstk, fst)
     plen = pst[0]
-    if plen + 1 + cnt > px_.shape[0]:
-        plen = _pool_compact(px_, py_, pd_, plen, coff, apos)
+    if plen + 1 + cnt > pool.shape[0]:
+        plen = _pool_compact(pool, plen, coff, apos)
         pst[0] = plen
-        if 2 * (plen + 1 + cnt) > px_.shape[0]:
+        if 2 * (plen + 1 + cnt) > pool.shape[0]:
             io[4] = 2 * (plen + 1 + cnt)
             return 3, nalive
     io[1] += cnt
     io[2] += 1
     o = plen
-    coff[c] = o
-    px_[o] = rb
-    py_[o] = cnt
-    pd_[o] = -1 - c
+    pool[o] = (cnt << 32) | c
     w = 0.0
+    icx = 1.0 / cx
+    icy = 1.0 / cy
     for t in range(cnt):
-        px_[o + 1 + t] = leafx[t]
-        py_[o + 1 + t] = leafy[t]
-        pd_[o + 1 + t] = leafd[t]
-        w += w4[leafd[t]]
+        d = leafd[t]
+        sc = 2.0 ** d
+        bxi = int(np.floor((leafx[t] - x0) * icx * sc + 0.5))
+        byi = int(np.floor((leafy[t] - y0) * icy * sc + 0.5))
+        pool[o + 1 + t] = d | (bxi << 5) | (byi << 34)
+        w += w4[d]
     pst[0] = o + 1 + cnt
     if boxed:
-        s = -2 - apos[c]
-        _fen_add(fw, s, w - sw[s])
-        sw[s] = w
+        _fen_add(fw, sl, w - sw[sl])
+        sw[sl] = w
     else:
         nalive = _alive_remove(c, alive, apos, nalive)
         if fst[0] > 0:
             fst[0] -= 1
-            s = fstk[fst[0]]
+            sl = fstk[fst[0]]
         else:
-            s = fst[2]
+            sl = fst[2]
             fst[2] += 1
-        scell[s] = c
-        sw[s] = w
-        _fen_add(fw, s, w)
-        apos[c] = -2 - s
+        scell[sl] = c
+        sw[sl] = w
+        _fen_add(fw, sl, w)
+        apos[c] = -2 - sl
         fst[1] += 1
+        rbl[sl] = -1
     fst[3] += 1
     rej[c] = 0
-    xd[c] = xe
+    bbst[sl] = 1
+    blo[sl] = lo
+    xd[sl] = xe
+    coff[sl] = o
+    rbs[sl] = rb
     b = _bucket_of(rb, rad, k + 1)
     if b < rad.shape[0]:
-        _rb_list(c, b, rbh, rbl, ent_c, ent_n, est)
+        _rb_list(c, b, apos, rbh, rbl, ent_c, ent_n, est)
     else:
-        rbl[c] = -1
+        rbl[sl] = -1
     return 1, nalive
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _free_disk(k, rr, reach, placed, state, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
+def _free_disk(k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
                lx, ly, periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
-               rad, key, alive, apos, nalive, bhead, bnext, inb, bbst, blo, xd, rej, rbh, rbl,
-               ent_c, ent_n, est, coff, px_, py_, pd_, pst, leafx, leafy, leafd, sx, sy, sd, ss,
-               sn, su, sw, fw, scell, fstk, fst, w4, h4, diag0, io, stats, fio):
+               rad, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
+               pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst,
+               bbst, blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio):
     """"Free", phase B: draw the position of disk k (radius rr) uniformly over where it fits.
 
     Revives the cells of its radius bucket, rebuilds the room boxes that no longer cover
@@ -651,28 +666,26 @@ def _free_disk(k, rr, reach, placed, state, ox, oy, orr, head, cover, item, nxt,
         rbh[k] = ent_n[e]
         ent_n[e] = est[0]
         est[0] = e
-        if rbl[c] != k:
+        if apos[c] > -2 or rbl[-2 - apos[c]] != k:
             continue  # left behind when c was listed anew (or unboxed)
-        rbl[c] = -1
-        if apos[c] > -2:
-            continue
-        if px_[coff[c]] > rr:
+        sl = -2 - apos[c]
+        rbl[sl] = -1
+        if rbs[sl] > rr:
             stats[12] += 1
             code, nalive = _box_cell(
-                c, rr, k, False, placed, reach, ox, oy, orr, head, cover, item, nxt,
-                nx, ny, cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx,
-                hy, hw, hh, hd, hs, hn, rad, key, alive, apos, nalive, bhead, bnext,
-                inb, bbst, blo, xd, rej, rbh, rbl, ent_c, ent_n, est, coff, px_, py_,
-                pd_, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell,
-                fstk, fst, w4, diag0, io)
+                c, rr, k, False, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
+                lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
+                rad, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
+                pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk,
+                fst, bbst, blo, xd, coff, rbl, rbs, w4, diag0, io)
             if code >= 2:
                 # back on this list (in the entry just freed): again after the growth
-                _rb_list(c, k, rbh, rbl, ent_c, ent_n, est)
+                _rb_list(c, k, apos, rbh, rbl, ent_c, ent_n, est)
                 break
         else:
-            b = _bucket_of(px_[coff[c]], rad, k + 1)
+            b = _bucket_of(rbs[sl], rad, k + 1)
             if b < n:
-                _rb_list(c, b, rbh, rbl, ent_c, ent_n, est)
+                _rb_list(c, b, apos, rbh, rbl, ent_c, ent_n, est)
     ns = sw.shape[0]
     # sampling: a whole live cell (weight 1) or a boxed cell's boxes (their area),
     # uniform over the union, then the exact overlap test: rejection sampling from a
@@ -698,18 +711,19 @@ def _free_disk(k, rr, reach, placed, state, ox, oy, orr, head, cover, item, nxt,
                 fio[0] += 1  # rounding at the end of the tree: draw again
                 continue
             c = scell[sl]
-            o = coff[c] + 1
+            o = coff[sl] + 1
             t = 0
-            cnt = int(py_[o - 1])
+            cnt = pool[o - 1] >> 32
             acc = 0.0
             while t < cnt - 1:
-                acc += w4[pd_[o + t]]
+                acc += w4[pool[o + t] & 31]
                 if acc > v:
                     break
                 t += 1
-            sc = h4[pd_[o + t]]
-            px = px_[o + t] + next_double(state) * cx * sc
-            py = py_[o + t] + next_double(state) * cy * sc
+            b = pool[o + t]
+            sc = h4[b & 31]
+            px = (c % nx + (((b >> 5) & 0x1FFFFFFF) + next_double(state)) * sc) * cx
+            py = (c // nx + ((b >> 34) + next_double(state)) * sc) * cy
         fio[0] += 1
         if py >= ly:
             py -= ly
@@ -725,11 +739,11 @@ def _free_disk(k, rr, reach, placed, state, ox, oy, orr, head, cover, item, nxt,
         if rej[c] >= (_BOX_REJ if inbox else _BB_AFTER):
             rej[c] = 0
             code, nalive = _box_cell(
-                c, rr, k, inbox, placed, reach, ox, oy, orr, head, cover, item, nxt, nx,
-                ny, cx, cy, lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw,
-                hh, hd, hs, hn, rad, key, alive, apos, nalive, bhead, bnext, inb, bbst, blo,
-                xd, rej, rbh, rbl, ent_c, ent_n, est, coff, px_, py_, pd_, pst, leafx, leafy, leafd, sx,
-                sy, sd, ss, sn, su, sw, fw, scell, fstk, fst, w4, diag0, io)
+                c, rr, k, inbox, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
+                lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
+                rad, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
+                pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk,
+                fst, bbst, blo, xd, coff, rbl, rbs, w4, diag0, io)
     return code, nalive, px, py
 
 
@@ -869,7 +883,7 @@ def _lower(bx, by, bw, bh, gx, gy, gr, lst, s0, n, slab, lx):
     return v
 
 
-_MAXD = 40
+_MAXD = 29  # (boxes are stored as integer positions at their depth: 29 bits each)
 #: Frames of the depth-first stacks (at most 3 pending siblings a level, plus the root).
 _NFRAME = 3 * _MAXD + 8
 
@@ -1796,8 +1810,8 @@ def _trials(literal, rr, attempts, state, x, y, r, head, cover, item, nxt, nx, n
 @njit(cache=True, nogil=True)
 def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attempts, fill_area,
                  state, ox, oy, orr, stats, head, cover, item, nxt, key, apos, alive, bnext, inb,
-                 rej, bbst, blo, bhead, gstamp, tiles, full, tdims, ntl, tpos, colnf, coff,
-                 xd, rbh, rbl, head_trials, literal):
+                 rej, bhead, gstamp, tiles, full, tdims, ntl, tpos, colnf, rbh, head_trials,
+                 literal):
     """Place disks of radii ``rad`` (descending) after the fixed disks (fx, fy, fr).
 
     The big work arrays come from :func:`_kernel_arrays` (numpy allocates them, with huge
@@ -1805,7 +1819,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
 
     Writes the placed disks (fixed ones first) into ox, oy, orr and returns how many.
     ``stats``: [placed, skipped, tried, trials, bb_calls, box_builds, reached(0/1), room_boxes,
-    revivals, full_tests, cells_from, pixel_tests, box_rebuilds, -, progress, redos]:
+    revivals, full_tests, cells_from, pixel_tests, box_rebuilds, -, progress, redos, and, as
+    of the last progress mark, whole live cells, boxed cells, pool length, pool size]:
     ``box_builds`` the times a cell's room boxes were computed, ``room_boxes`` the boxes they
     gave, ``revivals`` cells taken out of a radius bucket, ``full_tests`` the uniform trials
     that the blocked-pixel bitmap could not reject, ``cells_from`` the disk at which "free"
@@ -1860,6 +1875,14 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     scell = np.full(scap, -1, dtype=np.int32)
     fstk = np.empty(scap, dtype=np.int32)
     fst = np.zeros(4, dtype=np.int64)
+    # a boxed slot's room proof (bbst 1, its phi blo), extra depth, boxes' offset in the
+    # pool, rb bucket and rb
+    bbst = np.zeros(scap, dtype=np.uint8)
+    blo = np.zeros(scap)
+    xd = np.zeros(scap, dtype=np.uint8)
+    coff = np.zeros(scap, dtype=np.int64)
+    rbl = np.full(scap, -1, dtype=np.int32)
+    rbs = np.zeros(scap)
     w4 = np.empty(_MAXD + 1)  # area of a box of depth d, in cells
     h4 = np.empty(_MAXD + 1)  # its side, in cell sides
     for d in range(_MAXD + 1):
@@ -1916,9 +1939,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     leafd = np.empty(64, dtype=np.int64)
     diag0 = np.sqrt(cx * cx + cy * cy)
     # pool of cached room boxes: a header (rb, count, -1 - cell) then the boxes (x, y, depth)
-    px_ = np.empty(1 << 10)
-    py_ = np.empty(1 << 10)
-    pd_ = np.empty(1 << 10, dtype=np.int64)
+    pool = np.empty(1 << 10, dtype=np.int64)
     # growing a work array inside the sampling loop would make numba reference-count every
     # array the loop touches at every iteration: the loop only asks for it (code >= 2), and
     # the disk is sampled afresh with the larger arrays
@@ -1938,6 +1959,12 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         rr = rad[k]
         if (k & 1023) == 0:
             stats[14] = k  # progress, read by the caller's thread
+            stats[16] = nalive
+            stats[17] = fst[1]
+            stats[18] = pst[0]
+            stats[19] = pool.shape[0]
+            stats[4] = io[0]
+            stats[5] = io[2]
         if not redo:
             tried += 1
         redo = False
@@ -1967,11 +1994,11 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             if gbound > gx.shape[0]:
                 gx, gy, gr, lst = _gbuffers(gbound)
             code, nalive, px, py = _free_disk(
-                k, rr, reach, placed, state, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
-                lx, ly, periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs,
-                hn, rad, key, alive, apos, nalive, bhead, bnext, inb, bbst, blo, xd, rej, rbh,
-                rbl, ent_c, ent_n, est, coff, px_, py_, pd_, pst, leafx, leafy, leafd, sx, sy, sd,
-                ss, sn, su, sw, fw, scell, fstk, fst, w4, h4, diag0, io, stats, fio)
+                k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+                periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn, rad,
+                key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est, pool,
+                pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst, bbst,
+                blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio)
             trials += fio[0]
             nrev += fio[1]
             fio[0] = 0
@@ -1986,15 +2013,9 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                     leafd = np.empty(io[3], dtype=np.int64)
                 elif code == 3:
                     pl = pst[0]
-                    t1 = np.empty(io[4])
-                    t1[:pl] = px_[:pl]
-                    px_ = t1
-                    t2 = np.empty(io[4])
-                    t2[:pl] = py_[:pl]
-                    py_ = t2
-                    t3 = np.empty(io[4], dtype=np.int64)
-                    t3[:pl] = pd_[:pl]
-                    pd_ = t3
+                    t1 = np.empty(io[4], dtype=np.int64)
+                    t1[:pl] = pool[:pl]
+                    pool = t1
                 elif code == 4:
                     s2 = 2 * sw.shape[0]
                     t4 = np.zeros(s2)
@@ -2007,6 +2028,24 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                     t6 = np.empty(s2, dtype=np.int32)
                     t6[:ns] = fstk
                     fstk = t6
+                    u1 = np.zeros(s2, dtype=np.uint8)
+                    u1[:ns] = bbst
+                    bbst = u1
+                    u2 = np.zeros(s2)
+                    u2[:ns] = blo
+                    blo = u2
+                    u3 = np.zeros(s2, dtype=np.uint8)
+                    u3[:ns] = xd
+                    xd = u3
+                    u4 = np.zeros(s2, dtype=np.int64)
+                    u4[:ns] = coff
+                    coff = u4
+                    u5 = np.full(s2, -1, dtype=np.int32)
+                    u5[:ns] = rbl
+                    rbl = u5
+                    u6 = np.zeros(s2)
+                    u6[:ns] = rbs
+                    rbs = u6
                     fw = np.zeros(s2 + 1)
                     _fen_build(fw, sw)
                     fst[3] = 0
@@ -2127,8 +2166,6 @@ def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
     bnext = np.full(m, -1, dtype=np.int32)
     inb = np.zeros(m, dtype=np.uint8)
     rej = np.zeros(m, dtype=np.uint8)
-    bbst = np.full(m, -1, dtype=np.int32)
-    blo = np.zeros(m)
     bhead = np.full(n + 1 if free else 1, -1, dtype=np.int32)
     gstamp = np.full(n + fr.size, -1, dtype=np.int32)
     if free and head_trials == 0:
@@ -2148,12 +2185,9 @@ def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
     tpos = np.arange(ntile, dtype=np.int32)
     colnf = np.full((nbx >> 3) + 1, nby >> 3, dtype=np.int64)
     colnf[-1] = ntile
-    coff = np.full(m, -1, dtype=np.int32)  # offset of a boxed cell's boxes in the pool
-    xd = np.zeros(m, dtype=np.uint8)  # extra depth of a cell's room boxes
-    rbl = np.full(m, -1, dtype=np.int32)  # the rb bucket a boxed cell is listed in
-    rbh = np.full(n + 1 if free else 1, -1, dtype=np.int32)
-    return (head, cover, item, nxt, key, apos, alive, bnext, inb, rej, bbst, blo, bhead, gstamp,
-            tiles, full, tdims, ntl, tpos, colnf, coff, xd, rbh, rbl)
+    rbh = np.full(n + 1 if free else 1, -1, dtype=np.int32)  # rb buckets of boxed cells
+    return (head, cover, item, nxt, key, apos, alive, bnext, inb, rej, bhead, gstamp,
+            tiles, full, tdims, ntl, tpos, colnf, rbh)
 
 
 def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random",
@@ -2212,7 +2246,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     ox = np.empty(n_out)
     oy = np.empty(n_out)
     orr = np.empty(n_out)
-    stats = np.zeros(16, dtype=np.int64)
+    stats = np.zeros(20, dtype=np.int64)
     arrays = _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials)
     state = stream_states(int(seed), "placement", 1)[0].copy()
     fa = math.inf if fill_area is None else float(fill_area)
