@@ -318,3 +318,35 @@ def test_bucket_of_is_the_first_smaller_radius():
                 while ref < n and not rad[ref] < key:
                     ref += 1
                 assert P._bucket_of(key, rad, k_from) == ref
+
+
+def test_fenwick_tree_draws_slots_by_weight_after_many_updates():
+    # boxed cells are drawn through a Fenwick tree of their box areas; after many updates of
+    # large weights the rounding left in the tree can outweigh tiny ones, and a rebuild
+    # restores exact partial sums (the sampler rebuilds when a draw lands on no cell)
+    rng = np.random.default_rng(7)
+    n = 64
+    sw = np.zeros(n)
+    fw = np.zeros(n + 1)
+    for _ in range(20000):
+        s = int(rng.integers(n))
+        w = float(rng.uniform(0.0, 1.0))
+        P._fen_add(fw, s, w - sw[s])
+        sw[s] = w
+    for s in range(n):  # leave only tiny weights behind, on a few slots
+        P._fen_add(fw, s, -sw[s])
+        sw[s] = 0.0
+    tiny = 4.0 ** -25
+    for s in (3, 17, 40):
+        sw[s] = tiny * (1 + s % 3)
+        P._fen_add(fw, s, sw[s])
+    P._fen_build(fw, sw)
+    assert fw[n] == pytest.approx(sw.sum(), rel=1e-12)
+    counts = np.zeros(n)
+    for u in rng.uniform(0.0, fw[n], 6000):
+        s, rem = P._fen_find(fw, u)
+        assert 0 <= s < n and sw[s] > 0 and -1e-30 <= rem <= sw[s] * (1 + 1e-9)
+        counts[s] += 1
+    p = sw / sw.sum()
+    se = np.sqrt(6000 * p * (1 - p))
+    assert np.all(np.abs(counts - 6000 * p) <= 4 * se + 1e-9)

@@ -538,6 +538,11 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, head, cover, item, nxt, nx, ny, 
         if hi < key[c]:
             key[c] = hi
         if lo <= rr:
+            if hi > rr and hi - lo <= 2.0 * BB_TOL:
+                # undecided to BB_TOL: a room that narrow counts as none until the radius
+                # falls below lo (with radii closer than BB_TOL, as at r_max = 1500 and
+                # alpha = 2.8, key hi would revive the cell at every next radius)
+                key[c] = lo
             return 0, _drop_cell(c, key, rad, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
                                  scell, fstk, fst)
         if deeper and proof and lo - rr > 0.5 * (blo[sl] - rr):
@@ -708,7 +713,11 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny,
         else:
             sl, v = _fen_find(fw, u - nalive)
             if sl >= ns or scell[sl] < 0:
-                fio[0] += 1  # rounding at the end of the tree: draw again
+                # u fell where no boxed cell is: the rounding of many updates has piled up
+                # in the tree (it can outweigh boxes of 4**-25 of a cell): rebuild, draw again
+                fio[0] += 1
+                _fen_build(fw, sw)
+                fst[3] = 0
                 continue
             c = scell[sl]
             o = coff[sl] + 1
