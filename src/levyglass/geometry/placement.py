@@ -1947,7 +1947,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     leafy = np.empty(64)
     leafd = np.empty(64, dtype=np.int64)
     diag0 = np.sqrt(cx * cx + cy * cy)
-    # pool of cached room boxes: a header (rb, count, -1 - cell) then the boxes (x, y, depth)
+    # pool of room boxes: per boxed cell a header (count << 32 | cell), then its boxes (one int64 each)
     pool = np.empty(1 << 10, dtype=np.int64)
     # growing a work array inside the sampling loop would make numba reference-count every
     # array the loop touches at every iteration: the loop only asks for it (code >= 2), and
