@@ -1,0 +1,78 @@
+"""One big packing with a progress log every 30 s (issue: Lévy packings, the r_max = 1500 runs).
+
+Why this script exists: the paper's largest slabs take minutes to half an hour; this runs the
+packing kernel in a thread (it releases the GIL) and appends one JSON line every 30 s to LOG:
+the radius reached, the RSS, the whole and boxed live cells of "free", its room-box pool, its
+branch-and-bound calls and box builds; and a last line with the time, placed and skipped
+disks, the filling and the peak RSS.  Slab (hard walls in x), L_x = 6 r_max, L_y = 4 L_x,
+maximal filling (coverage 1), seed 1.
+
+    python bench/run_big.py 2.8 1500 free results/big28.log
+    python bench/run_big.py 1.0 1500 trials results/big10t.log
+"""
+
+import json
+import math
+import resource
+import sys
+import threading
+import time
+
+import numpy as np
+
+from levyglass.geometry import placement as P
+from levyglass.geometry.radii import radii
+from levyglass.rng import stream_states
+
+
+def _rss_gb() -> float:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS"):
+                return int(line.split()[1]) / 1e6
+    return float("nan")
+
+
+def main(argv) -> int:
+    alpha, r_max, strategy, path = float(argv[0]), float(argv[1]), argv[2], argv[3]
+    log = open(path, "a")  # noqa: SIM115 - appended to while the kernel runs
+    lx = 6.0 * r_max
+    ly = 4.0 * lx
+    t0 = time.perf_counter()
+    n = P.n_for_coverage(r_max, alpha, lx * ly)
+    rad = radii(n, r_max, alpha)
+    free = strategy == "free"
+    nx, ny = P._grid(lx, ly, 1.0 if free else 2.0)
+    none = np.empty(0)
+    ox, oy, orr = np.empty(n), np.empty(n), np.empty(n)
+    stats = np.zeros(20, dtype=np.int64)
+    arrays = P._kernel_arrays(rad, none, lx, ly, nx, ny, free, P.HEAD_TRIALS)
+    state = stream_states(1, "placement", 1)[0].copy()
+    args = (rad, none, none, none, lx, ly, False, nx, ny, free, 0, 10_000, math.inf, state,
+            ox, oy, orr, stats, *arrays, P.HEAD_TRIALS, False)
+    t1 = time.perf_counter()
+    print(json.dumps({"event": "start", "n": n, "grid": [nx, ny], "setup_s": t1 - t0}), file=log,
+          flush=True)
+    out = []
+    th = threading.Thread(target=lambda: out.append(P._pack_kernel(*args)), daemon=True)
+    th.start()
+    while th.is_alive():
+        th.join(30)
+        print(json.dumps({"t": round(time.perf_counter() - t1, 1), "k": int(stats[14]),
+                          "frac": round(stats[14] / n, 4), "rss_gb": _rss_gb(),
+                          "whole": int(stats[16]), "boxed": int(stats[17]), "pool": int(stats[18]),
+                          "pool_cap": int(stats[19]), "bb": int(stats[4]),
+                          "builds": int(stats[5])}), file=log, flush=True)
+    r = orr[:out[0]]
+    print(json.dumps({"event": "done", "seconds": time.perf_counter() - t1,
+                      "placed": int(stats[0]), "skipped": int(stats[1]),
+                      "fill": float(np.pi * np.sum(r * r) / (lx * ly)),
+                      "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6,
+                      "bb_calls": int(stats[4]), "box_builds": int(stats[5]),
+                      "room_boxes": int(stats[7]), "trials": int(stats[3]),
+                      "redos": int(stats[15]), "cells_from": int(stats[10])}), file=log, flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
