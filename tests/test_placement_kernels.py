@@ -342,6 +342,10 @@ def test_fenwick_tree_draws_slots_by_weight_after_many_updates():
     for s in (3, 17, 40):
         sw[s] = tiny * (1 + s % 3)
         P._fen_add(fw, s, sw[s])
+    # the failure the sampler guards against: the tree's total is mostly rounding
+    assert fw[n] > 10 * sw.sum()
+    slots = [P._fen_find(fw, u)[0] for u in rng.uniform(0.0, fw[n], 200)]
+    assert sum(s >= n or sw[s] == 0.0 for s in slots) > 100  # most draws land on no cell
     P._fen_build(fw, sw)
     assert fw[n] == pytest.approx(sw.sum(), rel=1e-12)
     counts = np.zeros(n)

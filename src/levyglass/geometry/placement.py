@@ -818,6 +818,15 @@ def _gather_cell(c, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, 
 
 
 @njit(cache=True, nogil=True)
+def _grown(a, size, keep, fill):
+    """A new array of ``size`` entries (a's dtype): a's first ``keep``, then ``fill``."""
+    out = np.empty(size, dtype=a.dtype)
+    out[:keep] = a[:keep]
+    out[keep:] = fill
+    return out
+
+
+@njit(cache=True, nogil=True)
 def _gbuffers(g):
     """Buffers for g gathered disks: gx, gy, gr and the disk lists of :func:`_room_boxes`."""
     return np.empty(g), np.empty(g), np.empty(g), _bb_lst(g)
@@ -906,20 +915,6 @@ def _box_depth(e, diag0):
     if 2.0 * e >= diag0:
         return 0
     return int(np.ceil(np.log2(diag0 / (2.0 * e))))
-
-
-@njit(cache=True, nogil=True, _nrt=False)
-def _pick(cum, n, u):
-    """First index i < n with cum[i] > u (cum increasing)."""
-    lo = 0
-    hi = n - 1
-    while lo < hi:
-        mid = (lo + hi) // 2
-        if cum[mid] > u:
-            hi = mid
-        else:
-            lo = mid + 1
-    return lo
 
 
 @njit(cache=True, nogil=True)
@@ -1061,6 +1056,23 @@ def _phi_list(px, py, gx, gy, gr, lst, s0, n):
     return v
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _quad_roots(a, b, c):
+    """(count, t1, t2): the real roots of a t^2 + b t + c = 0 by the cancellation-free
+    formula; a negligible leading coefficient is solved as linear."""
+    if abs(a) > 1e-14 * (abs(b) + abs(c)) and a != 0.0:
+        disc = b * b - 4.0 * a * c
+        if disc < 0.0:
+            return 0, 0.0, 0.0
+        w = -0.5 * (b + np.sqrt(disc) if b >= 0.0 else b - np.sqrt(disc))
+        if w == 0.0:
+            return 1, 0.0, 0.0
+        return 2, w / a, c / w
+    if b != 0.0:
+        return 1, -c / b, 0.0
+    return 0, 0.0, 0.0
+
+
 @njit(cache=True, nogil=True, _nrt=False)
 def _exact_max(bx, by, bw, bh, gx, gy, gr, lst, s0, n):
     """The maximum over the box of phi = min_j (|p - c_j| - r_j), j in lst[s0:s0+n], n = 2 or
@@ -1107,22 +1119,7 @@ def _exact_max(bx, by, bw, bh, gx, gy, gr, lst, s0, n):
                 c2 = m * m - 4.0 * dl * dl * a2
                 c1 = 2.0 * m * qq - 4.0 * dl * dl * b1
                 c0 = qq * qq - 4.0 * dl * dl * b0
-                nr = 0
-                t1 = 0.0
-                t2 = 0.0
-                if abs(c2) > 1e-14 * (abs(c1) + abs(c0)) and c2 != 0.0:
-                    disc = c1 * c1 - 4.0 * c2 * c0
-                    if disc >= 0.0:
-                        sq = np.sqrt(disc)
-                        w = -0.5 * (c1 + sq if c1 >= 0.0 else c1 - sq)
-                        t1 = w / c2
-                        nr = 1
-                        if w != 0.0:
-                            t2 = c0 / w
-                            nr = 2
-                elif c1 != 0.0:
-                    t1 = -c0 / c1
-                    nr = 1
+                nr, t1, t2 = _quad_roots(c2, c1, c0)
                 for rt in range(nr):
                     t = t1 if rt == 0 else t2
                     if not (t > -0.5 and t < 1.5):
@@ -1168,22 +1165,7 @@ def _exact_max(bx, by, bw, bh, gx, gy, gr, lst, s0, n):
         e2 = qxx * qxx + qyy * qyy - 1.0
         e1 = 2.0 * (pxx * qxx + pyy * qyy - r1)
         e0 = pxx * pxx + pyy * pyy - r1 * r1
-        nr = 0
-        s1 = 0.0
-        s2 = 0.0
-        if e2 != 0.0:
-            disc = e1 * e1 - 4.0 * e2 * e0
-            if disc >= 0.0:
-                sq = np.sqrt(disc)
-                w = -0.5 * (e1 + sq if e1 >= 0.0 else e1 - sq)
-                s1 = w / e2
-                nr = 1
-                if w != 0.0:
-                    s2 = e0 / w
-                    nr = 2
-        elif e1 != 0.0:
-            s1 = -e0 / e1
-            nr = 1
+        nr, s1, s2 = _quad_roots(e2, e1, e0)
         for rt in range(nr):
             rho = s1 if rt == 0 else s2
             qx = gx[i1] + pxx + rho * qxx
@@ -1919,14 +1901,9 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         orr[m] = fr[i]
         need = _count_cells(fx[i], fy[i], fr[i], nx, ny, cx, cy, periodic, itol)
         if nent + need > cap:
-            ncap = max(2 * cap, nent + need + 1024)
-            t1 = np.empty(ncap, dtype=np.int32)
-            t1[:nent] = item[:nent]
-            item = t1
-            t2 = np.empty(ncap, dtype=np.int32)
-            t2[:nent] = nxt[:nent]
-            nxt = t2
-            cap = ncap
+            cap = max(2 * cap, nent + need + 1024)
+            item = _grown(item, cap, nent, 0)
+            nxt = _grown(nxt, cap, nent, 0)
         nent = _insert(m, fx[i], fy[i], fr[i], head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
         if free and not phase_a:
             nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, rad, key, alive, apos, nalive,
@@ -2021,51 +1998,26 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                     leafy = np.empty(io[3])
                     leafd = np.empty(io[3], dtype=np.int64)
                 elif code == 3:
-                    pl = pst[0]
-                    t1 = np.empty(io[4], dtype=np.int64)
-                    t1[:pl] = pool[:pl]
-                    pool = t1
+                    pool = _grown(pool, io[4], pst[0], 0)
                 elif code == 4:
-                    s2 = 2 * sw.shape[0]
-                    t4 = np.zeros(s2)
                     ns = sw.shape[0]
-                    t4[:ns] = sw
-                    sw = t4
-                    t5 = np.full(s2, -1, dtype=np.int32)
-                    t5[:ns] = scell
-                    scell = t5
-                    t6 = np.empty(s2, dtype=np.int32)
-                    t6[:ns] = fstk
-                    fstk = t6
-                    u1 = np.zeros(s2, dtype=np.uint8)
-                    u1[:ns] = bbst
-                    bbst = u1
-                    u2 = np.zeros(s2)
-                    u2[:ns] = blo
-                    blo = u2
-                    u3 = np.zeros(s2, dtype=np.uint8)
-                    u3[:ns] = xd
-                    xd = u3
-                    u4 = np.zeros(s2, dtype=np.int64)
-                    u4[:ns] = coff
-                    coff = u4
-                    u5 = np.full(s2, -1, dtype=np.int32)
-                    u5[:ns] = rbl
-                    rbl = u5
-                    u6 = np.zeros(s2)
-                    u6[:ns] = rbs
-                    rbs = u6
+                    s2 = 2 * ns
+                    sw = _grown(sw, s2, ns, 0.0)  # empty slots weigh nothing
+                    scell = _grown(scell, s2, ns, -1)
+                    fstk = _grown(fstk, s2, ns, 0)
+                    bbst = _grown(bbst, s2, ns, 0)
+                    blo = _grown(blo, s2, ns, 0.0)
+                    xd = _grown(xd, s2, ns, 0)
+                    coff = _grown(coff, s2, ns, 0)
+                    rbl = _grown(rbl, s2, ns, -1)
+                    rbs = _grown(rbs, s2, ns, 0.0)
                     fw = np.zeros(s2 + 1)
                     _fen_build(fw, sw)
                     fst[3] = 0
                 elif code == 5:
-                    e2 = 2 * ent_c.shape[0]
-                    t7 = np.empty(e2, dtype=np.int32)
-                    t7[:ent_c.shape[0]] = ent_c
-                    ent_c = t7
-                    t8 = np.empty(e2, dtype=np.int32)
-                    t8[:ent_n.shape[0]] = ent_n
-                    ent_n = t8
+                    ne = ent_c.shape[0]
+                    ent_c = _grown(ent_c, 2 * ne, ne, 0)
+                    ent_n = _grown(ent_n, 2 * ne, ne, 0)
                 redo = True
                 stats[15] += 1
                 continue
@@ -2105,14 +2057,9 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         if need > 64:
             need = _count_cells(px, py, rr, nx, ny, cx, cy, periodic, itol)
         if nent + need > cap:
-            ncap = max(2 * cap, nent + need + 1024)
-            t1 = np.empty(ncap, dtype=np.int32)
-            t1[:nent] = item[:nent]
-            item = t1
-            t2 = np.empty(ncap, dtype=np.int32)
-            t2[:nent] = nxt[:nent]
-            nxt = t2
-            cap = ncap
+            cap = max(2 * cap, nent + need + 1024)
+            item = _grown(item, cap, nent, 0)
+            nxt = _grown(nxt, cap, nent, 0)
         nent = _insert(m, px, py, rr, head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
         if free and not phase_a:
             nalive = _kill_around(px, py, rr, rr, k, rad, key, alive, apos, nalive, bhead, bnext,
