@@ -29,6 +29,8 @@ def main(argv=None) -> int:
     ap.add_argument("--strategy", default="free")
     ap.add_argument("--seconds", type=float, default=6.0)
     ap.add_argument("--top", type=int, default=14)
+    ap.add_argument("--delay", type=float, default=0.0,
+                    help="seconds of the packing to let pass before sampling (to profile a phase)")
     a = ap.parse_args(argv)
     os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="levyglass-perf-")
     from levyglass.geometry import placement as P
@@ -49,6 +51,8 @@ def main(argv=None) -> int:
     th = threading.Thread(target=P.place_radii, args=(rad, lx, ly, "slab"),
                           kwargs=dict(strategy=a.strategy, seed=1), daemon=True)
     th.start()
+    if a.delay > 0:
+        th.join(a.delay)
     data = os.path.join(os.environ["NUMBA_CACHE_DIR"], "perf.data")
     subprocess.run(["perf", "record", "-F", "999", "-p", str(os.getpid()), "-o", data, "--",
                     "sleep", str(a.seconds)], check=True, capture_output=True)

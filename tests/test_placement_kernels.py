@@ -195,7 +195,7 @@ def test_free_radius_brackets_the_true_maximum(seed, n):
     hs, hn = (np.empty(4096, dtype=np.int64) for _ in range(2))
     bl = np.empty(int(rng.integers(n, 400)), dtype=np.int32)  # also when it fills up
     lo, hi = P._free_radius(0.0, 0.0, 1.0, 1.0, rcur, cap, gx, gy, gr, n, False, 1.0, 1e-9,
-                            rad, k, hu, hx, hy, hw, hh, hd, hs, hn, bl)
+                            rad, P.radius_guide(rad), k, hu, hx, hy, hw, hh, hd, hs, hn, bl)
     q = rng.uniform(0.0, 1.0, (20000, 2))
     f = phi_brute(q[:, 0], q[:, 1], gx, gy, gr, cap).max()
     assert lo <= hi + 1e-15
@@ -270,7 +270,7 @@ def test_free_radius_matches_a_refined_maximum():
         gx, gy, gr = random_disks(rng, n, 1.0)
         bl = np.empty(400, dtype=np.int32)
         lo, hi = P._free_radius(0.0, 0.0, 1.0, 1.0, 3.0, 3.0, gx, gy, gr, n, False, 1.0, 1e-9,
-                                rad, 0, hu, hx, hy, hw, hh, hd, hs, hn, bl)
+                                rad, P.radius_guide(rad), 0, hu, hx, hy, hw, hh, hd, hs, hn, bl)
 
         def f(X, Y):
             d = np.sqrt((X[..., None] - gx) ** 2 + (Y[..., None] - gy) ** 2) - gr
@@ -310,16 +310,38 @@ def test_room_boxes_contain_every_room_point(seed, n, dmax):
     assert area <= 1.0 + 1e-12
 
 
+def _first_smaller(rad, key, k_from):
+    ref = k_from
+    while ref < rad.size and not rad[ref] < key:
+        ref += 1
+    return ref
+
+
 def test_bucket_of_is_the_first_smaller_radius():
+    # the guide table narrows the search to one bin; checked against a plain scan, with ties,
+    # keys on the radii, next to them and on the bins' edges, outside the range, and NaN
     rng = np.random.default_rng(0)
+    cases = []
     for n in [1, 2, 3, 5, 17, 100, 1000]:
-        rad = np.sort(rng.choice(rng.uniform(1, 5, n), n))[::-1].copy()  # with ties
-        for k_from in range(0, n + 1, max(1, n // 50)):
-            for key in list(rng.uniform(0.5, 5.5, 20)) + list(rad[::max(1, n // 20)]):
-                ref = k_from
-                while ref < n and not rad[ref] < key:
-                    ref += 1
-                assert P._bucket_of(key, rad, k_from) == ref
+        cases.append(np.sort(rng.choice(rng.uniform(1, 5, n), n))[::-1].copy())  # with ties
+        cases.append(np.sort(rng.uniform(0.3, 1500.0, n))[::-1].copy())  # many exponents
+    cases.append(radii(5000, 200.0, 1.0))  # eq. (1): dense near r_min, many radii a bin
+    cases.append(np.full(50, 2.5))
+    for rad in cases:
+        n = rad.size
+        gt = P.radius_guide(rad)
+        m, e0, nb = gt[:3]
+        edges = np.ldexp(0.5 + (np.arange(nb + 1) % (1 << m)) / float(1 << (m + 1)),
+                         (e0 + np.arange(nb + 1) // (1 << m)).astype(np.int32))
+        assert np.all(np.diff(edges) > 0) and edges[0] <= rad[-1] and edges[-1] > rad[0]
+        pick = rad[:: max(1, n // 30)]
+        keys = (list(rng.uniform(0.1, 1.1 * rad[0], 20)) + list(pick)
+                + list(np.nextafter(pick, 0.0)) + list(np.nextafter(pick, np.inf))
+                + list(edges[:: max(1, edges.size // 25)]) + [-1.0, 0.0, 1e300, np.nan])
+        for k_from in sorted({0, 1, n // 3, n // 2, max(0, n - 1), n}):
+            for key in keys:
+                want = _first_smaller(rad, key, k_from)
+                assert P._bucket_of(key, rad, gt, k_from) == want, (n, key, k_from)
 
 
 def test_fenwick_tree_draws_slots_by_weight_after_many_updates():

@@ -311,14 +311,57 @@ def _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly
 
 
 # ----------------------------------------------------------------------------- free-region cells
+def radius_guide(rad):
+    """The guide table of :func:`_bucket_of` for the descending radii ``rad`` (int64).
+
+    Bins are uniform in the binary exponent and in the top ``m`` mantissa bits of a key, a
+    piecewise-linear log scale that :func:`math.frexp` computes exactly: bin
+    ``b = (e - e0) 2**m + floor((2 f - 1) 2**m)`` for ``key = f 2**e``, ``f`` in [1/2, 1).
+    ``gt = [m, e0, nbins, A(v_0), ..., A(v_nbins)]`` with ``A(v)`` the number of radii
+    ``>= v`` at the lower edge ``v_b`` of each bin, so the answer for a key in bin b lies in
+    ``[A(v_{b+1}), A(v_b)]``: a search over the few radii of one bin.  About 4 bins a radius,
+    at most 2**21 bins (16 MB).
+    """
+    rad = np.asarray(rad, dtype=np.float64)
+    n = rad.size
+    if n == 0:
+        return np.array([0, 0, 1, 0, 0], dtype=np.int64)
+    e0 = math.frexp(float(rad[-1]))[1]
+    e1 = math.frexp(float(rad[0]))[1]
+    nexp = e1 - e0 + 1
+    m = int(math.floor(math.log2(max(1.0, min(4.0 * n, 2.0 ** 21) / nexp))))
+    m = max(0, min(m, 20))
+    nb = nexp << m
+    b = np.arange(nb + 1, dtype=np.int64)
+    v = np.ldexp(0.5 + (b & ((1 << m) - 1)) / float(1 << (m + 1)), (e0 + (b >> m)).astype(np.int32))
+    a = n - np.searchsorted(rad[::-1], v, side="left")
+    return np.concatenate([np.array([m, e0, nb], dtype=np.int64), a.astype(np.int64)])
+
+
 @njit(cache=True, nogil=True, _nrt=False)
-def _bucket_of(key, rad, k_from):
+def _bucket_of(key, rad, gt, k_from):
     """Smallest k >= k_from with rad[k] < key (rad descending); len(rad) if none.
 
-    A branch-free binary search: the comparison selects the next base with a conditional
-    move, so random keys cost no mispredicted branches."""
-    base = k_from
-    n = rad.shape[0] - k_from
+    The guide table ``gt`` (:func:`radius_guide`) narrows the search to the radii of the
+    key's bin; a branch-free binary search (the comparison selects the next base with a
+    conditional move) finishes it."""
+    nr = rad.shape[0]
+    if not key > rad[nr - 1]:
+        return nr  # no radius below the key (or a NaN key)
+    if key > rad[0]:
+        return k_from
+    f, e = math.frexp(key)
+    m = gt[0]
+    b = ((e - gt[1]) << m) + int((2.0 * f - 1.0) * (1 << m))
+    if b < 0:
+        b = 0
+    elif b > gt[2] - 1:
+        b = gt[2] - 1
+    base = gt[4 + b]  # A(v_{b+1}) <= answer <= A(v_b)
+    top = gt[3 + b]
+    if base < k_from:
+        base = k_from
+    n = top - base
     while n > 1:
         half = n >> 1
         base = base + half if rad[base + half - 1] >= key else base
@@ -346,10 +389,10 @@ def _alive_remove(c, alive, apos, nalive):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _bucket_put(c, key, rad, k_from, bhead, bnext, inb):
+def _bucket_put(c, key, rad, gt, k_from, bhead, bnext, inb):
     if inb[c] or key[c] <= rad[rad.shape[0] - 1]:
         return  # already waiting, or no radius left can fit here
-    b = _bucket_of(key[c], rad, k_from)
+    b = _bucket_of(key[c], rad, gt, k_from)
     if b < rad.shape[0]:
         bnext[c] = bhead[b]
         bhead[b] = c
@@ -357,7 +400,7 @@ def _bucket_put(c, key, rad, k_from, bhead, bnext, inb):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _kill_around(xj, yj, rj, rcur, kcur, rad, key, alive, apos, nalive, bhead, bnext, inb, bbst,
+def _kill_around(xj, yj, rj, rcur, kcur, rad, gt, key, alive, apos, nalive, bhead, bnext, inb, bbst,
                  nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst):
     """Lower the keys of the cells disk j covers once inflated by ``rcur`` and kill them;
     forget the room proofs of the boxed cells it reaches (``bbst = 0``).  The room boxes of the
@@ -380,7 +423,7 @@ def _kill_around(xj, yj, rj, rcur, kcur, rad, key, alive, apos, nalive, bhead, b
             if u <= rcur:
                 if u < key[c]:
                     key[c] = u
-                    nalive = _drop_cell(c, key, rad, kcur, alive, apos, nalive, bhead, bnext,
+                    nalive = _drop_cell(c, key, rad, gt, kcur, alive, apos, nalive, bhead, bnext,
                                         inb, sw, fw, scell, fstk, fst)
     return nalive
 
@@ -463,13 +506,13 @@ def _pool_compact(pool, plen, coff, apos):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _drop_cell(c, key, rad, k, alive, apos, nalive, bhead, bnext, inb, sw, fw, scell, fstk, fst):
+def _drop_cell(c, key, rad, gt, k, alive, apos, nalive, bhead, bnext, inb, sw, fw, scell, fstk, fst):
     """Cell c (whole or boxed) has no room for the current radius: off to its bucket."""
     if apos[c] >= 0:
         nalive = _alive_remove(c, alive, apos, nalive)
     elif apos[c] <= -2:
         _unbox(c, apos, sw, fw, scell, fstk, fst)
-    _bucket_put(c, key, rad, k + 1, bhead, bnext, inb)
+    _bucket_put(c, key, rad, gt, k + 1, bhead, bnext, inb)
     return nalive
 
 
@@ -497,7 +540,7 @@ def _rb_list(c, b, apos, rbh, rbl, ent_c, ent_n, est):
 @njit(cache=True, nogil=True, _nrt=False)
 def _box_cell(c, rr, k, deeper, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy,
               lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
-              rad, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
+              rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
               pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst,
               bbst, blo, xd, coff, rbl, rbs, w4, diag0, io):
     """(Re)build the room boxes of live cell c for the current radius rr (index k).
@@ -534,16 +577,17 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, head, cover, item, nxt, nx, ny, 
                          periodic, gstamp, gc, gx, gy, gr)
         io[0] += 1
         lo, hi = _free_radius(ix * cx, iy * cy, cx, cy, rr, reach, gx, gy, gr, g, slab, lx,
-                              BB_TOL, rad, k, hu, hx, hy, hw, hh, hd, hs, hn, lst)
+                              BB_TOL, rad, gt, k, hu, hx, hy, hw, hh, hd, hs, hn, lst)
         if hi < key[c]:
             key[c] = hi
         if lo <= rr:
+            io[5] += 1
             if hi > rr and hi - lo <= 2.0 * BB_TOL:
                 # undecided to BB_TOL: a room that narrow counts as none until the radius
                 # falls below lo (with radii closer than BB_TOL, as at r_max = 1500 and
                 # alpha = 2.8, key hi would revive the cell at every next radius)
                 key[c] = lo
-            return 0, _drop_cell(c, key, rad, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
+            return 0, _drop_cell(c, key, rad, gt, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
                                  scell, fstk, fst)
         if deeper and proof and lo - rr > 0.5 * (blo[sl] - rr):
             xe = xd[sl] + 1  # the room is as large as thought: the boxes were too coarse
@@ -554,7 +598,7 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, head, cover, item, nxt, nx, ny, 
         # refined to the limit and still failing: a room that narrow counts as none
         if rr < key[c]:
             key[c] = rr
-        return 0, _drop_cell(c, key, rad, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
+        return 0, _drop_cell(c, key, rad, gt, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
                              scell, fstk, fst)
     if g < 0:
         g = _gather_cell(c, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
@@ -570,7 +614,7 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, head, cover, item, nxt, nx, ny, 
         # every box is bounded by rb: so is the free radius
         if rb < key[c]:
             key[c] = rb
-        return 0, _drop_cell(c, key, rad, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
+        return 0, _drop_cell(c, key, rad, gt, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
                              scell, fstk, fst)
     plen = pst[0]
     if plen + 1 + cnt > pool.shape[0]:
@@ -618,7 +662,7 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, head, cover, item, nxt, nx, ny, 
     xd[sl] = xe
     coff[sl] = o
     rbs[sl] = rb
-    b = _bucket_of(rb, rad, k + 1)
+    b = _bucket_of(rb, rad, gt, k + 1)
     if b < rad.shape[0]:
         _rb_list(c, b, apos, rbh, rbl, ent_c, ent_n, est)
     else:
@@ -629,7 +673,7 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, head, cover, item, nxt, nx, ny, 
 @njit(cache=True, nogil=True, _nrt=False)
 def _free_disk(k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
                lx, ly, periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
-               rad, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
+               rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
                pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst,
                bbst, blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio):
     """"Free", phase B: draw the position of disk k (radius rr) uniformly over where it fits.
@@ -658,7 +702,7 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny,
             nalive = _alive_add(c, alive, apos, nalive)
             rej[c] = 0
         else:
-            _bucket_put(c, key, rad, k + 1, bhead, bnext, inb)
+            _bucket_put(c, key, rad, gt, k + 1, bhead, bnext, inb)
         c = cn
     if fst[3] > sw.shape[0]:
         _fen_build(fw, sw)
@@ -680,7 +724,7 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny,
             code, nalive = _box_cell(
                 c, rr, k, False, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
                 lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
-                rad, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
+                rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
                 pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk,
                 fst, bbst, blo, xd, coff, rbl, rbs, w4, diag0, io)
             if code >= 2:
@@ -688,10 +732,14 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny,
                 _rb_list(c, k, apos, rbh, rbl, ent_c, ent_n, est)
                 break
         else:
-            b = _bucket_of(rbs[sl], rad, k + 1)
+            b = _bucket_of(rbs[sl], rad, gt, k + 1)
             if b < n:
                 _rb_list(c, b, apos, rbh, rbl, ent_c, ent_n, est)
     ns = sw.shape[0]
+    jlast = -1
+    perx = lx if periodic else 0.0
+    hlx = 0.5 * lx
+    hly = 0.5 * ly
     # sampling: a whole live cell (weight 1) or a boxed cell's boxes (their area),
     # uniform over the union, then the exact overlap test: rejection sampling from a
     # superset of the valid region
@@ -738,11 +786,14 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny,
             py -= ly
         if slab and (px < rr or px > lx - rr):
             j = -2
+        elif jlast >= 0 and _hits(jlast, px, py, rr, ox, oy, orr, perx, hlx, ly, hly, tol):
+            j = jlast  # the disk that rejected the last trial: most often it does again
         else:
             j = _overlap(px, py, rr, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
                          lx, ly, periodic, tol)
-        if j == -1:
-            return 1, nalive, px, py
+            if j == -1:
+                return 1, nalive, px, py
+            jlast = j
         if rej[c] < 255:
             rej[c] += 1
         if rej[c] >= (_BOX_REJ if inbox else _BB_AFTER):
@@ -750,7 +801,7 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny,
             code, nalive = _box_cell(
                 c, rr, k, inbox, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
                 lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
-                rad, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
+                rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
                 pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk,
                 fst, bbst, blo, xd, coff, rbl, rbs, w4, diag0, io)
     return code, nalive, px, py
@@ -789,8 +840,9 @@ def _gather(x0, y0, w, h, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy
                         for syi in range(-ky, ky + 1):
                             yj = by + syi * ly
                             qy = min(max(yj, y0), y0 + h)
-                            dmin = np.sqrt((qx - xj) ** 2 + (qy - yj) ** 2) - r[j]
-                            if dmin < reach:
+                            # the surface within reach: dist < reach + r (both > 0)
+                            rq = reach + r[j]
+                            if (qx - xj) ** 2 + (qy - yj) ** 2 < rq * rq:
                                 if m < gx.shape[0]:
                                     gx[m] = xj
                                     gy[m] = yj
@@ -855,6 +907,22 @@ def _box_eval(bx, by, bw, bh, cap, gx, gy, gr, lst, s0, n, slab, lx):
         if e < u:
             u = e
     return v, u
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _box_upper(bx, by, bw, bh, cap, gx, gy, gr, lst, s0, n, slab, lx):
+    """The upper bound of :func:`_box_eval` alone (what :func:`_room_boxes` needs)."""
+    u = cap
+    if slab:
+        u = min(u, bx + bw, lx - bx)
+    for t in range(s0, s0 + n):
+        j = lst[t]
+        fx = max(abs(gx[j] - bx), abs(gx[j] - bx - bw))
+        fy = max(abs(gy[j] - by), abs(gy[j] - by - bh))
+        e = np.sqrt(fx * fx + fy * fy) - gr[j]
+        if e < u:
+            u = e
+    return u
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -934,7 +1002,7 @@ def _room_boxes(x0, y0, w, h, rr, cap, gx, gy, gr, m, slab, lx, dmax, ox, oy, od
     returns the new count (which may exceed the space: then call again with larger arrays)."""
     for t in range(m):
         lst[t] = t
-    v, root = _box_eval(x0, y0, w, h, cap, gx, gy, gr, lst, 0, m, slab, lx)
+    root = _box_upper(x0, y0, w, h, cap, gx, gy, gr, lst, 0, m, slab, lx)
     if root <= rr:
         return nout
     n0 = _prune(x0, y0, w, h, root, gx, gy, gr, lst, 0, m, m)
@@ -967,7 +1035,7 @@ def _room_boxes(x0, y0, w, h, rr, cap, gx, gy, gr, m, slab, lx, dmax, ox, oy, od
         for q in range(4):
             cxq = bx + bw * (q & 1)
             cyq = by + bh * (q >> 1)
-            v, uq = _box_eval(cxq, cyq, bw, bh, cap, gx, gy, gr, lst, s0, n, slab, lx)
+            uq = _box_upper(cxq, cyq, bw, bh, cap, gx, gy, gr, lst, s0, n, slab, lx)
             if uq <= rr:
                 continue
             if top >= _NFRAME:
@@ -1206,7 +1274,7 @@ def _exact_max(bx, by, bw, bh, gx, gy, gr, lst, s0, n):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, kcur, hu, hx, hy,
+def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, gt, kcur, hu, hx, hy,
                  hw, hh, hd, hs, hn, bl):
     """Best-first branch and bound for f* = max over the rectangle of min(phi, cap).
 
@@ -1240,7 +1308,7 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, kcu
     # thr: stop once every bound is <= thr (see the docstring); recomputed when best improves
     thr = -_BIG
     if best <= rcur:
-        b = _bucket_of(best, rad, kcur + 1)
+        b = _bucket_of(best, rad, gt, kcur + 1)
         thr = rad[b - 1] if b - 1 >= kcur + 1 else rcur
     deep = -_BIG
     size = _heap_push(hu, hx, hy, hw, hh, hd, hs, hn, 0, root, x0, y0, w, h, 0, s00, n0)
@@ -1305,7 +1373,7 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, kcu
             if best > rcur:
                 thr = -_BIG
             elif kcur + 1 < nr:
-                b = _bucket_of(best, rad, kcur + 1)
+                b = _bucket_of(best, rad, gt, kcur + 1)
                 thr = rad[b - 1] if b - 1 >= kcur + 1 else rcur
     hi = best + tol
     if size > 0 and hu[0] > hi:
@@ -1560,26 +1628,43 @@ def _wrap(v, period):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, rad, nx, ny, cx, cy,
+def _lower_keys(xj, yj, rj, rcur, key, nx, ny, cx, cy, periodic):
+    """Lower to the single-disk bound of disk j the keys of the cells it covers once inflated
+    by ``rcur`` (the key part of :func:`_kill_around`, for :func:`_build_cells`)."""
+    R = rj + rcur
+    ix0, ix1 = _xrange(xj, R, cx, nx, periodic)
+    iy0, iy1 = _yrange(yj, R, cy, ny)
+    for iy in range(iy0, iy1 + 1):
+        y0 = iy * cy
+        fy = max(abs(yj - y0), abs(yj - y0 - cy))
+        row = (iy % ny) * nx
+        for ix in range(ix0, ix1 + 1):
+            x0 = ix * cx
+            fx = max(abs(xj - x0), abs(xj - x0 - cx))
+            u = np.sqrt(fx * fx + fy * fy) - rj
+            c = row + (ix % nx)
+            if u <= rcur and u < key[c]:
+                key[c] = u
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, rad, gt, nx, ny, cx, cy,
                  lx, slab, periodic, sw, fw, scell, fstk, fst):
     """Free-region cells for disk k (radius rr) given the m disks placed so far: keys from
-    the walls, then lowered by every disk (:func:`_kill_around`); live cells are those whose
-    key exceeds rr, the others wait in their radius bucket.  Returns the live count."""
-    nalive = 0
+    the walls, lowered by every disk (the single-disk bounds of :func:`_kill_around`); live
+    cells are those whose key exceeds rr, the others wait in the bucket of their key.
+    Returns the live count."""
     for iy in range(ny):
         for ix in range(nx):
-            c = iy * nx + ix
-            if slab:
-                key[c] = min((ix + 1) * cx, lx - ix * cx)
-            else:
-                key[c] = _BIG
-            if key[c] > rr:
-                nalive = _alive_add(c, alive, apos, nalive)
-            else:
-                _bucket_put(c, key, rad, k, bhead, bnext, inb)
+            key[iy * nx + ix] = min((ix + 1) * cx, lx - ix * cx) if slab else _BIG
     for i in range(m):
-        nalive = _kill_around(x[i], y[i], r[i], rr, k - 1, rad, key, alive, apos, nalive, bhead,
-                              bnext, inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst)
+        _lower_keys(x[i], y[i], r[i], rr, key, nx, ny, cx, cy, periodic)
+    nalive = 0
+    for c in range(nx * ny):
+        if key[c] > rr:
+            nalive = _alive_add(c, alive, apos, nalive)
+        else:
+            _bucket_put(c, key, rad, gt, k, bhead, bnext, inb)
     return nalive
 
 
@@ -1801,8 +1886,8 @@ def _trials(literal, rr, attempts, state, x, y, r, head, cover, item, nxt, nx, n
 @njit(cache=True, nogil=True)
 def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attempts, fill_area,
                  state, ox, oy, orr, stats, head, cover, item, nxt, key, apos, alive, bnext, inb,
-                 rej, bhead, gstamp, tiles, full, tdims, ntl, tpos, colnf, rbh, head_trials,
-                 literal):
+                 rej, bhead, gstamp, tiles, full, tdims, ntl, tpos, colnf, rbh, gt,
+                 head_trials, literal):
     """Place disks of radii ``rad`` (descending) after the fixed disks (fx, fy, fr).
 
     The big work arrays come from :func:`_kernel_arrays` (numpy allocates them, with huge
@@ -1810,14 +1895,15 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
 
     Writes the placed disks (fixed ones first) into ox, oy, orr and returns how many.
     ``stats``: [placed, skipped, tried, trials, bb_calls, box_builds, reached(0/1), room_boxes,
-    revivals, full_tests, cells_from, pixel_tests, box_rebuilds, -, progress, redos, and, as
+    revivals, full_tests, cells_from, pixel_tests, box_rebuilds, bb_kills, progress, redos, and, as
     of the last progress mark, whole live cells, boxed cells, pool length, pool size]:
     ``box_builds`` the times a cell's room boxes were computed, ``room_boxes`` the boxes they
     gave, ``revivals`` cells taken out of a radius bucket, ``full_tests`` the uniform trials
     that the blocked-pixel bitmap could not reject, ``cells_from`` the disk at which "free"
     built its free-region cells (-1 for "trials"), ``pixel_tests`` the uniform trials that
     landed in a tile not wholly marked, ``box_rebuilds`` the box builds because the radius
-    fell below the one they were computed for, ``progress`` the radius reached (read by the
+    fell below the one they were computed for, ``bb_kills`` the branch and bounds that found
+    no room, ``progress`` the radius reached (read by the
     caller's thread), ``redos`` the disks sampled afresh after a work array grew.
     """
     n = rad.shape[0]
@@ -1884,14 +1970,14 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     ent_c = np.empty(ecap, dtype=np.int32)
     ent_n = np.empty(ecap, dtype=np.int32)
     est = np.array([-1, 0], dtype=np.int64)
-    io = np.zeros(5, dtype=np.int64)  # bb calls, room boxes, box builds, needs (leaf, pool)
+    io = np.zeros(8, dtype=np.int64)  # bb calls, room boxes, box builds, needs (leaf, pool), bb kills
     pst = np.zeros(1, dtype=np.int64)  # pool length
     fio = np.zeros(2, dtype=np.int64)  # trials and revivals of _free_disk
     # "free" starts with plain trials (phase A) when head_trials > 0; the free-region cells
     # are built when a disk first fails them (phase B)
     phase_a = free and head_trials > 0
     if free and not phase_a:
-        nalive = _build_cells(r0, 0, 0, ox, oy, orr, key, alive, apos, bhead, bnext, inb, bbst, rad,
+        nalive = _build_cells(r0, 0, 0, ox, oy, orr, key, alive, apos, bhead, bnext, inb, bbst, rad, gt,
                               nx, ny, cx, cy, lx, slab, periodic, sw, fw, scell, fstk, fst)
     m = 0
     area = 0.0
@@ -1906,7 +1992,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             nxt = _grown(nxt, cap, nent, 0)
         nent = _insert(m, fx[i], fy[i], fr[i], head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
         if free and not phase_a:
-            nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, rad, key, alive, apos, nalive,
+            nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, rad, gt, key, alive, apos, nalive,
                                   bhead, bnext, inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell,
                                   fstk, fst)
         else:
@@ -1967,7 +2053,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                 # rooms got small: build the free-region cells from the packing so far
                 phase_a = False
                 nalive = _build_cells(rr, k, m, ox, oy, orr, key, alive, apos, bhead, bnext, inb,
-                                      bbst, rad, nx, ny, cx, cy, lx, slab, periodic, sw, fw, scell,
+                                      bbst, rad, gt, nx, ny, cx, cy, lx, slab, periodic, sw, fw, scell,
                                       fstk, fst)
                 stats[10] = k
         if free and not ok:
@@ -1981,7 +2067,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                 gx, gy, gr, lst = _gbuffers(gbound)
             code, nalive, px, py = _free_disk(
                 k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
-                periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn, rad,
+                periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn, rad, gt,
                 key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est, pool,
                 pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst, bbst,
                 blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio)
@@ -2062,7 +2148,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             nxt = _grown(nxt, cap, nent, 0)
         nent = _insert(m, px, py, rr, head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
         if free and not phase_a:
-            nalive = _kill_around(px, py, rr, rr, k, rad, key, alive, apos, nalive, bhead, bnext,
+            nalive = _kill_around(px, py, rr, rr, k, rad, gt, key, alive, apos, nalive, bhead, bnext,
                                   inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst)
         else:
             _mark_blocked(px, py, rr, rmin, tiles, full, nbx, nby, pxw, pxh, periodic, ntl, tpos,
@@ -2080,6 +2166,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     stats[5] = io[2]
     stats[6] = reached
     stats[7] = io[1]
+    stats[13] = io[5]
     stats[8] = nrev
     stats[9] = tcount[1]
     stats[11] = tcount[0]
@@ -2142,8 +2229,9 @@ def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
     colnf = np.full((nbx >> 3) + 1, nby >> 3, dtype=np.int64)
     colnf[-1] = ntile
     rbh = np.full(n + 1 if free else 1, -1, dtype=np.int32)  # rb buckets of boxed cells
+    gt = radius_guide(rad) if free else np.zeros(5, dtype=np.int64)
     return (head, cover, item, nxt, key, apos, alive, bnext, inb, rej, bhead, gstamp,
-            tiles, full, tdims, ntl, tpos, colnf, rbh)
+            tiles, full, tdims, ntl, tpos, colnf, rbh, gt)
 
 
 def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random",
@@ -2214,7 +2302,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     else:
         m = _pack_kernel(*args)
     secs = time.perf_counter() - t0
-    st = dict(box_rebuilds=int(stats[12]), redos=int(stats[15]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
+    st = dict(box_rebuilds=int(stats[12]), bb_kills=int(stats[13]), redos=int(stats[15]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
               trials=int(stats[3]), bb_calls=int(stats[4]), box_builds=int(stats[5]), room_boxes=int(stats[7]),
               fill_reached=bool(stats[6]), revivals=int(stats[8]), full_tests=int(stats[9]), cells_from=int(stats[10]), pixel_tests=int(stats[11]), seconds=secs, strategy=strategy, method=method,
               n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
