@@ -246,7 +246,7 @@ def test_exact_box_maximum_of_two_or_three_disks(seed, n, spread):
     gy = rng.uniform(0.5 - spread, 0.5 + spread, n)
     gr = rng.uniform(0.05, 0.3 * spread + 0.2, n)
     lst = np.arange(n, dtype=np.int32)
-    ex = P._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n)
+    ex = P._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, -np.inf)
     if ex == -P._BIG:
         return  # degenerate (collinear centres): the caller refines instead
 
@@ -256,6 +256,11 @@ def test_exact_box_maximum_of_two_or_three_disks(seed, n, spread):
     ref = _refined_max(f, 0.0, 0.0, 1.0, 1.0)
     assert ref <= ex + 1e-9  # nothing in the box beats it
     assert ex <= ref + 1e-9  # and it is attained (phi at a point of the box)
+    # with a threshold: the maximum when it exceeds the threshold, else a value below it
+    below = P._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, ref - 0.01)
+    assert abs(below - ex) <= 1e-12 * max(1.0, abs(ex))
+    above = P._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, ref + 0.01)
+    assert above <= ref + 0.01 and above <= ref + 1e-9
 
 
 def test_free_radius_matches_a_refined_maximum():

@@ -556,6 +556,12 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, head, cover, item, nxt, nx, ny, 
     Returns (code, nalive): 0 killed, 1 boxed, 2 leaf buffer too small (size in io[3]),
     3 pool too small (io[4]), 4 no free slot, 5 no free rb-bucket entry; on 2-5 nothing was
     changed but the key."""
+    # phi <= f* <= key[c] all over the cell (the key is an upper bound; 1e-6 covers the
+    # keys set to lo, at most 2 BB_TOL below): disks whose surface stays farther than that
+    # from the cell are nearest nowhere in it, so the gathering, the branch and bound's cap
+    # and the room boxes need reach no farther
+    if key[c] + 1e-6 < reach:
+        reach = key[c] + 1e-6
     boxed = apos[c] <= -2
     if not boxed and fst[0] == 0 and fst[2] >= sw.shape[0]:
         return 4, nalive
@@ -1038,8 +1044,9 @@ def _room_boxes(x0, y0, w, h, rr, cap, gx, gy, gr, m, slab, lx, dmax, ox, oy, od
             uq = _box_upper(cxq, cyq, bw, bh, cap, gx, gy, gr, lst, s0, n, slab, lx)
             if uq <= rr:
                 continue
-            if top >= _NFRAME:
-                # out of frames (cannot happen for dmax <= _MAXD): keep the box whole
+            if d + 1 >= dmax or top >= _NFRAME:
+                # a box of the finest depth (or out of frames, which cannot happen for
+                # dmax <= _MAXD): kept whole, no need to prune its list
                 if nout < ox.shape[0]:
                     ox[nout] = cxq
                     oy[nout] = cyq
@@ -1142,16 +1149,21 @@ def _quad_roots(a, b, c):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _exact_max(bx, by, bw, bh, gx, gy, gr, lst, s0, n):
+def _exact_max(bx, by, bw, bh, gx, gy, gr, lst, s0, n, thr):
     """The maximum over the box of phi = min_j (|p - c_j| - r_j), j in lst[s0:s0+n], n = 2 or
-    3 (no walls, no cap), or -_BIG when a degenerate case makes it unsafe (then refine).
+    3 (no walls, no cap), when it exceeds ``thr``; otherwise a value <= thr (phi at a point
+    of the box); or -_BIG when a degenerate case makes it unsafe (then refine).
 
     phi restricted to a line is a minimum of convex functions, so on an edge its maximum
     is at an end or where two of them cross; inside the box a local maximum needs three
     equal terms (an Apollonius point: with two, the gradients would have to be opposite,
     which is a saddle).  Every candidate is computed in closed form, polished by Newton
     steps on the well-conditioned equations, clamped into the box and evaluated there:
-    the result is phi at a point of the box (a lower bound) and, up to rounding, f*."""
+    the result is phi at a point of the box (a lower bound) and, up to rounding, f*.
+    An edge is skipped when no point of it can beat ``thr`` or the best so far: phi <= d_l
+    everywhere and d_l is largest at an end of the edge (convex along a line), so the edge's
+    maximum is at most min_l max(d_l(end0), d_l(end1)); the Apollonius point likewise with
+    the box's corners."""
     best = -_BIG
     # corners
     for q in range(4):
@@ -1169,6 +1181,14 @@ def _exact_max(bx, by, bw, bh, gx, gy, gr, lst, s0, n):
         else:
             p0x, p0y, dx, dy = bx + bw, by, 0.0, bh
         a2 = dx * dx + dy * dy
+        ue = _BIG
+        for ia in range(s0, s0 + n):
+            i = lst[ia]
+            d0 = (p0x - gx[i]) ** 2 + (p0y - gy[i]) ** 2
+            d1 = (p0x + dx - gx[i]) ** 2 + (p0y + dy - gy[i]) ** 2
+            ue = min(ue, np.sqrt(max(d0, d1)) - gr[i])
+        if ue <= max(best, thr):
+            continue
         for ia in range(s0, s0 + n):
             i = lst[ia]
             ax = p0x - gx[i]
@@ -1197,6 +1217,8 @@ def _exact_max(bx, by, bw, bh, gx, gy, gr, lst, s0, n):
                         sa = np.sqrt(max(a2 * t * t + a1 * t + a0, 1e-300))
                         sb = np.sqrt(max(a2 * t * t + b1 * t + b0, 1e-300))
                         gv = sa - sb - dl
+                        if abs(gv) <= 4e-16 * (sa + sb):
+                            break  # converged to rounding (the closed form often is)
                         gd = (2.0 * a2 * t + a1) / (2.0 * sa) - (2.0 * a2 * t + b1) / (2.0 * sb)
                         if gd == 0.0:
                             break
@@ -1209,6 +1231,14 @@ def _exact_max(bx, by, bw, bh, gx, gy, gr, lst, s0, n):
                     if v > best:
                         best = v
     if n == 3:
+        ub = _BIG
+        for ia in range(s0, s0 + n):
+            i = lst[ia]
+            fx = max(abs(gx[i] - bx), abs(gx[i] - bx - bw))
+            fy = max(abs(gy[i] - by), abs(gy[i] - by - bh))
+            ub = min(ub, np.sqrt(fx * fx + fy * fy) - gr[i])
+        if ub <= max(best, thr):
+            return best
         i1 = lst[s0]
         i2 = lst[s0 + 1]
         i3 = lst[s0 + 2]
@@ -1256,6 +1286,8 @@ def _exact_max(bx, by, bw, bh, gx, gy, gr, lst, s0, n):
                 # eliminate rho: f_a = (n1 - r1) - (n2 - r2), f_b = (n1 - r1) - (n3 - r3)
                 fa = n1 - r1 - n2 + gr[i2]
                 fb = n1 - r1 - n3 + gr[i3]
+                if max(abs(fa), abs(fb)) <= 4e-16 * (n1 + n2 + n3):
+                    break  # converged to rounding
                 jax = d1x / n1 - d2x / n2
                 jay = d1y / n1 - d2y / n2
                 jbx = d1x / n1 - d3x / n3
@@ -1357,7 +1389,7 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, gt,
                             fy = max(abs(gy[j] - cyq), abs(gy[j] - cyq - hh2))
                             ex = uq if np.sqrt(fx * fx + fy * fy) - gr[j] == uq else -_BIG
                         else:
-                            ex = _exact_max(cxq, cyq, hw2, hh2, gx, gy, gr, bl, ltop, k)
+                            ex = _exact_max(cxq, cyq, hw2, hh2, gx, gy, gr, bl, ltop, k, best)
                         if ex > -_BIG:
                             if ex > best:
                                 best = ex
