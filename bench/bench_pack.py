@@ -7,6 +7,8 @@ at the time, because this 2-core machine is shared and timings are noisy.
 
     python bench/bench_pack.py target [--literal] # alpha 1, r_max 200, coverage 1: free, trials
                                                  # (and trials drawn one by one)
+    python bench/bench_pack.py ratio --repeat 5  # the target case, free / trials / trials drawn
+                                                 # one by one in turn: speed-ups on one host state
     python bench/bench_pack.py scaling           # free: time vs n over r_max = 25 .. 400
     python bench/bench_pack.py big --alpha 1.0   # r_max 1500 slab (each case in its own process)
     python bench/bench_pack.py one --alpha 2.8 --r-max 1500 --strategy free [--fill 0.7]
@@ -86,9 +88,31 @@ def case(alpha, r_max, strategy, repeat, attempts=10_000, coverage=1.0, method="
     return out
 
 
+def ratio(repeat, attempts=10_000):
+    """The target case (alpha 1, r_max 200, coverage 1) with free, trials and the literal
+    rule run in turn, ``repeat`` rounds: this host's speed drifts by up to 2x over minutes,
+    so a speed-up is the median of the rounds' own ratios (each round on one host state).
+    The literal rule is compiled code of the paper's rule (the issue's reference)."""
+    rounds = []
+    for i in range(repeat):
+        load = _load()
+        row = {s: run_one(1.0, 200.0, s, 1 + i, attempts, 1.0)
+               for s in ("free", "trials", "trials-literal")}
+        rnd = dict(round=i, load1=load, **{f"{s}_s": row[s]["seconds"] for s in row},
+                   **{f"{s}_filling": row[s]["filling"] for s in row})
+        rnd["literal_over_free"] = row["trials-literal"]["seconds"] / row["free"]["seconds"]
+        rnd["trials_over_free"] = row["trials"]["seconds"] / row["free"]["seconds"]
+        rounds.append(rnd)
+        print(json.dumps(rnd), flush=True)
+    med = {k: statistics.median(r[k] for r in rounds)
+           for k in rounds[0] if k not in ("round", "load1")}
+    print(json.dumps(dict(case="ratio", repeat=repeat, medians=med, cpus=os.cpu_count())),
+          flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=["target", "scaling", "big", "one", "warm"])
+    ap.add_argument("what", choices=["target", "ratio", "scaling", "big", "one", "warm"])
     ap.add_argument("--alpha", type=float, default=1.0)
     ap.add_argument("--r-max", type=float, default=200.0)
     ap.add_argument("--strategy", default="free")
@@ -111,6 +135,8 @@ def main(argv=None):
         case(1.0, 200.0, "trials", a.repeat, attempts=a.attempts)
         if a.literal:
             case(1.0, 200.0, "trials-literal", a.repeat, attempts=a.attempts)
+    elif a.what == "ratio":
+        ratio(a.repeat, attempts=a.attempts)
     elif a.what == "scaling":
         for rm in a.sizes:
             case(a.alpha, rm, a.strategy, a.repeat)

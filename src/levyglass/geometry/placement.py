@@ -826,9 +826,17 @@ def _gather(x0, y0, w, h, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy
     iy0, iy1 = _yrange(ym, 0.5 * h + reach, cy, ny)
     nsx = 1 if periodic else 0
     m = 0
+    # corner grid cells beyond reach are skipped (unless a range spans a whole period, where
+    # the unwrapped positions no longer tell the distances)
+    r2 = reach * reach if (iy1 - iy0 + 1 < ny and (not periodic or ix1 - ix0 + 1 < nx)) else _BIG
     for iy in range(iy0, iy1 + 1):
         wy = iy % ny
+        gyap = max(y0 - (iy + 1) * cy, iy * cy - (y0 + h), 0.0)
         for ix in range(ix0, ix1 + 1):
+            gxap = max(x0 - (ix + 1) * cx, ix * cx - (x0 + w), 0.0)
+            if gxap * gxap + gyap * gyap > r2:
+                continue  # a corner grid cell beyond reach: a surface within reach of the
+                # rectangle crosses a grid cell within reach, whose list holds its disk
             c = wy * nx + (ix % nx)
             j = cover[c]
             e = head[c]
