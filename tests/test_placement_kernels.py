@@ -260,7 +260,7 @@ def test_exact_box_maximum_of_two_or_three_disks(seed, n, spread):
     below = P._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, ref - 0.01)
     assert abs(below - ex) <= 1e-12 * max(1.0, abs(ex))
     above = P._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, ref + 0.01)
-    assert above <= ref + 0.01 and above <= ref + 1e-9
+    assert above <= ref + 1e-9  # phi at a point of the box: below the threshold, not the max
 
 
 def test_free_radius_matches_a_refined_maximum():

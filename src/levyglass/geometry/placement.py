@@ -401,11 +401,12 @@ def _bucket_put(c, key, rad, gt, k_from, bhead, bnext, inb):
 
 @njit(cache=True, nogil=True, _nrt=False)
 def _kill_around(xj, yj, rj, rcur, kcur, rad, gt, key, alive, apos, nalive, bhead, bnext, inb, bbst,
-                 nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst):
-    """Lower the keys of the cells disk j covers once inflated by ``rcur`` and kill them;
-    forget the room proofs of the boxed cells it reaches (``bbst = 0``).  The room boxes of the
-    cells it reaches but does not kill are kept: a new disk only shrinks a room, so they
-    still cover it."""
+                 nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst, drop):
+    """Lower the keys of the cells disk j covers once inflated by ``rcur`` (single-disk bound
+    ``maxdist - r_j``) and, when ``drop``, kill them and forget the room proofs of the boxed
+    cells it reaches (``bbst = 0``).  The room boxes of the cells it reaches but does not kill
+    are kept: a new disk only shrinks a room, so they still cover it.  ``drop = False``
+    lowers the keys alone (:func:`_build_cells`, before any cell is live)."""
     R = rj + rcur
     ix0, ix1 = _xrange(xj, R, cx, nx, periodic)
     iy0, iy1 = _yrange(yj, R, cy, ny)
@@ -418,11 +419,11 @@ def _kill_around(xj, yj, rj, rcur, kcur, rad, gt, key, alive, apos, nalive, bhea
             fx = max(abs(xj - x0), abs(xj - x0 - cx))
             u = np.sqrt(fx * fx + fy * fy) - rj
             c = wy * nx + (ix % nx)
-            if apos[c] <= -2:
+            if drop and apos[c] <= -2:
                 bbst[-2 - apos[c]] = 0
-            if u <= rcur:
-                if u < key[c]:
-                    key[c] = u
+            if u <= rcur and u < key[c]:
+                key[c] = u
+                if drop:
                     nalive = _drop_cell(c, key, rad, gt, kcur, alive, apos, nalive, bhead, bnext,
                                         inb, sw, fw, scell, fstk, fst)
     return nalive
@@ -904,23 +905,14 @@ def _box_eval(bx, by, bw, bh, cap, gx, gy, gr, lst, s0, n, slab, lx):
     qx = bx + 0.5 * bw
     qy = by + 0.5 * bh
     v = cap
-    u = cap
     if slab:
         v = min(v, qx, lx - qx)
-        u = min(u, bx + bw, lx - bx)
     for t in range(s0, s0 + n):
         j = lst[t]
-        dx = qx - gx[j]
-        dy = qy - gy[j]
-        d = np.sqrt(dx * dx + dy * dy) - gr[j]
+        d = np.sqrt((qx - gx[j]) ** 2 + (qy - gy[j]) ** 2) - gr[j]
         if d < v:
             v = d
-        fx = max(abs(gx[j] - bx), abs(gx[j] - bx - bw))
-        fy = max(abs(gy[j] - by), abs(gy[j] - by - bh))
-        e = np.sqrt(fx * fx + fy * fy) - gr[j]
-        if e < u:
-            u = e
-    return v, u
+    return v, _box_upper(bx, by, bw, bh, cap, gx, gy, gr, lst, s0, n, slab, lx)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -1239,13 +1231,7 @@ def _exact_max(bx, by, bw, bh, gx, gy, gr, lst, s0, n, thr):
                     if v > best:
                         best = v
     if n == 3:
-        ub = _BIG
-        for ia in range(s0, s0 + n):
-            i = lst[ia]
-            fx = max(abs(gx[i] - bx), abs(gx[i] - bx - bw))
-            fy = max(abs(gy[i] - by), abs(gy[i] - by - bh))
-            ub = min(ub, np.sqrt(fx * fx + fy * fy) - gr[i])
-        if ub <= max(best, thr):
+        if _box_upper(bx, by, bw, bh, _BIG, gx, gy, gr, lst, s0, n, False, 0.0) <= max(best, thr):
             return best
         i1 = lst[s0]
         i2 = lst[s0 + 1]
@@ -1668,37 +1654,18 @@ def _wrap(v, period):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _lower_keys(xj, yj, rj, rcur, key, nx, ny, cx, cy, periodic):
-    """Lower to the single-disk bound of disk j the keys of the cells it covers once inflated
-    by ``rcur`` (the key part of :func:`_kill_around`, for :func:`_build_cells`)."""
-    R = rj + rcur
-    ix0, ix1 = _xrange(xj, R, cx, nx, periodic)
-    iy0, iy1 = _yrange(yj, R, cy, ny)
-    for iy in range(iy0, iy1 + 1):
-        y0 = iy * cy
-        fy = max(abs(yj - y0), abs(yj - y0 - cy))
-        row = (iy % ny) * nx
-        for ix in range(ix0, ix1 + 1):
-            x0 = ix * cx
-            fx = max(abs(xj - x0), abs(xj - x0 - cx))
-            u = np.sqrt(fx * fx + fy * fy) - rj
-            c = row + (ix % nx)
-            if u <= rcur and u < key[c]:
-                key[c] = u
-
-
-@njit(cache=True, nogil=True, _nrt=False)
 def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, rad, gt, nx, ny, cx, cy,
                  lx, slab, periodic, sw, fw, scell, fstk, fst):
     """Free-region cells for disk k (radius rr) given the m disks placed so far: keys from
-    the walls, lowered by every disk (the single-disk bounds of :func:`_kill_around`); live
+    the walls, lowered by every disk (:func:`_kill_around` without killing); live
     cells are those whose key exceeds rr, the others wait in the bucket of their key.
     Returns the live count."""
     for iy in range(ny):
         for ix in range(nx):
             key[iy * nx + ix] = min((ix + 1) * cx, lx - ix * cx) if slab else _BIG
     for i in range(m):
-        _lower_keys(x[i], y[i], r[i], rr, key, nx, ny, cx, cy, periodic)
+        _kill_around(x[i], y[i], r[i], rr, k - 1, rad, gt, key, alive, apos, 0, bhead, bnext, inb,
+                     bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst, False)
     nalive = 0
     for c in range(nx * ny):
         if key[c] > rr:
@@ -2034,7 +2001,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         if free and not phase_a:
             nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, rad, gt, key, alive, apos, nalive,
                                   bhead, bnext, inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell,
-                                  fstk, fst)
+                                  fstk, fst, True)
         else:
             _mark_blocked(fx[i], fy[i], fr[i], rmin, tiles, full, nbx, nby, pxw, pxh, periodic,
                           ntl, tpos, colnf)
@@ -2189,7 +2156,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         nent = _insert(m, px, py, rr, head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
         if free and not phase_a:
             nalive = _kill_around(px, py, rr, rr, k, rad, gt, key, alive, apos, nalive, bhead, bnext,
-                                  inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst)
+                                  inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst, True)
         else:
             _mark_blocked(px, py, rr, rmin, tiles, full, nbx, nby, pxw, pxh, periodic, ntl, tpos,
                           colnf)

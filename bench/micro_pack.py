@@ -1,0 +1,68 @@
+"""Microbenchmarks of two packing kernels (issue: Lévy packings; figures in BENCHMARKS.md).
+
+Why this script exists: a whole packing on this VM drifts by +-20 %, too much to see a 3 %
+kernel change; these time one kernel in a numba loop, best of 5.
+
+* ``_exact_max``: the closed-form maximum of phi over a unit box, 3 random disks around
+  it, 2e5 boxes (prints ns a box and the sum of the maxima, a check that a change kept them);
+* ``_bucket_of``: the radius bucket of 2e6 random keys in [1, 1.8] for the radii of the
+  alpha = 1, r_max = 200 target case, from radius 50 000 on.
+
+    python bench/micro_pack.py
+"""
+
+import json
+import time
+
+import numpy as np
+from numba import njit
+
+from levyglass.geometry import placement as P
+from levyglass.geometry.radii import radii
+
+
+@njit
+def _exact_loop(gx, gy, gr, lst):
+    s = 0.0
+    for i in range(gx.shape[0]):
+        v = P._exact_max(0.0, 0.0, 1.0, 1.0, gx[i], gy[i], gr[i], lst, 0, 3, -1e300)
+        if v > -1e9:
+            s += v
+    return s
+
+
+@njit
+def _bucket_loop(keys, rad, gt, k0):
+    s = 0
+    for i in range(keys.shape[0]):
+        s += P._bucket_of(keys[i], rad, gt, k0)
+    return s
+
+
+def _best(f, *args, n, rep=5):
+    f(*(a[:2] if isinstance(a, np.ndarray) and a.ndim >= 1 and a.shape[0] == n else a
+        for a in args))  # compile
+    best, out = np.inf, None
+    for _ in range(rep):
+        t = time.perf_counter()
+        out = f(*args)
+        best = min(best, time.perf_counter() - t)
+    return 1e9 * best / n, out
+
+
+def main():
+    rng = np.random.default_rng(3)
+    n = 200_000
+    gx, gy = rng.uniform(-1.5, 2.5, (2, n, 3))
+    gr = rng.uniform(0.3, 1.5, (n, 3))
+    ns, tot = _best(_exact_loop, gx, gy, gr, np.arange(3, dtype=np.int32), n=n)
+    print(json.dumps(dict(kernel="_exact_max", ns_per_box=round(ns, 1), sum_of_maxima=tot)))
+    lx = 1200.0
+    rad = radii(P.n_for_coverage(200.0, 1.0, lx * 4 * lx), 200.0, 1.0)
+    keys = np.random.default_rng(1).uniform(1.0, 1.8, 2_000_000)
+    ns, _ = _best(_bucket_loop, keys, rad, P.radius_guide(rad), 50_000, n=keys.size)
+    print(json.dumps(dict(kernel="_bucket_of", ns_per_key=round(ns, 1), n_radii=rad.size)))
+
+
+if __name__ == "__main__":
+    main()
