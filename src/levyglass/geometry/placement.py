@@ -54,8 +54,9 @@ is bit-identical whatever the number of threads):
 
 The overlap test uses a dynamic boundary-cell grid like :mod:`levyglass.geometry.index`:
 per cell a ``cover`` id of a disk containing the whole cell (an instant reject for most
-trials at high filling) and a linked list ``head``/``nxt`` of disks whose boundary
-crosses the cell.  Two disks overlap when their centres are closer than
+trials at high filling) and the head of a linked list of disks whose boundary crosses the
+cell, side by side in ``hc`` (``hc[2c]``, ``hc[2c + 1]``; list entries ``ent[2e]`` the disk,
+``ent[2e + 1]`` the next entry), so that a lookup touches one cache line, not two.  Two disks overlap when their centres are closer than
 ``r_i + r_j - OVERLAP_TOL``; touching is allowed.
 
 ``method="close"`` then moves the new disk straight toward its nearest neighbour (nearest
@@ -225,7 +226,7 @@ def _count_cells(xi, yi, ri, nx, ny, cx, cy, periodic, tol):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _insert(i, xi, yi, ri, head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, tol):
+def _insert(i, xi, yi, ri, hc, ent, nent, nx, ny, cx, cy, periodic, tol):
     """List disk ``i`` in the cells its boundary crosses, mark the cells it covers."""
     ix0, ix1 = _xrange(xi, ri, cx, nx, periodic)
     iy0, iy1 = _yrange(yi, ri, cy, ny)
@@ -237,12 +238,12 @@ def _insert(i, xi, yi, ri, head, cover, item, nxt, nent, nx, ny, cx, cy, periodi
                 continue
             c = jy * nx + (ix % nx)
             if k == 1:
-                item[nent] = i
-                nxt[nent] = head[c]
-                head[c] = nent
+                ent[2 * nent] = i
+                ent[2 * nent + 1] = hc[2 * c + 1]
+                hc[2 * c + 1] = nent
                 nent += 1
             else:
-                cover[c] = i
+                hc[2 * c] = i
     return nent
 
 
@@ -267,7 +268,7 @@ def _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly, periodic, tol):
+def _overlap(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic, tol):
     """Id of a disk that a disk of radius ``rr`` centred at (px, py) would overlap, or -1.
 
     The centre's cell is looked at first (its cover, then its list: most rejected trials
@@ -282,14 +283,14 @@ def _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly
         jx = min(max(jx, 0), nx - 1)
     jy = int(np.floor(py / cy)) % ny
     c0 = jy * nx + jx
-    if cover[c0] >= 0:
-        return cover[c0]
-    e = head[c0]
+    if hc[2 * c0] >= 0:
+        return hc[2 * c0]
+    e = hc[2 * c0 + 1]
     while e >= 0:
-        j = item[e]
+        j = ent[2 * e]
         if _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
             return j
-        e = nxt[e]
+        e = ent[2 * e + 1]
     ix0, ix1 = _xrange(px, rr, cx, nx, periodic)
     iy0, iy1 = _yrange(py, rr, cy, ny)
     for iy in range(iy0, iy1 + 1):
@@ -298,15 +299,15 @@ def _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly
             c = wy * nx + (ix % nx)
             if c == c0:
                 continue
-            j = cover[c]
+            j = hc[2 * c]
             if j >= 0 and _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
                 return j
-            e = head[c]
+            e = hc[2 * c + 1]
             while e >= 0:
-                j = item[e]
+                j = ent[2 * e]
                 if _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
                     return j
-                e = nxt[e]
+                e = ent[2 * e + 1]
     return -1
 
 
@@ -539,7 +540,7 @@ def _rb_list(c, b, apos, rbh, rbl, ent_c, ent_n, est):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _box_cell(c, rr, k, deeper, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy,
+def _box_cell(c, rr, k, deeper, reach, x, y, r, hc, ent, nx, ny, cx, cy,
               lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
               rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
               pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst,
@@ -580,7 +581,7 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, head, cover, item, nxt, nx, ny, 
     else:
         # a room proof; when the boxes kept failing, a fresh one too: a disk placed beyond
         # reach since the last (which keeps the proof) may still have shrunk the room
-        g = _gather_cell(c, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+        g = _gather_cell(c, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
                          periodic, gstamp, gc, gx, gy, gr)
         io[0] += 1
         lo, hi = _free_radius(ix * cx, iy * cy, cx, cy, rr, reach, gx, gy, gr, g, slab, lx,
@@ -608,7 +609,7 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, head, cover, item, nxt, nx, ny, 
         return 0, _drop_cell(c, key, rad, gt, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
                              scell, fstk, fst)
     if g < 0:
-        g = _gather_cell(c, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+        g = _gather_cell(c, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
                          periodic, gstamp, gc, gx, gy, gr)
     x0 = ix * cx
     y0 = iy * cy
@@ -678,7 +679,7 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, head, cover, item, nxt, nx, ny, 
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _free_disk(k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
+def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
                lx, ly, periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
                rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
                pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst,
@@ -729,7 +730,7 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny,
         if rbs[sl] > rr:
             stats[12] += 1
             code, nalive = _box_cell(
-                c, rr, k, False, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
+                c, rr, k, False, reach, ox, oy, orr, hc, ent, nx, ny, cx, cy,
                 lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
                 rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
                 pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk,
@@ -796,7 +797,7 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny,
         elif jlast >= 0 and _hits(jlast, px, py, rr, ox, oy, orr, perx, hlx, ly, hly, tol):
             j = jlast  # the disk that rejected the last trial: most often it does again
         else:
-            j = _overlap(px, py, rr, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
+            j = _overlap(px, py, rr, ox, oy, orr, hc, ent, nx, ny, cx, cy,
                          lx, ly, periodic, tol)
             if j == -1:
                 return 1, nalive, px, py
@@ -806,7 +807,7 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny,
         if rej[c] >= (_BOX_REJ if inbox else _BB_AFTER):
             rej[c] = 0
             code, nalive = _box_cell(
-                c, rr, k, inbox, reach, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy,
+                c, rr, k, inbox, reach, ox, oy, orr, hc, ent, nx, ny, cx, cy,
                 lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
                 rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
                 pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk,
@@ -815,7 +816,7 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny,
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _gather(x0, y0, w, h, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+def _gather(x0, y0, w, h, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
             periodic, gstamp, gcount, gx, gy, gr):
     """Disks whose surface comes within ``reach`` of the rectangle [x0, x0+w] x [y0, y0+h],
     as centres in the rectangle's frame (x0, y0 as given, not wrapped) in gx, gy, gr.  Every
@@ -839,8 +840,8 @@ def _gather(x0, y0, w, h, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy
                 continue  # a corner grid cell beyond reach: a surface within reach of the
                 # rectangle crosses a grid cell within reach, whose list holds its disk
             c = wy * nx + (ix % nx)
-            j = cover[c]
-            e = head[c]
+            j = hc[2 * c]
+            e = hc[2 * c + 1]
             while True:
                 if j >= 0 and gstamp[j] != gcount:
                     gstamp[j] = gcount
@@ -865,19 +866,19 @@ def _gather(x0, y0, w, h, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy
                                 m += 1
                 if e < 0:
                     break
-                j = item[e]
-                e = nxt[e]
+                j = ent[2 * e]
+                e = ent[2 * e + 1]
     return m
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _gather_cell(c, reach, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly, periodic,
+def _gather_cell(c, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic,
                  gstamp, gc, gx, gy, gr):
     """:func:`_gather` for grid cell ``c`` under a new stamp (``gc[0] += 1``); returns how
     many disks there are.  The kernel sizes the buffers from a bound before each disk
     (:func:`_gbuffers`), so more than they hold is an internal error."""
     gc[0] += 1
-    g = _gather((c % nx) * cx, (c // nx) * cy, cx, cy, reach, x, y, r, head, cover, item, nxt,
+    g = _gather((c % nx) * cx, (c // nx) * cy, cx, cy, reach, x, y, r, hc, ent,
                 nx, ny, cx, cy, lx, ly, periodic, gstamp, gc[0], gx, gy, gr)
     if g > gx.shape[0]:
         raise RuntimeError("levyglass: the gather bound was exceeded")
@@ -1415,7 +1416,7 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, gt,
 
 # ----------------------------------------------------------------------------- close / roll
 @njit(cache=True, nogil=True, _nrt=False)
-def _nearest(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly, periodic):
+def _nearest(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic):
     """(j, gap) of the disk whose surface is nearest to the disk (px, py, rr), or (-1, inf)."""
     perx = lx if periodic else 0.0
     w = 2.0 * max(cx, cy) + rr
@@ -1429,8 +1430,8 @@ def _nearest(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly
             wy = iy % ny
             for ix in range(ix0, ix1 + 1):
                 c = wy * nx + (ix % nx)
-                j = cover[c]
-                e = head[c]
+                j = hc[2 * c]
+                e = hc[2 * c + 1]
                 while True:
                     if j >= 0:
                         dx = x[j] + image_shift(x[j], px, perx) - px
@@ -1441,8 +1442,8 @@ def _nearest(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly
                             bj = j
                     if e < 0:
                         break
-                    j = item[e]
-                    e = nxt[e]
+                    j = ent[2 * e]
+                    e = ent[2 * e + 1]
         if bj >= 0 and best <= w:
             break
         if w > lim:
@@ -1452,12 +1453,12 @@ def _nearest(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _move_close(px, py, rr, eps, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+def _move_close(px, py, rr, eps, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
                 periodic, tol):
     """Move toward the nearest neighbour to gap ``eps``; returns (qx, qy, nb) where nb is
     the disk now at gap ``eps`` (or the nearest one when no move was needed), -1 if none."""
     perx = lx if periodic else 0.0
-    j, gap = _nearest(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly, periodic)
+    j, gap = _nearest(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic)
     if j < 0:
         return px, py, -1
     if gap <= eps:
@@ -1481,8 +1482,8 @@ def _move_close(px, py, rr, eps, x, y, r, head, cover, item, nxt, nx, ny, cx, cy
         wy = iy % ny
         for ix in range(ix0, ix1 + 1):
             c = wy * nx + (ix % nx)
-            k = cover[c]
-            e = head[c]
+            k = hc[2 * c]
+            e = hc[2 * c + 1]
             while True:
                 if k >= 0 and k != j:
                     dx = x[k] + image_shift(x[k], mx, perx) - px
@@ -1503,8 +1504,8 @@ def _move_close(px, py, rr, eps, x, y, r, head, cover, item, nxt, nx, ny, cx, cy
                         blk = k
                 if e < 0:
                     break
-                k = item[e]
-                e = nxt[e]
+                k = ent[2 * e]
+                e = ent[2 * e + 1]
     if tbest <= 0.0:
         return px, py, blk
     qx = px + tbest * ux
@@ -1532,7 +1533,7 @@ def _entry(phi_c, a, th0, sig):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _roll(qx, qy, rr, eps, nb, sig, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+def _roll(qx, qy, rr, eps, nb, sig, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
           periodic, tol):
     """Roll the disk (qx, qy, rr) around disk ``nb`` (direction sig = +-1), keeping its
     distance to nb's centre, until within ``eps`` of another disk or a wall."""
@@ -1546,7 +1547,7 @@ def _roll(qx, qy, rr, eps, nb, sig, x, y, r, head, cover, item, nxt, nx, ny, cx,
     two_pi = 2.0 * np.pi
     slack = 1e-9
     # already within eps of a second disk or a wall?
-    j2, g2 = _nearest_excluding(qx, qy, rr, nb, eps, x, y, r, head, cover, item, nxt, nx, ny,
+    j2, g2 = _nearest_excluding(qx, qy, rr, nb, eps, x, y, r, hc, ent, nx, ny,
                                 cx, cy, lx, ly, periodic)
     if j2 >= 0:
         return qx, qy
@@ -1586,8 +1587,8 @@ def _roll(qx, qy, rr, eps, nb, sig, x, y, r, head, cover, item, nxt, nx, ny, cx,
             wy = iy % ny
             for ix in range(ix0, ix1 + 1):
                 c = wy * nx + (ix % nx)
-                k = cover[c]
-                e = head[c]
+                k = hc[2 * c]
+                e = hc[2 * c + 1]
                 while True:
                     if k >= 0 and k != nb:
                         dx = x[k] + image_shift(x[k], mx, perx) - bx
@@ -1603,8 +1604,8 @@ def _roll(qx, qy, rr, eps, nb, sig, x, y, r, head, cover, item, nxt, nx, ny, cx,
                                     best = d
                     if e < 0:
                         break
-                    k = item[e]
-                    e = nxt[e]
+                    k = ent[2 * e]
+                    e = ent[2 * e + 1]
         done += dth
     if best >= two_pi:
         return qx, qy
@@ -1615,7 +1616,7 @@ def _roll(qx, qy, rr, eps, nb, sig, x, y, r, head, cover, item, nxt, nx, ny, cx,
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _nearest_excluding(px, py, rr, nb, eps, x, y, r, head, cover, item, nxt, nx, ny, cx, cy,
+def _nearest_excluding(px, py, rr, nb, eps, x, y, r, hc, ent, nx, ny, cx, cy,
                        lx, ly, periodic):
     """A disk other than nb within gap ``eps`` (1e-9 slack) of the disk (px, py, rr), or -1."""
     perx = lx if periodic else 0.0
@@ -1626,8 +1627,8 @@ def _nearest_excluding(px, py, rr, nb, eps, x, y, r, head, cover, item, nxt, nx,
         wy = iy % ny
         for ix in range(ix0, ix1 + 1):
             c = wy * nx + (ix % nx)
-            k = cover[c]
-            e = head[c]
+            k = hc[2 * c]
+            e = hc[2 * c + 1]
             while True:
                 if k >= 0 and k != nb:
                     dx = x[k] + image_shift(x[k], px, perx) - px
@@ -1637,8 +1638,8 @@ def _nearest_excluding(px, py, rr, nb, eps, x, y, r, head, cover, item, nxt, nx,
                         return k, d
                 if e < 0:
                     break
-                k = item[e]
-                e = nxt[e]
+                k = ent[2 * e]
+                e = ent[2 * e + 1]
     return -1, _BIG
 
 
@@ -1750,7 +1751,7 @@ def _mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic, ntl
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _skip_trials(rr, attempts, state, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+def _skip_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
                  periodic, tol, tiles, nbx, nby, hx, hy, tc, ntl, colnf):
     """The paper's rule for one disk, up to ``attempts`` uniform positions over the centre
     region D (the first free of overlap is kept), drawn without materialising the trials
@@ -1829,7 +1830,7 @@ def _skip_trials(rr, attempts, state, x, y, r, head, cover, item, nxt, nx, ny, c
                 break
             continue
         tc[1] += 1
-        if _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+        if _overlap(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
                     periodic, tol) == -1:
             store_state(state, s0, s1, s2, s3)
             return px, py, a
@@ -1840,7 +1841,7 @@ def _skip_trials(rr, attempts, state, x, y, r, head, cover, item, nxt, nx, ny, c
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _uniform_trials(rr, attempts, state, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+def _uniform_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
                     periodic, tol, tiles, full, nbx, nby, hx, hy, tc):
     """The paper's rule for one disk: up to ``attempts`` uniform positions, the first free of
     overlap is kept.  Returns (px, py, trials used), px = -1 if none was free.  The bitmap
@@ -1871,7 +1872,7 @@ of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the 
         if (tiles[t] >> np.uint64(((by & 7) << 3) + (bx & 7))) & np.uint64(1):
             continue
         tc[1] += 1
-        if _overlap(px, py, rr, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+        if _overlap(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
                     periodic, tol) == -1:
             store_state(state, s0, s1, s2, s3)
             return px, py, a + 1
@@ -1880,19 +1881,19 @@ of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the 
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _trials(literal, rr, attempts, state, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+def _trials(literal, rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
             periodic, tol, tiles, full, nbx, nby, hx, hy, tc, ntl, colnf):
     """One disk's uniform trials: every one drawn (``literal``) or the sure failures skipped."""
     if literal:
-        return _uniform_trials(rr, attempts, state, x, y, r, head, cover, item, nxt, nx, ny, cx,
+        return _uniform_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx,
                                cy, lx, ly, periodic, tol, tiles, full, nbx, nby, hx, hy, tc)
-    return _skip_trials(rr, attempts, state, x, y, r, head, cover, item, nxt, nx, ny, cx, cy, lx,
+    return _skip_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx,
                         ly, periodic, tol, tiles, nbx, nby, hx, hy, tc, ntl, colnf)
 
 
 @njit(cache=True, nogil=True)
 def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attempts, fill_area,
-                 state, ox, oy, orr, stats, head, cover, item, nxt, key, apos, alive, bnext, inb,
+                 state, ox, oy, orr, stats, hc, ent, key, apos, alive, bnext, inb,
                  rej, bhead, gstamp, tiles, full, tdims, ntl, tpos, colnf, rbh, gt,
                  head_trials, literal):
     """Place disks of radii ``rad`` (descending) after the fixed disks (fx, fy, fr).
@@ -1920,7 +1921,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     tol = OVERLAP_TOL
     itol = 1e-9 * max(1.0, lx, ly)
     slab = not periodic
-    cap = item.shape[0]
+    cap = ent.shape[0] // 2
     nent = 0
     nbx = tdims[0]
     nby = tdims[1]
@@ -1995,9 +1996,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         need = _count_cells(fx[i], fy[i], fr[i], nx, ny, cx, cy, periodic, itol)
         if nent + need > cap:
             cap = max(2 * cap, nent + need + 1024)
-            item = _grown(item, cap, nent, 0)
-            nxt = _grown(nxt, cap, nent, 0)
-        nent = _insert(m, fx[i], fy[i], fr[i], head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
+            ent = _grown(ent, 2 * cap, 2 * nent, 0)
+        nent = _insert(m, fx[i], fy[i], fr[i], hc, ent, nent, nx, ny, cx, cy, periodic, itol)
         if free and not phase_a:
             nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, rad, gt, key, alive, apos, nalive,
                                   bhead, bnext, inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell,
@@ -2051,8 +2051,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         px = 0.0
         py = 0.0
         if phase_a:
-            px, py, a = _trials(literal, rr, head_trials, state, ox, oy, orr, head, cover, item,
-                                nxt, nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby,
+            px, py, a = _trials(literal, rr, head_trials, state, ox, oy, orr, hc, ent, nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby,
                                 pxw, pxh, tcount, ntl, colnf)
             trials += a
             ok = px >= 0.0
@@ -2073,7 +2072,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             if gbound > gx.shape[0]:
                 gx, gy, gr, lst = _gbuffers(gbound)
             code, nalive, px, py = _free_disk(
-                k, rr, reach, state, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+                k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy, lx, ly,
                 periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn, rad, gt,
                 key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est, pool,
                 pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst, bbst,
@@ -2115,7 +2114,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                 stats[15] += 1
                 continue
         elif not free:
-            px, py, a = _trials(literal, rr, attempts, state, ox, oy, orr, head, cover, item, nxt,
+            px, py, a = _trials(literal, rr, attempts, state, ox, oy, orr, hc, ent,
                                 nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby, pxw,
                                 pxh, tcount, ntl, colnf)
             trials += a
@@ -2125,11 +2124,11 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             continue
         if method > 0 and m > 0:
             eps = _EPS_LO + (_EPS_HI - _EPS_LO) * next_double(state)
-            qx, qy, nb = _move_close(px, py, rr, eps, ox, oy, orr, head, cover, item, nxt, nx, ny,
+            qx, qy, nb = _move_close(px, py, rr, eps, ox, oy, orr, hc, ent, nx, ny,
                                      cx, cy, lx, ly, periodic, tol)
             if method == 2 and nb >= 0:
                 sig = 1.0 if next_double(state) < 0.5 else -1.0
-                qx, qy = _roll(qx, qy, rr, eps, nb, sig, ox, oy, orr, head, cover, item, nxt, nx, ny,
+                qx, qy = _roll(qx, qy, rr, eps, nb, sig, ox, oy, orr, hc, ent, nx, ny,
                                cx, cy, lx, ly, periodic, tol)
             if periodic:
                 qx = _wrap(qx, lx)
@@ -2137,7 +2136,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             good = True
             if slab and (qx - rr < 0.0 or qx + rr > lx):
                 good = False
-            elif _overlap(qx, qy, rr, ox, oy, orr, head, cover, item, nxt, nx, ny, cx, cy, lx, ly,
+            elif _overlap(qx, qy, rr, ox, oy, orr, hc, ent, nx, ny, cx, cy, lx, ly,
                           periodic, tol) != -1:
                 good = False
             if good:
@@ -2151,9 +2150,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             need = _count_cells(px, py, rr, nx, ny, cx, cy, periodic, itol)
         if nent + need > cap:
             cap = max(2 * cap, nent + need + 1024)
-            item = _grown(item, cap, nent, 0)
-            nxt = _grown(nxt, cap, nent, 0)
-        nent = _insert(m, px, py, rr, head, cover, item, nxt, nent, nx, ny, cx, cy, periodic, itol)
+            ent = _grown(ent, 2 * cap, 2 * nent, 0)
+        nent = _insert(m, px, py, rr, hc, ent, nent, nx, ny, cx, cy, periodic, itol)
         if free and not phase_a:
             nalive = _kill_around(px, py, rr, rr, k, rad, gt, key, alive, apos, nalive, bhead, bnext,
                                   inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst, True)
@@ -2201,14 +2199,14 @@ def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
     """The kernel's big work arrays, allocated (and initialised) by numpy."""
     ncell = nx * ny
     n = rad.size
-    head = np.full(ncell, -1, dtype=np.int32)
-    cover = np.full(ncell, -1, dtype=np.int32)
+    # per cell (cover, list head): a disk containing the whole cell, the first entry of its
+    # boundary list (side by side: a lookup touches one cache line)
+    hc = np.full(2 * ncell, -1, dtype=np.int32)
     # entries of the boundary lists if every disk were placed (a bound; the kernel grows it)
     cmin = min(lx / nx, ly / ny)
     span = np.floor(2.0 * np.concatenate([rad, fr]) / cmin)
     cap0 = max(1024, int(np.sum(np.minimum((span + 2.0) ** 2, 4.0 * (span + 3.0)))) + 1024)
-    item = np.empty(cap0, dtype=np.int32)
-    nxt = np.empty(cap0, dtype=np.int32)
+    ent = np.empty(2 * cap0, dtype=np.int32)  # list entries (disk, next entry)
     m = ncell if free else 1
     key = np.empty(m)
     apos = np.full(m, -1, dtype=np.int32)
@@ -2237,7 +2235,7 @@ def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
     colnf[-1] = ntile
     rbh = np.full(n + 1 if free else 1, -1, dtype=np.int32)  # rb buckets of boxed cells
     gt = radius_guide(rad) if free else np.zeros(5, dtype=np.int64)
-    return (head, cover, item, nxt, key, apos, alive, bnext, inb, rej, bhead, gstamp,
+    return (hc, ent, key, apos, alive, bnext, inb, rej, bhead, gstamp,
             tiles, full, tdims, ntl, tpos, colnf, rbh, gt)
 
 
