@@ -1891,6 +1891,179 @@ def _trials(literal, rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, 
                         ly, periodic, tol, tiles, nbx, nby, hx, hy, tc, ntl, colnf)
 
 
+# the disk loop's state between calls of _disks (ks, int64; the disk area in fa[0])
+_K, _M, _NENT, _PLACED, _SKIPPED, _TRIED, _TRIALS, _REACHED, _NREV, _PHASE_A, _NALIVE, _REDO, \
+    _NEED = range(13)
+_NKS = 13
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, attempts, fill_area,
+           state, stats, hc, ent, key, apos, alive, bnext, inb, rej, bhead, gstamp, tiles, full,
+           nbx, nby, ntl, tpos, colnf, rbh, gt, head_trials, literal, rmin, rmin0, gc, gx, gy, gr,
+           lst, sx, sy, sd, ss, sn, su, hu, hx, hy, hw, hh, hd, hs, hn, sw, fw, scell, fstk, fst,
+           bbst, blo, xd, coff, rbl, rbs, w4, h4, ent_c, ent_n, est, io, pst, fio, leafx, leafy,
+           leafd, diag0, pool, tcount):
+    """The disk loop of :func:`_pack_kernel`, from the state in ``ks`` and ``fa``, to the end
+    (returns 0) or until a work array must grow (returns its code, with the state saved and
+    the disk to be sampled afresh: 2-5 as :func:`_box_cell`'s, 6 the list entries for
+    ``ks[_NEED]`` more, 7 the gathering buffers for ``ks[_NEED]`` disks)."""
+    n = rad.shape[0]
+    cx = lx / nx
+    cy = ly / ny
+    tol = OVERLAP_TOL
+    itol = 1e-9 * max(1.0, lx, ly)
+    slab = not periodic
+    pxw = lx / nbx
+    pxh = ly / nby
+    cap = ent.shape[0] // 2
+    k = ks[_K]
+    m = ks[_M]
+    nent = ks[_NENT]
+    placed = ks[_PLACED]
+    skipped = ks[_SKIPPED]
+    tried = ks[_TRIED]
+    trials = ks[_TRIALS]
+    reached = ks[_REACHED]
+    nrev = ks[_NREV]
+    phase_a = ks[_PHASE_A] != 0
+    nalive = ks[_NALIVE]
+    redo = ks[_REDO] != 0
+    area = fa[0]
+    code = 0
+    while True:
+        if not redo:
+            k += 1
+        if k >= n:
+            break
+        if gc[0] > 2_000_000_000:
+            for t in range(gstamp.shape[0]):
+                gstamp[t] = -1
+            gc[0] = 0
+        if area >= fill_area:
+            reached = 1
+            break
+        rr = rad[k]
+        if (k & 1023) == 0:
+            stats[14] = k  # progress, read by the caller's thread
+            stats[16] = nalive
+            stats[17] = fst[1]
+            stats[18] = pst[0]
+            stats[19] = pool.shape[0]
+            stats[4] = io[0]
+            stats[5] = io[2]
+        if not redo:
+            tried += 1
+        redo = False
+        # list entries for the disk, if placed (a bound on the cells its boundary crosses)
+        need = 4 * (int(2 * rr / cx) + int(2 * rr / cy) + 6)
+        if nent + need > cap:
+            ks[_NEED] = need
+            code = 6
+            redo = True
+            break
+        ok = False
+        px = 0.0
+        py = 0.0
+        if phase_a:
+            px, py, a = _trials(literal, rr, head_trials, state, ox, oy, orr, hc, ent, nx, ny,
+                                cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby, pxw, pxh,
+                                tcount, ntl, colnf)
+            trials += a
+            ok = px >= 0.0
+            if not ok:
+                # rooms got small: build the free-region cells from the packing so far
+                phase_a = False
+                nalive = _build_cells(rr, k, m, ox, oy, orr, key, alive, apos, bhead, bnext, inb,
+                                      bbst, rad, gt, nx, ny, cx, cy, lx, slab, periodic, sw, fw,
+                                      scell, fstk, fst)
+                stats[10] = k
+        if free and not ok:
+            reach = rr + _REACH * (cx + cy) + 1e-6
+            # images of disks whose surface comes within reach of a cell: each holds a disk
+            # of radius rmin0 within reach + 2 rmin0 of the cell, and those are disjoint
+            rho = reach + 2.0 * rmin0
+            gbound = int(1.05 * (cx * cy + 2.0 * rho * (cx + cy) + np.pi * rho * rho)
+                         / (np.pi * rmin0 * rmin0)) + 16
+            if gbound > gx.shape[0]:
+                ks[_NEED] = gbound
+                code = 7
+                redo = True
+                break
+            code, nalive, px, py = _free_disk(
+                k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy, lx, ly,
+                periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn, rad, gt,
+                key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est, pool,
+                pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst, bbst,
+                blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio)
+            trials += fio[0]
+            nrev += fio[1]
+            fio[0] = 0
+            fio[1] = 0
+            ok = code == 1
+            if code >= 2:
+                redo = True  # a buffer was too small: grown by the caller, then afresh
+                break
+            code = 0
+        elif not free:
+            px, py, a = _trials(literal, rr, attempts, state, ox, oy, orr, hc, ent, nx, ny, cx,
+                                cy, lx, ly, periodic, tol, tiles, full, nbx, nby, pxw, pxh, tcount,
+                                ntl, colnf)
+            trials += a
+            ok = px >= 0.0
+        if not ok:
+            skipped += 1
+            continue
+        if method > 0 and m > 0:
+            eps = _EPS_LO + (_EPS_HI - _EPS_LO) * next_double(state)
+            qx, qy, nb = _move_close(px, py, rr, eps, ox, oy, orr, hc, ent, nx, ny,
+                                     cx, cy, lx, ly, periodic, tol)
+            if method == 2 and nb >= 0:
+                sig = 1.0 if next_double(state) < 0.5 else -1.0
+                qx, qy = _roll(qx, qy, rr, eps, nb, sig, ox, oy, orr, hc, ent, nx, ny,
+                               cx, cy, lx, ly, periodic, tol)
+            if periodic:
+                qx = _wrap(qx, lx)
+            qy = _wrap(qy, ly)
+            good = True
+            if slab and (qx - rr < 0.0 or qx + rr > lx):
+                good = False
+            elif _overlap(qx, qy, rr, ox, oy, orr, hc, ent, nx, ny, cx, cy, lx, ly,
+                          periodic, tol) != -1:
+                good = False
+            if good:
+                px = qx
+                py = qy
+        ox[m] = px
+        oy[m] = py
+        orr[m] = rr
+        nent = _insert(m, px, py, rr, hc, ent, nent, nx, ny, cx, cy, periodic, itol)
+        if free and not phase_a:
+            nalive = _kill_around(px, py, rr, rr, k, rad, gt, key, alive, apos, nalive, bhead, bnext,
+                                  inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst, True)
+        else:
+            _mark_blocked(px, py, rr, rmin, tiles, full, nbx, nby, pxw, pxh, periodic, ntl, tpos,
+                          colnf)
+        area += np.pi * rr * rr
+        m += 1
+        placed += 1
+    ks[_K] = k
+    ks[_M] = m
+    ks[_NENT] = nent
+    ks[_PLACED] = placed
+    ks[_SKIPPED] = skipped
+    ks[_TRIED] = tried
+    ks[_TRIALS] = trials
+    ks[_REACHED] = reached
+    ks[_NREV] = nrev
+    ks[_PHASE_A] = 1 if phase_a else 0
+    ks[_NALIVE] = nalive
+    ks[_REDO] = 1 if redo else 0
+    fa[0] = area
+    return code
+
+
+
 @njit(cache=True, nogil=True)
 def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attempts, fill_area,
                  state, ox, oy, orr, stats, hc, ent, key, apos, alive, bnext, inb,
@@ -2007,177 +2180,87 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                           ntl, tpos, colnf)
         area += np.pi * fr[i] * fr[i]
         m += 1
-    placed = 0
-    skipped = 0
-    tried = 0
-    trials = 0
-    reached = 0
-    nrev = 0
     leafx = np.empty(64)
     leafy = np.empty(64)
     leafd = np.empty(64, dtype=np.int64)
     diag0 = np.sqrt(cx * cx + cy * cy)
     # pool of room boxes: per boxed cell a header (count << 32 | cell), then its boxes (one int64 each)
     pool = np.empty(1 << 10, dtype=np.int64)
-    # growing a work array inside the sampling loop would make numba reference-count every
-    # array the loop touches at every iteration: the loop only asks for it (code >= 2), and
-    # the disk is sampled afresh with the larger arrays
-    redo = False
-    k = -1
+    # the disk loop runs in _disks, which allocates nothing (so numba reference-counts none of
+    # the ~80 arrays it passes on, as it would in a loop that may reassign them): when a work
+    # array must grow it returns a code, the array grows here and the loop goes on (a disk
+    # interrupted is sampled afresh: rejection sampling keeps no memory, so no law changes)
+    ks = np.zeros(_NKS, dtype=np.int64)
+    ks[_K] = -1
+    ks[_M] = m
+    ks[_NENT] = nent
+    ks[_PHASE_A] = 1 if phase_a else 0
+    ks[_NALIVE] = nalive
+    fa = np.array([area])
     while True:
-        if not redo:
-            k += 1
-        if k >= n:
+        code = _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, attempts,
+                      fill_area, state, stats, hc, ent, key, apos, alive, bnext, inb, rej, bhead,
+                      gstamp, tiles, full, nbx, nby, ntl, tpos, colnf, rbh, gt, head_trials,
+                      literal, rmin, rmin0, gc, gx, gy, gr, lst, sx, sy, sd, ss, sn, su, hu, hx, hy,
+                      hw, hh, hd, hs, hn, sw, fw, scell, fstk, fst, bbst, blo, xd, coff, rbl, rbs,
+                      w4, h4, ent_c, ent_n, est, io, pst, fio, leafx, leafy, leafd, diag0, pool,
+                      tcount)
+        if code == 0:
             break
-        if gc[0] > 2_000_000_000:
-            gstamp[:] = -1
-            gc[0] = 0
-        if area >= fill_area:
-            reached = 1
-            break
-        rr = rad[k]
-        if (k & 1023) == 0:
-            stats[14] = k  # progress, read by the caller's thread
-            stats[16] = nalive
-            stats[17] = fst[1]
-            stats[18] = pst[0]
-            stats[19] = pool.shape[0]
-            stats[4] = io[0]
-            stats[5] = io[2]
-        if not redo:
-            tried += 1
-        redo = False
-        ok = False
-        px = 0.0
-        py = 0.0
-        if phase_a:
-            px, py, a = _trials(literal, rr, head_trials, state, ox, oy, orr, hc, ent, nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby,
-                                pxw, pxh, tcount, ntl, colnf)
-            trials += a
-            ok = px >= 0.0
-            if not ok:
-                # rooms got small: build the free-region cells from the packing so far
-                phase_a = False
-                nalive = _build_cells(rr, k, m, ox, oy, orr, key, alive, apos, bhead, bnext, inb,
-                                      bbst, rad, gt, nx, ny, cx, cy, lx, slab, periodic, sw, fw, scell,
-                                      fstk, fst)
-                stats[10] = k
-        if free and not ok:
-            reach = rr + _REACH * (cx + cy) + 1e-6
-            # images of disks whose surface comes within reach of a cell: each holds a disk
-            # of radius rmin0 within reach + 2 rmin0 of the cell, and those are disjoint
-            rho = reach + 2.0 * rmin0
-            gbound = int(1.05 * (cx * cy + 2.0 * rho * (cx + cy) + np.pi * rho * rho)
-                         / (np.pi * rmin0 * rmin0)) + 16
-            if gbound > gx.shape[0]:
-                gx, gy, gr, lst = _gbuffers(gbound)
-            code, nalive, px, py = _free_disk(
-                k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy, lx, ly,
-                periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn, rad, gt,
-                key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est, pool,
-                pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst, bbst,
-                blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio)
-            trials += fio[0]
-            nrev += fio[1]
-            fio[0] = 0
-            fio[1] = 0
-            ok = code == 1
-            if code >= 2:
-                # a buffer was too small: grow it and sample the disk afresh (rejection
-                # sampling keeps no memory, so this changes no law)
-                if code == 2 and io[3] > leafx.shape[0]:
-                    leafx = np.empty(io[3])
-                    leafy = np.empty(io[3])
-                    leafd = np.empty(io[3], dtype=np.int64)
-                elif code == 3:
-                    pool = _grown(pool, io[4], pst[0], 0)
-                elif code == 4:
-                    ns = sw.shape[0]
-                    s2 = 2 * ns
-                    sw = _grown(sw, s2, ns, 0.0)  # empty slots weigh nothing
-                    scell = _grown(scell, s2, ns, -1)
-                    fstk = _grown(fstk, s2, ns, 0)
-                    bbst = _grown(bbst, s2, ns, 0)
-                    blo = _grown(blo, s2, ns, 0.0)
-                    xd = _grown(xd, s2, ns, 0)
-                    coff = _grown(coff, s2, ns, 0)
-                    rbl = _grown(rbl, s2, ns, -1)
-                    rbs = _grown(rbs, s2, ns, 0.0)
-                    fw = np.zeros(s2 + 1)
-                    _fen_build(fw, sw)
-                    fst[3] = 0
-                elif code == 5:
-                    ne = ent_c.shape[0]
-                    ent_c = _grown(ent_c, 2 * ne, ne, 0)
-                    ent_n = _grown(ent_n, 2 * ne, ne, 0)
-                redo = True
-                stats[15] += 1
-                continue
-        elif not free:
-            px, py, a = _trials(literal, rr, attempts, state, ox, oy, orr, hc, ent,
-                                nx, ny, cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby, pxw,
-                                pxh, tcount, ntl, colnf)
-            trials += a
-            ok = px >= 0.0
-        if not ok:
-            skipped += 1
-            continue
-        if method > 0 and m > 0:
-            eps = _EPS_LO + (_EPS_HI - _EPS_LO) * next_double(state)
-            qx, qy, nb = _move_close(px, py, rr, eps, ox, oy, orr, hc, ent, nx, ny,
-                                     cx, cy, lx, ly, periodic, tol)
-            if method == 2 and nb >= 0:
-                sig = 1.0 if next_double(state) < 0.5 else -1.0
-                qx, qy = _roll(qx, qy, rr, eps, nb, sig, ox, oy, orr, hc, ent, nx, ny,
-                               cx, cy, lx, ly, periodic, tol)
-            if periodic:
-                qx = _wrap(qx, lx)
-            qy = _wrap(qy, ly)
-            good = True
-            if slab and (qx - rr < 0.0 or qx + rr > lx):
-                good = False
-            elif _overlap(qx, qy, rr, ox, oy, orr, hc, ent, nx, ny, cx, cy, lx, ly,
-                          periodic, tol) != -1:
-                good = False
-            if good:
-                px = qx
-                py = qy
-        ox[m] = px
-        oy[m] = py
-        orr[m] = rr
-        need = 4 * (int(2 * rr / cx) + int(2 * rr / cy) + 6)
-        if need > 64:
-            need = _count_cells(px, py, rr, nx, ny, cx, cy, periodic, itol)
-        if nent + need > cap:
-            cap = max(2 * cap, nent + need + 1024)
-            ent = _grown(ent, 2 * cap, 2 * nent, 0)
-        nent = _insert(m, px, py, rr, hc, ent, nent, nx, ny, cx, cy, periodic, itol)
-        if free and not phase_a:
-            nalive = _kill_around(px, py, rr, rr, k, rad, gt, key, alive, apos, nalive, bhead, bnext,
-                                  inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst, True)
-        else:
-            _mark_blocked(px, py, rr, rmin, tiles, full, nbx, nby, pxw, pxh, periodic, ntl, tpos,
-                          colnf)
-        area += np.pi * rr * rr
-        m += 1
-        placed += 1
+        if code == 2 and io[3] > leafx.shape[0]:
+            leafx = np.empty(io[3])
+            leafy = np.empty(io[3])
+            leafd = np.empty(io[3], dtype=np.int64)
+        elif code == 3:
+            pool = _grown(pool, io[4], pst[0], 0)
+        elif code == 4:
+            ns = sw.shape[0]
+            s2 = 2 * ns
+            sw = _grown(sw, s2, ns, 0.0)  # empty slots weigh nothing
+            scell = _grown(scell, s2, ns, -1)
+            fstk = _grown(fstk, s2, ns, 0)
+            bbst = _grown(bbst, s2, ns, 0)
+            blo = _grown(blo, s2, ns, 0.0)
+            xd = _grown(xd, s2, ns, 0)
+            coff = _grown(coff, s2, ns, 0)
+            rbl = _grown(rbl, s2, ns, -1)
+            rbs = _grown(rbs, s2, ns, 0.0)
+            fw = np.zeros(s2 + 1)
+            _fen_build(fw, sw)
+            fst[3] = 0
+        elif code == 5:
+            ne = ent_c.shape[0]
+            ent_c = _grown(ent_c, 2 * ne, ne, 0)
+            ent_n = _grown(ent_n, 2 * ne, ne, 0)
+        elif code == 6:
+            cap = ent.shape[0] // 2
+            cap = max(2 * cap, ks[_NENT] + ks[_NEED] + 1024)
+            ent = _grown(ent, 2 * cap, 2 * ks[_NENT], 0)
+        elif code == 7:
+            gx, gy, gr, lst = _gbuffers(ks[_NEED])
+        if code <= 5:
+            stats[15] += 1
+    m = ks[_M]
+    area = fa[0]
     if area >= fill_area:
         reached = 1
-    stats[0] = placed
-    stats[1] = skipped
-    stats[2] = tried
-    stats[3] = trials
+    else:
+        reached = ks[_REACHED]
+    stats[0] = ks[_PLACED]
+    stats[1] = ks[_SKIPPED]
+    stats[2] = ks[_TRIED]
+    stats[3] = ks[_TRIALS]
     stats[4] = io[0]
     stats[5] = io[2]
     stats[6] = reached
     stats[7] = io[1]
     stats[13] = io[5]
-    stats[8] = nrev
+    stats[8] = ks[_NREV]
     stats[9] = tcount[1]
     stats[11] = tcount[0]
     if not free:
         stats[10] = -1
-    elif phase_a:
+    elif ks[_PHASE_A]:
         stats[10] = n  # never left phase A
     return m
 
