@@ -315,6 +315,59 @@ def test_room_boxes_contain_every_room_point(seed, n, dmax):
     assert area <= 1.0 + 1e-12
 
 
+
+def _room_boxes_of(gx, gy, gr, rr, cap, dmax):
+    ox = np.empty(1 << 16)
+    oy = np.empty(1 << 16)
+    od = np.empty(1 << 16, dtype=np.int64)
+    sx, sy, su = (np.empty(P._NFRAME) for _ in range(3))
+    sd, ss, sn = (np.empty(P._NFRAME, dtype=np.int64) for _ in range(3))
+    lst = P._bb_lst(64)
+    m = P._room_boxes(0.0, 0.0, 1.0, 1.0, rr, cap, gx, gy, gr, gx.size, False, 1.0, dmax, ox, oy,
+                      od, 0, sx, sy, sd, ss, sn, su, lst)
+    assert 0 <= m <= ox.size
+    return ox[:m], oy[:m], 0.5 ** od[:m], od[:m]
+
+
+@settings(deadline=None, max_examples=40)
+@given(seed=st.integers(0, 10**6), n=st.integers(3, 10), excess=st.sampled_from([1e-2, 1e-4, 1e-6]))
+def test_room_boxes_cover_a_tiny_room(seed, n, excess):
+    # a radius just below the free radius: a room a few 1e-6 .. 1e-2 across, covered by boxes
+    # of the depth the engine would use, through the closed form of _room_close (at most
+    # three disks shape the room below some depth); checked by points sampled around the
+    # maximum, and the boxes are disjoint
+    rng = np.random.default_rng(seed)
+    gx, gy, gr = random_disks(rng, n, 1.0)
+    cap = 3.0
+    f = lambda X, Y: np.minimum(np.min(np.sqrt((X[..., None] - gx) ** 2
+                                               + (Y[..., None] - gy) ** 2) - gr, axis=-1), cap)
+    fmax = _refined_max(f, 0.0, 0.0, 1.0, 1.0, starts=4, steps=30)
+    if fmax >= cap - 0.1:
+        return  # the cap, not the disks, bounds phi here
+    rr = fmax - excess
+    rb = rr - excess  # the engine's cache slack: boxes for a radius the excess lower
+    dmax = P._box_depth(fmax - rb, np.sqrt(2.0))
+    ox, oy, side, od = _room_boxes_of(gx, gy, gr, rb, cap, dmax)
+    assert ox.size > 0
+    # points of the room for rb: around the maximum (found by the fine search) and uniform
+    X = np.linspace(0.0, 1.0, 401)
+    G = f(*np.meshgrid(X, X))
+    iy, ix = np.unravel_index(np.argmax(G), G.shape)
+    c = np.array([X[ix], X[iy]])
+    pts = np.concatenate([rng.uniform(0.0, 1.0, (20000, 2)),
+                          np.clip(c + rng.uniform(-1, 1, (40000, 2)) * 4 * (fmax - rb + 3e-3),
+                                  0.0, 1.0)])
+    room = pts[f(pts[:, 0], pts[:, 1]) > rb]
+    inside = ((room[:, None, 0] >= ox) & (room[:, None, 0] <= ox + side)
+              & (room[:, None, 1] >= oy) & (room[:, None, 1] <= oy + side))
+    assert inside.any(axis=1).all()
+    assert np.all(od <= dmax)
+    lo = np.maximum(ox[:, None], ox[None]) < np.minimum(ox + side, (ox + side)[:, None]) - 1e-15
+    lo &= np.maximum(oy[:, None], oy[None]) < np.minimum(oy + side, (oy + side)[:, None]) - 1e-15
+    np.fill_diagonal(lo, False)
+    assert not lo.any()  # disjoint: their union is sampled by area
+
+
 def _first_smaller(rad, key, k_from):
     ref = k_from
     while ref < rad.size and not rad[ref] < key:

@@ -976,6 +976,8 @@ def _lower(bx, by, bw, bh, gx, gy, gr, lst, s0, n, slab, lx):
     return v
 
 
+#: Most boxes of the finest depth that :func:`_room_close` tests (a room wider: refine).
+_CLOSE_MAX = 64
 _MAXD = 29  # (boxes are stored as integer positions at their depth: 29 bits each)
 #: Frames of the depth-first stacks (at most 3 pending siblings a level, plus the root).
 _NFRAME = 3 * _MAXD + 8
@@ -997,6 +999,156 @@ def _bb_lst(gcap):
     """Disk-list buffer of :func:`_room_boxes` for up to gcap disks
     (at most four live lists a level of the depth-first search, plus the root's two)."""
     return np.empty((4 * _MAXD + 4) * gcap, dtype=np.int32)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _outside(px, py, gx, gy, gr, lst, s0, n, rb, j1, j2):
+    """Whether (px, py) lies outside (or, to rounding, on) every circle of radius gr + rb
+    around the disks lst[s0:s0+n] other than the lst indices j1 and j2 (the circles it was
+    computed on)."""
+    for t in range(s0, s0 + n):
+        if t == j1 or t == j2:
+            continue
+        j = lst[t]
+        R = gr[j] + rb
+        if R > 0.0:
+            dx = px - gx[j]
+            dy = py - gy[j]
+            if dx * dx + dy * dy < R * R * (1.0 - 1e-12):
+                return False
+    return True
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _room_close(bx, by, bw, bh, rb, gx, gy, gr, lst, s0, n, x0, y0, w, h, d, dmax, ox, oy, od,
+                nout):
+    """Room boxes of the box (depth d of the rectangle x0, y0, w, h) where only the disks
+    lst[s0:s0+n] (n <= 3) can be nearest and no wall comes within reach, in closed form.
+
+    The room {phi > rb} there is the box minus the disks inflated by rb.  Its boundary is made
+    of box edges and circle arcs that it lies outside of, and such an arc's inner points are
+    never extreme in x or y (the region goes on beyond them), so its bounding box is that of
+    its vertices: box corners outside every circle, crossings of an edge and a circle, and
+    crossings of two circles, outside the others.  The boxes of depth dmax that meet that
+    bounding box and whose upper bound exceeds rb are appended, as :func:`_room_boxes`
+    would (it would also keep boxes outside it that its bounds cannot rule out, and merge
+    boxes wholly in the room); returns the new count.  Returns -1, and appends nothing,
+    when more than :data:`_CLOSE_MAX` such boxes meet the bounds (the caller refines).
+    Vertices on a circle to rounding (1e-12 of its radius squared) count as outside, and
+    the bounds get a margin: rounding can only enlarge the cover."""
+    big = _BIG
+    xa = big
+    xb = -big
+    ya = big
+    yb = -big
+    # corners
+    for q in range(4):
+        px = bx + bw * (q & 1)
+        py = by + bh * (q >> 1)
+        if _outside(px, py, gx, gy, gr, lst, s0, n, rb, -1, -1):
+            xa = min(xa, px)
+            xb = max(xb, px)
+            ya = min(ya, py)
+            yb = max(yb, py)
+    # an edge and a circle
+    for t in range(s0, s0 + n):
+        j = lst[t]
+        R = gr[j] + rb
+        if R <= 0.0:
+            continue
+        for ed in range(4):
+            if ed < 2:
+                yl = by + bh * ed
+                e2 = R * R - (yl - gy[j]) ** 2
+                if e2 < 0.0:
+                    continue
+                sq = np.sqrt(e2)
+                for sg in range(2):
+                    px = gx[j] + (sq if sg == 0 else -sq)
+                    if bx <= px <= bx + bw and _outside(px, yl, gx, gy, gr, lst, s0, n, rb, t, -1):
+                        xa = min(xa, px)
+                        xb = max(xb, px)
+                        ya = min(ya, yl)
+                        yb = max(yb, yl)
+            else:
+                xl = bx + bw * (ed - 2)
+                e2 = R * R - (xl - gx[j]) ** 2
+                if e2 < 0.0:
+                    continue
+                sq = np.sqrt(e2)
+                for sg in range(2):
+                    py = gy[j] + (sq if sg == 0 else -sq)
+                    if by <= py <= by + bh and _outside(xl, py, gx, gy, gr, lst, s0, n, rb, t, -1):
+                        xa = min(xa, xl)
+                        xb = max(xb, xl)
+                        ya = min(ya, py)
+                        yb = max(yb, py)
+    # two circles
+    for t1 in range(s0, s0 + n):
+        j1 = lst[t1]
+        R1 = gr[j1] + rb
+        for t2 in range(t1 + 1, s0 + n):
+            j2 = lst[t2]
+            R2 = gr[j2] + rb
+            if R1 <= 0.0 or R2 <= 0.0:
+                continue
+            dx = gx[j2] - gx[j1]
+            dy = gy[j2] - gy[j1]
+            dd = dx * dx + dy * dy
+            if dd <= 0.0:
+                continue
+            dl = np.sqrt(dd)
+            if dl > R1 + R2 or dl < abs(R1 - R2):
+                continue
+            a = (R1 * R1 - R2 * R2 + dd) / (2.0 * dl)
+            h2 = R1 * R1 - a * a
+            hh = np.sqrt(h2) if h2 > 0.0 else 0.0
+            mx = gx[j1] + a * dx / dl
+            my = gy[j1] + a * dy / dl
+            for sg in range(2):
+                sgn = 1.0 if sg == 0 else -1.0
+                px = mx - sgn * hh * dy / dl
+                py = my + sgn * hh * dx / dl
+                if (bx <= px <= bx + bw and by <= py <= by + bh
+                        and _outside(px, py, gx, gy, gr, lst, s0, n, rb, t1, t2)):
+                    xa = min(xa, px)
+                    xb = max(xb, px)
+                    ya = min(ya, py)
+                    yb = max(yb, py)
+    if xa > xb:
+        return nout  # no vertex: no room (a room has one on each of its pieces' boundary)
+    # a margin for the rounding of the vertices, then the boxes of depth D over the bounds
+    mg = 1e-9 * (bw + bh) + 4e-16 * (abs(bx) + abs(by) + bw + bh)
+    xa = max(xa - mg, bx)
+    xb = min(xb + mg, bx + bw)
+    ya = max(ya - mg, by)
+    yb = min(yb + mg, by + bh)
+    D = dmax
+    sc = 2.0 ** D
+    iw = w / sc
+    ih = h / sc
+    # the box's own range at depth D (dyadic positions: integers)
+    ib0 = int(np.floor((bx - x0) / w * sc + 0.5))
+    jb0 = int(np.floor((by - y0) / h * sc + 0.5))
+    span = 1 << (D - d)
+    i0 = max(int(np.floor((xa - x0) / iw)), ib0)
+    i1 = min(int(np.floor((xb - x0) / iw)), ib0 + span - 1)
+    j0 = max(int(np.floor((ya - y0) / ih)), jb0)
+    j1 = min(int(np.floor((yb - y0) / ih)), jb0 + span - 1)
+    if (i1 - i0 + 1) * (j1 - j0 + 1) > _CLOSE_MAX:
+        return -1
+    for jy in range(j0, j1 + 1):
+        qy = y0 + jy * ih
+        for ix in range(i0, i1 + 1):
+            qx = x0 + ix * iw
+            if _box_upper(qx, qy, iw, ih, _BIG, gx, gy, gr, lst, s0, n, False, 0.0) <= rb:
+                continue
+            if nout < ox.shape[0]:
+                ox[nout] = qx
+                oy[nout] = qy
+                od[nout] = D
+            nout += 1
+    return nout
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -1055,6 +1207,15 @@ def _room_boxes(x0, y0, w, h, rr, cap, gx, gy, gr, m, slab, lx, dmax, ox, oy, od
                 nout += 1
                 continue
             k = _prune(cxq, cyq, bw, bh, uq, gx, gy, gr, lst, s0, n, ltop)
+            if (1 <= k <= 3 and dmax - d >= 4
+                    and (not slab or min(cxq, lx - cxq - bw) >= uq)):
+                # at most three disks shape the room here, far from the walls, and a deep
+                # descent remains: cover the room's bounding box in closed form
+                nb = _room_close(cxq, cyq, bw, bh, rr, gx, gy, gr, lst, ltop, k, x0, y0, w, h,
+                                 d + 1, dmax, ox, oy, od, nout)
+                if nb >= 0:
+                    nout = nb
+                    continue
             sx[top] = cxq
             sy[top] = cyq
             sd[top] = d + 1
