@@ -40,7 +40,9 @@ is bit-identical whatever the number of threads):
     on the edges, the Apollonius point).  A cell with a room proof is then *boxed*: cut
     into quadtree boxes of about its room's excess radius ``lo - r`` that may hold room
     (disk lists pruned box by box), computed for a radius ``rb = r - (lo - r)`` so that
-    they cover its room for the next disks too.  Sampling is uniform over the union of the
+    they cover its room for the next disks too; below a box where at most three disks can
+    be nearest, the finest boxes over the room's bounding box (from its vertices, in closed
+    form) are taken at once instead of descending further.  Sampling is uniform over the union of the
     whole live cells and the boxed cells' boxes (a cell drawn by its boxes' area through a
     Fenwick tree, then a box, then a point), followed by the exact overlap test, i.e.
     rejection sampling from a superset of the valid region, which is exact.  A placed disk
@@ -56,8 +58,9 @@ The overlap test uses a dynamic boundary-cell grid like :mod:`levyglass.geometry
 per cell a ``cover`` id of a disk containing the whole cell (an instant reject for most
 trials at high filling) and the head of a linked list of disks whose boundary crosses the
 cell, side by side in ``hc`` (``hc[2c]``, ``hc[2c + 1]``; list entries ``ent[2e]`` the disk,
-``ent[2e + 1]`` the next entry), so that a lookup touches one cache line, not two.  Two disks overlap when their centres are closer than
-``r_i + r_j - OVERLAP_TOL``; touching is allowed.
+``ent[2e + 1]`` the next entry), so that a lookup touches one cache line, not two.  Two
+disks overlap when their centres are closer than ``r_i + r_j - OVERLAP_TOL``; touching is
+allowed.
 
 ``method="close"`` then moves the new disk straight toward its nearest neighbour (nearest
 surface) to a gap ``eps ~ U(1e-4, 1/4) r_min``, stopping at gap ``eps`` from any disk in
@@ -628,8 +631,10 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, hc, ent, nx, ny, cx, cy,
     if plen + 1 + cnt > pool.shape[0]:
         plen = _pool_compact(pool, plen, coff, apos)
         pst[0] = plen
-        if 2 * (plen + 1 + cnt) > pool.shape[0]:
-            io[4] = 2 * (plen + 1 + cnt)
+        # still full after compaction: grow by half (not double: the pool is the largest
+        # work array at r_max = 1500, alpha = 2.8, and old and new live at once while it grows)
+        if (3 * (plen + 1 + cnt)) // 2 > pool.shape[0]:
+            io[4] = (3 * (plen + 1 + cnt)) // 2
             return 3, nalive
     io[1] += cnt
     io[2] += 1
