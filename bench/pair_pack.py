@@ -11,7 +11,8 @@ rounds' ratios new / old.  OLD and NEW are source trees (``src`` folders), for e
     python bench/pair_pack.py /tmp/old/src src --alpha 1.0 --r-max 200 --pairs 3
 
 Each run is ``place_radii`` on the radii of the slab case (L_x = 6 r_max, L_y = 4 L_x,
-coverage 1, seed 1, strategy free unless ``--strategy``); a warm-up compiles both first.
+coverage 1, seed 1, strategy free unless ``--strategy``: free, trials, or trials-literal, the
+paper's rule drawing every trial); a warm-up compiles both first.
 """
 
 from __future__ import annotations
@@ -30,11 +31,13 @@ import numpy as np
 from levyglass.geometry import placement as P
 from levyglass.geometry.radii import radii
 a, rm, strategy = float(sys.argv[1]), float(sys.argv[2]), sys.argv[3]
+literal = strategy == "trials-literal"  # the paper's rule, every trial drawn
+kw = dict(strategy="trials", literal=True) if literal else dict(strategy=strategy)
 lx = 6.0 * rm
 ly = 4.0 * lx
-P.place_radii(radii(100, 3.0, a), 18.0, 72.0, "slab", strategy=strategy, seed=1)  # compile
+P.place_radii(radii(100, 3.0, a), 18.0, 72.0, "slab", seed=1, **kw)  # compile
 rad = radii(P.n_for_coverage(rm, a, lx * ly), rm, a)
-x, y, r, st = P.place_radii(rad, lx, ly, "slab", strategy=strategy, seed=1)
+x, y, r, st = P.place_radii(rad, lx, ly, "slab", seed=1, **kw)
 print(json.dumps(dict(seconds=st["seconds"], placed=st["placed"],
                       filling=float(np.pi * np.sum(r * r) / (lx * ly)))))
 """
