@@ -286,36 +286,6 @@ def test_free_radius_matches_a_refined_maximum():
         assert hi - lo <= 1.5e-5 + 1e-9
 
 
-@settings(deadline=None, max_examples=30)
-@given(seed=st.integers(0, 10**6), n=st.integers(3, 14), dmax=st.integers(0, 9))
-def test_room_boxes_contain_every_room_point(seed, n, dmax):
-    rng = np.random.default_rng(seed)
-    gx, gy, gr = random_disks(rng, n, 1.0)
-    cap = 3.0
-    q = rng.uniform(0.0, 1.0, (40000, 2))
-    ph = phi_brute(q[:, 0], q[:, 1], gx, gy, gr, cap)
-    rr = float(np.quantile(ph, 0.9))  # a radius that fits in about a tenth of the cell
-    ox = np.empty(1 << 16)
-    oy = np.empty(1 << 16)
-    od = np.empty(1 << 16, dtype=np.int64)
-    sx, sy, su = (np.empty(P._NFRAME) for _ in range(3))
-    sd, ss, sn = (np.empty(P._NFRAME, dtype=np.int64) for _ in range(3))
-    lst = P._bb_lst(64)
-    m = P._room_boxes(0.0, 0.0, 1.0, 1.0, rr, cap, gx, gy, gr, n, False, 1.0, dmax, ox, oy, od, 0,
-                      sx, sy, sd, ss, sn, su, lst)
-    assert 0 < m <= ox.size
-    side = 0.5 ** od[:m]
-    room = q[ph > rr]
-    inside = ((room[:, None, 0] >= ox[:m]) & (room[:, None, 0] <= ox[:m] + side)
-              & (room[:, None, 1] >= oy[:m]) & (room[:, None, 1] <= oy[:m] + side))
-    assert inside.any(axis=1).all()  # the boxes cover the room
-    assert np.all(od[:m] <= dmax)
-    # boxes do not overlap (their union is sampled by area)
-    area = float(np.sum(side * side))
-    assert area <= 1.0 + 1e-12
-
-
-
 def _room_boxes_of(gx, gy, gr, rr, cap, dmax):
     ox = np.empty(1 << 16)
     oy = np.empty(1 << 16)
@@ -327,6 +297,28 @@ def _room_boxes_of(gx, gy, gr, rr, cap, dmax):
                       od, 0, sx, sy, sd, ss, sn, su, lst)
     assert 0 <= m <= ox.size
     return ox[:m], oy[:m], 0.5 ** od[:m], od[:m]
+
+
+@settings(deadline=None, max_examples=30)
+@given(seed=st.integers(0, 10**6), n=st.integers(3, 14), dmax=st.integers(0, 9))
+def test_room_boxes_contain_every_room_point(seed, n, dmax):
+    rng = np.random.default_rng(seed)
+    gx, gy, gr = random_disks(rng, n, 1.0)
+    cap = 3.0
+    q = rng.uniform(0.0, 1.0, (40000, 2))
+    ph = phi_brute(q[:, 0], q[:, 1], gx, gy, gr, cap)
+    rr = float(np.quantile(ph, 0.9))  # a radius that fits in about a tenth of the cell
+    ox, oy, side, od = _room_boxes_of(gx, gy, gr, rr, cap, dmax)
+    assert ox.size > 0
+    room = q[ph > rr]
+    inside = ((room[:, None, 0] >= ox) & (room[:, None, 0] <= ox + side)
+              & (room[:, None, 1] >= oy) & (room[:, None, 1] <= oy + side))
+    assert inside.any(axis=1).all()  # the boxes cover the room
+    assert np.all(od <= dmax)
+    # boxes do not overlap (their union is sampled by area)
+    area = float(np.sum(side * side))
+    assert area <= 1.0 + 1e-12
+
 
 
 @settings(deadline=None, max_examples=40)

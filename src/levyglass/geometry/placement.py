@@ -1062,32 +1062,23 @@ def _room_close(bx, by, bw, bh, rb, gx, gy, gr, lst, s0, n, x0, y0, w, h, d, dma
         if R <= 0.0:
             continue
         for ed in range(4):
-            if ed < 2:
-                yl = by + bh * ed
-                e2 = R * R - (yl - gy[j]) ** 2
-                if e2 < 0.0:
-                    continue
-                sq = np.sqrt(e2)
-                for sg in range(2):
-                    px = gx[j] + (sq if sg == 0 else -sq)
-                    if bx <= px <= bx + bw and _outside(px, yl, gx, gy, gr, lst, s0, n, rb, t, -1):
-                        xa = min(xa, px)
-                        xb = max(xb, px)
-                        ya = min(ya, yl)
-                        yb = max(yb, yl)
-            else:
-                xl = bx + bw * (ed - 2)
-                e2 = R * R - (xl - gx[j]) ** 2
-                if e2 < 0.0:
-                    continue
-                sq = np.sqrt(e2)
-                for sg in range(2):
-                    py = gy[j] + (sq if sg == 0 else -sq)
-                    if by <= py <= by + bh and _outside(xl, py, gx, gy, gr, lst, s0, n, rb, t, -1):
-                        xa = min(xa, xl)
-                        xb = max(xb, xl)
-                        ya = min(ya, py)
-                        yb = max(yb, py)
+            horiz = ed < 2  # edges y = const (0, 1) or x = const (2, 3)
+            fv = by + bh * ed if horiz else bx + bw * (ed - 2)
+            e2 = R * R - (fv - (gy[j] if horiz else gx[j])) ** 2
+            if e2 < 0.0:
+                continue
+            sq = np.sqrt(e2)
+            a0 = bx if horiz else by
+            a1 = a0 + (bw if horiz else bh)
+            for sg in range(2):
+                v = (gx[j] if horiz else gy[j]) + (sq if sg == 0 else -sq)
+                px = v if horiz else fv
+                py = fv if horiz else v
+                if a0 <= v <= a1 and _outside(px, py, gx, gy, gr, lst, s0, n, rb, t, -1):
+                    xa = min(xa, px)
+                    xb = max(xb, px)
+                    ya = min(ya, py)
+                    yb = max(yb, py)
     # two circles
     for t1 in range(s0, s0 + n):
         j1 = lst[t1]
