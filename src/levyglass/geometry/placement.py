@@ -1024,6 +1024,12 @@ def _outside(px, py, gx, gy, gr, lst, s0, n, rb, j1, j2):
     return True
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _bounds_with(xa, xb, ya, yb, px, py):
+    """The bounds [xa, xb] x [ya, yb] grown to hold (px, py)."""
+    return min(xa, px), max(xb, px), min(ya, py), max(yb, py)
+
+
 @njit(cache=True, nogil=True, _nrt=False)
 def _room_close(bx, by, bw, bh, rb, gx, gy, gr, lst, s0, n, x0, y0, w, h, d, dmax, ox, oy, od,
                 nout):
@@ -1051,10 +1057,7 @@ def _room_close(bx, by, bw, bh, rb, gx, gy, gr, lst, s0, n, x0, y0, w, h, d, dma
         px = bx + bw * (q & 1)
         py = by + bh * (q >> 1)
         if _outside(px, py, gx, gy, gr, lst, s0, n, rb, -1, -1):
-            xa = min(xa, px)
-            xb = max(xb, px)
-            ya = min(ya, py)
-            yb = max(yb, py)
+            xa, xb, ya, yb = _bounds_with(xa, xb, ya, yb, px, py)
     # an edge and a circle
     for t in range(s0, s0 + n):
         j = lst[t]
@@ -1075,10 +1078,7 @@ def _room_close(bx, by, bw, bh, rb, gx, gy, gr, lst, s0, n, x0, y0, w, h, d, dma
                 px = v if horiz else fv
                 py = fv if horiz else v
                 if a0 <= v <= a1 and _outside(px, py, gx, gy, gr, lst, s0, n, rb, t, -1):
-                    xa = min(xa, px)
-                    xb = max(xb, px)
-                    ya = min(ya, py)
-                    yb = max(yb, py)
+                    xa, xb, ya, yb = _bounds_with(xa, xb, ya, yb, px, py)
     # two circles
     for t1 in range(s0, s0 + n):
         j1 = lst[t1]
@@ -1107,10 +1107,7 @@ def _room_close(bx, by, bw, bh, rb, gx, gy, gr, lst, s0, n, x0, y0, w, h, d, dma
                 py = my + sgn * hh * dx / dl
                 if (bx <= px <= bx + bw and by <= py <= by + bh
                         and _outside(px, py, gx, gy, gr, lst, s0, n, rb, t1, t2)):
-                    xa = min(xa, px)
-                    xb = max(xb, px)
-                    ya = min(ya, py)
-                    yb = max(yb, py)
+                    xa, xb, ya, yb = _bounds_with(xa, xb, ya, yb, px, py)
     if xa > xb:
         return nout  # no vertex: no room (a room has one on each of its pieces' boundary)
     # a margin for the rounding of the vertices, then the boxes of depth D over the bounds
