@@ -105,15 +105,15 @@ def test_free_grows_its_buffers_between_disks():
 
 def test_free_from_the_first_disk_grows_its_gathering_buffers():
     # with no head trials the free-region cells serve the largest disks too: the gathering
-    # buffers (256 disks at first) must grow for r = 20 (the bound is about 650), which the
-    # disk loop asks of its caller before drawing; valid and reproducible all the same
+    # buffers (256 disks at first) must grow for r = 20 (the bound is 578), which the disk
+    # loop asks of its caller before drawing; valid and reproducible all the same
     from levyglass.geometry.radii import radii
 
     rad = radii(600, 20.0, 1.0)
     runs = [place_radii(rad, 120.0, 480.0, "slab", seed=5, head_trials=0) for _ in range(2)]
     (x, y, r, st), (x2, _, _, _) = runs
     p = Packing.from_arrays(x, y, r, 120.0, 480.0, boundary="slab")
-    assert st["placed"] == 600 and st["cells_from"] == 0
+    assert st["placed"] == 600 and st["cells_from"] == 0 and st["buffer_grows"] >= 1
     assert kdtree_overlaps(p) == 0
     assert np.array_equal(x, x2)
 

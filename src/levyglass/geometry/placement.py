@@ -2231,7 +2231,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     Writes the placed disks (fixed ones first) into ox, oy, orr and returns how many.
     ``stats``: [placed, skipped, tried, trials, bb_calls, box_builds, reached(0/1), room_boxes,
     revivals, full_tests, cells_from, pixel_tests, box_rebuilds, bb_kills, progress, redos, and, as
-    of the last progress mark, whole live cells, boxed cells, pool length, pool size]:
+    of the last progress mark, whole live cells, boxed cells, pool length, pool size, then
+    buffer_grows]:
     ``box_builds`` the times a cell's room boxes were computed, ``room_boxes`` the boxes they
     gave, ``revivals`` cells taken out of a radius bucket, ``full_tests`` the uniform trials
     that the blocked-pixel bitmap could not reject, ``cells_from`` the disk at which "free"
@@ -2239,7 +2240,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     landed in a tile not wholly marked, ``box_rebuilds`` the box builds because the radius
     fell below the one they were computed for, ``bb_kills`` the branch and bounds that found
     no room, ``progress`` the radius reached (read by the
-    caller's thread), ``redos`` the disks sampled afresh after a work array grew.
+    caller's thread), ``redos`` the disks sampled afresh after a work array grew, ``buffer_grows``
+    the list-entry and gathering buffers grown before a disk was drawn (nothing re-sampled).
     """
     n = rad.shape[0]
     nf = fx.shape[0]
@@ -2394,6 +2396,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             gx, gy, gr, lst = _gbuffers(ks[_NEED])
         if code <= 5:
             stats[15] += 1
+        else:
+            stats[20] += 1  # grown before the disk was drawn
     m = ks[_M]
     area = fa[0]
     if area >= fill_area:
@@ -2532,7 +2536,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     ox = np.empty(n_out)
     oy = np.empty(n_out)
     orr = np.empty(n_out)
-    stats = np.zeros(20, dtype=np.int64)
+    stats = np.zeros(21, dtype=np.int64)
     arrays = _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials)
     state = stream_states(int(seed), "placement", 1)[0].copy()
     fa = math.inf if fill_area is None else float(fill_area)
@@ -2544,7 +2548,8 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     else:
         m = _pack_kernel(*args)
     secs = time.perf_counter() - t0
-    st = dict(box_rebuilds=int(stats[12]), bb_kills=int(stats[13]), redos=int(stats[15]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
+    st = dict(box_rebuilds=int(stats[12]), bb_kills=int(stats[13]), redos=int(stats[15]),
+              buffer_grows=int(stats[20]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
               trials=int(stats[3]), bb_calls=int(stats[4]), box_builds=int(stats[5]), room_boxes=int(stats[7]),
               fill_reached=bool(stats[6]), revivals=int(stats[8]), full_tests=int(stats[9]), cells_from=int(stats[10]), pixel_tests=int(stats[11]), seconds=secs, strategy=strategy, method=method,
               n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
