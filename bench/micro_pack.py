@@ -6,7 +6,10 @@ kernel change; these time one kernel in a numba loop, best of 5.
 * ``_exact_max``: the closed-form maximum of phi over a unit box, 3 random disks around
   it, 2e5 boxes (prints ns a box and the sum of the maxima, a check that a change kept them);
 * ``_bucket_of``: the radius bucket of 2e6 random keys in [1, 1.8] for the radii of the
-  alpha = 1, r_max = 200 target case, from radius 50 000 on.
+  alpha = 1, r_max = 200 target case, from radius 50 000 on;
+* ``_gather_cell``: the disks within reach 1.3 of 2e5 uncovered grid cells of the final
+  target packing (seed 1), at random cells and in cell order (prints ns a gathering and the
+  disks it returns).
 
     python bench/micro_pack.py
 """
@@ -39,6 +42,23 @@ def _bucket_loop(keys, rad, gt, k0):
     return s
 
 
+@njit
+def _index(x, y, r, hc, ent, nx, ny, cx, cy, tol):
+    nent = 0
+    for i in range(x.shape[0]):
+        nent = P._insert(i, x[i], y[i], r[i], hc, ent, nent, nx, ny, cx, cy, False, tol)
+    return nent
+
+
+@njit
+def _gather_loop(cs, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, gstamp, gc, gx, gy, gr):
+    s = 0
+    for c in cs:
+        s += P._gather_cell(c, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, False, gstamp, gc,
+                            gx, gy, gr)
+    return s
+
+
 def _best(f, *args, n, rep=5):
     f(*(a[:2] if isinstance(a, np.ndarray) and a.ndim >= 1 and a.shape[0] == n else a
         for a in args))  # compile
@@ -62,6 +82,21 @@ def main():
     keys = np.random.default_rng(1).uniform(1.0, 1.8, 2_000_000)
     ns, _ = _best(_bucket_loop, keys, rad, P.radius_guide(rad), 50_000, n=keys.size)
     print(json.dumps(dict(kernel="_bucket_of", ns_per_key=round(ns, 1), n_radii=rad.size)))
+    ly = 4 * lx
+    x, y, r, _ = P.place_radii(rad, lx, ly, "slab", seed=1)
+    nx, ny = P._grid(lx, ly, 1.0)
+    hc = np.full(2 * nx * ny, -1, np.int32)
+    ent = np.empty(2 * int(np.sum(16 * r + 24)), np.int32)  # the kernel's bound on entries
+    _index(x, y, r, hc, ent, nx, ny, lx / nx, ly / ny, 1e-9 * ly)
+    cells = np.flatnonzero(hc[0::2] < 0)
+    cs = np.random.default_rng(1).choice(cells, 200_000).astype(np.int64)
+    for order, cc in (("random", cs), ("sorted", np.sort(cs))):
+        gstamp = np.full(x.size, -1, np.int32)
+        args = (1.3, x, y, r, hc, ent, nx, ny, lx / nx, ly / ny, lx, ly, gstamp,
+                np.zeros(1, np.int64), np.empty(4096), np.empty(4096), np.empty(4096))
+        ns, tot = _best(_gather_loop, cc, *args, n=cc.size)
+        print(json.dumps(dict(kernel="_gather_cell", cells=order, reach=1.3,
+                              ns_per_gathering=round(ns, 1), disks_each=tot / cc.size)))
 
 
 if __name__ == "__main__":
