@@ -45,7 +45,7 @@ def main(argv) -> int:
     nx, ny = P._grid(lx, ly, 1.0 if free else 2.0)
     none = np.empty(0)
     ox, oy, orr = np.empty(n), np.empty(n), np.empty(n)
-    stats = np.zeros(21, dtype=np.int64)
+    stats = np.zeros(22, dtype=np.int64)
     arrays = P._kernel_arrays(rad, none, lx, ly, nx, ny, free, P.HEAD_TRIALS)
     state = stream_states(1, "placement", 1)[0].copy()
     args = (rad, none, none, none, lx, ly, False, nx, ny, free, 0, 10_000, math.inf, state,

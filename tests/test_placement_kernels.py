@@ -169,6 +169,67 @@ def test_marked_pixels_lie_wholly_within_reach(xj, yj, rj, periodic):
     np.testing.assert_array_equal(colnf[:-1], cols)
 
 
+@settings(deadline=None, max_examples=30)
+@given(seed=st.integers(0, 10**6), n=st.integers(1, 12), ncx=st.integers(5, 40),
+       periodic=st.booleans())
+def test_a_cell_is_blocked_only_where_no_disk_fits(seed, n, ncx, periodic):
+    """_cell_blocked (the cells phase B kills for good from the pixels) against an
+    independent look at the pixels meeting the cell, and against phi on a fine lattice."""
+    rng = np.random.default_rng(seed)
+    lx, ly, rmin = 32.0, 64.0, 1.0
+    nbx, nby = 8 * 12, 8 * 20
+    hx, hy = lx / nbx, ly / nby
+    ntile = (nbx >> 3) * (nby >> 3)
+    tiles = np.zeros(ntile, dtype=np.uint64)
+    full = np.zeros((ntile + 7) // 8, dtype=np.uint8)
+    ntl = np.arange(ntile, dtype=np.int32)
+    tpos = np.arange(ntile, dtype=np.int32)
+    colnf = np.full((nbx >> 3) + 1, nby >> 3, dtype=np.int64)
+    colnf[-1] = ntile
+    xs = rng.uniform(0.0, lx, n)
+    ys = rng.uniform(0.0, ly, n)
+    rs = rng.uniform(0.5, 9.0, n)
+    for xj, yj, rj in zip(xs, ys, rs):
+        P._mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic, ntl, tpos,
+                        colnf)
+    nx, ny = ncx, 2 * ncx + 1  # cells that do not line up with the pixels
+    cx, cy = lx / nx, ly / ny
+    iy, ix = np.mgrid[0:nby, 0:nbx]
+    t = (iy >> 3) * (nbx >> 3) + (ix >> 3)
+    bit = ((tiles[t] >> ((iy & 7) * 8 + (ix & 7)).astype(np.uint64)) & np.uint64(1)).astype(bool)
+    shifts_x = [-lx, 0.0, lx] if periodic else [0.0]
+    blocked = 0
+    for c in range(nx * ny):
+        got = P._cell_blocked(c, nx, cx, cy, tiles, nbx, nby, hx, hy)
+        x0, y0 = (c % nx) * cx, (c // nx) * cy
+        # the pixels whose closed square meets the closed cell (a hair inside its edges,
+        # so that a pixel touching it at an edge alone does not count)
+        px = np.arange(nbx)
+        py = np.arange(nby)
+        mx = ((px + 1) * hx > x0 + 1e-9) & (px * hx < x0 + cx - 1e-9)
+        my = ((py + 1) * hy > y0 + 1e-9) & (py * hy < y0 + cy - 1e-9)
+        inside = bit[np.ix_(my, mx)].all()
+        if inside and not got:
+            # allowed only where the cell's edge lies on a pixel edge (one pixel too many)
+            on_edge = (min(abs(x0 / hx - round(x0 / hx)), abs((x0 + cx) / hx - round((x0 + cx) / hx)),
+                           abs(y0 / hy - round(y0 / hy)), abs((y0 + cy) / hy - round((y0 + cy) / hy)))
+                       < 1e-6)
+            assert on_edge, c
+        if got:
+            assert inside, c
+            blocked += 1
+            # sound: phi < rmin - tol all over the cell (a lattice of points, corners too)
+            gx, gy = np.meshgrid(np.linspace(x0, x0 + cx, 9), np.linspace(y0, y0 + cy, 9))
+            phi = np.full(gx.shape, np.inf)
+            for xj, yj, rj in zip(xs, ys, rs):
+                for sx in shifts_x:
+                    for sy in (-ly, 0.0, ly):
+                        phi = np.minimum(phi, np.hypot(gx - xj - sx, gy - yj - sy) - rj)
+            assert phi.max() < rmin - OVERLAP_TOL
+    if rs.max() > 4.0 * max(cx, cy):
+        assert blocked > 0  # a disk several cells wide blocks the cells well inside it
+
+
 def random_disks(rng, n, box):
     gx = rng.uniform(-1.0, box + 1.0, n)
     gy = rng.uniform(-1.0, box + 1.0, n)

@@ -51,8 +51,11 @@ is bit-identical whatever the number of threads):
     falls below their ``rb`` (cells wait in buckets by ``rb``), and refined a level, with a
     fresh room proof, when a cell's boxes keep failing; a disk is skipped only when no live
     cell is left (room narrower than ``BB_TOL``, or than boxes refined to 2**-40 of a cell,
-    counts as none).  The work per disk is bounded by the cells near it and those it draws,
-    never by the number of live cells.
+    counts as none).  The pixels of ``"trials"`` (below) stay marked in phase B too: a cell
+    whose pixels are all marked holds no point with ``phi >= r_min``, so it is dropped for
+    good at the build or when its bucket revives it, without a draw or a branch and bound.
+    The work per disk is bounded by the cells near it and those it draws, never by the
+    number of live cells.
 
 The overlap test uses a dynamic boundary-cell grid like :mod:`levyglass.geometry.index`:
 per cell a ``cover`` id of a disk containing the whole cell (an instant reject for most
@@ -433,6 +436,43 @@ def _kill_around(xj, yj, rj, rcur, kcur, rad, gt, key, alive, apos, nalive, bhea
     return nalive
 
 
+@njit(cache=True, nogil=True, _nrt=False)
+def _cell_blocked(c, nx, cx, cy, tiles, nbx, nby, hx, hy):
+    """Whether every pixel meeting grid cell c is marked by :func:`_mark_blocked`: then every
+    point p of the cell lies within ``r_j + r_min - OVERLAP_TOL`` of some centre, i.e.
+    ``phi(p) < r_min - OVERLAP_TOL``, and no disk of the packing's radii fits in the cell.
+    (Pixels closed; one too many on a side where rounding leaves it unclear.)"""
+    x0 = (c % nx) * cx
+    y0 = (c // nx) * cy
+    p0 = int(np.floor(x0 / hx))
+    if p0 * hx > x0:
+        p0 -= 1
+    p1 = int(np.ceil((x0 + cx) / hx)) - 1
+    if (p1 + 1) * hx < x0 + cx:
+        p1 += 1
+    q0 = int(np.floor(y0 / hy))
+    if q0 * hy > y0:
+        q0 -= 1
+    q1 = int(np.ceil((y0 + cy) / hy)) - 1
+    if (q1 + 1) * hy < y0 + cy:
+        q1 += 1
+    p0 = max(p0, 0)
+    q0 = max(q0, 0)
+    p1 = min(p1, nbx - 1)
+    q1 = min(q1, nby - 1)
+    ntx = nbx >> 3
+    for q in range(q0, q1 + 1):
+        trow = (q >> 3) * ntx
+        sh = np.uint64((q & 7) << 3)
+        for tcol in range(p0 >> 3, (p1 >> 3) + 1):
+            a = max(p0, tcol << 3) & 7
+            b = min(p1, (tcol << 3) + 7) & 7
+            mask = np.uint64(((1 << (b + 1)) - 1) ^ ((1 << a) - 1)) << sh
+            if (tiles[trow + tcol] & mask) != mask:
+                return False
+    return True
+
+
 # ----------------------------------------------------------------------------- boxed cells
 # A live cell is either *whole* (apos >= 0: its place in ``alive``; sampled uniformly, weight
 # one cell area) or *boxed* (apos = -2 - slot: sampled from its cached room boxes, weight
@@ -688,7 +728,8 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
                lx, ly, periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
                rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
                pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst,
-               bbst, blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio):
+               bbst, blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio, tiles, nbx, nby,
+               pxw, pxh):
     """"Free", phase B: draw the position of disk k (radius rr) uniformly over where it fits.
 
     Revives the cells of its radius bucket, rebuilds the room boxes that no longer cover
@@ -703,7 +744,8 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
     slab = not periodic
     px = 0.0
     py = 0.0
-    # revive the cells whose key exceeds this radius
+    # revive the cells whose key exceeds this radius (those whose pixels are all marked
+    # are dead for good instead)
     c = bhead[k]
     bhead[k] = -1
     while c >= 0:
@@ -712,8 +754,12 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
         inb[c] = 0
         bnext[c] = -1
         if key[c] > rr:
-            nalive = _alive_add(c, alive, apos, nalive)
-            rej[c] = 0
+            if _cell_blocked(c, nx, cx, cy, tiles, nbx, nby, pxw, pxh):
+                key[c] = rad[n - 1] - OVERLAP_TOL
+                io[6] += 1
+            else:
+                nalive = _alive_add(c, alive, apos, nalive)
+                rej[c] = 0
         else:
             _bucket_put(c, key, rad, gt, k + 1, bhead, bnext, inb)
         c = cn
@@ -1810,11 +1856,12 @@ def _wrap(v, period):
 
 @njit(cache=True, nogil=True, _nrt=False)
 def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, rad, gt, nx, ny, cx, cy,
-                 lx, slab, periodic, sw, fw, scell, fstk, fst):
+                 lx, slab, periodic, sw, fw, scell, fstk, fst, tiles, nbx, nby, hx, hy, io):
     """Free-region cells for disk k (radius rr) given the m disks placed so far: keys from
-    the walls, lowered by every disk (:func:`_kill_around` without killing); live
-    cells are those whose key exceeds rr, the others wait in the bucket of their key.
-    Returns the live count."""
+    the walls, lowered by every disk (:func:`_kill_around` without killing); cells whose
+    pixels are all marked (:func:`_cell_blocked`) are dead for good; live cells are those
+    whose key exceeds rr, the others wait in the bucket of their key.  Returns the live
+    count (io[6] counts the cells the pixels killed)."""
     for iy in range(ny):
         for ix in range(nx):
             key[iy * nx + ix] = min((ix + 1) * cx, lx - ix * cx) if slab else _BIG
@@ -1822,8 +1869,12 @@ def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, r
         _kill_around(x[i], y[i], r[i], rr, k - 1, rad, gt, key, alive, apos, 0, bhead, bnext, inb,
                      bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst, False)
     nalive = 0
+    rdead = rad[rad.shape[0] - 1] - OVERLAP_TOL
     for c in range(nx * ny):
-        if key[c] > rr:
+        if key[c] > rdead and _cell_blocked(c, nx, cx, cy, tiles, nbx, nby, hx, hy):
+            key[c] = rdead
+            io[6] += 1
+        elif key[c] > rr:
             nalive = _alive_add(c, alive, apos, nalive)
         else:
             _bucket_put(c, key, rad, gt, k, bhead, bnext, inb)
@@ -2130,7 +2181,7 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
                 phase_a = False
                 nalive = _build_cells(rr, k, m, ox, oy, orr, key, alive, apos, bhead, bnext, inb,
                                       bbst, rad, gt, nx, ny, cx, cy, lx, slab, periodic, sw, fw,
-                                      scell, fstk, fst)
+                                      scell, fstk, fst, tiles, nbx, nby, pxw, pxh, io)
                 stats[10] = k
         if free and not ok:
             reach = rr + _REACH * (cx + cy) + 1e-6
@@ -2149,7 +2200,7 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
                 periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn, rad, gt,
                 key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est, pool,
                 pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst, bbst,
-                blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio)
+                blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio, tiles, nbx, nby, pxw, pxh)
             trials += fio[0]
             nrev += fio[1]
             fio[0] = 0
@@ -2195,9 +2246,8 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
         if free and not phase_a:
             nalive = _kill_around(px, py, rr, rr, k, rad, gt, key, alive, apos, nalive, bhead, bnext,
                                   inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst, True)
-        else:
-            _mark_blocked(px, py, rr, rmin, tiles, full, nbx, nby, pxw, pxh, periodic, ntl, tpos,
-                          colnf)
+        # the pixels: phase A's sure rejections, phase B's cells dead for good
+        _mark_blocked(px, py, rr, rmin, tiles, full, nbx, nby, pxw, pxh, periodic, ntl, tpos, colnf)
         area += np.pi * rr * rr
         m += 1
         placed += 1
@@ -2232,7 +2282,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     ``stats``: [placed, skipped, tried, trials, bb_calls, box_builds, reached(0/1), room_boxes,
     revivals, full_tests, cells_from, pixel_tests, box_rebuilds, bb_kills, progress, redos, and, as
     of the last progress mark, whole live cells, boxed cells, pool length, pool size, then
-    buffer_grows]:
+    buffer_grows, pixel_kills]:
     ``box_builds`` the times a cell's room boxes were computed, ``room_boxes`` the boxes they
     gave, ``revivals`` cells taken out of a radius bucket, ``full_tests`` the uniform trials
     that the blocked-pixel bitmap could not reject, ``cells_from`` the disk at which "free"
@@ -2241,7 +2291,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     fell below the one they were computed for, ``bb_kills`` the branch and bounds that found
     no room, ``progress`` the radius reached (read by the
     caller's thread), ``redos`` the disks sampled afresh after a work array grew, ``buffer_grows``
-    the list-entry and gathering buffers grown before a disk was drawn (nothing re-sampled).
+    the list-entry and gathering buffers grown before a disk was drawn (nothing re-sampled),
+    ``pixel_kills`` the cells found dead for good from the pixels (at the build or revived).
     """
     n = rad.shape[0]
     nf = fx.shape[0]
@@ -2315,7 +2366,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     phase_a = free and head_trials > 0
     if free and not phase_a:
         nalive = _build_cells(r0, 0, 0, ox, oy, orr, key, alive, apos, bhead, bnext, inb, bbst, rad, gt,
-                              nx, ny, cx, cy, lx, slab, periodic, sw, fw, scell, fstk, fst)
+                              nx, ny, cx, cy, lx, slab, periodic, sw, fw, scell, fstk, fst, tiles,
+                              nbx, nby, pxw, pxh, io)
     m = 0
     area = 0.0
     for i in range(nf):
@@ -2331,9 +2383,8 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, rad, gt, key, alive, apos, nalive,
                                   bhead, bnext, inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell,
                                   fstk, fst, True)
-        else:
-            _mark_blocked(fx[i], fy[i], fr[i], rmin, tiles, full, nbx, nby, pxw, pxh, periodic,
-                          ntl, tpos, colnf)
+        _mark_blocked(fx[i], fy[i], fr[i], rmin, tiles, full, nbx, nby, pxw, pxh, periodic,
+                      ntl, tpos, colnf)
         area += np.pi * fr[i] * fr[i]
         m += 1
     leafx = np.empty(64)
@@ -2413,6 +2464,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     stats[6] = reached
     stats[7] = io[1]
     stats[13] = io[5]
+    stats[21] = io[6]
     stats[8] = ks[_NREV]
     stats[9] = tcount[1]
     stats[11] = tcount[0]
@@ -2536,7 +2588,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     ox = np.empty(n_out)
     oy = np.empty(n_out)
     orr = np.empty(n_out)
-    stats = np.zeros(21, dtype=np.int64)
+    stats = np.zeros(22, dtype=np.int64)
     arrays = _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials)
     state = stream_states(int(seed), "placement", 1)[0].copy()
     fa = math.inf if fill_area is None else float(fill_area)
@@ -2549,7 +2601,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
         m = _pack_kernel(*args)
     secs = time.perf_counter() - t0
     st = dict(box_rebuilds=int(stats[12]), bb_kills=int(stats[13]), redos=int(stats[15]),
-              buffer_grows=int(stats[20]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
+              buffer_grows=int(stats[20]), pixel_kills=int(stats[21]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
               trials=int(stats[3]), bb_calls=int(stats[4]), box_builds=int(stats[5]), room_boxes=int(stats[7]),
               fill_reached=bool(stats[6]), revivals=int(stats[8]), full_tests=int(stats[9]), cells_from=int(stats[10]), pixel_tests=int(stats[11]), seconds=secs, strategy=strategy, method=method,
               n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
