@@ -117,6 +117,57 @@ def test_skipping_full_tiles_keeps_the_law_of_the_paper_rule():
         assert abs(xs[:, c].mean() - good[:, c].mean()) < 4.0 * se
 
 
+@settings(deadline=None, max_examples=25)
+@given(seed=st.integers(0, 10**6), periodic=st.booleans(),
+       cell=st.sampled_from([0.23, 0.5, 1.0, 2.3]))
+def test_overlap_test_finds_every_overlap(seed, periodic, cell):
+    """_overlap, scanning the whole reach and only the cells the new circle meets (ring),
+    against brute force with minimum images: disks packed largest first, then queries of
+    radii up to the smallest, many of them within 1e-8 of touching a disk."""
+    rng = np.random.default_rng(seed)
+    lx, ly = 40.0, 56.0
+    rad = np.sort(rng.uniform(3.0, 9.0, 40))[::-1]  # query circles many cells wide
+    x, y, r, _ = P.place_radii(rad, lx, ly, "periodic" if periodic else "slab",
+                               strategy="trials", attempts=200, seed=seed)
+    nx, ny = P._grid(lx, ly, cell)
+    cx, cy = lx / nx, ly / ny
+    hc = np.full(2 * nx * ny, -1, dtype=np.int32)
+    ent = np.empty(2 * 200_000, dtype=np.int32)
+    nent = 0
+    for i in range(x.size):
+        nent = P._insert(i, x[i], y[i], r[i], hc, ent, nent, nx, ny, cx, cy, periodic, 1e-9 * ly)
+    q = 4000
+    rr = rng.uniform(0.05, r.min(), q)
+    px = rng.uniform(0.0, lx, q)
+    py = rng.uniform(0.0, ly, q)
+    # half the queries put the new disk within 1e-8 of touching a random disk, outside or in
+    j = rng.integers(0, x.size, q)
+    th = rng.uniform(0.0, 2.0 * np.pi, q)
+    gap = rng.uniform(-1e-8, 1e-8, q)
+    near = rng.random(q) < 0.5
+    px = np.where(near, (x[j] + (r[j] + rr + gap) * np.cos(th)) % lx, px)
+    py = np.where(near, (y[j] + (r[j] + rr + gap) * np.sin(th)) % ly, py)
+    if not periodic:
+        keep = (px > rr) & (px < lx - rr)
+        px, py, rr = px[keep], py[keep], rr[keep]
+    dx = np.abs(px[:, None] - x[None, :])
+    if periodic:
+        dx = np.minimum(dx, lx - dx)
+    dy = np.abs(py[:, None] - y[None, :])
+    dy = np.minimum(dy, ly - dy)
+    s = rr[:, None] + r[None, :] - OVERLAP_TOL
+    brute = (dx * dx + dy * dy < s * s).any(axis=1)
+    for ring in (False, True):
+        got = np.array([P._overlap(a, b, c, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic,
+                                   OVERLAP_TOL, ring) for a, b, c in zip(px, py, rr)])
+        np.testing.assert_array_equal(got >= 0, brute)
+        # the disk returned does overlap
+        hit = got[got >= 0]
+        assert brute.sum() == hit.size and np.all(
+            (dx * dx + dy * dy < s * s)[np.flatnonzero(got >= 0), hit])
+    assert 0 < brute.sum() < brute.size
+
+
 @settings(deadline=None, max_examples=40)
 @given(xj=st.floats(-3.0, 40.0), yj=st.floats(-3.0, 70.0), rj=st.floats(0.2, 9.0),
        periodic=st.booleans())

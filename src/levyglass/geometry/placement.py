@@ -103,6 +103,9 @@ _BOX_REJ = 32
 _MAX_CELLS = 60_000_000
 #: Room boxes are computed for rb = r - _CACHE_SLACK * (excess radius of the room).
 _CACHE_SLACK = 1.0
+#: The overlap test visits only the cells its circle meets when the radius exceeds this
+#: many cells.
+_RING_CELLS = 4.0
 _BIG = 1e300
 _EPS_LO = 1e-4
 _EPS_HI = 0.25
@@ -273,12 +276,39 @@ def _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
     return s > 0.0 and dx * dx + dy * dy < s * s
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _row_cells(iy, jx0, jx1, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny, perx, hx, ly, hy,
+               tol):
+    """The cells ix = jx0..jx1 (unwrapped) of grid row iy: a disk of :func:`_overlap`'s
+    test in one of them, or -1."""
+    wy = iy % ny
+    for ix in range(jx0, jx1 + 1):
+        c = wy * nx + (ix % nx)
+        if c == c0:
+            continue
+        j = hc[2 * c]
+        if j >= 0 and _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
+            return j
+        e = hc[2 * c + 1]
+        while e >= 0:
+            j = ent[2 * e]
+            if _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
+                return j
+            e = ent[2 * e + 1]
+    return -1
+
+
 @njit(cache=True, nogil=True, _nrt=False)
-def _overlap(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic, tol):
+def _overlap(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic, tol, ring):
     """Id of a disk that a disk of radius ``rr`` centred at (px, py) would overlap, or -1.
 
     The centre's cell is looked at first (its cover, then its list: most rejected trials
-    end there), then every cell the new disk reaches."""
+    end there), then the cells the new disk reaches.  ``ring`` (no disk in the box is
+    smaller than rr, as when placing largest first): only the cells its boundary circle
+    meets.  A disk j with r_j >= rr that overlaps it either contains its centre (the
+    centre's cell is covered by j or lists it) or its circle crosses the new circle, at a
+    point of a cell that the circle meets and that lists j; none lies wholly inside it.
+    This visits O(rr) cells, not O(rr**2)."""
     perx = lx if periodic else 0.0
     hx = 0.5 * lx
     hy = 0.5 * ly
@@ -299,21 +329,48 @@ def _overlap(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic, tol
         e = ent[2 * e + 1]
     ix0, ix1 = _xrange(px, rr, cx, nx, periodic)
     iy0, iy1 = _yrange(py, rr, cy, ny)
-    for iy in range(iy0, iy1 + 1):
-        wy = iy % ny
-        for ix in range(ix0, ix1 + 1):
-            c = wy * nx + (ix % nx)
-            if c == c0:
-                continue
-            j = hc[2 * c]
-            if j >= 0 and _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
-                return j
-            e = hc[2 * c + 1]
-            while e >= 0:
-                j = ent[2 * e]
-                if _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
+    # the ring pays where the circle is several cells wide (a small one's row arithmetic
+    # costs more than the few cells it saves), and needs unwrapped ranges shorter than a period
+    if (ring and rr > _RING_CELLS * max(cx, cy) and iy1 - iy0 + 1 < ny
+            and (not periodic or ix1 - ix0 + 1 < nx)):
+        m = 1e-7  # margin (lengths are in r_min; rounding is ~1e-11 here)
+        for iy in range(iy0, iy1 + 1):
+            a = iy * cy - py
+            b = a + cy
+            near = 0.0 if a <= 0.0 <= b else min(abs(a), abs(b))
+            if near > rr + m:
+                continue  # the circle does not reach this row
+            far = max(abs(a), abs(b))
+            wo = np.sqrt(max(rr * rr - near * near, 0.0)) + m
+            wi = np.sqrt(rr * rr - far * far) - m if far < rr else 0.0
+            # the circle's points in the row have |x - px| in [wi, wo]
+            la = max(int(np.floor((px - wo) / cx)), ix0)
+            rb = min(int(np.floor((px + wo) / cx)), ix1)
+            if wi <= 0.0:
+                j = _row_cells(iy, la, rb, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny,
+                               perx, hx, ly, hy, tol)
+                if j >= 0:
                     return j
-                e = ent[2 * e + 1]
+                continue
+            lb = min(int(np.floor((px - wi) / cx)), rb)
+            ra = max(int(np.floor((px + wi) / cx)), la)
+            if lb + 1 >= ra:
+                lb = rb  # the two arcs' cells touch: one run
+            j = _row_cells(iy, la, lb, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny,
+                           perx, hx, ly, hy, tol)
+            if j >= 0:
+                return j
+            if lb < rb:
+                j = _row_cells(iy, ra, rb, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny,
+                               perx, hx, ly, hy, tol)
+                if j >= 0:
+                    return j
+        return -1
+    for iy in range(iy0, iy1 + 1):
+        j = _row_cells(iy, ix0, ix1, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny, perx,
+                       hx, ly, hy, tol)
+        if j >= 0:
+            return j
     return -1
 
 
@@ -729,7 +786,7 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
                rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
                pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst,
                bbst, blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio, tiles, nbx, nby,
-               pxw, pxh):
+               pxw, pxh, ring):
     """"Free", phase B: draw the position of disk k (radius rr) uniformly over where it fits.
 
     Revives the cells of its radius bucket, rebuilds the room boxes that no longer cover
@@ -849,7 +906,7 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
             j = jlast  # the disk that rejected the last trial: most often it does again
         else:
             j = _overlap(px, py, rr, ox, oy, orr, hc, ent, nx, ny, cx, cy,
-                         lx, ly, periodic, tol)
+                         lx, ly, periodic, tol, ring)
             if j == -1:
                 return 1, nalive, px, py
             jlast = j
@@ -1957,7 +2014,7 @@ def _mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic, ntl
 
 @njit(cache=True, nogil=True, _nrt=False)
 def _skip_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
-                 periodic, tol, tiles, nbx, nby, hx, hy, tc, ntl, colnf):
+                 periodic, tol, tiles, nbx, nby, hx, hy, tc, ntl, colnf, ring):
     """The paper's rule for one disk, up to ``attempts`` uniform positions over the centre
     region D (the first free of overlap is kept), drawn without materialising the trials
     that land in full tiles (sure overlaps): with q the fraction of D covered by open tiles,
@@ -2036,7 +2093,7 @@ def _skip_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
             continue
         tc[1] += 1
         if _overlap(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
-                    periodic, tol) == -1:
+                    periodic, tol, ring) == -1:
             store_state(state, s0, s1, s2, s3)
             return px, py, a
         if a >= attempts:
@@ -2047,7 +2104,7 @@ def _skip_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
 
 @njit(cache=True, nogil=True, _nrt=False)
 def _uniform_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
-                    periodic, tol, tiles, full, nbx, nby, hx, hy, tc):
+                    periodic, tol, tiles, full, nbx, nby, hx, hy, tc, ring):
     """The paper's rule for one disk: up to ``attempts`` uniform positions, the first free of
     overlap is kept.  Returns (px, py, trials used), px = -1 if none was free.  The bitmap
 of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the tile's).  (A separate
@@ -2078,7 +2135,7 @@ of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the 
             continue
         tc[1] += 1
         if _overlap(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
-                    periodic, tol) == -1:
+                    periodic, tol, ring) == -1:
             store_state(state, s0, s1, s2, s3)
             return px, py, a + 1
     store_state(state, s0, s1, s2, s3)
@@ -2087,13 +2144,13 @@ of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the 
 
 @njit(cache=True, nogil=True, _nrt=False)
 def _trials(literal, rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
-            periodic, tol, tiles, full, nbx, nby, hx, hy, tc, ntl, colnf):
+            periodic, tol, tiles, full, nbx, nby, hx, hy, tc, ntl, colnf, ring):
     """One disk's uniform trials: every one drawn (``literal``) or the sure failures skipped."""
     if literal:
         return _uniform_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx,
-                               cy, lx, ly, periodic, tol, tiles, full, nbx, nby, hx, hy, tc)
+                               cy, lx, ly, periodic, tol, tiles, full, nbx, nby, hx, hy, tc, ring)
     return _skip_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx,
-                        ly, periodic, tol, tiles, nbx, nby, hx, hy, tc, ntl, colnf)
+                        ly, periodic, tol, tiles, nbx, nby, hx, hy, tc, ntl, colnf, ring)
 
 
 # the disk loop's state between calls of _disks (ks, int64; the disk area in fa[0])
@@ -2149,6 +2206,7 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
             reached = 1
             break
         rr = rad[k]
+        ring = rr <= fa[1]  # no disk in the box smaller (only fixed disks can be)
         if (k & 1023) == 0:
             stats[14] = k  # progress, read by the caller's thread
             stats[16] = nalive
@@ -2173,7 +2231,7 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
         if phase_a:
             px, py, a = _trials(literal, rr, head_trials, state, ox, oy, orr, hc, ent, nx, ny,
                                 cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby, pxw, pxh,
-                                tcount, ntl, colnf)
+                                tcount, ntl, colnf, ring)
             trials += a
             ok = px >= 0.0
             if not ok:
@@ -2200,7 +2258,8 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
                 periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn, rad, gt,
                 key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est, pool,
                 pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst, bbst,
-                blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio, tiles, nbx, nby, pxw, pxh)
+                blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio, tiles, nbx, nby, pxw, pxh,
+                ring)
             trials += fio[0]
             nrev += fio[1]
             fio[0] = 0
@@ -2213,7 +2272,7 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
         elif not free:
             px, py, a = _trials(literal, rr, attempts, state, ox, oy, orr, hc, ent, nx, ny, cx,
                                 cy, lx, ly, periodic, tol, tiles, full, nbx, nby, pxw, pxh, tcount,
-                                ntl, colnf)
+                                ntl, colnf, ring)
             trials += a
             ok = px >= 0.0
         if not ok:
@@ -2234,7 +2293,7 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
             if slab and (qx - rr < 0.0 or qx + rr > lx):
                 good = False
             elif _overlap(qx, qy, rr, ox, oy, orr, hc, ent, nx, ny, cx, cy, lx, ly,
-                          periodic, tol) != -1:
+                          periodic, tol, ring) != -1:
                 good = False
             if good:
                 px = qx
@@ -2403,7 +2462,9 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     ks[_NENT] = nent
     ks[_PHASE_A] = 1 if phase_a else 0
     ks[_NALIVE] = nalive
-    fa = np.array([area])
+    # the disk area so far, and the smallest fixed disk (the overlap test's ring needs no
+    # disk in the box smaller than the one tested)
+    fa = np.array([area, fr.min() if nf > 0 else _BIG])
     while True:
         code = _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, attempts,
                       fill_area, state, stats, hc, ent, key, apos, alive, bnext, inb, rej, bhead,
