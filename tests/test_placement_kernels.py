@@ -281,6 +281,40 @@ def test_a_cell_is_blocked_only_where_no_disk_fits(seed, n, ncx, periodic):
         assert blocked > 0  # a disk several cells wide blocks the cells well inside it
 
 
+@settings(deadline=None, max_examples=30)
+@given(seed=st.integers(0, 10**6), periodic=st.booleans(), cell=st.sampled_from([0.3, 1.0, 1.7]))
+def test_build_keys_are_the_single_disk_bounds(seed, periodic, cell):
+    """_lower_keys (the build's keys) against the single-disk bound computed cell by cell
+    with minimum images: equal wherever the cell may hold a disk, <= rdead elsewhere."""
+    rng = np.random.default_rng(seed)
+    lx, ly = 30.0, 44.0
+    nx, ny = P._grid(lx, ly, cell)
+    cx, cy = lx / nx, ly / ny
+    rcur, rdead = 1.3, 1.0 - OVERLAP_TOL
+    key = np.full(nx * ny, P._BIG)
+    ref = key.copy()
+    iy, ix = np.divmod(np.arange(nx * ny), nx)
+    for _ in range(8):
+        xj, yj, rj = rng.uniform(0.0, lx), rng.uniform(0.0, ly), rng.uniform(0.2, 9.0)
+        P._lower_keys(xj, yj, rj, rcur, rdead, key, nx, ny, cx, cy, periodic)
+        for sx in ((-lx, 0.0, lx) if periodic else (0.0,)):
+            for sy in (-ly, 0.0, ly):
+                x0, y0 = ix * cx - (xj + sx), iy * cy - (yj + sy)
+                fx = np.maximum(np.abs(x0), np.abs(x0 + cx))
+                fy = np.maximum(np.abs(y0), np.abs(y0 + cy))
+                u = np.sqrt(fx * fx + fy * fy) - rj
+                # the kernel visits the cells of its box: those the disk inflated by rcur
+                # meets (nearest point within rj + rcur)
+                nxd = np.maximum(np.maximum(x0, -(x0 + cx)), 0.0)
+                nyd = np.maximum(np.maximum(y0, -(y0 + cy)), 0.0)
+                inbox = np.hypot(nxd, nyd) <= rj + rcur
+                ref = np.where(inbox & (u <= rcur), np.minimum(ref, u), ref)
+    live = ref > rdead
+    np.testing.assert_allclose(key[live], ref[live], rtol=0, atol=1e-12)
+    assert np.all(key[~live] <= rdead)
+    assert live.any() and (~live).any()
+
+
 def random_disks(rng, n, box):
     gx = rng.uniform(-1.0, box + 1.0, n)
     gy = rng.uniform(-1.0, box + 1.0, n)

@@ -1912,6 +1912,55 @@ def _wrap(v, period):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
+def _lower_keys(xj, yj, rj, rcur, rdead, key, nx, ny, cx, cy, periodic):
+    """:func:`_kill_around` of the build (keys lowered, nothing killed), with the cells
+    that lie wholly within ``r_j + rdead`` of the centre (dead for good: no disk of the
+    packing fits) set to ``rdead`` a row's run at a time instead of one by one."""
+    R = rj + rcur
+    ix0, ix1 = _xrange(xj, R, cx, nx, periodic)
+    iy0, iy1 = _yrange(yj, R, cy, ny)
+    runs = not periodic or ix1 - ix0 + 1 < nx  # unwrapped columns shorter than a period
+    rd = rj + rdead
+    for iy in range(iy0, iy1 + 1):
+        y0 = iy * cy
+        fy = max(abs(yj - y0), abs(yj - y0 - cy))
+        wy = iy % ny
+        da = ix0
+        db = ix0 - 1
+        if runs and fy < rd:
+            # farthest corner within rd: |x0 - xj| and |x1 - xj| <= W (shrunk for rounding)
+            w = np.sqrt(rd * rd - fy * fy) * (1.0 - 1e-12) - 1e-9
+            da = max(int(np.ceil((xj - w) / cx)), ix0)
+            db = min(int(np.floor((xj + w) / cx)) - 1, ix1)
+            if db < da:
+                da = ix0
+                db = ix0 - 1
+        row = wy * nx
+        jx = ix0 % nx  # ix % nx, kept by increments (no division a cell)
+        for ix in range(ix0, da):
+            x0 = ix * cx
+            fx = max(abs(xj - x0), abs(xj - x0 - cx))
+            u = np.sqrt(fx * fx + fy * fy) - rj
+            key[row + jx] = min(key[row + jx], u if u <= rcur else _BIG)  # (no branch)
+            jx += 1
+            if jx == nx:
+                jx = 0
+        for ix in range(da, db + 1):
+            key[row + jx] = min(key[row + jx], rdead)
+            jx += 1
+            if jx == nx:
+                jx = 0
+        for ix in range(db + 1, ix1 + 1):
+            x0 = ix * cx
+            fx = max(abs(xj - x0), abs(xj - x0 - cx))
+            u = np.sqrt(fx * fx + fy * fy) - rj
+            key[row + jx] = min(key[row + jx], u if u <= rcur else _BIG)
+            jx += 1
+            if jx == nx:
+                jx = 0
+
+
+@njit(cache=True, nogil=True, _nrt=False)
 def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, rad, gt, nx, ny, cx, cy,
                  lx, slab, periodic, sw, fw, scell, fstk, fst, tiles, nbx, nby, hx, hy, io):
     """Free-region cells for disk k (radius rr) given the m disks placed so far: keys from
@@ -1922,11 +1971,10 @@ def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, r
     for iy in range(ny):
         for ix in range(nx):
             key[iy * nx + ix] = min((ix + 1) * cx, lx - ix * cx) if slab else _BIG
-    for i in range(m):
-        _kill_around(x[i], y[i], r[i], rr, k - 1, rad, gt, key, alive, apos, 0, bhead, bnext, inb,
-                     bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst, False)
-    nalive = 0
     rdead = rad[rad.shape[0] - 1] - OVERLAP_TOL
+    for i in range(m):
+        _lower_keys(x[i], y[i], r[i], rr, rdead, key, nx, ny, cx, cy, periodic)
+    nalive = 0
     for c in range(nx * ny):
         if key[c] > rdead and _cell_blocked(c, nx, cx, cy, tiles, nbx, nby, hx, hy):
             key[c] = rdead
