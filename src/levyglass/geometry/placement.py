@@ -281,9 +281,13 @@ def _row_cells(iy, jx0, jx1, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny, p
                tol):
     """The cells ix = jx0..jx1 (unwrapped) of grid row iy: a disk of :func:`_overlap`'s
     test in one of them, or -1."""
-    wy = iy % ny
+    row = (iy % ny) * nx
+    jx = jx0 % nx - 1  # ix % nx, kept by increments (no division a cell)
     for ix in range(jx0, jx1 + 1):
-        c = wy * nx + (ix % nx)
+        jx += 1
+        if jx == nx:
+            jx = 0
+        c = row + jx
         if c == c0:
             continue
         j = hc[2 * c]
@@ -474,15 +478,20 @@ def _kill_around(xj, yj, rj, rcur, kcur, rad, gt, key, alive, apos, nalive, bhea
     R = rj + rcur
     ix0, ix1 = _xrange(xj, R, cx, nx, periodic)
     iy0, iy1 = _yrange(yj, R, cy, ny)
+    jx0 = ix0 % nx
     for iy in range(iy0, iy1 + 1):
         y0 = iy * cy
         fy = max(abs(yj - y0), abs(yj - y0 - cy))
-        wy = iy % ny
+        row = (iy % ny) * nx
+        jx = jx0 - 1  # ix % nx, kept by increments (no division a cell)
         for ix in range(ix0, ix1 + 1):
+            jx += 1
+            if jx == nx:
+                jx = 0
             x0 = ix * cx
             fx = max(abs(xj - x0), abs(xj - x0 - cx))
             u = np.sqrt(fx * fx + fy * fy) - rj
-            c = wy * nx + (ix % nx)
+            c = row + jx
             if drop and apos[c] <= -2:
                 bbst[-2 - apos[c]] = 0
             if u <= rcur and u < key[c]:
@@ -923,6 +932,17 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
     return code, nalive, px, py
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _near_shift(d, period):
+    """The shift (0 or +-period) that brings a point to within half a period of another,
+    d being their difference (|d| < 1.5 period): :func:`image_shift` without a division."""
+    if d >= 0.5 * period:
+        return period
+    if d < -0.5 * period:
+        return -period
+    return 0.0
+
+
 @njit(cache=True, nogil=True, _nrt=False)
 def _gather(x0, y0, w, h, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
             periodic, gstamp, gcount, gx, gy, gr):
@@ -939,22 +959,27 @@ def _gather(x0, y0, w, h, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
     # corner grid cells beyond reach are skipped (unless a range spans a whole period, where
     # the unwrapped positions no longer tell the distances)
     r2 = reach * reach if (iy1 - iy0 + 1 < ny and (not periodic or ix1 - ix0 + 1 < nx)) else _BIG
+    jx0 = ix0 % nx
     for iy in range(iy0, iy1 + 1):
-        wy = iy % ny
+        row = (iy % ny) * nx
         gyap = max(y0 - (iy + 1) * cy, iy * cy - (y0 + h), 0.0)
+        jx = jx0 - 1  # ix % nx, kept by increments (no division a cell)
         for ix in range(ix0, ix1 + 1):
+            jx += 1
+            if jx == nx:
+                jx = 0
             gxap = max(x0 - (ix + 1) * cx, ix * cx - (x0 + w), 0.0)
             if gxap * gxap + gyap * gyap > r2:
                 continue  # a corner grid cell beyond reach: a surface within reach of the
                 # rectangle crosses a grid cell within reach, whose list holds its disk
-            c = wy * nx + (ix % nx)
+            c = row + jx
             j = hc[2 * c]
             e = hc[2 * c + 1]
             while True:
                 if j >= 0 and gstamp[j] != gcount:
                     gstamp[j] = gcount
-                    bx = x[j] + image_shift(x[j], xm, lx if periodic else 0.0)
-                    by = y[j] + image_shift(y[j], ym, ly)
+                    bx = x[j] + (_near_shift(xm - x[j], lx) if periodic else 0.0)
+                    by = y[j] + _near_shift(ym - y[j], ly)
                     # images other than the nearest are farther than half a period
                     kx = nsx if 0.5 * (lx - w) - r[j] < reach else 0
                     ky = 1 if 0.5 * (ly - h) - r[j] < reach else 0
