@@ -315,6 +315,48 @@ def test_build_keys_are_the_single_disk_bounds(seed, periodic, cell):
     assert live.any() and (~live).any()
 
 
+@settings(deadline=None, max_examples=30)
+@given(seed=st.integers(0, 10**6), periodic=st.booleans(), cell=st.sampled_from([0.31, 1.0, 2.2]))
+def test_insert_lists_and_covers_as_cell_by_cell(seed, periodic, cell):
+    """_insert (covered runs found from their ends) against _classify applied to every
+    cell of the disk's box in row order: the same covers, lists and entry numbers."""
+    rng = np.random.default_rng(seed)
+    lx, ly = 30.0, 44.0
+    nx, ny = P._grid(lx, ly, cell)
+    cx, cy = lx / nx, ly / ny
+    tol = 1e-9 * ly
+    hc = np.full(2 * nx * ny, -1, dtype=np.int32)
+    ent = np.empty(2 * 400_000, dtype=np.int32)
+    ref_cover = np.full(nx * ny, -1)
+    ref_lists = [[] for _ in range(nx * ny)]
+    nent = 0
+    for i in range(10):
+        xi, yi = rng.uniform(0.0, lx), rng.uniform(0.0, ly)
+        ri = rng.uniform(4.0, 12.0) if i == 0 else rng.choice([rng.uniform(0.05, 1.0),
+                                                               rng.uniform(1.0, 12.0)])
+        nent = P._insert(i, xi, yi, ri, hc, ent, nent, nx, ny, cx, cy, periodic, tol)
+        ix0, ix1 = P._xrange(xi, ri, cx, nx, periodic)
+        iy0, iy1 = P._yrange(yi, ri, cy, ny)
+        for iy in range(iy0, iy1 + 1):
+            for ix in range(ix0, ix1 + 1):
+                k = P._classify(xi, yi, ri, ix, iy, cx, cy, tol)
+                c = (iy % ny) * nx + ix % nx
+                if k == 1:
+                    ref_lists[c].insert(0, i)
+                elif k == 2:
+                    ref_cover[c] = i
+    np.testing.assert_array_equal(hc[0::2], ref_cover)
+    assert nent == sum(len(v) for v in ref_lists)
+    for c in range(nx * ny):
+        got = []
+        e = hc[2 * c + 1]
+        while e >= 0:
+            got.append(ent[2 * e])
+            e = ent[2 * e + 1]
+        assert got == ref_lists[c], c
+    assert (ref_cover >= 0).any()
+
+
 def random_disks(rng, n, box):
     gx = rng.uniform(-1.0, box + 1.0, n)
     gy = rng.uniform(-1.0, box + 1.0, n)
