@@ -63,7 +63,9 @@ trials at high filling) and the head of a linked list of disks whose boundary cr
 cell, side by side in ``hc`` (``hc[2c]``, ``hc[2c + 1]``; list entries ``ent[2e]`` the disk,
 ``ent[2e + 1]`` the next entry), so that a lookup touches one cache line, not two.  Two
 disks overlap when their centres are closer than ``r_i + r_j - OVERLAP_TOL``; touching is
-allowed.
+allowed.  Placing largest first, a disk that overlaps a new one covers its centre or crosses
+its circle, so the test of a circle several cells wide visits only the cells the circle
+meets (O(r) cells, not O(r**2)).
 
 ``method="close"`` then moves the new disk straight toward its nearest neighbour (nearest
 surface) to a gap ``eps ~ U(1e-4, 1/4) r_min``, stopping at gap ``eps`` from any disk in
@@ -99,6 +101,10 @@ _REACH = 0.25
 _BB_AFTER = 2
 #: Rejections in one boxed cell (since its boxes were built) before they are refined.
 _BOX_REJ = 32
+#: Side of the placement grid's cells for "free" (units of r_min).  Pairs at once, alpha = 1,
+#: r_max = 200: cell 1.25 took 0.93 of the time of cell 1, 1.5 0.93 of 1.25, 2 0.97 of 1.5;
+#: alpha = 2.8, r_max = 100: 1.5 took 0.97 of cell 1, but 2 took 1.07.
+_CELL = 1.5
 #: Largest number of cells of the placement grid (memory: ~33 bytes a cell).
 _MAX_CELLS = 60_000_000
 #: Room boxes are computed for rb = r - _CACHE_SLACK * (excess radius of the room).
@@ -2683,7 +2689,8 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     fill_area : float, optional
         Stop once the disk area reaches this value.
     cell : float, optional
-        Grid cell (units of r_min); by default 1 for "free" and 2 for "trials".
+        Grid cell (units of r_min); by default 1.5 (:data:`_CELL`) for "free" and 2 for
+        "trials", larger where the box would have more than :data:`_MAX_CELLS` cells.
     fixed : tuple of arrays (x, y, r), optional
         Disks already in the box (they come first in the result; for tests).
     head_trials : int
@@ -2712,7 +2719,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     periodic = boundary == "periodic"
     free = strategy == "free"
     if cell is None:
-        cell = 1.0 if free else 2.0
+        cell = _CELL if free else 2.0
     nx, ny = _grid(lx, ly, float(cell))
     if fixed is None:
         fx = fy = fr = np.empty(0)
