@@ -168,6 +168,19 @@ def test_overlap_test_finds_every_overlap(seed, periodic, cell):
     assert 0 < brute.sum() < brute.size
 
 
+def empty_bitmap(nbx, nby):
+    """A blocked-pixel bitmap of nbx x nby pixels with nothing marked, as the kernel sets it
+    up: tiles, full flags, the open-tile list and positions, counts by tile column."""
+    ntile = (nbx >> 3) * (nby >> 3)
+    tiles = np.zeros(ntile, dtype=np.uint64)
+    full = np.zeros((ntile + 7) // 8, dtype=np.uint8)
+    ntl = np.arange(ntile, dtype=np.int32)
+    tpos = np.arange(ntile, dtype=np.int32)
+    colnf = np.full((nbx >> 3) + 1, nby >> 3, dtype=np.int64)
+    colnf[-1] = ntile
+    return tiles, full, ntl, tpos, colnf
+
+
 @settings(deadline=None, max_examples=40)
 @given(xj=st.floats(-3.0, 40.0), yj=st.floats(-3.0, 70.0), rj=st.floats(0.2, 9.0),
        periodic=st.booleans())
@@ -176,12 +189,7 @@ def test_marked_pixels_lie_wholly_within_reach(xj, yj, rj, periodic):
     nbx, nby = 8 * 12, 8 * 20
     hx, hy = lx / nbx, ly / nby
     ntile = (nbx >> 3) * (nby >> 3)
-    tiles = np.zeros(ntile, dtype=np.uint64)
-    full = np.zeros((ntile + 7) // 8, dtype=np.uint8)
-    ntl = np.arange(ntile, dtype=np.int32)
-    tpos = np.arange(ntile, dtype=np.int32)
-    colnf = np.full((nbx >> 3) + 1, nby >> 3, dtype=np.int64)
-    colnf[-1] = ntile
+    tiles, full, ntl, tpos, colnf = empty_bitmap(nbx, nby)
     args = (tiles, full, nbx, nby, hx, hy, periodic, ntl, tpos, colnf)
     P._mark_blocked(xj, yj, rj, rmin, *args)
     # a second disk, then the first again (which changes nothing)
@@ -231,12 +239,7 @@ def test_a_cell_is_blocked_only_where_no_disk_fits(seed, n, ncx, periodic):
     nbx, nby = 8 * 12, 8 * 20
     hx, hy = lx / nbx, ly / nby
     ntile = (nbx >> 3) * (nby >> 3)
-    tiles = np.zeros(ntile, dtype=np.uint64)
-    full = np.zeros((ntile + 7) // 8, dtype=np.uint8)
-    ntl = np.arange(ntile, dtype=np.int32)
-    tpos = np.arange(ntile, dtype=np.int32)
-    colnf = np.full((nbx >> 3) + 1, nby >> 3, dtype=np.int64)
-    colnf[-1] = ntile
+    tiles, full, ntl, tpos, colnf = empty_bitmap(nbx, nby)
     xs = rng.uniform(0.0, lx, n)
     ys = rng.uniform(0.0, ly, n)
     rs = rng.uniform(0.5, 9.0, n)

@@ -283,6 +283,17 @@ def _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _list_hit(e, px, py, rr, x, y, r, ent, perx, hx, ly, hy, tol):
+    """The first disk of the cell list starting at entry e that :func:`_hits`, or -1."""
+    while e >= 0:
+        j = ent[2 * e]
+        if _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
+            return j
+        e = ent[2 * e + 1]
+    return -1
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _row_cells(iy, jx0, jx1, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny, perx, hx, ly, hy,
                tol):
     """The cells ix = jx0..jx1 (unwrapped) of grid row iy: a disk of :func:`_overlap`'s
@@ -299,12 +310,9 @@ def _row_cells(iy, jx0, jx1, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny, p
         j = hc[2 * c]
         if j >= 0 and _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
             return j
-        e = hc[2 * c + 1]
-        while e >= 0:
-            j = ent[2 * e]
-            if _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
-                return j
-            e = ent[2 * e + 1]
+        j = _list_hit(hc[2 * c + 1], px, py, rr, x, y, r, ent, perx, hx, ly, hy, tol)
+        if j >= 0:
+            return j
     return -1
 
 
@@ -331,12 +339,9 @@ def _overlap(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic, tol
     c0 = jy * nx + jx
     if hc[2 * c0] >= 0:
         return hc[2 * c0]
-    e = hc[2 * c0 + 1]
-    while e >= 0:
-        j = ent[2 * e]
-        if _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
-            return j
-        e = ent[2 * e + 1]
+    j = _list_hit(hc[2 * c0 + 1], px, py, rr, x, y, r, ent, perx, hx, ly, hy, tol)
+    if j >= 0:
+        return j
     ix0, ix1 = _xrange(px, rr, cx, nx, periodic)
     iy0, iy1 = _yrange(py, rr, cy, ny)
     # the ring pays where the circle is several cells wide (a small one's row arithmetic
@@ -508,30 +513,27 @@ def _kill_around(xj, yj, rj, rcur, kcur, rad, gt, key, alive, apos, nalive, bhea
     return nalive
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _pixel_span(a0, w, h, n):
+    """The first and last of the n pixels of side h whose closed extent meets [a0, a0 + w]
+    (one too many where rounding leaves it unclear)."""
+    p0 = int(np.floor(a0 / h))
+    if p0 * h > a0:
+        p0 -= 1
+    p1 = int(np.ceil((a0 + w) / h)) - 1
+    if (p1 + 1) * h < a0 + w:
+        p1 += 1
+    return max(p0, 0), min(p1, n - 1)
+
+
 @njit(cache=True, nogil=True, _nrt=False)
 def _cell_blocked(c, nx, cx, cy, tiles, nbx, nby, hx, hy):
     """Whether every pixel meeting grid cell c is marked by :func:`_mark_blocked`: then every
     point p of the cell lies within ``r_j + r_min - OVERLAP_TOL`` of some centre, i.e.
     ``phi(p) < r_min - OVERLAP_TOL``, and no disk of the packing's radii fits in the cell.
     (Pixels closed; one too many on a side where rounding leaves it unclear.)"""
-    x0 = (c % nx) * cx
-    y0 = (c // nx) * cy
-    p0 = int(np.floor(x0 / hx))
-    if p0 * hx > x0:
-        p0 -= 1
-    p1 = int(np.ceil((x0 + cx) / hx)) - 1
-    if (p1 + 1) * hx < x0 + cx:
-        p1 += 1
-    q0 = int(np.floor(y0 / hy))
-    if q0 * hy > y0:
-        q0 -= 1
-    q1 = int(np.ceil((y0 + cy) / hy)) - 1
-    if (q1 + 1) * hy < y0 + cy:
-        q1 += 1
-    p0 = max(p0, 0)
-    q0 = max(q0, 0)
-    p1 = min(p1, nbx - 1)
-    q1 = min(q1, nby - 1)
+    p0, p1 = _pixel_span((c % nx) * cx, cx, hx, nbx)
+    q0, q1 = _pixel_span((c // nx) * cy, cy, hy, nby)
     ntx = nbx >> 3
     for q in range(q0, q1 + 1):
         trow = (q >> 3) * ntx
