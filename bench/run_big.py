@@ -42,10 +42,10 @@ def main(argv) -> int:
     n = P.n_for_coverage(r_max, alpha, lx * ly)
     rad = radii(n, r_max, alpha)
     free = strategy == "free"
-    nx, ny = P._grid(lx, ly, 1.0 if free else 2.0)
+    nx, ny = P._grid(lx, ly, P.default_cell(strategy))
     none = np.empty(0)
     ox, oy, orr = np.empty(n), np.empty(n), np.empty(n)
-    stats = np.zeros(22, dtype=np.int64)
+    stats = np.zeros(P._NSTATS, dtype=np.int64)
     arrays = P._kernel_arrays(rad, none, lx, ly, nx, ny, free, P.HEAD_TRIALS)
     state = stream_states(1, "placement", 1)[0].copy()
     args = (rad, none, none, none, lx, ly, False, nx, ny, free, 0, 10_000, math.inf, state,

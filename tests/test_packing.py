@@ -436,3 +436,25 @@ def test_narrow_periodic_boxes_are_valid(rs_extra, strategy, method, seed):
              attempts=300, seed=seed)
     check_geometry(p)
     assert p.filling_fraction > 0.75
+
+
+def test_big_disks_never_swallow_smaller_fixed_ones():
+    """The overlap test of a wide circle looks only at the cells its circle meets, which is
+    complete only when no disk in the box is smaller: fixed disks smaller than the disks
+    placed must switch it off.  Small fixed disks, then disks of radius 8 (over 4 cells of
+    1.9), drawn by "free" from its cells at once (head_trials=0: in the trials the pixels,
+    marked to r_j + r_min with r_min the smallest disk to place, reject such centres
+    anyway).  With the switch left on, these 20 seeds give 6 overlaps in 277 disks."""
+    lx, ly = 80.0, 80.0
+    placed = 0
+    for seed in range(20):
+        rng = np.random.default_rng(seed)
+        fx, fy = rng.uniform(0.0, lx, 40), rng.uniform(0.0, ly, 40)
+        keep = cKDTree(np.c_[fx, fy], boxsize=[lx, ly]).query(np.c_[fx, fy], k=2)[0][:, 1] > 1.2
+        fx, fy = fx[keep], fy[keep]
+        x, y, r, st_ = place_radii(np.full(20, 8.0), lx, ly, "periodic", strategy="free",
+                                   head_trials=0, seed=seed, fixed=(fx, fy, np.full(fx.size, 0.5)),
+                                   cell=1.9)
+        placed += st_["placed"]
+        assert kdtree_overlaps(Packing.from_arrays(x, y, r, lx, ly, "periodic")) == 0
+    assert placed > 200

@@ -478,14 +478,22 @@ def _bucket_put(c, key, rad, gt, k_from, bhead, bnext, inb):
         inb[c] = 1
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _far_bound(xj, x0, cx, fy, rj):
+    """The single-disk bound of a cell's free radius, ``maxdist(cell, c_j) - r_j``, for the
+    cell [x0, x0 + cx] of a row whose farthest |y - y_j| is fy."""
+    fx = max(abs(xj - x0), abs(xj - x0 - cx))
+    return np.sqrt(fx * fx + fy * fy) - rj
+
+
 @njit(cache=True, nogil=True, _nrt=False)
 def _kill_around(xj, yj, rj, rcur, kcur, rad, gt, key, alive, apos, nalive, bhead, bnext, inb, bbst,
-                 nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst, drop):
+                 nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst):
     """Lower the keys of the cells disk j covers once inflated by ``rcur`` (single-disk bound
-    ``maxdist - r_j``) and, when ``drop``, kill them and forget the room proofs of the boxed
-    cells it reaches (``bbst = 0``).  The room boxes of the cells it reaches but does not kill
-    are kept: a new disk only shrinks a room, so they still cover it.  ``drop = False``
-    lowers the keys alone (:func:`_build_cells`, before any cell is live)."""
+    :func:`_far_bound`), kill them and forget the room proofs of the boxed cells it reaches
+    (``bbst = 0``).  The room boxes of the cells it reaches but does not kill are kept: a new
+    disk only shrinks a room, so they still cover it.  (The build lowers keys alone:
+    :func:`_lower_keys`.)"""
     R = rj + rcur
     ix0, ix1 = _xrange(xj, R, cx, nx, periodic)
     iy0, iy1 = _yrange(yj, R, cy, ny)
@@ -499,17 +507,14 @@ def _kill_around(xj, yj, rj, rcur, kcur, rad, gt, key, alive, apos, nalive, bhea
             jx += 1
             if jx == nx:
                 jx = 0
-            x0 = ix * cx
-            fx = max(abs(xj - x0), abs(xj - x0 - cx))
-            u = np.sqrt(fx * fx + fy * fy) - rj
+            u = _far_bound(xj, ix * cx, cx, fy, rj)
             c = row + jx
-            if drop and apos[c] <= -2:
+            if apos[c] <= -2:
                 bbst[-2 - apos[c]] = 0
             if u <= rcur and u < key[c]:
                 key[c] = u
-                if drop:
-                    nalive = _drop_cell(c, key, rad, gt, kcur, alive, apos, nalive, bhead, bnext,
-                                        inb, sw, fw, scell, fstk, fst)
+                nalive = _drop_cell(c, key, rad, gt, kcur, alive, apos, nalive, bhead, bnext,
+                                    inb, sw, fw, scell, fstk, fst)
     return nalive
 
 
@@ -1970,24 +1975,14 @@ def _lower_keys(xj, yj, rj, rcur, rdead, key, nx, ny, cx, cy, periodic):
                 db = ix0 - 1
         row = wy * nx
         jx = ix0 % nx  # ix % nx, kept by increments (no division a cell)
-        for ix in range(ix0, da):
-            x0 = ix * cx
-            fx = max(abs(xj - x0), abs(xj - x0 - cx))
-            u = np.sqrt(fx * fx + fy * fy) - rj
-            key[row + jx] = min(key[row + jx], u if u <= rcur else _BIG)  # (no branch)
-            jx += 1
-            if jx == nx:
-                jx = 0
-        for ix in range(da, db + 1):
-            key[row + jx] = min(key[row + jx], rdead)
-            jx += 1
-            if jx == nx:
-                jx = 0
-        for ix in range(db + 1, ix1 + 1):
-            x0 = ix * cx
-            fx = max(abs(xj - x0), abs(xj - x0 - cx))
-            u = np.sqrt(fx * fx + fy * fy) - rj
-            key[row + jx] = min(key[row + jx], u if u <= rcur else _BIG)
+        for ix in range(ix0, ix1 + 1):
+            if da <= ix <= db:
+                v = rdead
+            else:
+                v = _far_bound(xj, ix * cx, cx, fy, rj)
+                if v > rcur:
+                    v = _BIG  # not covered once inflated: the key stays
+            key[row + jx] = min(key[row + jx], v)
             jx += 1
             if jx == nx:
                 jx = 0
@@ -2238,6 +2233,8 @@ def _trials(literal, rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, 
 _K, _M, _NENT, _PLACED, _SKIPPED, _TRIED, _TRIALS, _REACHED, _NREV, _PHASE_A, _NALIVE, _REDO, \
     _NEED = range(13)
 _NKS = 13
+#: Length of the kernel's stats array (see :func:`_pack_kernel`).
+_NSTATS = 22
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -2385,7 +2382,7 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
         nent = _insert(m, px, py, rr, hc, ent, nent, nx, ny, cx, cy, periodic, itol)
         if free and not phase_a:
             nalive = _kill_around(px, py, rr, rr, k, rad, gt, key, alive, apos, nalive, bhead, bnext,
-                                  inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst, True)
+                                  inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst)
         # the pixels: phase A's sure rejections, phase B's cells dead for good
         _mark_blocked(px, py, rr, rmin, tiles, full, nbx, nby, pxw, pxh, periodic, ntl, tpos, colnf)
         area += np.pi * rr * rr
@@ -2522,7 +2519,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
         if free and not phase_a:
             nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, rad, gt, key, alive, apos, nalive,
                                   bhead, bnext, inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell,
-                                  fstk, fst, True)
+                                  fstk, fst)
         _mark_blocked(fx[i], fy[i], fr[i], rmin, tiles, full, nbx, nby, pxw, pxh, periodic,
                       ntl, tpos, colnf)
         area += np.pi * fr[i] * fr[i]
@@ -2674,6 +2671,12 @@ def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
             tiles, full, tdims, ntl, tpos, colnf, rbh, gt)
 
 
+def default_cell(strategy):
+    """The placement grid's cell side (units of r_min) for a strategy, before the cap of
+    :data:`_MAX_CELLS` (:func:`_grid`)."""
+    return _CELL if strategy == "free" else 2.0
+
+
 def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random",
                 attempts=10_000, seed=0, fill_area=None, cell=None, fixed=None,
                 head_trials=HEAD_TRIALS, literal=False, progress=False):
@@ -2721,7 +2724,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     periodic = boundary == "periodic"
     free = strategy == "free"
     if cell is None:
-        cell = _CELL if free else 2.0
+        cell = default_cell(strategy)
     nx, ny = _grid(lx, ly, float(cell))
     if fixed is None:
         fx = fy = fr = np.empty(0)
@@ -2731,7 +2734,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     ox = np.empty(n_out)
     oy = np.empty(n_out)
     orr = np.empty(n_out)
-    stats = np.zeros(22, dtype=np.int64)
+    stats = np.zeros(_NSTATS, dtype=np.int64)
     arrays = _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials)
     state = stream_states(int(seed), "placement", 1)[0].copy()
     fa = math.inf if fill_area is None else float(fill_area)
