@@ -17,6 +17,7 @@ from scipy.spatial import cKDTree
 from levyglass.cli import main
 from levyglass.geometry.packing import OVERLAP_TOL, Packing, load_packing, pack
 from levyglass.geometry.placement import place_radii
+from levyglass.geometry.radii import radii
 
 
 def kdtree_overlaps(p):
@@ -67,19 +68,43 @@ def test_wraps_across_y():
     assert np.any((p.y - p.r < 0) | (p.y + p.r > p.ly))
 
 
+def _eq1_area(n, r_max, alpha):
+    """Total disk area of the n radii of eq. (1), term by term in plain Python."""
+    beta = alpha + 1.0
+    if n == 1:
+        return math.pi * r_max**2
+    return math.fsum(math.pi * (r_max * (1.0 + (k / (n - 1)) * (r_max**beta - 1.0)) ** (-1.0 / beta)) ** 2
+                     for k in range(n))
+
+
 @pytest.mark.parametrize("strategy", ["free", "trials"])
-@pytest.mark.parametrize("fill", [0.3, 0.6])
-def test_fixed_filling_reaches_target(fill, strategy):
-    p = pack(1.0, 8.0, fill=fill, strategy=strategy, attempts=2000, seed=5)
+@pytest.mark.parametrize("fill,alpha,r_max", [(0.3, 1.0, 8.0), (0.7, 0.8, 10.0), (0.7, 1.2, 6.0)])
+def test_fixed_filling_is_the_papers_n(fill, alpha, r_max, strategy):
+    # paper §V: "we increment the number of disks until we reach the desired value of f",
+    # r_min = 1, then place them all by the usual rule
+    p = pack(alpha, r_max, fill=fill, strategy=strategy, seed=5)
     check_geometry(p)
-    assert p.filling_fraction >= fill
-    # the last disk was the one that crossed the target
-    assert p.filling_fraction - math.pi * p.r[-1] ** 2 / p.area < fill
+    n = p.stats["n_radii"]
+    assert _eq1_area(n, r_max, alpha) >= fill * p.area > _eq1_area(n - 1, r_max, alpha)
+    assert p.r.min() == 1.0 or p.stats["skipped"] > 0        # r_min = 1, not a truncated list
+    assert p.stats["placed"] + p.stats["skipped"] == n
+    lost = math.pi * (np.sum(radii(n, r_max, alpha) ** 2) - np.sum(p.r**2)) / p.area
+    assert p.stats["skipped_area"] / p.area == pytest.approx(lost, abs=1e-12)
+    # the filling is the radii's area (f plus the last disk's overshoot) less the skipped ones'
+    assert p.filling_fraction == pytest.approx(_eq1_area(n, r_max, alpha) / p.area - lost, abs=1e-12)
+    assert abs(p.filling_fraction - fill) < 3e-3
 
 
-def test_unreachable_fill_is_an_error():
-    with pytest.raises(ValueError, match="fill=0.99 cannot be reached"):
-        pack(1.0, 5.0, fill=0.99, seed=1)
+def test_fixed_filling_reports_the_disks_that_found_no_room():
+    # a fill the paper's rule cannot reach with 20 trials a disk: placed anyway, skips counted
+    p = pack(1.0, 5.0, fill=0.85, attempts=20, seed=1)
+    assert p.stats["skipped"] > 0
+    assert p.filling_fraction == pytest.approx(0.85 - p.stats["skipped_area"] / p.area, abs=math.pi / p.area)
+
+
+def test_fill_and_n_conflict():
+    with pytest.raises(ValueError, match="fill"):
+        pack(1.0, 5.0, fill=0.5, n=100, seed=1)
 
 
 @pytest.mark.parametrize("strategy", ["free", "trials"])

@@ -22,11 +22,15 @@ def register(cli, plot):
     @click.option("--rs", type=float, default=6.0, show_default=True, help="R_S = Lx / r_max.")
     @click.option("--aspect", type=float, default=4.0, show_default=True, help="Ly / Lx.")
     @click.option("--boundary", default="slab", show_default=True, help="slab or periodic.")
-    @click.option("--fill", type=float, default=None, help="Fixed filling fraction in (0, 1).")
+    @click.option("--fill", type=float, default=None,
+                  help="Fixed filling fraction in (0, 1): as many radii of eq. (1) as make that "
+                       "area, all placed by the usual rule (paper §V) [default: maximal filling].")
     @click.option("--method", default="random", show_default=True, help="random, close or roll.")
-    @click.option("--strategy", default="free", show_default=True, help="free or trials.")
+    @click.option("--strategy", default="trials", show_default=True,
+                  help="trials: the paper's rule (--attempts uniform trials a disk, then skip); "
+                       "free: its saturated limit (a disk is skipped only when no room is left).")
     @click.option("--attempts", type=int, default=10_000, show_default=True,
-                  help="Trials per disk (strategy trials).")
+                  help="Trials per disk with --strategy trials (the paper does not state its number).")
     @click.option("--n", "n", type=int, default=None, help="Number of radii (default: from --coverage).")
     @click.option("--coverage", type=float, default=1.0, show_default=True,
                   help="sum(pi r^2) / (Lx Ly) of the radii when --n is not given.")
@@ -50,8 +54,10 @@ def register(cli, plot):
         if as_json:
             emit_json(s)
         else:
-            click.echo(f"{output}: {s['placed']} disks placed, {s['skipped']} skipped, "
-                       f"filling fraction {s['filling_fraction']:.4f}, {s['seconds']:.2f} s")
+            rule = (f"trials, {attempts} attempts" if strategy == "trials" else strategy)
+            target = "" if fill is None else f" (target {fill:g})"
+            click.echo(f"{output}: {s['placed']} disks placed, {s['skipped']} skipped ({rule}), "
+                       f"filling fraction {s['filling_fraction']:.4f}{target}, {s['seconds']:.2f} s")
 
     @plot.command("packing")
     @click.argument("file", type=click.Path(dir_okay=False))

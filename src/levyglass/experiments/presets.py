@@ -67,8 +67,12 @@ class Scale:
         alpha values of the z(alpha) scans (0.4 ... 1.8 in the paper).
     seed : int
         The pinned root seed.
-    strategy : {"free", "trials"}
-        Placement strategy of :func:`levyglass.pack` ("free": sample the free region).
+    strategy : {"trials", "free"}
+        Placement strategy of :func:`levyglass.pack`: "trials" is the paper's rule (the
+        default), "free" its saturated limit.
+    attempts : int
+        Uniform trials per disk under the paper's rule (the paper does not state its
+        number; 10**4 is levyglass's choice).
     large_fit_points : int
         Sizes used by the "large L" fits of tab:z_mfp_max and tab:z_tutti_casi (the largest
         ones); 0 means all sizes, which quick scale needs to keep every error under 0.05.
@@ -87,7 +91,8 @@ class Scale:
     geometry_alphas: tuple
     alpha_series: tuple = (0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8)
     seed: int = 20130101
-    strategy: str = "free"
+    strategy: str = "trials"
+    attempts: int = 10_000
     large_fit_points: int = 0
 
     def to_dict(self) -> dict:
@@ -157,13 +162,6 @@ class Series:
     r_max: tuple | None = None   # None: the scale's series
     aspect: float = 4.0
 
-    @property
-    def coverage(self) -> float:
-        """Sum of pi r^2 of the radii tried, over the box area.  1 saturates R_S >= 4, but at
-        R_S = 2 the largest disk alone covers a fifth of the slab and the radii run out
-        before the packing is full, so there twice as many radii are tried."""
-        return 2.0 if self.rs < 3 and self.fill is None and self.kind != "spread" else 1.0
-
     def label(self) -> str:
         s = f"alpha={self.alpha:g}, R_S={self.rs:g}, lambda={self.mfp:g}"
         if self.fill is not None:
@@ -179,12 +177,14 @@ class Series:
             return tuple(scale.r_max_small_mfp)
         return tuple(scale.r_max)
 
-    def pack_params(self, r_max: float, strategy: str = "free") -> dict:
+    def pack_params(self, r_max: float, strategy: str = "trials", attempts: int = 10_000) -> dict:
+        """The :func:`levyglass.pack` keywords of this series at one size.  Every R_S uses
+        the same number of radii rule (coverage 1 at maximal filling, f at fixed filling)."""
         p = {"alpha": float(self.alpha), "r_max": float(r_max), "rs": float(self.rs),
              "aspect": float(self.aspect), "boundary": "periodic" if self.kind == "spread" else "slab",
              "method": self.method, "strategy": strategy}
-        if self.coverage != 1.0:
-            p["coverage"] = self.coverage
+        if strategy == "trials":
+            p["attempts"] = int(attempts)
         if self.fill is not None:
             p["fill"] = float(self.fill)
         return p

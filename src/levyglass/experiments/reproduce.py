@@ -38,7 +38,7 @@ def _series_tasks(s: Series, scale: Scale):
 
     out = []
     for r_max in (s.sizes(scale) if s.kind != "spread" else ()):
-        pk = s.pack_params(r_max, scale.strategy)
+        pk = s.pack_params(r_max, scale.strategy, scale.attempts)
         for sample in range(scale.samples):
             if s.kind == "geometry":
                 out.append(geometry_task(pk, sample=sample))
@@ -48,7 +48,7 @@ def _series_tasks(s: Series, scale: Scale):
                 for b in range(scale.batches):
                     out.append(transmit_task(pk, mfp=s.mfp, n_rays=per, sample=sample, batch=b))
     if s.kind == "spread":
-        pk = s.pack_params(scale.spread_r_max, scale.strategy)
+        pk = s.pack_params(scale.spread_r_max, scale.strategy, scale.attempts)
         per = max(1, scale.walkers // scale.batches)
         for b in range(scale.batches):
             out.append(spread_task(pk, mfp=s.mfp, n_walkers=per, times=log_times(scale.spread_t_max),

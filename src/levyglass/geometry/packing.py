@@ -23,13 +23,16 @@ from .._validation import check_choice, check_int, check_real
 from .index import DiskIndex, build_index, image_shift
 
 __all__ = ["Packing", "load_packing", "pack", "BOUNDARIES", "METHODS", "STRATEGIES",
-           "FORMAT_NAME", "FORMAT_VERSION", "OVERLAP_TOL"]
+           "FORMAT_NAME", "FORMAT_VERSION", "OVERLAP_TOL", "DEFAULT_ATTEMPTS"]
 
 BOUNDARIES = ("slab", "periodic")
 METHODS = ("random", "close", "roll")
-#: "free": sample only the region still free (exact, no wasted trials);
-#: "trials": the paper's uniform trials with a cap of ``attempts`` per disk.
-STRATEGIES = ("free", "trials")
+#: "trials" (the default): the paper's rule, uniform trials with a cap of ``attempts`` per
+#: disk; "free": the saturated limit of the same rule (attempts -> infinity), sampled exactly.
+STRATEGIES = ("trials", "free")
+#: The number of uniform trials a disk makes under the paper's rule.  The paper does not
+#: state it; 10**4 is levyglass's choice, recorded in every packing's parameters.
+DEFAULT_ATTEMPTS = 10_000
 FORMAT_NAME = "levyglass-packing"
 FORMAT_VERSION = 1
 #: Two disks overlap when their centres are closer than r_i + r_j - OVERLAP_TOL.
@@ -332,8 +335,8 @@ def load_packing(path) -> Packing:
 
 
 def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method="random",
-         n=None, coverage=1.0, seed=None, strategy="free", attempts=10_000, cell=None,
-         progress=False) -> Packing:
+         n=None, coverage=1.0, seed=None, strategy="trials", attempts=DEFAULT_ATTEMPTS,
+         cell=None, progress=False) -> Packing:
     """Pack Lévy-distributed disks, largest first (paper §II, §V).
 
     Parameters
@@ -349,23 +352,30 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
         ly / lx, with ly >= 2 r_max + 4 (the periodic direction).
     boundary : {"slab", "periodic"}
     fill : float in (0, 1), optional
-        Fixed filling: disks are added in radius order until the filling fraction
-        reaches ``fill``.  ``None`` (default) is maximal filling.
+        Fixed filling (paper §V): the number of radii is the smallest ``n`` whose disks of
+        eq. (1) (r_min = 1) have total area ``>= fill * lx * ly``, and all of them are placed
+        by the usual rule; ``stats["skipped"]`` counts the disks that found no room (the
+        filling fraction is then below ``fill`` by ``stats["skipped_area"] / (lx ly)``).
+        ``None`` (default) is maximal filling.
     method : {"random", "close", "roll"}
         Plain random placement, the close-packing prescription (move toward the nearest
         neighbour to a gap drawn in (1e-4, 1/4) r_min) or drop-and-roll (then roll around
         that neighbour until touching a second disk).
     n : int, optional
-        Number of radii; by default the n for which sum(pi r_k^2) = coverage * lx * ly.
+        Number of radii; by default the smallest n for which sum(pi r_k^2) >=
+        coverage * lx * ly (maximal filling) or fill * lx * ly (fixed filling).
     coverage : float
-        See ``n`` (> 0).
+        See ``n`` (> 0); maximal filling only.
     seed : None, int or numpy Generator
         Root seed; recorded in the result.
-    strategy : {"free", "trials"}
-        "free" samples only the region still free (default); "trials" is the paper's
-        rule of ``attempts`` uniform trials per disk.
+    strategy : {"trials", "free"}
+        "trials" (default) is the paper's rule: each disk makes up to ``attempts`` uniform
+        trials and is skipped if none is free of overlap.  "free" is its saturated limit
+        (infinitely many trials): each disk is placed uniformly over where it still fits
+        and skipped only when no room is left; a different, denser medium, never the default.
     attempts : int
-        Trials per disk for ``strategy="trials"`` (>= 1).
+        Trials per disk for ``strategy="trials"`` (>= 1; default 10**4, a choice of
+        levyglass: the paper does not state its number).
     """
     from . import placement
     from ..rng import resolve_seed
@@ -382,6 +392,8 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
     if n is not None:
         n = check_int("n", n, lo=1)
     coverage = check_real("coverage", coverage, lo=0.0, lo_open=True)
+    if fill is not None and (n is not None or coverage != 1.0):
+        raise ValueError("fill sets the number of radii (paper §V); give fill, or n/coverage, not both")
     attempts = check_int("attempts", attempts, lo=1)
     lx = rs * r_max
     ly = aspect * lx

@@ -2788,23 +2788,26 @@ def _with_progress(args, stats, n):
 
 def place(params, seed, *, lx, ly, cell=None, progress=False) -> Packing:
     """Build the packing :func:`levyglass.pack` asked for (arguments already validated);
-    ``progress`` shows a progress bar (on a terminal)."""
+    ``progress`` shows a progress bar (on a terminal).
+
+    The radii are those of eq. (1) for ``n`` disks.  At maximal filling ``n`` is the
+    smallest with sum(pi r_k^2) >= coverage * lx * ly; at fixed filling (paper §V: "we
+    increment the number of disks until we reach the desired value of f", r_min = 1) it is
+    the smallest with sum(pi r_k^2) >= fill * lx * ly, and all of them are placed by the
+    usual rule, so the filling fraction is ``fill`` less the area of the skipped disks."""
     t0 = time.perf_counter()
     n = params.get("n")
-    if n is None:
-        n = n_for_coverage(params["r_max"], params["alpha"], params["coverage"] * lx * ly)
-    rad = radii(n, params["r_max"], params["alpha"])
     fill = params.get("fill")
-    fill_area = None if fill is None else fill * lx * ly
+    if n is None:
+        share = params["coverage"] if fill is None else fill
+        n = n_for_coverage(params["r_max"], params["alpha"], share * lx * ly)
+    rad = radii(n, params["r_max"], params["alpha"])
     x, y, r, st = place_radii(rad, lx, ly, params["boundary"], strategy=params["strategy"],
                               method=params["method"], attempts=params["attempts"], seed=seed,
-                              fill_area=fill_area, cell=cell, progress=progress)
+                              cell=cell, progress=progress)
     st["seconds_total"] = time.perf_counter() - t0
-    if fill is not None and not st["fill_reached"]:
-        got = float(np.pi * np.sum(r * r) / (lx * ly))
-        raise ValueError(
-            f"fill={fill} cannot be reached: all {n} radii were used ({st['placed']} placed, "
-            f"{st['skipped']} skipped) and the filling fraction reached only {got:.4f}; "
-            f"lower fill or raise n/coverage")
+    if fill is not None:
+        st["fill_target"] = float(fill)
+        st["skipped_area"] = float(np.pi * (np.sum(rad * rad) - np.sum(r * r)))
     return Packing.from_arrays(x, y, r, lx, ly, params["boundary"], params=params, seed=seed,
                                stats=st)
