@@ -99,7 +99,11 @@ def test_fixed_filling_reports_the_disks_that_found_no_room():
     # a fill the paper's rule cannot reach with 20 trials a disk: placed anyway, skips counted
     p = pack(1.0, 5.0, fill=0.85, attempts=20, seed=1)
     assert p.stats["skipped"] > 0
-    assert p.filling_fraction == pytest.approx(0.85 - p.stats["skipped_area"] / p.area, abs=math.pi / p.area)
+    n = p.stats["n_radii"]
+    assert p.stats["placed"] + p.stats["skipped"] == n
+    assert p.filling_fraction == pytest.approx(
+        (_eq1_area(n, 5.0, 1.0) - p.stats["skipped_area"]) / p.area, abs=1e-12)
+    assert p.filling_fraction < 0.85 - 0.1
 
 
 def test_fill_and_n_conflict():

@@ -28,7 +28,7 @@ def _paper_labels():
 def test_a_preset_for_every_figure_and_table():
     labels = _paper_labels()
     assert labels, "no labels parsed"
-    assert labels == set(ps.preset_ids())
+    assert labels == {p for p in ps.preset_ids() if not p.startswith("ext:")}
 
 
 def _validation_rows(name):
@@ -73,6 +73,86 @@ def test_scale_overrides_and_errors():
         ps.get_scale("quick", bogus=1)
     with pytest.raises(ValueError, match="preset"):
         ps.get_preset("fig:nope")
+
+
+def test_every_preset_packs_by_the_papers_rule_by_default():
+    from levyglass.experiments.reproduce import build_tasks
+
+    sc = ps.get_scale("quick")
+    ids = [p for p in ps.preset_ids() if not p.startswith("ext:")]
+    tasks = build_tasks(ids, sc)
+    assert tasks
+    for t in tasks:
+        pk = t.params["pack"]
+        assert pk["strategy"] == "trials" and pk["attempts"] == 10_000, t.key
+        assert "coverage" not in pk  # one radius rule for every R_S (R_S = 2 included)
+    # --set attempts=... reaches every packing and changes every task
+    other = build_tasks(ids, ps.get_scale("quick", attempts=1000))
+    assert {t.params["pack"]["attempts"] for t in other} == {1000}
+    assert not {t.key for t in tasks} & {t.key for t in other}
+
+
+def test_ext_attempts_tasks():
+    from levyglass.experiments.reproduce import build_tasks
+
+    sc = ps.get_scale("quick")
+    tasks = build_tasks(["ext:attempts"], sc)
+    rules = {(t.params["pack"]["strategy"], t.params["pack"].get("attempts")) for t in tasks}
+    assert rules == {("trials", 1000), ("trials", 10_000), ("trials", 100_000), ("free", None)}
+    assert {t.kind for t in tasks} == {"transmit", "geometry"}
+    # its paper-rule series is the one fig:t_tot_vs_ff_a06 runs: shared, not repeated
+    a06 = {t.key for t in build_tasks(["fig:t_tot_vs_ff_a06"], sc)}
+    assert a06 <= {t.key for t in tasks}
+
+
+def test_show_config_shows_the_packing_rule(capsys):
+    import json
+
+    assert main(["reproduce", "--only", "fig:ff", "--set", "attempts=500", "--show-config"]) == 0
+    cfg = json.loads(capsys.readouterr().out)
+    assert cfg["scale"]["strategy"] == "trials" and cfg["scale"]["attempts"] == 500
+
+
+def test_report_prose_comes_from_the_configuration():
+    from levyglass.experiments.reproduce import _differences
+
+    text = " ".join(_differences([], ps.get_scale("quick", attempts=1234, rays=777), {}))
+    assert "1,234 uniform trials" in text and "777 rays" in text
+    text = " ".join(_differences([], ps.get_scale("quick", strategy="free"), {}))
+    assert "saturated limit" in text and "not the paper's rule" in text
+    # the R_S of the periodic boxes is the preset's, whatever it is
+    sec = _section("fig:res_d2r_fig")
+    rs = [x.rs for x in sec.preset.series(ps.get_scale("quick")) if x.kind == "spread"][0]
+    text = " ".join(_differences([sec], ps.get_scale("quick"), {}))
+    assert f"R_S = {rs:g}" in text
+
+
+def _section(pid, numbers=None):
+    from levyglass.experiments.reproduce import Section
+
+    sec = Section(ps.get_preset(pid))
+    sec.numbers.update(numbers or {})
+    return sec
+
+
+@pytest.mark.parametrize("eps_hi, slope_hi, z_hi, holds", [
+    (0.9, -0.05, 1.9, True),     # the paper's picture: eps grows, phi flattens, z rises beyond L_D
+    (0.32, -0.50, 1.5, False),   # a saturated packing: eps flat, phi keeps falling, one regime
+])
+def test_packing_failure_checks(eps_hi, slope_hi, z_hi, holds):
+    from levyglass.experiments.reproduce import headline_checks
+
+    eps = _section("fig:epsilon_L", {
+        "alpha=0.2: eps(L_min), eps(L_max)": [0.3, eps_hi],
+        "alpha=0.2: log-slope of phi, lower and upper third of sizes": [-0.45, slope_hi],
+        "alpha=0.8: eps(L_min), eps(L_max)": [0.4, 0.4],
+        "alpha=0.8: log-slope of phi, lower and upper third of sizes": [-0.2, -0.3]})
+    a02 = _section("fig:t_tot_vs_ff_a02", {"z below L_D": {"z": 1.5, "z_err": 0.02},
+                                          "z above L_D": {"z": z_hi, "z_err": 0.05}})
+    checks = headline_checks([eps, a02])
+    mine = {k: v for k, v in checks.items() if "alpha <= 0.4" in k or "two regimes" in k}
+    assert len(mine) == 3
+    assert all(ok == holds for _, ok in mine.values())
 
 
 def test_tasks_are_shared_between_presets():

@@ -161,6 +161,8 @@ class Series:
     method: str = "random"
     r_max: tuple | None = None   # None: the scale's series
     aspect: float = 4.0
+    strategy: str | None = None  # None: the scale's packing rule (the paper's, by default)
+    attempts: int | None = None  # None: the scale's number of trials a disk
 
     def label(self) -> str:
         s = f"alpha={self.alpha:g}, R_S={self.rs:g}, lambda={self.mfp:g}"
@@ -168,7 +170,16 @@ class Series:
             s += f", f={self.fill:g}"
         if self.method != "random":
             s += f", {self.method}"
+        if self.strategy == "free":
+            s += ", free"
+        elif self.attempts is not None:
+            s += f", {self.attempts:.0e} trials".replace("e+0", "e")
         return s
+
+    def rule(self, scale: Scale) -> tuple:
+        """(strategy, attempts) of this series' packings at ``scale``."""
+        strategy = self.strategy or scale.strategy
+        return strategy, (self.attempts or scale.attempts) if strategy == "trials" else None
 
     def sizes(self, scale: Scale) -> tuple:
         if self.r_max is not None:
@@ -177,13 +188,14 @@ class Series:
             return tuple(scale.r_max_small_mfp)
         return tuple(scale.r_max)
 
-    def pack_params(self, r_max: float, strategy: str = "trials", attempts: int = 10_000) -> dict:
+    def pack_params(self, r_max: float, scale: Scale) -> dict:
         """The :func:`levyglass.pack` keywords of this series at one size.  Every R_S uses
         the same number of radii rule (coverage 1 at maximal filling, f at fixed filling)."""
+        strategy, attempts = self.rule(scale)
         p = {"alpha": float(self.alpha), "r_max": float(r_max), "rs": float(self.rs),
              "aspect": float(self.aspect), "boundary": "periodic" if self.kind == "spread" else "slab",
              "method": self.method, "strategy": strategy}
-        if strategy == "trials":
+        if attempts is not None:
             p["attempts"] = int(attempts)
         if self.fill is not None:
             p["fill"] = float(self.fill)
@@ -233,11 +245,12 @@ class Preset:
                     if kind == "geometry":
                         pairs = sorted({(1.0, f) for _, f in pairs}, key=str)
                     for mfp, fill in pairs:
-                        if True:
+                        for strategy, attempts in sp.get("rules", ((None, None),)):
                             for method in sp.get("methods", ("random",)):
                                 out.append(Series(kind=kind, alpha=float(a), rs=float(rs),
                                                   mfp=float(mfp), fill=fill, method=method,
-                                                  r_max=sp.get("r_max", {}).get(scale.name)))
+                                                  r_max=sp.get("r_max", {}).get(scale.name),
+                                                  strategy=strategy, attempts=attempts))
         return out
 
 
@@ -374,12 +387,22 @@ _PRESETS = [
            paper=PAPER_TABLES["tab:z_d2r_f_fix"]),
 ]
 
-PRESETS = {p.id: p for p in _PRESETS}
+#: Beyond the paper: presets that measure what the paper could not state.
+_EXTENSIONS = [
+    Preset("ext:attempts", "figure", "The unstated parameter: trials per disk",
+           "Not in the paper, which does not state its number of trials: phi(L), epsilon(L) and z "
+           "at alpha = 0.2, 0.6, 1.0 (R_S = 6, lambda = 1) for 10^3, 10^4 and 10^5 uniform trials "
+           "a disk and for the saturated limit (strategy free).", "attempts",
+           spec={"alphas": (0.2, 0.6, 1.0), "kinds": ("transmit", "geometry"),
+                 "rules": (("trials", 1_000), ("trials", 10_000), ("trials", 100_000), ("free", None))}),
+]
+
+PRESETS = {p.id: p for p in _PRESETS + _EXTENSIONS}
 
 
 def preset_ids() -> list[str]:
-    """All preset ids, in the paper's order."""
-    return [p.id for p in _PRESETS]
+    """All preset ids: the paper's figures and tables in its order, then the extensions."""
+    return [p.id for p in _PRESETS + _EXTENSIONS]
 
 
 def get_preset(pid: str) -> Preset:

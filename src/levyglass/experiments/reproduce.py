@@ -38,7 +38,7 @@ def _series_tasks(s: Series, scale: Scale):
 
     out = []
     for r_max in (s.sizes(scale) if s.kind != "spread" else ()):
-        pk = s.pack_params(r_max, scale.strategy, scale.attempts)
+        pk = s.pack_params(r_max, scale)
         for sample in range(scale.samples):
             if s.kind == "geometry":
                 out.append(geometry_task(pk, sample=sample))
@@ -48,7 +48,7 @@ def _series_tasks(s: Series, scale: Scale):
                 for b in range(scale.batches):
                     out.append(transmit_task(pk, mfp=s.mfp, n_rays=per, sample=sample, batch=b))
     if s.kind == "spread":
-        pk = s.pack_params(scale.spread_r_max, scale.strategy, scale.attempts)
+        pk = s.pack_params(scale.spread_r_max, scale)
         per = max(1, scale.walkers // scale.batches)
         for b in range(scale.batches):
             out.append(spread_task(pk, mfp=s.mfp, n_walkers=per, times=log_times(scale.spread_t_max),
@@ -463,6 +463,10 @@ def _an_epsilon(sec, res, scale, out, alpha):
         sec.data[f"eps_a{s.alpha:g}"] = ds
         ax.plot(ds.L, ds.eps, "o-", ms=3, label=f"{s.alpha:g}")
         sec.numbers[f"alpha={s.alpha:g}: eps(L_min), eps(L_max)"] = [float(ds.eps[0]), float(ds.eps[-1])]
+        k = max(3, len(ds.L) // 3)
+        if len(ds.L) >= 2 * k - 1:
+            sec.numbers[f"alpha={s.alpha:g}: log-slope of phi, lower and upper third of sizes"] = [
+                _log_slope(ds.L.values[:k], ds.phi.values[:k]), _log_slope(ds.L.values[-k:], ds.phi.values[-k:])]
     ax.axhline(1.0, ls="--", color="k", lw=0.7)
     ax.set(xscale="log", yscale="log", xlabel="L", ylabel="epsilon(L)", title=sec.preset.title)
     ax.legend(fontsize=6, ncol=2, title="alpha")
@@ -821,9 +825,75 @@ def _an_prt_rs2(sec, res, scale, out, alpha):
                      "we use R_S = 2.2.")
 
 
+def _log_slope(L, y):
+    """Least-squares slope of log y against log L."""
+    return float(np.polyfit(np.log(L), np.log(y), 1)[0])
+
+
+def _an_attempts(sec, res, scale, out, alpha):
+    """ext:attempts: phi(L), epsilon(L) and z against the number of trials a disk."""
+    fig, axes = _subplots(3, 3, size=(4.2, 3.4))
+    t = Table(sec.preset.id, sec.preset.title)
+    alphas = sorted({s.alpha for s in _transmit_series_of(sec.preset, scale, alpha)})
+    for j, a in enumerate(alphas):
+        for s in [x for x in _transmit_series_of(sec.preset, scale, alpha) if x.alpha == a]:
+            strategy, attempts = s.rule(scale)
+            rule = "free (saturated)" if strategy == "free" else f"{attempts:,} trials"
+            g = an_geometry_series(res, Series(**{**s.__dict__, "kind": "geometry"}), scale)
+            ser = res.T_series(s)
+            fr = _fit_z(ser)
+            axes[0].plot(g.L, g.phi, "o-" if strategy == "trials" else "k--", ms=3,
+                         label=rule if j == 0 else None, color=None if strategy == "trials" else "k",
+                         alpha=0.4 + 0.3 * j)
+            axes[1].plot(g.L, g.eps, "o-" if strategy == "trials" else "k--", ms=3,
+                         color=None if strategy == "trials" else "k", alpha=0.4 + 0.3 * j)
+            x = np.log10(attempts) if attempts else 6.0
+            axes[2].errorbar([x], [fr.z], [fr.z_err], fmt="os^"[j], color=f"C{j}",
+                             label=f"α = {a:g}" if rule.startswith("1,000 ") else None)
+            t.add({"alpha": a, "rule": rule}, None, fr.z, fr.z_err,
+                  phi_L_max=float(g.phi[-1]), eps_L_max=float(g.eps[-1]),
+                  phi_slope_upper=_log_slope(g.L.values[-3:], g.phi.values[-3:]),
+                  skipped_L_max=float(g.skipped[-1]))
+            g.attrs.update(strategy=strategy, attempts=-1 if attempts is None else attempts)
+            sec.data[f"geometry_{_slug(s.label())}"] = g
+            sec.data[f"T_{_slug(s.label())}"] = _T_dataset(ser, s)
+    axes[0].set(xscale="log", yscale="log", xlabel="L", ylabel="φ(L) = 1 − f",
+                title="turbid fraction (α = " + ", ".join(f"{a:g}" for a in alphas) + ", light to dark)")
+    axes[0].legend(fontsize=6)
+    axes[1].set(xscale="log", yscale="log", xlabel="L", ylabel="ε(L)", title="mean turbid thickness")
+    axes[2].set(xlabel="log10(trials per disk)  (6: free, the saturated limit)", ylabel="z from T(L)",
+                title="z against the number of trials")
+    axes[2].legend(fontsize=6)
+    fn = f"{_slug(sec.preset.id)}.png"
+    _fig(fig, out / fn)
+    sec.figures.append((fn, sec.preset.what))
+    sec.tables.append(t)
+    sec.notes.append("The paper does not state how many uniform trials a disk makes before it is skipped; "
+                     f"levyglass uses {scale.attempts:,} by default. 'free' places every disk that fits "
+                     "anywhere (the limit of infinitely many trials).")
+
+
 # =============================================================================== checks
+#: The thresholds of the headline checks, by name (what "holds" means in the report).
+THRESHOLDS = {
+    "z_alpha_corr": 0.8,          # Pearson r of z against alpha at maximal filling
+    "z_below_2_sigmas": 2.0,      # z + this many sigma stays below 2 for alpha <= 1
+    "z_approach_ratio": 0.6,      # (2 - z) at alpha >= 1.6 over (2 - z) at alpha = 1
+    "z_fixed_fill_mean": 1.8,     # mean z at fixed filling, R_S >= 4
+    "z_growth_sigmas": 2.0,       # growth of z(L) at fixed filling, in standard errors
+    "alpha_exp_corr": 0.8,        # corr(alpha_exp, alpha_eff), alpha >= 0.5
+    "alpha_exp_mean_diff": 0.15,  # mean |alpha_exp - alpha_eff|, alpha >= 0.5
+    "eps_growth": 1.2,            # eps(L_max) / eps(L_min) at alpha <= 0.4 (the packing fails)
+    "two_regimes_sigmas": 2.0,    # z above L_D minus z below, in standard errors (alpha = 0.2)
+}
+
+#: alpha at or below which the paper's packing fails (Sec. III: "for alpha <~ 0.5").
+FAILING_ALPHA = 0.4
+
+
 def headline_checks(sections) -> dict:
-    """The issue's headline statements, evaluated on what was run."""
+    """The paper's headline statements, evaluated on what was run: {statement: (value, holds)}."""
+    th = THRESHOLDS
     checks = {}
     by = {s.preset.id: s for s in sections}
     if "fig:T_L_scale" in by and "z(alpha)" in by["fig:T_L_scale"].numbers:
@@ -832,20 +902,21 @@ def headline_checks(sections) -> dict:
         z = np.array([za[x][0] for x in a])
         e = np.array([za[x][1] for x in a])
         rho = float(np.corrcoef(a, z)[0, 1]) if len(a) > 2 else float("nan")
-        checks["max filling: z rises with alpha (Pearson r of z vs alpha)"] = (rho, bool(rho > 0.8))
+        checks["max filling: z rises with alpha (Pearson r of z vs alpha)"] = (rho, bool(rho > th["z_alpha_corr"]))
         low = a <= 1.0
-        checks["max filling: z clearly below 2 for alpha <= 1 (max z + 2 sigma)"] = (
-            float(np.max(z[low] + 2 * e[low])), bool(np.all(z[low] + 2 * e[low] < 2)))
+        k = th["z_below_2_sigmas"]
+        checks[f"max filling: z clearly below 2 for alpha <= 1 (max z + {k:g} sigma)"] = (
+            float(np.max(z[low] + k * e[low])), bool(np.all(z[low] + k * e[low] < 2)))
         hi = a >= 1.6
         if hi.any() and np.any(a == 1.0):
             r = float((2 - z[hi].max()) / (2 - z[a == 1.0][0]))
             checks["max filling: z approaches 2 beyond alpha = 1 ((2 - z) at alpha >= 1.6 over (2 - z) at alpha = 1)"] = (
-                r, bool(r < 0.6))
+                r, bool(r < th["z_approach_ratio"]))
     for pid in ("tab:z_tutti_casi", "tab:z_d2r_f_fix"):
         if pid in by and by[pid].tables:
             rows = [r for r in by[pid].tables[0].rows if r.get("rs", 6.0) >= 4]
             zz = np.array([r["ours"] for r in rows])
-            checks[f"{pid}: fixed filling z close to 2 (mean z, R_S >= 4)"] = (float(zz.mean()), bool(zz.mean() > 1.8))
+            checks[f"{pid}: fixed filling z close to 2 (mean z, R_S >= 4)"] = (float(zz.mean()), bool(zz.mean() > th["z_fixed_fill_mean"]))
     if "fig:z_L_fix" in by and "z growth" in by["fig:z_L_fix"].numbers:
         g = by["fig:z_L_fix"].numbers["z growth"]
         d = np.array([v[0] for v in g.values()])
@@ -855,13 +926,37 @@ def headline_checks(sections) -> dict:
         err = float(1 / math.sqrt(w.sum()))
         checks["fixed filling: z grows with L (weighted mean of z(upper half) - z(lower half))"] = (
             mean, bool(mean > 0))
-        checks["fixed filling: ... that growth in standard errors"] = (mean / err, bool(mean / err > 2))
+        checks["fixed filling: ... that growth in standard errors"] = (
+            mean / err, bool(mean / err > th["z_growth_sigmas"]))
     if "fig:alpha_eff_exp" in by:
         c = by["fig:alpha_eff_exp"].numbers.get("corr(alpha_exp, alpha_eff) for alpha >= 0.5")
         d = by["fig:alpha_eff_exp"].numbers.get("mean |alpha_exp - alpha_eff| for alpha >= 0.5")
         if c is not None:
-            checks["alpha_exp tracks alpha_eff (correlation, alpha >= 0.5)"] = (c, bool(c > 0.8))
-            checks["alpha_exp tracks alpha_eff (mean |difference|)"] = (d, bool(d < 0.15))
+            checks["alpha_exp tracks alpha_eff (correlation, alpha >= 0.5)"] = (c, bool(c > th["alpha_exp_corr"]))
+            checks["alpha_exp tracks alpha_eff (mean |difference|)"] = (d, bool(d < th["alpha_exp_mean_diff"]))
+    if "fig:epsilon_L" in by:
+        # Sec. III: for alpha <~ 0.5 "the packing fails": epsilon(L) grows and phi(L) flattens
+        num = by["fig:epsilon_L"].numbers
+        low = {float(k.split("=")[1].split(":")[0]): v for k, v in num.items()
+               if k.startswith("alpha=") and "eps(L_min)" in k}
+        low = {a: v for a, v in low.items() if a <= FAILING_ALPHA}
+        if low:
+            g = min(v[1] / v[0] for v in low.values())
+            checks[f"packing fails at alpha <= {FAILING_ALPHA:g}: eps(L) grows "
+                   "(smallest eps(L_max) / eps(L_min))"] = (float(g), bool(g > th["eps_growth"]))
+        fl = {float(k.split("=")[1].split(":")[0]): v for k, v in num.items()
+              if k.startswith("alpha=") and "log-slope of phi" in k}
+        fl = {a: v for a, v in fl.items() if a <= FAILING_ALPHA}
+        if fl:
+            d = min(v[1] - v[0] for v in fl.values())
+            checks[f"packing fails at alpha <= {FAILING_ALPHA:g}: phi(L) flattens (smallest rise of "
+                   "d ln phi / d ln L from the lower to the upper third of sizes)"] = (float(d), bool(d > 0))
+    if "fig:t_tot_vs_ff_a02" in by and "z above L_D" in by["fig:t_tot_vs_ff_a02"].numbers:
+        num = by["fig:t_tot_vs_ff_a02"].numbers
+        lo, hi = num["z below L_D"], num["z above L_D"]
+        sig = (hi["z"] - lo["z"]) / math.hypot(hi["z_err"], lo["z_err"])
+        checks["alpha = 0.2: two regimes of T(L), z above L_D minus z below (standard errors)"] = (
+            float(sig), bool(sig > th["two_regimes_sigmas"]))
     return checks
 
 
@@ -878,8 +973,37 @@ def _jsonable(v):
     return v
 
 
+def _sci(v) -> str:
+    """5000000 -> '5·10⁶' (a power of ten times a mantissa, for prose)."""
+    e = int(math.floor(math.log10(abs(v)))) if v else 0
+    m = v / 10 ** e
+    sup = str(e).translate(str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹"))
+    return (f"{m:g}·" if m != 1 else "") + f"10{sup}"
+
+
+def _rule_text(scale: Scale) -> str:
+    """The packing rule of ``scale`` in words."""
+    if scale.strategy == "trials":
+        return (f"the paper's rule: each disk makes up to {scale.attempts:,} uniform trials and is "
+                "skipped if none is free of overlap")
+    return ("strategy free, the saturated limit of the paper's rule: each disk is placed uniformly "
+            "over where it still fits and skipped only when no room is left (not the paper's rule)")
+
+
+def _transmit_injection() -> str:
+    import inspect
+
+    from ..transport.observables import transmit
+
+    return inspect.signature(transmit).parameters["injection"].default
+
+
 def _differences(sections, scale: Scale, checks) -> list[str]:
-    """The 'where we differ' bullets, from the runs."""
+    """The 'where we differ' bullets, every number and setting from the configuration and
+    the results (so that they cannot go stale)."""
+    from .presets import SCALES
+
+    paper = SCALES["paper"]
     out = []
     tabs = [t for s in sections for t in s.tables if t.id.startswith("tab:z")]
     big = []
@@ -890,34 +1014,47 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
     if big:
         d = np.array([r["ours"] - r["paper"] for _, r in big])
         sig = np.array([abs(r["diff_sigma"]) for _, r in big])
+        smaller = max(scale.r_max) < max(paper.r_max)
         out.append(f"**Size.** Over {len(big)} entries of the z tables with a paper value, ours minus the paper's "
-                   f"is {d.mean():+.3f} on average (median |Δ|/σ = {np.median(sig):.1f}). Our sizes reach "
-                   f"L = R_S·{max(scale.r_max):g} against the paper's 6·1500 = 9000; z(L) grows with L "
-                   "(see the z(L) figures), so at smaller sizes z comes out smaller. This is the main "
-                   "reason for the differences; it is not a statistical fluctuation.")
+                   f"is {d.mean():+.3f} on average (median |Δ|/σ = {np.median(sig):.1f}; "
+                   f"{int(np.sum(sig > 3))} entries beyond 3σ). Our slabs reach L = R_S·{max(scale.r_max):g} "
+                   f"against the paper's R_S·{max(paper.r_max):g}"
+                   + ("; z(L) grows with L (see the z(L) figures), so at smaller sizes z comes out smaller. "
+                      "This is the main reason for the differences; it is not a statistical fluctuation."
+                      if smaller else "."))
+        far = [(tid, r) for tid, r in big if abs(r["diff_sigma"]) > 3]
+        if far:
+            rows = "; ".join(f"{tid} " + ", ".join(f"{k} {r[k]:g}" for k in ("alpha", "rs", "mfp", "fill")
+                                                  if r.get(k) is not None)
+                             + f": {r['ours']:.3f} vs {r['paper']:.2f} ({r['diff_sigma']:+.1f}σ, "
+                               f"L ≤ {r.get('L_max', float('nan')):g})"
+                             for tid, r in far)
+            out.append(f"**Entries beyond 3σ.** {rows}.")
     out.append(f"**Ray counts.** {scale.rays:,} rays per size ({scale.rays_small_mfp:,} at λ = 0.1) against "
-               "the paper's 5·10⁶; our error bars are the fits' own (binomial errors per point, scaled "
-               "by √(χ²/dof) when the points scatter more than that, which includes packing-to-packing "
-               "fluctuations).")
-    out.append("**Packing rule.** We place disks uniformly over the region still free (exactly the "
-               "distribution of the paper's uniform trials, without the cap of 10⁴ trials per disk), so "
-               "disks the paper skips for lack of trials can still be placed here: our filling at "
-               "maximal filling is equal or higher, and the turbid fraction correspondingly lower.")
+               f"the paper's {_sci(paper.rays)}; our error bars are the fits' own "
+               "(binomial errors per point, scaled by √(χ²/dof) when the points scatter more than that, "
+               "which includes packing-to-packing fluctuations).")
+    out.append(f"**Packing rule.** Disks are placed largest first by {_rule_text(scale)}. The paper does not "
+               "state its number of trials; `ext:attempts` shows what φ(L), ε(L) and z do when it changes.")
     ae = [r for s in sections for t in s.tables if t.id == "tab:alpha_exp_2_4_6" for r in t.rows
           if r.get("rs", 0) >= 4 and r.get("paper") is not None]
     if ae:
         d_paper = np.mean([r["ours"] - r["paper"] for r in ae])
         d_form = np.mean([r["ours"] - r["alpha_eff_formula"] for r in ae])
         out.append(f"**alpha_exp.** At R_S = 4 and 6 our alpha_exp lie {d_paper:+.3f} from the paper's on "
-                   f"average but only {d_form:+.3f} from eq. VA_dlog's alpha_eff over our own sizes: "
-                   "alpha_eff(L) grows with L for alpha > 1/2, and our sizes are smaller.")
-    out.append("**Injection rule.** Rays enter at x = 0 with a direction uniform in angle over the "
-               "inward half-plane; the paper does not state its rule. `transmit(..., "
-               "injection=\"lambertian\")` offers the cosine-weighted rule; this report does not "
-               "measure the difference.")
-    out.append("**R_S = 2 in periodic boxes.** For P(r, t) at R_S = 2 we use R_S = 3 (see Fig. res_d2r_fig). "
-               "R_S = 2 slabs try twice the radii of the other slabs (coverage 2): with coverage 1 the "
-               "radii run out before the slab is full, since the largest disk alone covers a fifth of it.")
+                   f"average and {d_form:+.3f} from eq. VA_dlog's alpha_eff over our own sizes "
+                   "(alpha_eff(L) grows with L for alpha > 1/2).")
+    inj = _transmit_injection()
+    out.append(f"**Injection rule.** Rays enter at x = 0 by the rule `{inj}` (uniform in angle over the "
+               "inward half-plane when isotropic); the paper does not state its rule. "
+               "`transmit(..., injection=...)` offers the others; this report does not measure the difference.")
+    rs_box = sorted({ser.rs for s in sections for ser in s.preset.series(scale) if ser.kind == "spread"
+                     and ser.rs < 3})
+    if rs_box:
+        out.append(f"**R_S = 2 in periodic boxes.** For P(r, t) at R_S = 2 the box has R_S = "
+                   f"{', '.join(f'{v:g}' for v in rs_box)}: a period must exceed 2 r_max plus two index cells, "
+                   "or the largest disk would touch its own image. Slabs at R_S = 2 use the same radius "
+                   "rule as every other R_S.")
     failed = [k for k, (v, ok) in checks.items() if not ok]
     if failed:
         out.append("**Headline checks that did not hold at this scale:** " + "; ".join(failed) + ".")
@@ -926,14 +1063,20 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
 
 def write_report(out: Path, sections, scale: Scale, checks, seconds: float, store_dir: Path, seed: int):
     from .. import __version__
+    from .presets import SCALES
 
+    paper = SCALES["paper"]
     lines = [f"# levyglass reproduction of Burioni, Ubaldi & Vezzani — scale `{scale.name}`", "",
              f"levyglass {__version__}; root seed {seed}; {len(sections)} presets; "
              f"{seconds / 60:.1f} min wall time; results store `{store_dir.relative_to(out)}`.", "",
              f"Sizes: r_max ∈ {list(scale.r_max)} (L = R_S·r_max), {scale.rays:,} rays per size, "
-             f"{scale.samples} packing sample(s) per size. The paper: r_max up to 1500, 5·10⁶ rays.", "",
-             "**At this scale the sizes are smaller than the paper's; since z(L) grows with L, our z come "
-             "out smaller than the paper's** (see *Where we differ*).", "",
+             f"{scale.samples} packing sample(s) per size. The paper: r_max up to {max(paper.r_max):g}, "
+             f"{paper.rays:,} rays.", "",
+             f"Packing: {_rule_text(scale)} (`strategy={scale.strategy!r}`"
+             + (f", `attempts={scale.attempts}`" if scale.strategy == "trials" else "") + ").", "",
+             *(["**At this scale the sizes are smaller than the paper's; since z(L) grows with L, our z "
+                "come out smaller than the paper's** (see *Where we differ*).", ""]
+               if max(scale.r_max) < max(paper.r_max) else []),
              "## Headline checks", "", "| statement | value | holds |", "|---|---|---|"]
     for k, (v, ok) in checks.items():
         lines.append(f"| {k} | {v:.3f} | {'yes' if ok else 'no'} |")
