@@ -487,3 +487,20 @@ def test_big_disks_never_swallow_smaller_fixed_ones():
         placed += st_["placed"]
         assert kdtree_overlaps(Packing.from_arrays(x, y, r, lx, ly, "periodic")) == 0
     assert placed > 200
+
+
+def _phi_slopes(strategy, sizes, seeds=(1, 2)):
+    """d ln phi / d ln L between consecutive sizes, phi averaged over the seeds."""
+    phi = [np.mean([pack(0.2, r, seed=s, strategy=strategy).turbid_fraction for s in seeds]) for r in sizes]
+    return np.diff(np.log(phi)) / np.diff(np.log(sizes))
+
+
+def test_papers_rule_packing_fails_at_alpha_02():
+    # Sec. III: at alpha = 0.2 "the packing fails": with the paper's rule phi(L) stops
+    # falling (the paper: phi -> 0.04 beyond L_D ~ 650), while the saturated limit ("free")
+    # keeps phi falling as a power law over the same sizes
+    trials = _phi_slopes("trials", [10, 20, 40, 80, 160, 320])
+    assert trials[-1] - trials[0] > 0.15, trials      # flattens: -0.47 -> -0.21 measured
+    free = _phi_slopes("free", [10, 20, 40, 80, 160])
+    assert abs(free[-1] - free[0]) < 0.1, free         # no flattening: -0.66 ... -0.63
+    assert trials[-1] > free[-1] + 0.2
