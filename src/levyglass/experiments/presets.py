@@ -61,6 +61,10 @@ class Scale:
         r_max of the periodic boxes for P(r, t) (the paper: L = 6000, r_max = 1000).
     spread_t_max : float
         Largest observation time for P(r, t).
+    geometry_r_max : tuple of float
+        The r_max series of the geometry scans (phi(L), V/A, epsilon): packings alone are
+        cheap, so they reach further than the transport scans (to show where the paper's
+        packing fails at alpha <~ 0.4, L_D ~ 650).
     geometry_alphas : tuple of float
         alpha values of the geometry scans (phi(L), V/A, epsilon).
     alpha_series : tuple of float
@@ -89,6 +93,7 @@ class Scale:
     spread_r_max: float
     spread_t_max: float
     geometry_alphas: tuple
+    geometry_r_max: tuple = ()
     alpha_series: tuple = (0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8)
     seed: int = 20130101
     strategy: str = "trials"
@@ -108,6 +113,7 @@ SCALES = {
         rays=10_000, rays_small_mfp=30_000, samples=1, batches=1, walkers=2_000,
         spread_r_max=40, spread_t_max=4_000.0,
         geometry_alphas=(0.1, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8),
+        geometry_r_max=(10, 14, 20, 28, 40, 57, 80, 113, 160),
     ),
     "standard": Scale(
         name="standard",
@@ -116,6 +122,7 @@ SCALES = {
         rays=100_000, rays_small_mfp=100_000, samples=2, batches=1, walkers=10_000,
         spread_r_max=200, spread_t_max=40_000.0,
         geometry_alphas=(0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8, 1.9),
+        geometry_r_max=(10, 14, 20, 28, 40, 57, 80, 113, 160, 226, 320, 453, 640),
         large_fit_points=6,
     ),
     "paper": Scale(
@@ -142,6 +149,8 @@ def get_scale(name: str = "quick", **overrides) -> Scale:
     if bad:
         raise ValueError(f"unknown scale override(s) {sorted(bad)}; known: {sorted(known)}")
     conv = {k: tuple(v) if isinstance(v, list) else v for k, v in overrides.items()}
+    if "r_max" in conv and "geometry_r_max" not in conv:
+        conv["geometry_r_max"] = ()  # the geometry scans follow an overridden r_max series
     return replace(s, **conv)
 
 
@@ -186,6 +195,8 @@ class Series:
             return tuple(self.r_max)
         if self.kind == "transmit" and self.mfp < 0.5:
             return tuple(scale.r_max_small_mfp)
+        if self.kind == "geometry" and scale.geometry_r_max:
+            return tuple(scale.geometry_r_max)
         return tuple(scale.r_max)
 
     def pack_params(self, r_max: float, scale: Scale) -> dict:

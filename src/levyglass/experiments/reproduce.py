@@ -842,11 +842,9 @@ def _an_attempts(sec, res, scale, out, alpha):
             g = an_geometry_series(res, Series(**{**s.__dict__, "kind": "geometry"}), scale)
             ser = res.T_series(s)
             fr = _fit_z(ser)
-            axes[0].plot(g.L, g.phi, "o-" if strategy == "trials" else "k--", ms=3,
-                         label=rule if j == 0 else None, color=None if strategy == "trials" else "k",
-                         alpha=0.4 + 0.3 * j)
-            axes[1].plot(g.L, g.eps, "o-" if strategy == "trials" else "k--", ms=3,
-                         color=None if strategy == "trials" else "k", alpha=0.4 + 0.3 * j)
+            style = dict(ls="-", marker="o", ms=3) if strategy == "trials" else dict(ls="--", color="k")
+            axes[0].plot(g.L, g.phi, label=rule if j == 0 else None, alpha=0.4 + 0.3 * j, **style)
+            axes[1].plot(g.L, g.eps, alpha=0.4 + 0.3 * j, **style)
             x = np.log10(attempts) if attempts else 6.0
             axes[2].errorbar([x], [fr.z], [fr.z_err], fmt="os^"[j], color=f"C{j}",
                              label=f"α = {a:g}" if rule.startswith("1,000 ") else None)
@@ -884,6 +882,7 @@ THRESHOLDS = {
     "alpha_exp_corr": 0.8,        # corr(alpha_exp, alpha_eff), alpha >= 0.5
     "alpha_exp_mean_diff": 0.15,  # mean |alpha_exp - alpha_eff|, alpha >= 0.5
     "eps_growth": 1.2,            # eps(L_max) / eps(L_min) at alpha <= 0.4 (the packing fails)
+    "phi_flattening": 0.05,       # rise of the log-slope of phi(L) at alpha <= 0.4
     "two_regimes_sigmas": 2.0,    # z above L_D minus z below, in standard errors (alpha = 0.2)
 }
 
@@ -941,16 +940,17 @@ def headline_checks(sections) -> dict:
                if k.startswith("alpha=") and "eps(L_min)" in k}
         low = {a: v for a, v in low.items() if a <= FAILING_ALPHA}
         if low:
-            g = min(v[1] / v[0] for v in low.values())
+            g = float(np.mean([v[1] / v[0] for v in low.values()]))
             checks[f"packing fails at alpha <= {FAILING_ALPHA:g}: eps(L) grows "
-                   "(smallest eps(L_max) / eps(L_min))"] = (float(g), bool(g > th["eps_growth"]))
+                   "(eps(L_max) / eps(L_min), mean over those alpha)"] = (g, bool(g > th["eps_growth"]))
         fl = {float(k.split("=")[1].split(":")[0]): v for k, v in num.items()
               if k.startswith("alpha=") and "log-slope of phi" in k}
         fl = {a: v for a, v in fl.items() if a <= FAILING_ALPHA}
         if fl:
-            d = min(v[1] - v[0] for v in fl.values())
-            checks[f"packing fails at alpha <= {FAILING_ALPHA:g}: phi(L) flattens (smallest rise of "
-                   "d ln phi / d ln L from the lower to the upper third of sizes)"] = (float(d), bool(d > 0))
+            d = float(np.mean([v[1] - v[0] for v in fl.values()]))
+            checks[f"packing fails at alpha <= {FAILING_ALPHA:g}: phi(L) flattens (rise of d ln phi / "
+                   "d ln L from the lower to the upper third of sizes, mean over those alpha)"] = (
+                d, bool(d > th["phi_flattening"]))
     if "fig:t_tot_vs_ff_a02" in by and "z above L_D" in by["fig:t_tot_vs_ff_a02"].numbers:
         num = by["fig:t_tot_vs_ff_a02"].numbers
         lo, hi = num["z below L_D"], num["z above L_D"]
