@@ -1,0 +1,94 @@
+"""Golden digests: SHA-256 of packings and transport results for a fixed matrix of cases.
+
+Why this file exists: refactors of the packing and transport kernels must leave every
+result bit for bit the same.  ``tests/test_golden.py`` recomputes these digests and compares
+them with ``digests.json``; a change that alters a result on purpose regenerates the file
+with ``python tests/golden/make.py`` and says why in its commit.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).parent
+#: stats that measure time, not what was computed
+_CLOCK = {"seconds", "seconds_total"}
+
+
+def _h(*arrays) -> str:
+    h = hashlib.sha256()
+    for a in arrays:
+        a = np.ascontiguousarray(a)
+        h.update(str(a.dtype).encode() + str(a.shape).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def packing_cases():
+    """(name, pack keywords): seeds x strategies x methods x boundaries, and fixed filling."""
+    out = []
+    for seed in (1, 2):
+        for strategy in ("trials", "free"):
+            for method in ("random", "close", "roll"):
+                for boundary in ("slab", "periodic"):
+                    kw = dict(alpha=1.0, r_max=8.0, rs=4.0, aspect=2.0, boundary=boundary,
+                              method=method, strategy=strategy, attempts=2000, seed=seed)
+                    out.append((f"{strategy}-{method}-{boundary}-s{seed}", kw))
+    out.append(("trials-fill0.7-s3", dict(alpha=0.8, r_max=12.0, fill=0.7, seed=3)))
+    out.append(("trials-alpha2.8-s4", dict(alpha=2.8, r_max=10.0, seed=4)))
+    return out
+
+
+def packing_digest(p) -> dict:
+    stats = {k: v for k, v in sorted(p.stats.items()) if k not in _CLOCK}
+    return {"xyr": _h(p.x, p.y, p.r),
+            "stats": hashlib.sha256(json.dumps(stats, sort_keys=True, default=str).encode()).hexdigest()}
+
+
+def transport_cases():
+    """(name, function, keywords) on one slab and one periodic packing, 1 and 2 threads."""
+    out = []
+    for seed in (5, 6):
+        for workers in (1, 2):
+            out.append((f"transmit-s{seed}-w{workers}", "transmit",
+                        dict(n_rays=3000, mfp=1.0, seed=seed, workers=workers)))
+            out.append((f"spread-s{seed}-w{workers}", "spread",
+                        dict(n_walkers=500, times=[10.0, 100.0], mfp=1.0, seed=seed, workers=workers)))
+    return out
+
+
+def transport_digest(ds) -> str:
+    h = hashlib.sha256()
+    for name in sorted(ds.variables):
+        h.update(name.encode())
+        h.update(np.ascontiguousarray(ds[name].values).tobytes())
+    return h.hexdigest()
+
+
+def compute() -> dict:
+    import levyglass as lg
+
+    out = {"packings": {}, "transport": {}}
+    for name, kw in packing_cases():
+        out["packings"][name] = packing_digest(lg.pack(**kw))
+    slab = lg.pack(1.0, 10.0, rs=4.0, aspect=2.0, seed=7)
+    box = lg.pack(1.0, 10.0, rs=4.0, aspect=1.0, boundary="periodic", seed=8)
+    for name, fn, kw in transport_cases():
+        if fn == "transmit":
+            res = lg.transmit(slab, **kw)
+        else:
+            res = lg.spread(box, **kw)
+        out["transport"][name] = transport_digest(res.to_dataset())
+    return out
+
+
+if __name__ == "__main__":
+    d = compute()
+    (HERE / "digests.json").write_text(json.dumps(d, indent=1, sort_keys=True) + "\n")
+    print(f"wrote {HERE / 'digests.json'}: {len(d['packings'])} packings, {len(d['transport'])} transport",
+          file=sys.stderr)
