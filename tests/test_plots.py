@@ -221,3 +221,34 @@ def test_cli_plot_geometry_refuses_foreign_file(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "x.nc" in err and len(err.strip().splitlines()) == 1
     assert main(["plot", "geometry", str(tmp_path / "missing.nc"), "-o", str(tmp_path / "o.png")]) == 2
+
+
+def test_tex_labels_in_one_pass():
+    from levyglass.plots import tex
+
+    assert tex("alpha=0.4, R_S=6, lambda=1: z=1.29±0.02") == (
+        r"$\alpha = 0.4$, $R_S = 6$, $\lambda = 1$: $z = 1.29 \pm 0.02$")
+    assert tex("1 - alpha_eff") == r"$1-\alpha_{\rm eff}$"   # not alpha replaced inside it again
+    assert tex("phi(L)") == r"$\varphi(L)$" and tex("$x$") == "$x$"
+
+
+def test_polish_moves_shared_constants_to_the_title_and_plain_log_ticks():
+    import matplotlib.pyplot as plt
+
+    from levyglass.plots import polish
+
+    fig, ax = plt.subplots()
+    for a in (0.4, 0.8):
+        ax.plot([300, 400, 450], [1, 2, 3], label=f"alpha={a:g}, R_S=6, lambda=1")
+    ax.set(xscale="log", xlabel="L", ylabel="T(L)", title="T(L)")
+    ax.legend()
+    polish(fig)
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert texts == [r"$\alpha = 0.4$", r"$\alpha = 0.8$"]
+    assert r"$R_S = 6$" in ax.get_title() and r"$\lambda = 1$" in ax.get_title()
+    assert ax.get_xlabel() == r"$L$ ($r_{\min}$)"
+    fig.canvas.draw()
+    labels = [t.get_text() for t in ax.xaxis.get_minorticklabels() if t.get_text()]
+    # less than a decade: only 2, 3, 4, 5 ... times a power of ten, never run together
+    assert labels and all("times10^{2}" in t for t in labels)
+    plt.close(fig)

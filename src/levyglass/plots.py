@@ -28,6 +28,8 @@ from matplotlib.patches import Rectangle  # noqa: E402
 __all__ = [
     "new_axes",
     "save_figure",
+    "polish",
+    "tex",
     "periodic_images",
     "plot_packing",
     "plot_phi",
@@ -59,6 +61,118 @@ def save_figure(ax_or_fig, path, dpi=150):
     fig.savefig(path, dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     return path
+
+
+# ASCII names of the analysis code -> mathtext, longest first (applied to labels, titles,
+# legend entries).  Lengths are in units of r_min and times in units of r_min / c.
+_TEX = [
+    ("t^(1/z) P(r, t)", r"$t^{1/z}P(r,t)$"), ("r / t^(1/z)", r"$r\,/\,t^{1/z}$"),
+    ("L^(2z-1) T(L, t)", r"$L^{2z-1}\,T(L,t)$"), ("t / L^z", r"$t\,/\,L^{z}$"),
+    ("step l = s + s_bar", r"step length $l = s + \bar s$ ($r_{\min}$)"), ("p_s(l)", r"$p_s(l)$"),
+    ("s^-(alpha+1)", r"$s^{-(\alpha+1)}$"), ("phi ~ L^(alpha_exp-1)", r"$\varphi \sim L^{\alpha_{\rm exp}-1}$"),
+    ("phi(L) = 1 - f", r"$\varphi(L) = 1-f$"), ("1 - f(L)", r"$1-f(L)$"), ("phi(L)", r"$\varphi(L)$"),
+    ("1 - alpha_eff", r"$1-\alpha_{\rm eff}$"), ("alpha_eff", r"$\alpha_{\rm eff}$"),
+    ("alpha_exp", r"$\alpha_{\rm exp}$"), ("epsilon(L)", r"$\varepsilon(L)$"),
+    ("z(alpha)", r"$z(\alpha)$"), ("2/(2-alpha)", r"$2/(2-\alpha)$"), ("1+alpha", r"$1+\alpha$"),
+    ("r_max = L / R_S", r"$r_{\max} = L/R_S$ ($r_{\min}$)"), ("L (R_S = 6)", r"$L$ ($r_{\min}$; $R_S = 6$)"),
+    ("r_max", r"$r_{\max}$"), ("R_S", r"$R_S$"), ("alpha", r"$\alpha$"), ("lambda", r"$\lambda$"),
+    ("epsilon", r"$\varepsilon$"), ("z(L)", r"$z(L)$"), ("T(L)", r"$T(L)$"), ("L_D", r"$L_D$"),
+]
+#: axis labels that get their unit
+_UNITS = {"L": r"$L$ ($r_{\min}$)", "t": r"$t$ ($r_{\min}/c$)", "r": r"$r$ ($r_{\min}$)",
+          "V/A": r"$V/A$ ($r_{\min}$)", "z": r"$z$"}
+
+
+_SYM = {"alpha": r"\alpha", "lambda": r"\lambda", "R_S": "R_S", "r_max": r"r_{\max}", "f": "f",
+        "z": "z", "L": "L", "eps": r"\varepsilon", "phi": r"\varphi"}
+
+
+def _tex_re():
+    import re
+
+    keys = sorted((a for a, _ in _TEX), key=len, reverse=True)
+    kv = r"\b(" + "|".join(sorted(_SYM, key=len, reverse=True)) + r")\s*=\s*([-+0-9.eE]+(?:±[0-9.eE]+)?)"
+    return re.compile(kv + "|" + "|".join(re.escape(k) for k in keys))
+
+
+_TEX_RE = _tex_re()
+
+
+def tex(text: str) -> str:
+    """An ASCII label of the analysis code (``alpha=0.8``, ``phi(L)``) in mathtext
+    (``$\\alpha = 0.8$``, ``$\\varphi(L)$``), in one pass (nothing is replaced twice)."""
+    if not text or "$" in text:
+        return text
+    table = dict(_TEX)
+
+    def sub(m):
+        if m.group(1):
+            value = m.group(2).replace("±", r" \pm ")
+            return f"${_SYM[m.group(1)]} = {value}$"
+        return table[m.group(0)]
+    return _TEX_RE.sub(sub, text)
+
+
+def _log_formatter(ax, axis):
+    """Plain log ticks: powers of ten, and 2 and 5 times them only when the axis spans less
+    than about a decade and a half (no run-together minor labels)."""
+    from matplotlib.ticker import FuncFormatter, LogFormatterSciNotation, NullFormatter
+
+    lo, hi = (ax.get_xlim() if axis == "x" else ax.get_ylim())
+    span = np.log10(hi / lo) if lo > 0 and hi > 0 else 10.0
+    target = ax.xaxis if axis == "x" else ax.yaxis
+    target.set_major_formatter(LogFormatterSciNotation())
+    if span > 1.5:
+        target.set_minor_formatter(NullFormatter())
+        return
+
+    def minor(v, _pos):
+        e = np.floor(np.log10(v) + 1e-9)
+        m = round(v / 10 ** e, 6)
+        if m not in (2.0, 5.0) and not (span < 0.7 and m in (3.0, 4.0, 6.0, 8.0)):
+            return ""
+        return rf"${m:g}\times10^{{{int(e)}}}$"
+    target.set_minor_formatter(FuncFormatter(minor))
+
+
+def _common_parts(labels):
+    """The ``key=value`` parts shared by every label (comma-separated), in order."""
+    parts = [[x.strip() for x in str(lab).split(":")[0].split(",")] for lab in labels]
+    if len(parts) < 2:
+        return []
+    return [x for x in parts[0] if "=" in x and all(x in q for q in parts[1:])]
+
+
+def polish(fig):
+    """Make a figure ready for a talk: mathtext names, units on lengths and times, plain
+    log ticks, and legends that show only what varies (the shared constants go to the title).
+    Returns the figure."""
+    for ax in fig.axes:
+        xl, yl = ax.get_xlabel(), ax.get_ylabel()
+        ax.set_xlabel(_UNITS.get(xl, tex(xl)))
+        ax.set_ylabel(_UNITS.get(yl, tex(yl)))
+        title = ax.get_title()
+        leg = ax.get_legend()
+        if leg is not None:
+            texts = [t.get_text() for t in leg.get_texts()]
+            common = _common_parts(texts)
+            for t in leg.get_texts():
+                s_ = t.get_text()
+                if common:
+                    head, _, tail = s_.partition(":")
+                    keep = [x.strip() for x in head.split(",") if x.strip() not in common]
+                    s_ = ", ".join(keep) + (":" + tail if tail else "")
+                t.set_text(tex(s_.strip()))
+            if common:
+                extra = ", ".join(common)
+                title = f"{title} ({extra})" if title else extra
+            if leg.get_title().get_text():
+                leg.set_title(tex(leg.get_title().get_text()))
+        ax.set_title(tex(title), fontsize="medium")
+        for axis in ("x", "y"):
+            if (ax.get_xscale() if axis == "x" else ax.get_yscale()) == "log":
+                _log_formatter(ax, axis)
+    return fig
 
 
 def periodic_images(x, y, r, lx, ly, periodic_x=False):

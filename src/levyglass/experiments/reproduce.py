@@ -238,8 +238,11 @@ class ReproduceResult:
 def _fig(fig, path):
     import matplotlib.pyplot as plt
 
+    from ..plots import polish
+
+    polish(fig)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=150)
     plt.close(fig)
 
 
@@ -468,6 +471,7 @@ def _an_epsilon(sec, res, scale, out, alpha):
             sec.numbers[f"alpha={s.alpha:g}: log-slope of phi, lower and upper third of sizes"] = [
                 _log_slope(ds.L.values[:k], ds.phi.values[:k]), _log_slope(ds.L.values[-k:], ds.phi.values[-k:])]
     ax.axhline(1.0, ls="--", color="k", lw=0.7)
+    ax.text(ax.get_xlim()[0] * 1.05, 1.02, "λ = 1", fontsize=7, va="bottom")
     ax.set(xscale="log", yscale="log", xlabel="L", ylabel="epsilon(L)", title=sec.preset.title)
     ax.legend(fontsize=6, ncol=2, title="alpha")
     fn = f"{_slug(sec.preset.id)}.png"
@@ -523,6 +527,22 @@ def _an_alpha_exp_table(sec, res, scale, out, alpha):
                      "alpha_eff_formula is eq. VA_dlog averaged over the same r_max range.")
 
 
+def _break_point(L, y, min_points=3):
+    """Index k of the break of the best two-segment power law of y(L) (segments [0, k] and
+    [k, n), each of at least ``min_points`` sizes): least squares in log-log."""
+    x, v = np.log(np.asarray(L, float)), np.log(np.asarray(y, float))
+    n = len(x)
+    best, kb = math.inf, n // 2
+    for k in range(min_points - 1, n - min_points + 1):
+        r = 0.0
+        for sl in (slice(0, k + 1), slice(k, n)):
+            c = np.polyfit(x[sl], v[sl], 1)
+            r += float(np.sum((np.polyval(c, x[sl]) - v[sl]) ** 2))
+        if r < best:
+            best, kb = r, k
+    return kb
+
+
 def _an_t_and_phi(sec, res, scale, out, alpha):
     from ..analysis.fits import fit_z
 
@@ -533,19 +553,19 @@ def _an_t_and_phi(sec, res, scale, out, alpha):
     axes[0].errorbar(ser["L"], ser["T"], ser["T_err"], fmt="s", ms=4)
     n = len(ser["L"])
     if sec.preset.id.endswith("a02") and n >= 6:
-        # two regimes, split where the turbid fraction stops decreasing
-        phi = g.phi.values
-        k = int(np.argmin(phi[: n - 2])) if n > 4 else n // 2
-        k = min(max(k, 2), n - 3)
+        # two regimes, split where the turbid fraction bends: the break of the best
+        # two-segment power law of phi(L) (each segment at least three sizes)
+        k = _break_point(g.L.values, g.phi.values)
         fr1 = fit_z(ser["L"][: k + 1], ser["transmitted"][: k + 1], ser["n_rays"][: k + 1])
         fr2 = fit_z(ser["L"][k:], ser["transmitted"][k:], ser["n_rays"][k:])
-        for fr, sl in ((fr1, slice(0, k + 1)), (fr2, slice(k, None))):
+        for fr, sl, side in ((fr1, slice(0, k + 1), "L ≤ L_D"), (fr2, slice(k, None), "L ≥ L_D")):
             xx = ser["L"][sl]
-            axes[0].plot(xx, fr.predict(xx), "-", label=f"z={fr.z:.2f}±{fr.z_err:.2f}")
-        sec.numbers["L_D (split, where phi stops decreasing)"] = float(ser["L"][k])
+            axes[0].plot(xx, fr.predict(xx), "-", label=f"{side}: z={fr.z:.2f}±{fr.z_err:.2f}")
+        sec.numbers["L_D (break of the two-segment power law of phi(L); the paper: ~650)"] = float(ser["L"][k])
         sec.numbers["z below L_D"] = _zdict(fr1)
         sec.numbers["z above L_D"] = _zdict(fr2)
-        axes[1].axvline(ser["L"][k], ls="--", color="k")
+        axes[1].axvline(ser["L"][k], ls="--", color="k", label=f"L_D = {ser['L'][k]:g}")
+        axes[1].legend(fontsize=7)
     else:
         fr = _fit_z(ser)
         axes[0].plot(ser["L"], fr.predict(ser["L"]), "-", label=f"z={fr.z:.2f}±{fr.z_err:.2f}")
