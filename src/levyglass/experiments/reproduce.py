@@ -765,8 +765,18 @@ def _large_note(scale, why):
     return f"Fits over the {scale.large_fit_points} largest sizes ({why})."
 
 
-def _table_z(sec, res, scale, out, alpha, rowkey, colkey, large):
-    zs = an_T_series(sec, res, scale, alpha, out, large=large)
+_COLNAME = {"rs": "R_S", "mfp": "lambda", "fill": "f"}
+
+
+def _table_z(sec, res, scale, out, alpha, rowkey, colkey, large, group):
+    """A z table beside the paper's, drawn as z against alpha: ours filled with error bars,
+    the paper's open, one colour per column (the T(L) curves are in the data files)."""
+    zs = {}
+    for s in _transmit_series_of(sec.preset, scale, alpha):
+        ser = res.T_series(s)
+        fr = _fit_z(ser, _large_lo(len(ser["L"]), scale) if large else 0)
+        zs[s] = (fr, ser)
+        sec.numbers[s.label()] = _zdict(fr)
     t = Table(sec.preset.id, sec.preset.title)
     for s, (fr, ser) in zs.items():
         row, col = rowkey(s), colkey(s)
@@ -774,27 +784,53 @@ def _table_z(sec, res, scale, out, alpha, rowkey, colkey, large):
               sec.preset.paper.get((row, col)), fr.z, fr.z_err,
               L_min=float(fr.x_range[0]), L_max=float(fr.x_range[1]), chi2_red=fr.chi2_red)
     sec.tables.append(t)
+    fig, (ax,) = _subplots(size=(5.6, 4.0))
+    groups = {}
+    for s_ in zs:
+        groups.setdefault(group(s_), []).append(s_)
+    for i, (name, ss) in enumerate(groups.items()):
+        ss = sorted(ss, key=lambda s_: s_.alpha)
+        a = np.array([s_.alpha for s_ in ss]) + 0.012 * (i - (len(groups) - 1) / 2)
+        ax.errorbar(a, [zs[s_][0].z for s_ in ss], [zs[s_][0].z_err for s_ in ss], fmt="o-", ms=4,
+                    color=f"C{i}", label=f"ours, {name}")
+        pv = [sec.preset.paper.get((rowkey(s_), colkey(s_))) for s_ in ss]
+        m = np.array([v is not None for v in pv])
+        if m.any():
+            ax.plot(a[m], [v for v in pv if v is not None], "s--", mfc="none", ms=6, lw=0.7,
+                    color=f"C{i}", label=f"paper, {name}")
+    ax.axhline(2, ls=":", color="k", lw=0.8)
+    L_max = max(float(fr.x_range[1]) for fr, _ in zs.values())
+    ax.set(xlabel="alpha", ylabel="z", title=f"{sec.preset.title}; ours up to L = {L_max:g}")
+    ax.legend(fontsize=6, ncol=2)
+    fn = f"{_slug(sec.preset.id)}.png"
+    _fig(fig, out / fn)
+    sec.figures.append((fn, f"{sec.preset.what} Filled: ours (fits of T(L) ∝ L^-(z-1), ±1σ); "
+                            "open: the paper's table; dotted: z = 2."))
     for s, (fr, ser) in zs.items():
         sec.data[f"T_{_slug(s.label())}"] = _T_dataset(ser, s)
     return t
 
 
 def _an_z_mfp_table(sec, res, scale, out, alpha):
-    _table_z(sec, res, scale, out, alpha, lambda s: s.alpha, lambda s: s.mfp, large=True)
+    _table_z(sec, res, scale, out, alpha, lambda s: s.alpha, lambda s: s.mfp, large=True,
+             group=lambda s: f"lambda={s.mfp:g}")
     sec.notes.append(_large_note(scale, "'fits at large L', as the paper"))
 
 
 def _an_z_rs_table(sec, res, scale, out, alpha):
-    _table_z(sec, res, scale, out, alpha, lambda s: s.alpha, lambda s: s.rs, large=False)
+    _table_z(sec, res, scale, out, alpha, lambda s: s.alpha, lambda s: s.rs, large=False,
+             group=lambda s: f"R_S={s.rs:g}")
 
 
 def _an_z_fix_table(sec, res, scale, out, alpha):
-    _table_z(sec, res, scale, out, alpha, lambda s: (s.mfp, s.alpha), lambda s: s.fill, large=True)
+    _table_z(sec, res, scale, out, alpha, lambda s: (s.mfp, s.alpha), lambda s: s.fill, large=True,
+             group=lambda s: f"lambda={s.mfp:g}, f={s.fill:g}")
     sec.notes.append(_large_note(scale, "the paper quotes z at its largest size"))
 
 
 def _an_z_rs_fix_table(sec, res, scale, out, alpha):
-    _table_z(sec, res, scale, out, alpha, lambda s: s.alpha, lambda s: s.rs, large=False)
+    _table_z(sec, res, scale, out, alpha, lambda s: s.alpha, lambda s: s.rs, large=False,
+             group=lambda s: f"R_S={s.rs:g}")
 
 
 def _an_ps_3lambda(sec, res, scale, out, alpha):
