@@ -252,3 +252,17 @@ def test_polish_moves_shared_constants_to_the_title_and_plain_log_ticks():
     # less than a decade: only 2, 3, 4, 5 ... times a power of ten, never run together
     assert labels and all("times10^{2}" in t for t in labels)
     plt.close(fig)
+
+
+def test_plot_packing_title_names_the_packing():
+    import matplotlib.pyplot as plt
+
+    from levyglass import pack
+    from levyglass.plots import plot_packing
+
+    p = pack(1.0, 6.0, rs=4, aspect=1.5, seed=3)
+    ax = plot_packing(p)
+    t = ax.get_title()
+    assert r"$\alpha = 1$" in t and r"$r_{\max} = 6$" in t and f"$N = {p.n}$" in t
+    assert f"$f = {p.filling_fraction:.3f}$" in t and "periodic images" in t
+    plt.close(ax.figure)

@@ -260,11 +260,22 @@ def plot_packing(packing, ax=None, images=True, color="tab:blue", image_color="t
     ax.set_xlim(-pad_x - 0.01 * lx, lx + pad_x + 0.01 * lx)
     ax.set_ylim(-pad_y - 0.01 * ly, ly + pad_y + 0.01 * ly)
     ax.set_aspect("equal")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
+    ax.set_xlabel(r"$x$ ($r_{\min}$)")
+    ax.set_ylabel(r"$y$ ($r_{\min}$)")
     if title is None:
-        title = f"{len(r)} disks, f = {np.pi * np.sum(np.asarray(r) ** 2) / (lx * ly):.3f}"
-    ax.set_title(title)
+        params = getattr(packing, "params", {}) or {}
+        f = np.pi * np.sum(np.asarray(r) ** 2) / (lx * ly)
+        head = []
+        if "alpha" in params:
+            head.append(rf"$\alpha = {params['alpha']:g}$")
+        r_max = params.get("r_max", float(np.max(r)) if len(r) else 0.0)
+        head.append(rf"$r_{{\max}} = {r_max:g}$")
+        head += [f"$N = {len(r)}$", f"$f = {f:.3f}$"]
+        title = ", ".join(head)
+        if images and pad_y > 0:
+            walls = "x and y" if periodic_x else "y"
+            title += f"\nframe: the box; lighter: periodic images across {walls}"
+    ax.set_title(title, fontsize="medium")
     return ax
 
 
