@@ -1054,6 +1054,21 @@ def _transmit_injection() -> str:
     return inspect.signature(transmit).parameters["injection"].default
 
 
+def _far_row(tid, r, paper) -> str:
+    """One z-table entry more than 3 sigma from the paper's, with the reason that fits it."""
+    what = ", ".join(f"{k} = {r[k]:g}" for k in ("alpha", "rs", "mfp", "fill") if r.get(k) is not None)
+    L_max = r.get("L_max", float("nan"))
+    L_paper = r.get("rs", 6.0) * max(paper.r_max)
+    head = f"{tid} ({what}): {r['ours']:.3f} ± {r['err']:.3f} against {r['paper']:.2f} ({r['diff_sigma']:+.1f}σ). "
+    if r["ours"] < r["paper"] and L_max < L_paper:
+        return head + (f"Below the paper's: our fit reaches L = {L_max:g}, the paper's {L_paper:g}, and z(L) "
+                       "grows with L (the z(L) figures), so a fit over smaller sizes gives a smaller z.")
+    if r["ours"] > r["paper"] and L_max < L_paper:
+        return head + (f"Above the paper's although our sizes are smaller (L ≤ {L_max:g}): not explained "
+                       "by size; compare the z(L) figures and the packing rule (ext:attempts).")
+    return head + "At the paper's sizes: not explained by size."
+
+
 def _differences(sections, scale: Scale, checks) -> list[str]:
     """The 'where we differ' bullets, every number and setting from the configuration and
     the results (so that they cannot go stale)."""
@@ -1080,12 +1095,9 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
                       if smaller else "."))
         far = [(tid, r) for tid, r in big if abs(r["diff_sigma"]) > 3]
         if far:
-            rows = "; ".join(f"{tid} " + ", ".join(f"{k} {r[k]:g}" for k in ("alpha", "rs", "mfp", "fill")
-                                                  if r.get(k) is not None)
-                             + f": {r['ours']:.3f} vs {r['paper']:.2f} ({r['diff_sigma']:+.1f}σ, "
-                               f"L ≤ {r.get('L_max', float('nan')):g})"
-                             for tid, r in far)
-            out.append(f"**Entries beyond 3σ.** {rows}.")
+            out.append("**Entries beyond 3σ**, each with its reason:")
+            for tid, r in far:
+                out.append("  - " + _far_row(tid, r, paper))
     out.append(f"**Ray counts.** {scale.rays:,} rays per size ({scale.rays_small_mfp:,} at λ = 0.1) against "
                f"the paper's {_sci(paper.rays)}; our error bars are the fits' own "
                "(binomial errors per point, scaled by √(χ²/dof) when the points scatter more than that, "
@@ -1152,7 +1164,7 @@ def write_report(out: Path, sections, scale: Scale, checks, seconds: float, stor
             lines += [f"- {n}"]
         lines.append("")
     lines += ["## Where we differ", ""]
-    lines += [f"- {d}" for d in _differences(sections, scale, checks)]
+    lines += [d if d.startswith("  - ") else f"- {d}" for d in _differences(sections, scale, checks)]
     lines.append("")
     path = out / "report.md"
     tmp = path.with_suffix(".md.tmp")
