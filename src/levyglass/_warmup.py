@@ -1,0 +1,68 @@
+"""Compile every numba kernel once, ahead of the first command (``python -m levyglass._warmup``).
+
+Why this module exists: the kernels are compiled on first use and cached on disk
+(``cache=True``); compiling them all takes a minute or two, which a newcomer's first command
+would otherwise spend in silence.  ``make run`` / ``make test`` run this module at set-up, and
+the CLI says in one line on stderr when a command is about to compile (:func:`cold`).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+__all__ = ["cold", "warm_up", "COMPILE_MINUTES"]
+
+#: About how long compiling every kernel takes on a 2-core machine (minutes).
+COMPILE_MINUTES = 2
+
+
+def _entry_kernels():
+    """The dispatchers whose compiled code a first pack, transmit or spread needs."""
+    from .geometry import placement
+    from .transport import kernels
+
+    return [placement._pack_kernel, kernels.transmit_chunk, kernels.spread_chunk]
+
+
+def cold() -> bool:
+    """True when a main kernel has no valid on-disk cache (the next run compiles it)."""
+    try:
+        from numba.core.caching import FunctionCache
+
+        for disp in _entry_kernels():
+            if not FunctionCache(disp.py_func)._cache_file._load_index():
+                return True
+    except Exception:  # noqa: BLE001 - numba's cache layout is private: never fail on it
+        return False
+    return False
+
+
+def warm_up() -> float:
+    """Run every kernel on tiny inputs (compiling and caching it); return the seconds spent."""
+    import levyglass as lg
+
+    t0 = time.perf_counter()
+    for strategy in ("trials", "free"):
+        for method in ("random", "close", "roll"):
+            lg.pack(1.0, 6.0, rs=4, aspect=2, method=method, strategy=strategy, attempts=50, seed=1)
+    slab = lg.pack(1.0, 6.0, rs=4, aspect=2, seed=1)
+    box = lg.pack(1.0, 6.0, rs=4, aspect=1, boundary="periodic", seed=1)
+    slab.validate()
+    lg.transmit(slab, 200, seed=1)
+    lg.spread(box, 50, times=[5.0, 20.0], seed=1)
+    lg.steps(slab, 50, seed=1)
+    lg.trajectories(slab, 2, seed=1)
+    return time.perf_counter() - t0
+
+
+def main() -> int:
+    print(f"levyglass: compiling the numba kernels once (about {COMPILE_MINUTES} min) ...",
+          file=sys.stderr, flush=True)
+    secs = warm_up()
+    print(f"levyglass: kernels compiled and cached in {secs:.0f} s", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
