@@ -359,3 +359,16 @@ def test_collapse_curvature_error_without_errors():
     assert abs(fit.z - z_true) < 0.02
     d = fit.to_dict()
     assert d["z"] == fit.z
+
+
+def test_reprs_show_the_physics():
+    import numpy as np
+
+    from levyglass.analysis.fits import fit_z
+    from levyglass.geometry.analysis import fit_alpha_exp
+
+    L = np.array([60.0, 120.0, 240.0, 480.0])
+    fr = fit_z(L, np.round(10_000 * 0.3 * (L / 60) ** -0.6), np.full(4, 10_000))
+    assert repr(fr).startswith(f"ZFit(z={fr.z:.4f} ± {fr.z_err:.4f}") and "exponent" not in repr(fr)
+    fa = fit_alpha_exp(L, 0.1 * (L / 60) ** -0.3)
+    assert repr(fa).startswith(f"AlphaExpFit(alpha_exp={fa.alpha_exp:.4f}")

@@ -104,6 +104,11 @@ class FitResult:
     def _derived(cls) -> tuple:
         return ()
 
+    def __repr__(self) -> str:
+        return (f"{type(self).__name__}(exponent={self.exponent:.4f} ± {self.exponent_err:.4f}, "
+                f"prefactor={self.prefactor:.4g}, x in [{self.x_range[0]:g}, {self.x_range[1]:g}], "
+                f"n_points={self.n_points}, chi2_red={self.chi2_red:.3g})")
+
 
 @dataclass
 class ZFit(FitResult):
@@ -120,6 +125,10 @@ class ZFit(FitResult):
     @classmethod
     def _derived(cls) -> tuple:
         return ("z", "z_err")
+
+    def __repr__(self) -> str:
+        return (f"ZFit(z={self.z:.4f} ± {self.z_err:.4f}, L in [{self.x_range[0]:g}, {self.x_range[1]:g}], "
+                f"n_points={self.n_points}, chi2_red={self.chi2_red:.3g}, method={self.method!r})")
 
 
 # ----------------------------------------------------------------------------- checks

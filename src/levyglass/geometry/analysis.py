@@ -367,6 +367,10 @@ class AlphaExpFit(FitResult):
     def _derived(cls):
         return ("alpha_exp", "alpha_exp_err")
 
+    def __repr__(self) -> str:
+        return (f"AlphaExpFit(alpha_exp={self.alpha_exp:.4f} ± {self.alpha_exp_err:.4f}, "
+                f"L in [{self.x_range[0]:g}, {self.x_range[1]:g}], n_points={self.n_points})")
+
 
 def fit_alpha_exp(L, phi, phi_err=None, *, scale_errors=True):
     """Fit ``phi(L) ∝ L^(alpha_exp - 1)`` (paper §III, Fig. alpha_eff_exp).
