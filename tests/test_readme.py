@@ -1,0 +1,20 @@
+"""The README's Python examples run as written (in a scratch directory)."""
+
+import re
+from pathlib import Path
+
+README = Path(__file__).parent.parent / "README.md"
+
+
+def _python_blocks():
+    return re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+
+
+def test_readme_python_examples_run(tmp_path, monkeypatch):
+    blocks = _python_blocks()
+    assert blocks, "no python block in README.md"
+    monkeypatch.chdir(tmp_path)
+    for code in blocks:
+        ns = {}
+        exec(compile(code, "README.md", "exec"), ns)  # noqa: S102 - the project's own README
+    assert 1.0 < ns["fit"].z < 2.5 and (tmp_path / "pack.h5").is_file()
