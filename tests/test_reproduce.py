@@ -213,3 +213,9 @@ def test_tiny_reproduction_writes_report(tmp_path):
     assert [r["ours"] for r in rows] == [r["ours"] for r in rows2]
     assert n_done() == before
     assert any((out / "data").glob("*.nc"))
+    import xarray as xr
+
+    for f in (out / "data").glob("*.nc"):   # CF: every variable says what it is and its unit
+        with xr.open_dataset(f, engine="h5netcdf") as ds:
+            for name in ds.variables:
+                assert {"long_name", "units"} <= set(ds[name].attrs), (f.name, name)

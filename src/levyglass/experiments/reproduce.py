@@ -235,6 +235,41 @@ class ReproduceResult:
 
 
 # =============================================================================== analyses
+#: CF metadata of the variables the report writes: name -> (long_name, units).  Lengths are
+#: in units of r_min (the smallest radius), times in units of r_min / c.
+_CF = {
+    "L": ("slab thickness L = R_S r_max", "r_min"), "r_max": ("largest disk radius", "r_min"),
+    "alpha": ("Levy exponent alpha of the radii (beta = alpha + 1)", "1"),
+    "t": ("time (path length)", "r_min / c"), "window": ("index of the L window", "1"),
+    "L_mid": ("middle L of the window", "r_min"), "L_first": ("first L of the window", "r_min"),
+    "L_last": ("last L of the window", "r_min"),
+    "f": ("filling fraction f = V_D / V", "1"), "phi": ("turbid fraction phi = 1 - f", "1"),
+    "phi_err": ("standard error of phi over packing samples", "1"),
+    "va": ("V/A of the disks placed (sum r^2 / 2 sum r)", "r_min"),
+    "va_all_radii": ("V/A of every radius of eq. (1) tried", "r_min"),
+    "eps": ("mean turbid thickness epsilon (eq. eps)", "r_min"),
+    "placed": ("disks placed", "1"), "skipped": ("disks skipped (no room found)", "1"),
+    "T": ("total transmission T = transmitted / rays", "1"),
+    "T_err": ("binomial standard error of T", "1"),
+    "transmitted": ("rays transmitted", "1"), "n_rays": ("rays sent", "1"),
+    "z": ("dynamical exponent z", "1"), "z_err": ("standard error of z", "1"),
+    "chi2": ("chi-square of the fit", "1"), "dof": ("degrees of freedom of the fit", "1"),
+    "alpha_exp": ("alpha_exp from phi ~ L^(alpha_exp - 1)", "1"),
+    "alpha_exp_err": ("standard error of alpha_exp", "1"),
+    "alpha_eff": ("alpha_eff of eq. VA_dlog over the same range", "1"),
+    "msd": ("mean square displacement", "r_min2"), "msd_error": ("standard error of the msd", "r_min2"),
+}
+
+
+def _describe(ds):
+    """Give every variable and coordinate of ``ds`` its CF ``long_name`` and ``units``."""
+    for name in list(ds.variables):
+        if name in _CF and "units" not in ds[name].attrs:
+            ln, u = _CF[name]
+            ds[name].attrs.update(long_name=ln, units=u)
+    return ds
+
+
 def _fig(fig, path):
     import matplotlib.pyplot as plt
 
@@ -1231,8 +1266,9 @@ def reproduce(scale="quick", *, only=None, out="results", seed=None, client=None
         for t in sec.tables:
             t.write_csv(out / "tables" / f"{_slug(t.id)}.csv")
         for name, ds in sec.data.items():
-            ds = ds.copy()
-            ds.attrs.update(preset=pid, scale=sc.name, seed=seed, config=json.dumps(sc.to_dict()))
+            ds = _describe(ds.copy())
+            ds.attrs.update(preset=pid, scale=sc.name, seed=seed, config=json.dumps(sc.to_dict()),
+                            Conventions="CF-1.10")
             ds.to_netcdf(out / "data" / f"{_slug(pid)}__{_slug(name)}.nc", engine="h5netcdf")
         sections.append(sec)
     checks = headline_checks(sections)
