@@ -8,7 +8,8 @@ disks, the filling and the peak RSS.  Slab (hard walls in x), L_x = 6 r_max, L_y
 maximal filling (coverage 1), seed 1.
 
     python bench/run_big.py 2.8 1500 free results/big28.log
-    python bench/run_big.py 1.0 1500 trials results/big10t.log
+    python bench/run_big.py 1.0 1500 trials results/big10t.log         # the cover sampler
+    python bench/run_big.py 1.0 1500 trials-pixels results/big10p.log  # the pixel sampler
 """
 
 import json
@@ -41,18 +42,21 @@ def main(argv) -> int:
     t0 = time.perf_counter()
     n = P.n_for_coverage(r_max, alpha, lx * ly)
     rad = radii(n, r_max, alpha)
+    sampler = "pixels" if strategy == "trials-pixels" else "cover"
+    strategy = "trials" if strategy == "trials-pixels" else strategy
     free = strategy == "free"
-    nx, ny = P._grid(lx, ly, P.default_cell(strategy))
+    cells = P._uses_cells(strategy, sampler, False)
+    nx, ny = P._grid(lx, ly, P.default_cell(strategy, sampler))
     none = np.empty(0)
     ox, oy, orr = np.empty(n), np.empty(n), np.empty(n)
     stats = np.zeros(P._NSTATS, dtype=np.int64)
-    arrays = P._kernel_arrays(rad, none, lx, ly, nx, ny, free, P.HEAD_TRIALS)
+    arrays = P._kernel_arrays(rad, none, lx, ly, nx, ny, cells, P.HEAD_TRIALS)
     state = stream_states(1, "placement", 1)[0].copy()
     args = (rad, none, none, none, lx, ly, False, nx, ny, free, 0, 10_000, math.inf, state,
-            ox, oy, orr, stats, *arrays, P.HEAD_TRIALS, False)
+            ox, oy, orr, stats, *arrays, P.HEAD_TRIALS, False, cells and not free)
     t1 = time.perf_counter()
-    print(json.dumps({"event": "start", "n": n, "grid": [nx, ny], "setup_s": t1 - t0}), file=log,
-          flush=True)
+    print(json.dumps({"event": "start", "strategy": strategy, "sampler": sampler, "n": n,
+                      "grid": [nx, ny], "setup_s": t1 - t0}), file=log, flush=True)
     out = []
     th = threading.Thread(target=lambda: out.append(P._pack_kernel(*args)), daemon=True)
     th.start()
@@ -70,7 +74,10 @@ def main(argv) -> int:
                       "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6,
                       "bb_calls": int(stats[4]), "box_builds": int(stats[5]),
                       "room_boxes": int(stats[7]), "trials": int(stats[3]),
-                      "redos": int(stats[15]), "cells_from": int(stats[10])}), file=log, flush=True)
+                      "redos": int(stats[15]), "cells_from": int(stats[10]),
+                      "box_rebuilds": int(stats[12]), "tree_rebuilds": int(stats[22]),
+                      "cover_draws": int(stats[23]), "d_trials": int(stats[24])}), file=log,
+          flush=True)
     return 0
 
 

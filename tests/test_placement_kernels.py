@@ -61,7 +61,8 @@ def test_trials_kernel_is_the_paper_rule_bit_for_bit(periodic):
 def _dense_slab():
     # a well-filled slab: most tiles of the bitmap are full, some rooms are left
     rad = radii(400, 6.0, 1.0)
-    x, y, r, _ = P.place_radii(rad, 24.0, 48.0, "slab", strategy="trials", attempts=100, seed=3)
+    x, y, r, _ = P.place_radii(rad, 24.0, 48.0, "slab", strategy="trials", attempts=100, seed=3,
+                               sampler="pixels")
     return x, y, r, 24.0, 48.0
 
 
@@ -81,7 +82,7 @@ def _free_fraction(x, y, r, lx, ly, rr, npts=2_000_000, seed=0):
 
 
 def test_skipping_full_tiles_keeps_the_law_of_the_paper_rule():
-    # the skip-ahead sampler (default) against the exact law of the literal rule: a disk
+    # the pixel skip-ahead sampler against the exact law of the literal rule: a disk
     # with A attempts is placed with probability 1 - (1-p)^A, uses E min(G, A) =
     # (1 - (1-p)^A) / p trials, and lands uniformly over where it fits
     x, y, r, lx, ly = _dense_slab()
@@ -94,7 +95,8 @@ def test_skipping_full_tiles_keeps_the_law_of_the_paper_rule():
     placed, trials, xs = 0, [], []
     for s in range(n):
         xo, yo, ro, st_ = P.place_radii(np.array([rr]), lx, ly, "slab", strategy="trials",
-                                        attempts=A, seed=100 + s, fixed=(x, y, r))
+                                        attempts=A, seed=100 + s, fixed=(x, y, r),
+                                        sampler="pixels")
         trials.append(st_["trials"])
         if st_["placed"]:
             placed += 1
@@ -605,12 +607,16 @@ def test_fenwick_tree_draws_slots_by_weight_after_many_updates():
     for s in (3, 17, 40):
         sw[s] = tiny * (1 + s % 3)
         P._fen_add(fw, s, sw[s])
-    # the failure the sampler guards against: the tree's total is mostly rounding
+    # the failure the sampler guards against: the tree's total is mostly rounding, and
+    # fw[0] bounds it ("trials" rebuilds when it exceeds _Q_ROUND of the total)
     assert fw[n] > 10 * sw.sum()
+    assert abs(fw[n] - sw.sum()) <= fw[0]
+    assert fw[0] > 1e3 * P._Q_ROUND * fw[n]
     slots = [P._fen_find(fw, u)[0] for u in rng.uniform(0.0, fw[n], 200)]
     assert sum(s >= n or sw[s] == 0.0 for s in slots) > 100  # most draws land on no cell
     P._fen_build(fw, sw)
     assert fw[n] == pytest.approx(sw.sum(), rel=1e-12)
+    assert abs(fw[n] - sw.sum()) <= fw[0] < P._Q_ROUND * fw[n]
     counts = np.zeros(n)
     for u in rng.uniform(0.0, fw[n], 6000):
         s, rem = P._fen_find(fw, u)

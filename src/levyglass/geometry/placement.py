@@ -16,7 +16,19 @@ is bit-identical whatever the number of threads):
     uniform over the open tiles (:func:`_skip_trials`).  The number of trials a disk uses
     and where it lands have exactly the law of the plain rule; ``literal=True`` draws every
     trial (same decisions as a plain implementation on the same stream; the tests compare
-    both with it).
+    both with it).  That is ``sampler="pixels"``, kept for the tests; by default
+    (``sampler="cover"``) a disk makes its first trials so (``HEAD_TRIALS``, at most its
+    attempts) only until a disk first fails them; from then on the free-region cells of
+    ``"free"`` (below) are kept too, and their union S (whole live cells and room boxes)
+    is a superset of where the current disk fits: a trial outside S is a sure failure, so
+    with q = |S| / |D| (D the centre region) the number of failures before the next trial
+    in S is geometric, counted, not drawn; that trial is drawn uniformly from S, fails if
+    outside D or overlapping (S then refined from it as ``"free"`` does: rejections lead to
+    room proofs, boxes, killed cells), and the next q is taken from the refined S.  A disk
+    that finds no live cell left uses all its attempts.  While S is larger than D the
+    trials are drawn over D instead.  Same law of trials and positions again
+    (:func:`_free_disk` with ``att >= 0``; tests/test_trials_cover.py compares it with the
+    literal rule over many seeds).
 
 ``"free"`` (default)
     Samples only from the part of the box where the current disk may still go, so the
@@ -97,6 +109,9 @@ HEAD_TRIALS = 2000
 #: Cap of phi in a cell's branch and bound, and reach of the disks it gathers, beyond the
 #: current radius (units of the cell's half-perimeter): only phi > r matters for a decision.
 _REACH = 0.25
+#: "trials" with the cover sampler: the Fenwick tree of the boxed cells is rebuilt when its
+#: rounding bound exceeds this fraction of the cover's measure |S| (which sets q = |S|/|D|).
+_Q_ROUND = 1e-9
 #: Rejections in one cell before its free radius is computed exactly.
 _BB_AFTER = 2
 #: Rejections in one boxed cell (since its boxes were built) before they are refined.
@@ -109,6 +124,10 @@ _CELL = 1.5
 _MAX_CELLS = 60_000_000
 #: Room boxes are computed for rb = r - _CACHE_SLACK * (excess radius of the room).
 _CACHE_SLACK = 1.0
+#: The same for "trials", whose rooms outlive more radii (most of its disks are skipped, not
+#: placed in them): alpha = 1, r_max = 100, slack 3 made 0.43 as many box rebuilds as 1 and
+#: took 0.79 of the time.
+_CACHE_SLACK_TRIALS = 3.0
 #: The overlap test visits only the cells its circle meets when the radius exceeds this
 #: many cells.
 _RING_CELLS = 4.0
@@ -557,6 +576,12 @@ def _cell_blocked(c, nx, cx, cy, tiles, nbx, nby, hx, hy):
 # one cell area) or *boxed* (apos = -2 - slot: sampled from its cached room boxes, weight
 # their total area, in a Fenwick tree over slots).  fst = [free slots on the stack, boxed
 # cells, slots ever used, tree updates since its last rebuild].
+# fw[0] (no node of the tree) bounds the rounding every node has gathered since the last
+# rebuild: an update v -> v + d of a node is off by at most 2**-53 |v + d|, and every node
+# holds a partial sum of weights >= 0, at most the total (fw[n], rounding aside).
+_FEN_ULP = 2.0 ** -52
+
+
 @njit(cache=True, nogil=True, _nrt=False)
 def _fen_add(fw, s, d):
     n = fw.shape[0] - 1
@@ -564,6 +589,7 @@ def _fen_add(fw, s, d):
     while i <= n:
         fw[i] += d
         i += i & (-i)
+    fw[0] += _FEN_ULP * (abs(fw[n]) + abs(d))
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -586,13 +612,14 @@ def _fen_find(fw, u):
 def _fen_build(fw, sw):
     """The tree afresh from the slot weights (sheds the rounding of many updates)."""
     n = sw.shape[0]
-    fw[0] = 0.0
     for i in range(1, n + 1):
         fw[i] = sw[i - 1]
     for i in range(1, n + 1):
         j = i + (i & (-i))
         if j <= n:
             fw[j] += fw[i]
+    # a node sums at most log2(n) + 1 partial sums: its rounding is within that many ulps
+    fw[0] = (np.log2(n + 1.0) + 1.0) * _FEN_ULP * abs(fw[n])
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -666,12 +693,13 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, hc, ent, nx, ny, cx, cy,
               lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
               rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
               pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst,
-              bbst, blo, xd, coff, rbl, rbs, w4, diag0, io):
+              bbst, blo, xd, coff, rbl, rbs, w4, diag0, io, slack):
     """(Re)build the room boxes of live cell c for the current radius rr (index k).
 
     A whole cell, or a boxed one whose room proof a disk voided (``bbst == 0``), first gets
     one from the branch and bound, or is killed with its sharp key.  Its boxes are computed
-    for a radius rb a little below rr (:data:`_CACHE_SLACK` of the room's excess radius), so
+    for a radius rb a little below rr (``slack``, :data:`_CACHE_SLACK` or
+    :data:`_CACHE_SLACK_TRIALS`, times the room's excess radius), so
     they cover the cell's room for every radius >= rb; the cell is listed in the rb bucket
     of the first radius below rb, where they are rebuilt.  ``deeper``: the cell's boxes
     kept failing: a fresh proof, and a level finer if the room is as large as thought.
@@ -722,7 +750,7 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, hc, ent, nx, ny, cx, cy,
         if deeper and proof and lo - rr > 0.5 * (blo[sl] - rr):
             xe = xd[sl] + 1  # the room is as large as thought: the boxes were too coarse
     e = lo - rr
-    rb = rr - _CACHE_SLACK * e if e > 0.0 else rr
+    rb = rr - slack * e if e > 0.0 else rr
     dd = _box_depth(lo - rb, diag0) + xe
     if dd > _MAXD:
         # refined to the limit and still failing: a room that narrow counts as none
@@ -808,7 +836,7 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
                rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
                pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst,
                bbst, blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio, tiles, nbx, nby,
-               pxw, pxh, ring):
+               pxw, pxh, ring, att):
     """"Free", phase B: draw the position of disk k (radius rr) uniformly over where it fits.
 
     Revives the cells of its radius bucket, rebuilds the room boxes that no longer cover
@@ -818,9 +846,24 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
     get a room proof and boxes (:func:`_box_cell`).  Returns (code, nalive, px, py): code 1
     placed at (px, py), 0 no room left, >= 2 a work array must grow first (then call again:
     rejection sampling keeps no memory).  fio counts trials and revivals.  No reference
-    counting in here (no allocation), so nothing is incref'd in the loops."""
+    counting in here (no allocation), so nothing is incref'd in the loops.
+
+    ``att >= 0``: "trials", the paper's rule with ``att`` trials left, uniform over the
+    centre region D.  The union S sampled above covers every point where the disk fits, so
+    a trial lands in S with probability q = |S| / |D| (S's measure as drawn: whole cells
+    and boxes, parts outside D included) and fails surely otherwise: the failures before
+    the next trial in S are geometric, counted and not drawn; that trial is drawn from S
+    and fails if outside D or overlapping (then S may be refined as above, before the next
+    q); code 0 once the trials run out, or at once with all of them used when no live cell
+    is left.  While S is larger than D (q >= 1) the trials are drawn over D instead, and a
+    failure in a whole live cell counts towards its room proof.  The tree's rounding bound
+    (``fw[0]``) is kept below :data:`_Q_ROUND` of |S| by rebuilds, and a draw that lands on
+    no boxed cell (rounding) is a failed trial of that measure.  fio[0] counts the trials
+    used, counted or drawn (when a work array must grow too: the caller goes on with
+    the rest)."""
     n = rad.shape[0]
     slab = not periodic
+    slack = _CACHE_SLACK if att < 0 else _CACHE_SLACK_TRIALS
     px = 0.0
     py = 0.0
     # revive the cells whose key exceeds this radius (those whose pixels are all marked
@@ -864,7 +907,7 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
                 lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
                 rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
                 pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk,
-                fst, bbst, blo, xd, coff, rbl, rbs, w4, diag0, io)
+                fst, bbst, blo, xd, coff, rbl, rbs, w4, diag0, io, slack)
             if code >= 2:
                 # back on this list (in the entry just freed): again after the growth
                 _rb_list(c, k, apos, rbh, rbl, ent_c, ent_n, est)
@@ -878,48 +921,95 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
     perx = lx if periodic else 0.0
     hlx = 0.5 * lx
     hly = 0.5 * ly
+    # "trials" (att >= 0): the trials of the paper's rule left to this disk, uniform over
+    # the centre region D; those landing outside the cover S are sure failures, counted
+    # (a geometric number) instead of drawn
+    tmode = att >= 0
+    used = 0
+    span = lx if periodic else lx - 2.0 * rr
+    off = 0.0 if periodic else rr
+    dsz = span * ly
+    cxy = cx * cy
     # sampling: a whole live cell (weight 1) or a boxed cell's boxes (their area),
     # uniform over the union, then the exact overlap test: rejection sampling from a
     # superset of the valid region
     while code < 2:
         nb = fst[1]
         if nalive == 0 and nb == 0:
+            if tmode:
+                fio[0] += att  # no room: every trial left fails
             return 0, nalive, px, py  # no room left for this radius
         wb = fw[ns] if nb > 0 else 0.0
         if wb < 0.0:
             wb = 0.0
-        u = next_double(state) * (nalive + wb)
-        inbox = u >= nalive
-        if not inbox:
-            c = alive[min(int(u), nalive - 1)]
-            ix = c % nx
-            iy = c // nx
-            px = (ix + next_double(state)) * cx
-            py = (iy + next_double(state)) * cy
-        else:
-            sl, v = _fen_find(fw, u - nalive)
-            if sl >= ns or scell[sl] < 0:
-                # u fell where no boxed cell is: the rounding of many updates has piled up
-                # in the tree (it can outweigh boxes of 4**-25 of a cell): rebuild, draw again
-                fio[0] += 1
+        tot = nalive + wb  # |S| in cells
+        ind = False
+        if tmode:
+            if used >= att or span <= 0.0:
+                fio[0] += att
+                return 0, nalive, px, py  # the attempts ran out
+            if nb > 0 and fw[0] > _Q_ROUND * tot:
+                # the tree's rounding could bias |S| (so q) by more than _Q_ROUND: rebuild
                 _fen_build(fw, sw)
                 fst[3] = 0
+                io[7] += 1
                 continue
-            c = scell[sl]
-            o = coff[sl] + 1
-            t = 0
-            cnt = pool[o - 1] >> 32
-            acc = 0.0
-            while t < cnt - 1:
-                acc += w4[pool[o + t] & 31]
-                if acc > v:
-                    break
-                t += 1
-            b = pool[o + t]
-            sc = h4[b & 31]
-            px = (c % nx + (((b >> 5) & 0x1FFFFFFF) + next_double(state)) * sc) * cx
-            py = (c // nx + ((b >> 34) + next_double(state)) * sc) * cy
-        fio[0] += 1
+            # q = |S| / |D|: the trials before the next one in S are sure failures,
+            # geometric, P(g) = (1 - q)^g q (S changes only after a trial in S)
+            q = tot * cxy / dsz
+            if q < 1.0:
+                g = np.log(1.0 - next_double(state)) / np.log1p(-q)
+                if g >= att - used:
+                    fio[0] += att
+                    return 0, nalive, px, py
+                used += int(g)
+            else:
+                ind = True  # S larger than D: a plain uniform trial over D
+                io[9] += 1
+            used += 1
+            io[8] += 1
+        if ind:
+            px = off + next_double(state) * span
+            py = next_double(state) * ly
+            c = min(int(px / cx), nx - 1) + nx * min(int(py / cy), ny - 1)
+            inbox = False
+        else:
+            u = next_double(state) * tot
+            inbox = u >= nalive
+            if not inbox:
+                c = alive[min(int(u), nalive - 1)]
+                ix = c % nx
+                iy = c // nx
+                px = (ix + next_double(state)) * cx
+                py = (iy + next_double(state)) * cy
+            else:
+                sl, v = _fen_find(fw, u - nalive)
+                if sl >= ns or scell[sl] < 0:
+                    # u fell where no boxed cell is: the rounding of many updates has piled
+                    # up in the tree (it can outweigh boxes of 4**-25 of a cell): rebuild,
+                    # draw again ("trials": that part of the measure behind q holds no
+                    # valid point, so the trial was a sure failure)
+                    if not tmode:
+                        fio[0] += 1
+                    _fen_build(fw, sw)
+                    fst[3] = 0
+                    continue
+                c = scell[sl]
+                o = coff[sl] + 1
+                t = 0
+                cnt = pool[o - 1] >> 32
+                acc = 0.0
+                while t < cnt - 1:
+                    acc += w4[pool[o + t] & 31]
+                    if acc > v:
+                        break
+                    t += 1
+                b = pool[o + t]
+                sc = h4[b & 31]
+                px = (c % nx + (((b >> 5) & 0x1FFFFFFF) + next_double(state)) * sc) * cx
+                py = (c // nx + ((b >> 34) + next_double(state)) * sc) * cy
+        if not tmode:
+            fio[0] += 1
         if py >= ly:
             py -= ly
         if slab and (px < rr or px > lx - rr):
@@ -930,8 +1020,12 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
             j = _overlap(px, py, rr, ox, oy, orr, hc, ent, nx, ny, cx, cy,
                          lx, ly, periodic, tol, ring)
             if j == -1:
+                if tmode:
+                    fio[0] += used
                 return 1, nalive, px, py
             jlast = j
+        if ind and apos[c] < 0:
+            continue  # a trial over D outside the whole live cells: no cell to refine
         if rej[c] < 255:
             rej[c] += 1
         if rej[c] >= (_BOX_REJ if inbox else _BB_AFTER):
@@ -941,7 +1035,9 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
                 lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
                 rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
                 pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk,
-                fst, bbst, blo, xd, coff, rbl, rbs, w4, diag0, io)
+                fst, bbst, blo, xd, coff, rbl, rbs, w4, diag0, io, slack)
+    if tmode:
+        fio[0] += used  # a work array must grow: the caller goes on with the trials left
     return code, nalive, px, py
 
 
@@ -2231,10 +2327,10 @@ def _trials(literal, rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, 
 
 # the disk loop's state between calls of _disks (ks, int64; the disk area in fa[0])
 _K, _M, _NENT, _PLACED, _SKIPPED, _TRIED, _TRIALS, _REACHED, _NREV, _PHASE_A, _NALIVE, _REDO, \
-    _NEED = range(13)
-_NKS = 13
+    _NEED, _USED = range(14)
+_NKS = 14
 #: Length of the kernel's stats array (see :func:`_pack_kernel`).
-_NSTATS = 22
+_NSTATS = 25
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -2243,11 +2339,13 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
            nbx, nby, ntl, tpos, colnf, rbh, gt, head_trials, literal, rmin, rmin0, gc, gx, gy, gr,
            lst, sx, sy, sd, ss, sn, su, hu, hx, hy, hw, hh, hd, hs, hn, sw, fw, scell, fstk, fst,
            bbst, blo, xd, coff, rbl, rbs, w4, h4, ent_c, ent_n, est, io, pst, fio, leafx, leafy,
-           leafd, diag0, pool, tcount):
+           leafd, diag0, pool, tcount, cover):
     """The disk loop of :func:`_pack_kernel`, from the state in ``ks`` and ``fa``, to the end
     (returns 0) or until a work array must grow (returns its code, with the state saved and
     the disk to be sampled afresh: 2-5 as :func:`_box_cell`'s, 6 the list entries for
-    ``ks[_NEED]`` more, 7 the gathering buffers for ``ks[_NEED]`` disks)."""
+    ``ks[_NEED]`` more, 7 the gathering buffers for ``ks[_NEED]`` disks; "trials" goes on
+    with the ``attempts - ks[_USED]`` trials the disk has left).  ``cover``: "trials" with
+    the free-region cells as the cover of its trials (phase B of :func:`_free_disk`)."""
     n = rad.shape[0]
     cx = lx / nx
     cy = ly / ny
@@ -2269,11 +2367,14 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
     phase_a = ks[_PHASE_A] != 0
     nalive = ks[_NALIVE]
     redo = ks[_REDO] != 0
+    used = ks[_USED]
     area = fa[0]
+    cells = free or cover
     code = 0
     while True:
         if not redo:
             k += 1
+            used = 0  # trials the disk has used
         if k >= n:
             break
         if gc[0] > 2_000_000_000:
@@ -2307,10 +2408,13 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
         px = 0.0
         py = 0.0
         if phase_a:
-            px, py, a = _trials(literal, rr, head_trials, state, ox, oy, orr, hc, ent, nx, ny,
+            # "trials": the disk's first trials (its attempts if fewer) over the open tiles
+            h = head_trials if free else min(head_trials, attempts)
+            px, py, a = _trials(literal, rr, h, state, ox, oy, orr, hc, ent, nx, ny,
                                 cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby, pxw, pxh,
                                 tcount, ntl, colnf, ring)
             trials += a
+            used += a
             ok = px >= 0.0
             if not ok:
                 # rooms got small: build the free-region cells from the packing so far
@@ -2319,7 +2423,7 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
                                       bbst, rad, gt, nx, ny, cx, cy, lx, slab, periodic, sw, fw,
                                       scell, fstk, fst, tiles, nbx, nby, pxw, pxh, io)
                 stats[10] = k
-        if free and not ok:
+        if cells and not ok:
             reach = rr + _REACH * (cx + cy) + 1e-6
             # images of disks whose surface comes within reach of a cell: each holds a disk
             # of radius rmin0 within reach + 2 rmin0 of the cell, and those are disjoint
@@ -2331,14 +2435,17 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
                 code = 7
                 redo = True
                 break
+            # (called with no trial left too: it revives the cells of this radius's bucket)
+            att = -1 if free else attempts - used
             code, nalive, px, py = _free_disk(
                 k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy, lx, ly,
                 periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn, rad, gt,
                 key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est, pool,
                 pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst, bbst,
                 blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio, tiles, nbx, nby, pxw, pxh,
-                ring)
+                ring, att)
             trials += fio[0]
+            used += fio[0]
             nrev += fio[1]
             fio[0] = 0
             fio[1] = 0
@@ -2347,7 +2454,7 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
                 redo = True  # a buffer was too small: grown by the caller, then afresh
                 break
             code = 0
-        elif not free:
+        elif not cells:
             px, py, a = _trials(literal, rr, attempts, state, ox, oy, orr, hc, ent, nx, ny, cx,
                                 cy, lx, ly, periodic, tol, tiles, full, nbx, nby, pxw, pxh, tcount,
                                 ntl, colnf, ring)
@@ -2380,7 +2487,7 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
         oy[m] = py
         orr[m] = rr
         nent = _insert(m, px, py, rr, hc, ent, nent, nx, ny, cx, cy, periodic, itol)
-        if free and not phase_a:
+        if cells and not phase_a:
             nalive = _kill_around(px, py, rr, rr, k, rad, gt, key, alive, apos, nalive, bhead, bnext,
                                   inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst)
         # the pixels: phase A's sure rejections, phase B's cells dead for good
@@ -2400,6 +2507,7 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
     ks[_PHASE_A] = 1 if phase_a else 0
     ks[_NALIVE] = nalive
     ks[_REDO] = 1 if redo else 0
+    ks[_USED] = used
     fa[0] = area
     return code
 
@@ -2409,7 +2517,7 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
 def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attempts, fill_area,
                  state, ox, oy, orr, stats, hc, ent, key, apos, alive, bnext, inb,
                  rej, bhead, gstamp, tiles, full, tdims, ntl, tpos, colnf, rbh, gt,
-                 head_trials, literal):
+                 head_trials, literal, cover):
     """Place disks of radii ``rad`` (descending) after the fixed disks (fx, fy, fr).
 
     The big work arrays come from :func:`_kernel_arrays` (numpy allocates them, with huge
@@ -2419,7 +2527,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     ``stats``: [placed, skipped, tried, trials, bb_calls, box_builds, reached(0/1), room_boxes,
     revivals, full_tests, cells_from, pixel_tests, box_rebuilds, bb_kills, progress, redos, and, as
     of the last progress mark, whole live cells, boxed cells, pool length, pool size, then
-    buffer_grows, pixel_kills]:
+    buffer_grows, pixel_kills, tree_rebuilds, cover_draws, d_trials]:
     ``box_builds`` the times a cell's room boxes were computed, ``room_boxes`` the boxes they
     gave, ``revivals`` cells taken out of a radius bucket, ``full_tests`` the uniform trials
     that the blocked-pixel bitmap could not reject, ``cells_from`` the disk at which "free"
@@ -2429,8 +2537,14 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     no room, ``progress`` the radius reached (read by the
     caller's thread), ``redos`` the disks sampled afresh after a work array grew, ``buffer_grows``
     the list-entry and gathering buffers grown before a disk was drawn (nothing re-sampled),
-    ``pixel_kills`` the cells found dead for good from the pixels (at the build or revived).
+    ``pixel_kills`` the cells found dead for good from the pixels (at the build or revived),
+    ``tree_rebuilds`` the Fenwick rebuilds "trials" made to keep q = |S|/|D| exact,
+    ``cover_draws`` the trials "trials" drew in phase B (the others were counted), ``d_trials``
+    those of them drawn over D because the cover was larger.
+    ``cover``: "trials" samples its trials through the free-region cells (see
+    :func:`place_radii`'s ``sampler``).
     """
+    cells = free or cover
     n = rad.shape[0]
     nf = fx.shape[0]
     cx = lx / nx
@@ -2495,13 +2609,15 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     ent_c = np.empty(ecap, dtype=np.int32)
     ent_n = np.empty(ecap, dtype=np.int32)
     est = np.array([-1, 0], dtype=np.int64)
-    io = np.zeros(8, dtype=np.int64)  # bb calls, room boxes, box builds, needs (leaf, pool), bb kills
+    # bb calls, room boxes, box builds, needs (leaf, pool), bb kills, pixel kills, tree
+    # rebuilds, "trials"' trials drawn from the cover and over D
+    io = np.zeros(10, dtype=np.int64)
     pst = np.zeros(1, dtype=np.int64)  # pool length
     fio = np.zeros(2, dtype=np.int64)  # trials and revivals of _free_disk
-    # "free" starts with plain trials (phase A) when head_trials > 0; the free-region cells
-    # are built when a disk first fails them (phase B)
-    phase_a = free and head_trials > 0
-    if free and not phase_a:
+    # "free" (and "trials" with the cover sampler) starts with plain trials (phase A) when
+    # head_trials > 0; the free-region cells are built when a disk first fails them (phase B)
+    phase_a = cells and head_trials > 0
+    if cells and not phase_a:
         nalive = _build_cells(r0, 0, 0, ox, oy, orr, key, alive, apos, bhead, bnext, inb, bbst, rad, gt,
                               nx, ny, cx, cy, lx, slab, periodic, sw, fw, scell, fstk, fst, tiles,
                               nbx, nby, pxw, pxh, io)
@@ -2516,7 +2632,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
             cap = max(2 * cap, nent + need + 1024)
             ent = _grown(ent, 2 * cap, 2 * nent, 0)
         nent = _insert(m, fx[i], fy[i], fr[i], hc, ent, nent, nx, ny, cx, cy, periodic, itol)
-        if free and not phase_a:
+        if cells and not phase_a:
             nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, rad, gt, key, alive, apos, nalive,
                                   bhead, bnext, inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell,
                                   fstk, fst)
@@ -2550,7 +2666,7 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
                       literal, rmin, rmin0, gc, gx, gy, gr, lst, sx, sy, sd, ss, sn, su, hu, hx, hy,
                       hw, hh, hd, hs, hn, sw, fw, scell, fstk, fst, bbst, blo, xd, coff, rbl, rbs,
                       w4, h4, ent_c, ent_n, est, io, pst, fio, leafx, leafy, leafd, diag0, pool,
-                      tcount)
+                      tcount, cover)
         if code == 0:
             break
         if code == 2 and io[3] > leafx.shape[0]:
@@ -2604,10 +2720,13 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     stats[7] = io[1]
     stats[13] = io[5]
     stats[21] = io[6]
+    stats[22] = io[7]
+    stats[23] = io[8]
+    stats[24] = io[9]
     stats[8] = ks[_NREV]
     stats[9] = tcount[1]
     stats[11] = tcount[0]
-    if not free:
+    if not cells:
         stats[10] = -1
     elif ks[_PHASE_A]:
         stats[10] = n  # never left phase A
@@ -2628,7 +2747,8 @@ def _grid(lx, ly, cell):
 
 
 def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
-    """The kernel's big work arrays, allocated (and initialised) by numpy."""
+    """The kernel's big work arrays, allocated (and initialised) by numpy; ``free``: with the
+    free-region cells ("free", or "trials" with the cover sampler)."""
     ncell = nx * ny
     n = rad.size
     # per cell (cover, list head): a disk containing the whole cell, the first entry of its
@@ -2671,15 +2791,25 @@ def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
             tiles, full, tdims, ntl, tpos, colnf, rbh, gt)
 
 
-def default_cell(strategy):
-    """The placement grid's cell side (units of r_min) for a strategy, before the cap of
-    :data:`_MAX_CELLS` (:func:`_grid`)."""
-    return _CELL if strategy == "free" else 2.0
+def default_cell(strategy, sampler="cover"):
+    """The placement grid's cell side (units of r_min) for a strategy (and the sampler of
+    "trials"), before the cap of :data:`_MAX_CELLS` (:func:`_grid`)."""
+    return _CELL if strategy == "free" or sampler == "cover" else 2.0
+
+
+#: Samplers of the trials of strategy "trials" (:func:`place_radii`).
+SAMPLERS = ("cover", "pixels")
+
+
+def _uses_cells(strategy, sampler, literal):
+    """Whether the kernel keeps the free-region cells: "free", and "trials" with the cover
+    sampler (not when every trial is drawn)."""
+    return strategy == "free" or (sampler == "cover" and not literal)
 
 
 def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random",
                 attempts=10_000, seed=0, fill_area=None, cell=None, fixed=None,
-                head_trials=HEAD_TRIALS, literal=False, progress=False):
+                head_trials=HEAD_TRIALS, literal=False, sampler="cover", progress=False):
     """Place disks of the given radii (descending) in a box; the engine of :func:`place`.
 
     Parameters
@@ -2694,17 +2824,26 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     fill_area : float, optional
         Stop once the disk area reaches this value.
     cell : float, optional
-        Grid cell (units of r_min); by default 1.5 (:data:`_CELL`) for "free" and 2 for
-        "trials", larger where the box would have more than :data:`_MAX_CELLS` cells.
+        Grid cell (units of r_min); by default 1.5 (:data:`_CELL`), 2 for "trials" with the
+        pixel sampler or ``literal``, larger where the box would have more than
+        :data:`_MAX_CELLS` cells.
     fixed : tuple of arrays (x, y, r), optional
         Disks already in the box (they come first in the result; for tests).
     head_trials : int
-        "free" only: uniform trials a disk makes before the free-region cells are built
-        (0: build them at once).  Exact either way; see the module docstring.
+        "free", and "trials" with the cover sampler: uniform trials a disk makes (over the
+        open pixel tiles; "trials": at most its attempts) before the free-region cells are
+        built, which happens when a disk first fails them (0: build them at once).  Exact
+        either way; see the module docstring.
     literal : bool
-        Draw every uniform trial one by one (the paper's rule as written, kept as the
-        reference the tests compare with) instead of skipping the trials that land in full
-        tiles (same law of trials and positions, far fewer random numbers in the tail).
+        "trials": draw every uniform trial one by one (the paper's rule as written, kept as
+        the reference the tests compare with); ``sampler`` is then ignored.
+    sampler : {"cover", "pixels"}
+        "trials": how the sure failures are skipped, same law of trials and positions
+        either way (module docstring).  "cover" (default): the trials outside the cover S
+        of the valid region kept by the free-region cells (those of "free") are counted,
+        a geometric number with q = |S|/|D|, and the others drawn from S.  "pixels": the
+        trials in full pixel tiles are counted, the others drawn over the open tiles
+        (:func:`_skip_trials`; every disk, as before the cover existed).
     progress : bool
         Show a progress bar (tqdm, on a terminal only) of the radii gone through.
 
@@ -2721,10 +2860,14 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
         raise ValueError("radii must be > 0")
     if rad.size > np.iinfo(np.int32).max - 1:
         raise ValueError("too many disks for int32 ids")
+    if sampler not in SAMPLERS:
+        raise ValueError(f"sampler must be one of {SAMPLERS}, not {sampler!r}")
     periodic = boundary == "periodic"
     free = strategy == "free"
+    cells = _uses_cells(strategy, sampler, literal)
+    cover = cells and not free
     if cell is None:
-        cell = default_cell(strategy)
+        cell = default_cell(strategy, "pixels" if literal else sampler)
     nx, ny = _grid(lx, ly, float(cell))
     if fixed is None:
         fx = fy = fr = np.empty(0)
@@ -2735,21 +2878,24 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     oy = np.empty(n_out)
     orr = np.empty(n_out)
     stats = np.zeros(_NSTATS, dtype=np.int64)
-    arrays = _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials)
+    arrays = _kernel_arrays(rad, fr, lx, ly, nx, ny, cells, head_trials)
     state = stream_states(int(seed), "placement", 1)[0].copy()
     fa = math.inf if fill_area is None else float(fill_area)
     t0 = time.perf_counter()
     args = (rad, fx, fy, fr, float(lx), float(ly), periodic, nx, ny, free, _METHOD_CODE[method],
-            int(attempts), fa, state, ox, oy, orr, stats, *arrays, int(head_trials), bool(literal))
+            int(attempts), fa, state, ox, oy, orr, stats, *arrays, int(head_trials), bool(literal),
+            cover)
     if progress:
         m = _with_progress(args, stats, rad.size)
     else:
         m = _pack_kernel(*args)
     secs = time.perf_counter() - t0
     st = dict(box_rebuilds=int(stats[12]), bb_kills=int(stats[13]), redos=int(stats[15]),
-              buffer_grows=int(stats[20]), pixel_kills=int(stats[21]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
+              buffer_grows=int(stats[20]), pixel_kills=int(stats[21]),
+              tree_rebuilds=int(stats[22]), cover_draws=int(stats[23]), d_trials=int(stats[24]), placed=int(stats[0]), skipped=int(stats[1]), tried=int(stats[2]),
               trials=int(stats[3]), bb_calls=int(stats[4]), box_builds=int(stats[5]), room_boxes=int(stats[7]),
-              fill_reached=bool(stats[6]), revivals=int(stats[8]), full_tests=int(stats[9]), cells_from=int(stats[10]), pixel_tests=int(stats[11]), seconds=secs, strategy=strategy, method=method,
+              fill_reached=bool(stats[6]), revivals=int(stats[8]), full_tests=int(stats[9]), cells_from=int(stats[10]), pixel_tests=int(stats[11]), seconds=secs, strategy=strategy,
+              sampler=None if free else ("literal" if literal else sampler), method=method,
               n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
     return ox[:m].copy(), oy[:m].copy(), orr[:m].copy(), st
 
