@@ -25,6 +25,32 @@ such (point, other curve) pairs, divided by the summed variances of the two ln y
 when errors are known.  With errors, a collapse that is perfect within noise scores about
 1; without errors the measure is the bare mean squared log deviation.  Only overlapping
 x ranges count, so a z that slides the curves apart (no overlap) scores ``inf``.
+
+That point measure treats bin values as point values at bin centres, so its result depends on
+how the bins of different curves fall on each other.  For P(r, t) on log-spaced times (step
+tau in ln t) and log-spaced r bins (step delta in ln r), the rescaled bins of every time land
+exactly on those of the others at z = tau / (k delta): there the interpolation vanishes, the
+interpolated error bars are at their largest, and the measure has a cusp-like minimum
+whatever the data (the reproduction once reported z = tau/(2 delta) = 1.774 for three unrelated
+series).  :func:`collapse_prt` therefore judges its collapse with
+:func:`collapse_quality_binned`, which never compares bin values with each other: it fits all
+curves at once with one common scaling function and compares every bin's *count* with the
+model's *integral over that bin's own rescaled interval*.  The model is the cumulative
+distribution of x = r / l(t), a cubic spline in ln x with knots on a fixed lattice (not tied
+to any curve's bins), so a curve's expected counts are ``N_t (G(ln x_b) - G(ln x_a))``,
+linear in the spline coefficients and exact for every bin whatever its position.  The
+measure is the Pearson chi-square per degree of freedom of that weighted least-squares fit
+(Poisson variances from the model), over the bins of each curve that lie inside another
+curve's support.  A linear model fitted to unbiased data has E[chi2] = dof whatever the
+design, so when the curves collapse the measure is about 1 at any alignment of the bins, and
+a wrong z shows up as excess chi-square from the overlapping bins only; the bin lattice plays
+no role beyond the (small, smooth) bias of the spline.  Two details keep the measure smooth
+in z, so that no alignment can give it a kink: bins enter the overlap with a C^1 taper in
+their depth inside the other curve's support (instead of one by one), and a tiny P-spline
+difference penalty ties a B-spline that the overlap has only begun to reach to its
+neighbours (instead of letting it absorb one bin the moment it appears).  On the package's
+own grids (tests/test_collapse.py) the relative dip of the measure at tau/(2 delta) is at most
+3e-4 where the point measure dips by 1.4-2 %, and fits recover z at and away from that ratio.
 """
 
 from __future__ import annotations
@@ -38,6 +64,7 @@ __all__ = [
     "Collapse",
     "CollapseFit",
     "collapse_quality",
+    "collapse_quality_binned",
     "collapse_time_transmission",
     "collapse_prt",
     "fit_z_collapse",
@@ -79,7 +106,13 @@ class Collapse:
     kind : str
         ``"transmission"``, ``"prt"`` or ``"custom"``.
     quality : float
-        :func:`collapse_quality` of the curves.
+        Collapse measure of the curves: :func:`collapse_quality_binned` when the bins are
+        known (``x_edges``, ``masses``), else :func:`collapse_quality`.
+    x_edges, masses : list of ndarray or None
+        Binned data behind the curves (:func:`collapse_prt`): the rescaled bin edges of
+        each curve and the walkers (``counted``) or probability in each bin.
+    counted : bool
+        Whether ``masses`` are counts (Poisson errors known).
     """
 
     xs: list
@@ -89,6 +122,20 @@ class Collapse:
     z: float
     kind: str = "custom"
     quality: float = field(default=float("nan"))
+    x_edges: list | None = None
+    masses: list | None = None
+    counted: bool = False
+
+    @property
+    def binned(self) -> bool:
+        return self.x_edges is not None and self.masses is not None
+
+    def measure(self, masses=None, return_count=False):
+        """The collapse measure, optionally with other ``masses`` (bootstrap replicas)."""
+        if self.binned:
+            return collapse_quality_binned(self.x_edges, self.masses if masses is None else masses,
+                                           counts=self.counted, return_count=return_count)
+        return collapse_quality(self.xs, self.ys, self.yerrs, return_count=return_count)
 
     def to_dataset(self):
         """A long-format ``xarray.Dataset`` (dimension ``point``, with a ``curve`` index)."""
@@ -179,6 +226,161 @@ def collapse_quality(xs, ys, yerrs=None, *, min_overlap=2, return_count=False):
     return (q, count) if return_count else q
 
 
+#: knot spacing of the spline model, in units of the median bin width in ln x; not a whole
+#: number, so that the knot lattice does not repeat with the bin lattice of aligned curves
+KNOT_BINS = 1.5
+#: difference penalty on the spline coefficients (P-spline), relative to the mean diagonal of
+#: the data's normal matrix, and its order: it ties the coefficient of a B-spline that the
+#: overlap has only begun to reach to its neighbours, so the fit changes smoothly with z
+PENALTY = 1e-7
+PENALTY_ORDER = 3
+#: width of the taper by which bins enter the overlap, in knot spacings
+TAPER = 2.0
+#: iterations of the reweighted fit (variances from the previous model)
+_IRLS = 3
+
+
+def _binned_curves(x_edges, masses):
+    """Per curve: ln edges (a, b) and masses of its support bins, and its total."""
+    if len(x_edges) != len(masses):
+        raise ValueError(f"x_edges and masses must hold the same number of curves, "
+                         f"got {len(x_edges)} and {len(masses)}")
+    out = []
+    for i, (e, m) in enumerate(zip(x_edges, masses)):
+        e = np.asarray(e, float).ravel()
+        m = np.asarray(m, float).ravel()
+        if e.size != m.size + 1:
+            raise ValueError(f"curve {i}: {m.size} bins need {m.size + 1} edges, got {e.size}")
+        if np.any(~np.isfinite(m)) or np.any(m < 0):
+            raise ValueError(f"curve {i}: masses must be finite and >= 0")
+        if np.any(np.diff(e) <= 0):
+            raise ValueError(f"curve {i}: edges must increase")
+        total = float(m.sum())
+        ok = e[:-1] > 0                      # a bin starting at r = 0 has no ln x
+        nz = np.flatnonzero((m > 0) & ok)
+        if total <= 0 or nz.size == 0:
+            out.append(None)
+            continue
+        # the support: first to last occupied bin (fixed in r, so the same at every z)
+        j = np.arange(nz[0], nz[-1] + 1)
+        out.append((np.log(e[j]), np.log(e[j + 1]), m[j], total))
+    return out
+
+
+def collapse_quality_binned(x_edges, masses, *, counts=True, knot_spacing=None, degree=3,
+                            return_count=False):
+    """Collapse measure of binned curves from one common bin-integrated model (module docstring).
+
+    Parameters
+    ----------
+    x_edges : sequence of array_like
+        Rescaled bin edges of each curve (e.g. ``r_edges / l(t)``); bins starting at 0 are
+        left out.
+    masses : sequence of array_like
+        What each bin holds: walker counts (``counts`` True) or probabilities.  Each curve is
+        normalised by its own sum, over all its bins.
+    counts : bool
+        With counts the measure is a Pearson chi-square per degree of freedom (Poisson
+        variances from the model, floored at one walker): about 1 for a collapse perfect
+        within noise.  Without, the masses are treated as counts in units of the smallest
+        positive mass, and the measure is only relative.
+    knot_spacing : float, optional
+        Knot spacing of the spline in ln x; default :data:`KNOT_BINS` times the median
+        bin width in ln x (bin widths in ln x do not change under rescaling, so neither
+        does the default).
+    degree : int
+        Spline degree of the cumulative distribution.
+    return_count : bool
+        Also return the number of bins compared.
+
+    Returns
+    -------
+    float
+        ``inf`` when no bin of one curve lies inside another curve's support, or when the
+        model has as many parameters as there are bins.
+    """
+    from scipy.interpolate import BSpline
+    from scipy.linalg import eig_banded
+
+    if len(x_edges) < 2:
+        raise ValueError("a collapse needs at least two curves")
+    curves = _binned_curves(x_edges, masses)
+    if not counts:
+        pos = [c[2][c[2] > 0].min() for c in curves if c is not None]
+        unit = min(pos) if pos else 1.0
+        curves = [None if c is None else (c[0], c[1], c[2] / unit, c[3] / unit) for c in curves]
+    if knot_spacing is None:
+        widths = np.concatenate([c[1] - c[0] for c in curves if c is not None])
+        knot_spacing = KNOT_BINS * float(np.median(widths))
+    h = float(knot_spacing)
+    if not h > 0:
+        raise ValueError(f"knot_spacing must be > 0, got {knot_spacing}")
+    # a bin counts with weight omega = smoothstep(depth / (TAPER h)), its depth inside the
+    # support of another curve: bins slide in and out of the overlap smoothly as z changes,
+    # so the measure is continuous (and C^1) in z instead of jumping bin by bin
+    width = TAPER * h
+    sup = [(c[0][0], c[1][-1]) if c is not None else None for c in curves]
+    ua, ub, n, tot, om = [], [], [], [], []
+    for i, c in enumerate(curves):
+        if c is None:
+            continue
+        a, b, m, total = c
+        depth = np.full(a.size, -np.inf)
+        for j, sj in enumerate(sup):
+            if j != i and sj is not None:
+                depth = np.maximum(depth, np.minimum(a - sj[0], sj[1] - b))
+        x = np.clip(depth / width, 0.0, 1.0)
+        w = x * x * (3.0 - 2.0 * x)
+        use = w > 0
+        if use.any():
+            ua.append(a[use]), ub.append(b[use]), n.append(m[use]), om.append(w[use])
+            tot.append(np.full(int(use.sum()), total))
+    nfail = (math.inf, 0) if return_count else math.inf
+    if len(ua) < 2:
+        return nfail
+    ua, ub, n, tot, om = map(np.concatenate, (ua, ub, n, tot, om))
+    k = int(degree)
+    lo, hi = float(ua.min()), float(ub.max())
+    knots = h * np.arange(math.floor(lo / h) - k, math.ceil(hi / h) + k + 1)
+    A = (BSpline.design_matrix(ub, knots, k) - BSpline.design_matrix(ua, knots, k)).tocsr()
+    A = A[:, np.flatnonzero(np.diff(A.tocsc().indptr) > 0)]
+    nnz_row = np.diff(A.indptr)
+    A.data *= np.repeat(tot, nnz_row)
+    # a row spans a few neighbouring B-splines, so A^T W A is banded: a banded eigensolver
+    # gives its pseudo-inverse cheaply (null directions: the constant, i.e. the sum of all
+    # B-splines, and stretches of ln x without bins)
+    rows, cols = (A.T @ A).nonzero()
+    ncol = A.shape[1]
+    nd = min(PENALTY_ORDER, ncol - 1)
+    band = max(int(np.max(np.abs(rows - cols))) if rows.size else 0, nd)
+    D = np.diff(np.eye(ncol), nd, axis=0)
+    DtD = D.T @ D
+    v = np.maximum(n, 1.0)
+    for _ in range(_IRLS):
+        sw = np.sqrt(om / v)
+        Aw = A.copy()
+        Aw.data *= np.repeat(sw, nnz_row)
+        M = (Aw.T @ Aw).toarray()
+        M += (PENALTY * np.trace(M) / ncol) * DtD
+        ab = np.zeros((band + 1, M.shape[0]))
+        for d in range(band + 1):
+            ab[band - d, d:] = np.diagonal(M, d)
+        lam, V = eig_banded(ab)
+        ok = lam > 1e-10 * lam[-1]
+        V, lam = V[:, ok], lam[ok]
+        coef = V @ ((V.T @ (Aw.T @ (n * sw))) / lam)
+        mu = A @ coef
+        v = np.maximum(mu, 1.0)
+    # degrees of freedom: sum of omega (1 - leverage), leverages of the weighted fit (their
+    # sum is the rank); with omega = 0 or 1 this is the usual bins - parameters
+    lev = np.sum((Aw @ V) ** 2 / lam, axis=1)
+    dof = float(np.sum(om * (1.0 - lev)))
+    if not dof > 0.5:
+        return nfail
+    q = float(np.sum(om * (n - mu) ** 2 / v)) / dof
+    return (q, int(n.size)) if return_count else q
+
+
 def _edges_list(edges, n_curves, lengths, name):
     """One edge array per curve, from a shared 1-d array or a sequence of arrays."""
     if len(edges) and np.ndim(edges[0]) == 0:
@@ -264,7 +466,7 @@ def collapse_time_transmission(t_edges, hists_by_L, L, z, n_rays=None, labels=No
     return c
 
 
-def collapse_prt(r_edges, p_rt, times, z, counts=False, labels=None):
+def collapse_prt(r_edges, p_rt, times, z, counts=False, labels=None, measure=True):
     """Rescale P(r, t) for the collapse of eq. prt_scaling: ``x = r / t^(1/z)``, ``y = t^(1/z) P``.
 
     Parameters
@@ -281,6 +483,9 @@ def collapse_prt(r_edges, p_rt, times, z, counts=False, labels=None):
         Trial dynamical exponent (> 0).
     counts : bool
     labels : sequence of str, optional
+    measure : bool
+        Compute ``quality`` (:func:`collapse_quality_binned` on the bins); False leaves it
+        NaN (the bootstrap of :func:`fit_z_collapse` judges replicas, not the data).
 
     Returns
     -------
@@ -296,7 +501,7 @@ def collapse_prt(r_edges, p_rt, times, z, counts=False, labels=None):
     if np.any(~np.isfinite(times)) or np.any(times <= 0):
         raise ValueError("times must be finite and > 0")
     edges = _edges_list(r_edges, times.size, [p.size for p in rows], "r_edges")
-    xs, ys, es = [], [], []
+    xs, ys, es, xe, ms = [], [], [], [], []
     for i, (p, ed) in enumerate(zip(rows, edges)):
         if ed.size != p.size + 1:
             raise ValueError(f"row {i} has {p.size} bins but {ed.size} edges")
@@ -311,13 +516,18 @@ def collapse_prt(r_edges, p_rt, times, z, counts=False, labels=None):
                 raise ValueError(f"row {i} holds no walkers")
             dens = p / (tot * dr)
             es.append(ell * np.sqrt(p) / (tot * dr))
+            ms.append(p)
         else:
             dens = p
+            ms.append(np.where(np.isfinite(p) & (p > 0), p, 0.0) * dr)
         xs.append(r / ell)
         ys.append(ell * dens)
+        xe.append(ed / ell)
     labs = list(labels) if labels is not None else [f"t={v:g}" for v in times]
-    c = Collapse(xs=xs, ys=ys, yerrs=es if counts else None, labels=labs, z=z, kind="prt")
-    c.quality = collapse_quality(c.xs, c.ys, c.yerrs)
+    c = Collapse(xs=xs, ys=ys, yerrs=es if counts else None, labels=labs, z=z, kind="prt",
+                 x_edges=xe, masses=ms, counted=bool(counts))
+    if measure:
+        c.quality = c.measure()
     return c
 
 
@@ -401,6 +611,10 @@ def fit_z_collapse(collapse, *args, z_bounds=(1.0, 3.0), n_grid=41, error="auto"
         (on 40 synthetic Poisson data sets of 4 curves the bootstrap 1-sigma interval
         covered the true z 24 times, pull standard deviation 1.02, while the curvature
         interval covered it only 9 times: treat the curvature error as a lower bound).
+        For binned P(r, t) counts (:func:`collapse_prt` with ``counts``) the measure is the
+        binned chi-square per dof, the curvature error uses the number of bins compared, and
+        the bootstrap redraws every bin as Poisson(count) (on 18 synthetic data sets of 12
+        times x 2000 walkers on the quick grid, bootstrap pulls had rms 0.96, all |pull| < 2).
     n_boot, seed : int
         Bootstrap replicas and seed.
 
@@ -422,8 +636,9 @@ def fit_z_collapse(collapse, *args, z_bounds=(1.0, 3.0), n_grid=41, error="auto"
 
     zbest, qbest, grid, vals = _minimise(qfun, lo, hi, n_grid)
     best = build(zbest)
-    _, count = collapse_quality(best.xs, best.ys, best.yerrs, return_count=True)
-    n_points = sum(len(x) for x in best.xs)
+    _, count = best.measure(return_count=True)
+    # binned measure: the chi-square has `count` bins; point measure: one term per point
+    n_points = count if best.binned else sum(len(x) for x in best.xs)
     if error == "auto":
         error = "bootstrap" if best.yerrs is not None else "curvature"
     if error == "curvature":
@@ -440,14 +655,23 @@ def fit_z_collapse(collapse, *args, z_bounds=(1.0, 3.0), n_grid=41, error="auto"
         if best.yerrs is None:
             raise ValueError("error='bootstrap' needs a collapse with error bars (counts)")
         rng = np.random.default_rng(seed)
+        lazy = collapse is collapse_prt
         zs = []
         for _ in range(int(n_boot)):
-            factors = [np.exp(rng.normal(0.0, np.where(y > 0, e / np.where(y > 0, y, 1), 0.0)))
-                       for y, e in zip(best.ys, best.yerrs)]
+            if best.binned and best.counted:
+                # binned counts: redraw every bin as Poisson(count) (its whole row with it)
+                reps = [rng.poisson(np.asarray(m, float)).astype(float) for m in best.masses]
 
-            def qb(z, factors=factors):
-                c = build(z)
-                return collapse_quality(c.xs, [y * f for y, f in zip(c.ys, factors)], c.yerrs)
+                def qb(z, reps=reps):
+                    c = collapse(*args, z=z, **{**kwargs, "measure": False}) if lazy else build(z)
+                    return c.measure(masses=reps)
+            else:
+                factors = [np.exp(rng.normal(0.0, np.where(y > 0, e / np.where(y > 0, y, 1), 0.0)))
+                           for y, e in zip(best.ys, best.yerrs)]
+
+                def qb(z, factors=factors):
+                    c = build(z)
+                    return collapse_quality(c.xs, [y * f for y, f in zip(c.ys, factors)], c.yerrs)
 
             zb, _, _, _ = _minimise(qb, max(lo, zbest - 0.25 * (hi - lo)),
                                     min(hi, zbest + 0.25 * (hi - lo)), max(11, n_grid // 3))

@@ -205,7 +205,9 @@ class Preset:
     analysis : str
         Name of the analysis in :mod:`levyglass.experiments.reproduce`.
     spec : dict
-        The paper's parameters (alpha lists, R_S, lambda, f_fix ...).
+        The paper's parameters (alpha lists, R_S, lambda, f_fix ...).  ``rs_by_kind``
+        overrides ``rs`` for one kind of series (the R_S = 2 slabs whose z rescales the
+        R_S = 2.2 periodic box of fig:res_d2r_fig).
     paper : dict
         The paper's quoted values, keyed by parameter tuples, for tables.
     """
@@ -227,7 +229,7 @@ class Preset:
         out: list[Series] = []
         for kind in sp.get("kinds", ("transmit",)):
             for a in alphas:
-                for rs in sp.get("rs", (6.0,)):
+                for rs in sp.get("rs_by_kind", {}).get(kind, sp.get("rs", (6.0,))):
                     pairs = sp.get("mfp_fill") or [(m, f) for m in sp.get("mfp", (1.0,))
                                                     for f in sp.get("fill", (None,))]
                     if kind == "geometry":
@@ -348,14 +350,15 @@ _PRESETS = [
            "ps_3lambda", spec={"alphas": (1.0,), "mfp": (10.0, 1.0, 0.1)}),
     Preset("fig:prt_lambda", "figure", "P(r, t) scaling for lambda = 0.1 and 10",
            "Collapse of P(r, t), alpha = 1.2, L = 6 10^3, lambda = 0.1 (top) and 10 (bottom).",
-           "prt_lambda", spec={"alphas": (1.2,), "kinds": ("spread",), "mfp": (0.1, 10.0)}),
+           "prt_lambda", spec={"alphas": (1.2,), "kinds": ("spread", "transmit"), "mfp": (0.1, 10.0)}),
     Preset("tab:z_d2r", "table", "z for R_S = 2, 4, 6 at maximal filling",
            "z at maximal filling, lambda = 1, 0.4 <= alpha <= 1.8 for three truncations.",
            "z_rs_table", spec={"alpha_series": True, "rs": (2.0, 4.0, 6.0)},
            paper=PAPER_TABLES["tab:z_d2r"]),
     Preset("fig:res_d2r_fig", "figure", "P(r, t) scaling at R_S = 2",
            "Collapse of P(r, t) for R_S = 2, L = 2000, alpha = 1.0: spikes from the largest disk.",
-           "prt_rs2", spec={"alphas": (1.0,), "kinds": ("spread",), "rs": (2.2,)}),
+           "prt_rs2", spec={"alphas": (1.0,), "kinds": ("spread", "transmit"), "rs": (2.2,),
+                            "rs_by_kind": {"transmit": (2.0,)}}),
     # ------------------------------------------------------------------ §V: fixed filling
     Preset("fig:z_L_fix", "figure", "z(L) at fixed filling f = 0.7",
            "z(L) for lambda = 10, 1, 0.1 and alpha = 0.8, 1.0, 1.2 at f_fix = 0.7.", "z_L_fix",

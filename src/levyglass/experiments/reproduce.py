@@ -616,13 +616,24 @@ def _an_collapse(sec, res, scale, out, alpha):
         sec.notes.append(f"collapse fit of T(L,t) failed: {e}")
     # (b) P(r, t), alpha = 0.8
     ss = [x for x in sec.preset.series(scale) if x.kind == "spread" and x.alpha == sp["prt_alpha"]][0]
-    _prt_panel(sec, res, scale, ss, axes[1], z_from=None)
+    _prt_panel(sec, res, scale, ss, axes[1])
     fn = f"{_slug(sec.preset.id)}.png"
     _fig(fig, out / fn)
     sec.figures.append((fn, sec.preset.what))
 
 
-def _prt_panel(sec, res, scale, ss, ax, z_from=None, tag=""):
+def _prt_z_series(sec, scale, ss, alpha=None):
+    """The slab series whose T(L) fixes the z rescaling the periodic box ``ss``: same alpha,
+    lambda, method, maximal filling, and the R_S nearest to the box's (R_S = 2 for 2.2)."""
+    ts = [x for x in sec.preset.series(scale, alpha) if x.kind == "transmit" and x.fill is None
+          and x.alpha == ss.alpha and x.mfp == ss.mfp and x.method == ss.method]
+    return min(ts, key=lambda x: abs(x.rs - ss.rs)) if ts else None
+
+
+def _prt_panel(sec, res, scale, ss, ax, alpha=None, tag=""):
+    """P(r, t) of ``ss`` rescaled with l(t) = t^(1/z), z from the T(L) fit of the matching
+    slab series (paper Figs. prt_T_t b, prt_lambda, res_d2r_fig); the z minimising the
+    collapse is a secondary number."""
     from ..analysis.scaling import collapse_prt, fit_z_collapse
 
     spr = res.spread(ss)
@@ -630,19 +641,37 @@ def _prt_panel(sec, res, scale, ss, ax, z_from=None, tag=""):
     keep = times >= 10 * max(1.0, ss.mfp)
     p_rt = np.asarray(spr.p_rt)[keep]
     times = times[keep]
+    z = z_err = None
+    ts = _prt_z_series(sec, scale, ss, alpha)
+    if ts is None:
+        sec.notes.append(f"P(r,t) {ss.label()}: no slab series at maximal filling to take z from")
+    else:
+        try:
+            fr = _fit_z(res.T_series(ts))
+            z, z_err = fr.z, fr.z_err
+            sec.numbers[f"{tag}z from T(L) for P(r,t) ({ss.label()})"] = {
+                **_zdict(fr), "series": ts.label()}
+        except Exception as e:  # noqa: BLE001
+            sec.notes.append(f"P(r,t) {ss.label()}: T(L) fit of {ts.label()} failed: {e}")
     try:
-        cf = fit_z_collapse(collapse_prt, spr.r_edges, p_rt, times, counts=True)
-        z = cf.z
+        cf = fit_z_collapse(collapse_prt, spr.r_edges, p_rt, times, counts=True, n_boot=20)
         sec.numbers[f"{tag}z minimising the P(r,t) collapse ({ss.label()})"] = [cf.z, cf.z_err]
+        sec.numbers[f"{tag}P(r,t) collapse quality at its minimum ({ss.label()})"] = cf.quality
     except Exception as e:  # noqa: BLE001
-        z = z_from or 2.0
+        cf = None
         sec.notes.append(f"collapse fit of P(r,t) failed: {e}")
+    if z is None:  # no T(L): fall back on the collapse's own z, and say so in the title
+        z, z_err, src = (cf.z, cf.z_err, "minimising the collapse") if cf else (2.0, 0.0, "assumed")
+    else:
+        src = "from T(L)"
     c = collapse_prt(spr.r_edges, p_rt, times, z, counts=True)
+    sec.numbers[f"{tag}P(r,t) collapse quality at z {src} ({ss.label()})"] = c.quality
     for x, y, lab in zip(c.xs, c.ys, c.labels):
         m = y > 0
         ax.plot(x[m], y[m], "-", lw=0.7, label=lab)
     ax.set(xscale="log", yscale="log", xlabel="r / t^(1/z)", ylabel="t^(1/z) P(r, t)",
-           title=f"P(r,t) {ss.label()}, z={z:.2f}")
+           title=f"P(r,t) {ss.label()}\nz = {z:.2f} ± {z_err:.2f} {src}, collapse {c.quality:.3g}")
+    ax.title.set_fontsize(7)
     ax.legend(fontsize=5, ncol=2)
     # mean square displacement exponent at late times: msd ~ t^(2/z)
     msd = np.asarray(spr.msd)
@@ -803,7 +832,7 @@ def _an_ps_3lambda(sec, res, scale, out, alpha):
 def _an_prt_lambda(sec, res, scale, out, alpha):
     fig, axes = _subplots(2)
     for ax, ss in zip(axes, [x for x in sec.preset.series(scale, alpha) if x.kind == "spread"]):
-        _prt_panel(sec, res, scale, ss, ax)
+        _prt_panel(sec, res, scale, ss, ax, alpha)
     fn = f"{_slug(sec.preset.id)}.png"
     _fig(fig, out / fn)
     sec.figures.append((fn, sec.preset.what))
@@ -812,13 +841,13 @@ def _an_prt_lambda(sec, res, scale, out, alpha):
 def _an_prt_rs2(sec, res, scale, out, alpha):
     fig, (ax,) = _subplots()
     ss = [x for x in sec.preset.series(scale, alpha) if x.kind == "spread"][0]
-    _prt_panel(sec, res, scale, ss, ax)
+    _prt_panel(sec, res, scale, ss, ax, alpha)
     fn = f"{_slug(sec.preset.id)}.png"
     _fig(fig, out / fn)
     sec.figures.append((fn, sec.preset.what))
     sec.notes.append("A periodic box cannot have R_S = 2 exactly (the largest disk would touch its own "
                      "image, and transport needs each period to exceed 2 r_max plus two index cells); "
-                     "we use R_S = 2.2.")
+                     "we use R_S = 2.2, rescaled with z from the T(L) of the R_S = 2 slabs.")
 
 
 # =============================================================================== checks
