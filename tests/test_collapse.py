@@ -199,3 +199,20 @@ def test_prt_panels_use_z_from_T(tmp_path, monkeypatch):
     assert abs(z_c - 1.6) < max(4 * e_c, 0.02)
     assert sec.numbers[[k for k in sec.numbers if "at its minimum" in k][0]] < q_T
     assert (tmp_path / f"{rp._slug('fig:res_d2r_fig')}.png").stat().st_size > 1000
+
+
+def test_prt_lambda_panels_take_z_from_their_own_lambda(tmp_path, monkeypatch):
+    import levyglass.analysis.scaling as scaling
+    from levyglass.experiments import reproduce as rp
+
+    fit = scaling.fit_z_collapse
+    monkeypatch.setattr(scaling, "fit_z_collapse",
+                        lambda *a, **k: fit(*a, **{**k, "error": "curvature"}))  # no bootstrap
+    sec = rp.Section(ps.get_preset("fig:prt_lambda"))
+    res = _FakeResults(z_T=1.93, z_P=1.93)
+    rp._an_prt_lambda(sec, res, ps.get_scale("quick"), tmp_path, None)
+    assert sorted((s.kind, s.rs, s.alpha, s.mfp) for s in res.asked) == [
+        ("transmit", 6.0, 1.2, 0.1), ("transmit", 6.0, 1.2, 10.0)]
+    zs = {k: v for k, v in sec.numbers.items() if k.startswith("z from T(L)")}
+    assert len(zs) == 2 and all(v["z"] == pytest.approx(1.93, abs=0.01) for v in zs.values())
+    assert {v["series"] for v in zs.values()} == {s.label() for s in res.asked}
