@@ -940,9 +940,11 @@ def _an_prt_rs2(sec, res, scale, out, alpha):
     fn = f"{_slug(sec.preset.id)}.png"
     _fig(fig, out / fn)
     sec.figures.append((fn, sec.preset.what))
+    ts = _prt_z_series(sec, scale, ss, alpha)
     sec.notes.append("A periodic box cannot have R_S = 2 exactly (the largest disk would touch its own "
                      "image, and transport needs each period to exceed 2 r_max plus two index cells); "
-                     "we use R_S = 2.2, rescaled with z from the T(L) of the R_S = 2 slabs.")
+                     f"the box has R_S = {ss.rs:g}"
+                     + (f", rescaled with z from the T(L) of the R_S = {ts.rs:g} slabs." if ts else "."))
 
 
 def _log_slope(L, y):
