@@ -13,7 +13,9 @@ Scales
     (L = R_S r_max up to 480), 10^4 rays per size.  Sizes are a decade below the paper's,
     and since z(L) grows with L our z come out smaller than the paper's (the report says so).
 ``standard``
-    r_max up to 320 and 10^5 rays, two packing samples per size: hours here.
+    r_max up to 320 (453 for the geometry scans), 10^5 rays, two packing samples per size:
+    about two hours on a 2-core machine by a cost model of its tasks (packings ~65 min, rays
+    ~30 min of both cores).
 ``paper``
     The paper's own sizes (r_max = 10 ... 1500) and counts (5 10^6 rays): meant for a cluster.
 
@@ -122,7 +124,7 @@ SCALES = {
         rays=100_000, rays_small_mfp=100_000, samples=2, batches=1, walkers=10_000,
         spread_r_max=200, spread_t_max=40_000.0,
         geometry_alphas=(0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8, 1.9),
-        geometry_r_max=(10, 14, 20, 28, 40, 57, 80, 113, 160, 226, 320, 453, 640),
+        geometry_r_max=(10, 14, 20, 28, 40, 57, 80, 113, 160, 226, 320, 453),
         large_fit_points=6,
     ),
     "paper": Scale(
