@@ -7,11 +7,14 @@ Lengths are in units of r_min = 1 throughout levyglass.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit, prange
 
 from .._validation import check_int, check_real
 
-__all__ = ["radii", "beta_of"]
+__all__ = ["radii", "beta_of", "sum_r2", "sum_r2_closed", "n_for_coverage"]
 
 
 def beta_of(alpha: float, d: int = 2) -> float:
@@ -56,3 +59,143 @@ def radii(n: int, r_max: float, alpha: float, d: int = 2) -> np.ndarray:
     r[0] = r_max
     r[-1] = 1.0
     return r
+
+
+# ----------------------------------------------------------------------------- n for a coverage
+@njit(cache=True, nogil=True, parallel=True)
+def _sum_r2_kernel(n, r_max, beta, chunk):
+    """sum_k r_k(n)^2 of eq. (1), in fixed chunks (deterministic whatever the threads)."""
+    if n == 1:
+        return r_max * r_max
+    span = np.expm1(beta * np.log(r_max))
+    kmax = float(n - 1)
+    nch = (n + chunk - 1) // chunk
+    part = np.zeros(nch)
+    for c in prange(nch):
+        k0 = c * chunk
+        k1 = min(n, k0 + chunk)
+        s = 0.0
+        for k in range(k0, k1):
+            if k == 0:
+                t = r_max
+            elif k == n - 1:
+                t = 1.0
+            else:
+                t = r_max * (1.0 + (k / kmax) * span) ** (-1.0 / beta)
+            s += t * t
+        part[c] = s
+    tot = 0.0
+    for c in range(nch):
+        tot += part[c]
+    return tot
+
+
+def sum_r2(n: int, r_max: float, alpha: float) -> float:
+    """``sum(radii(n, r_max, alpha) ** 2)`` without storing the radii (an exact loop over
+    the ``n`` terms in fixed chunks; :func:`sum_r2_closed` is the closed form)."""
+    return float(_sum_r2_kernel(int(n), float(r_max), beta_of(alpha), 1 << 20))
+
+
+#: Terms of eq. (1) summed exactly by :func:`sum_r2_closed` before its Euler-Maclaurin tail.
+_EXACT_TERMS = 10_000
+#: Relative distance from the target under which :func:`n_for_coverage` confirms its
+#: decision with the exact sum (the closed form is good to ~1e-14 relative).
+_CONFIRM_REL = 1e-11
+#: Largest n for which that confirmation is made (beyond it no packing fits in memory).
+_CONFIRM_MAX_N = 1 << 31
+
+
+def sum_r2_closed(n: int, r_max: float, alpha: float) -> float:
+    """``sum(radii(n, r_max, alpha) ** 2)`` in closed form, in O(1e4) operations for any ``n``.
+
+    With r(k) = r_max (1 + a k)^(-1/beta), a = (r_max^beta - 1) / (n - 1), the first
+    :data:`_EXACT_TERMS` terms are summed with numpy; the tail k = K .. n - 1 is
+    Euler-Maclaurin: the exact integral of f(k) = r(k)^2 = r_max^2 (1 + a k)^(-p),
+    p = 2 / beta, the end-point half-terms and the f' and f''' corrections (B2, B4).  The
+    neglected remainder is of relative order K^-5.
+    """
+    n = int(n)
+    r_max = float(r_max)
+    beta = beta_of(alpha)
+    if n <= 2 * _EXACT_TERMS:
+        r = radii(n, r_max, alpha)
+        return float(np.sum(r * r))
+    span = math.expm1(beta * math.log(r_max))
+    kmax = float(n - 1)
+    K = _EXACT_TERMS
+    k = np.arange(K, dtype=np.float64)
+    head = r_max * (1.0 + (k / kmax) * span) ** (-1.0 / beta)
+    head[0] = r_max
+    s_head = float(np.sum(head * head))
+    a = span / kmax
+    p = 2.0 / beta
+    c = r_max * r_max
+    lk = math.log1p(a * K)
+    ln_ = math.log1p(a * kmax)
+    # integral of c (1 + a k)^-p from K to kmax
+    q = 1.0 - p
+    if a == 0.0:
+        integral = c * (kmax - K)
+    elif abs(q) < 1e-12:
+        integral = c * (ln_ - lk) / a
+    else:
+        integral = c * math.exp(q * lk) * math.expm1(q * (ln_ - lk)) / (a * q)
+
+    def f(lg1):  # f from log(1 + a k)
+        return c * math.exp(-p * lg1)
+
+    def d1(lg1):
+        return -p * a * c * math.exp(-(p + 1.0) * lg1)
+
+    def d3(lg1):
+        return -p * (p + 1.0) * (p + 2.0) * a ** 3 * c * math.exp(-(p + 3.0) * lg1)
+
+    # the last radius is set to exactly 1 in eq. (1)'s implementation
+    f_end = 1.0
+    tail = (integral + 0.5 * (f(lk) + f_end) + (d1(ln_) - d1(lk)) / 12.0
+            - (d3(ln_) - d3(lk)) / 720.0)
+    return s_head + tail
+
+
+def _smallest_n(r_max: float, alpha: float, target: float, s) -> int:
+    """Smallest n >= 2 with s(n) >= target (s increasing), by doubling then bisection."""
+    lo, hi = 1, 2
+    while s(hi) < target:
+        lo, hi = hi, hi * 2
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if s(mid) >= target:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+def n_for_coverage(r_max: float, alpha: float, area: float) -> int:
+    """The smallest ``n`` with ``sum(pi r_k(n)^2) >= area`` (radii of eq. (1), which
+    depend on ``n``).
+
+    Bisection on the closed-form sum (:func:`sum_r2_closed`): some 50 evaluations of
+    O(1e4) operations each, whatever ``n``, so a size that cannot be packed is known at
+    once.  Where the closed form lies within 1e-11 of the target at the answer, the
+    decision is confirmed with the exact chunked sum (:func:`sum_r2`), the reference the
+    package has always used.
+    """
+    r_max = check_real("r_max", r_max, lo=1.0)
+    alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
+    area = check_real("area", area, lo=0.0)
+    target = area / math.pi
+    if r_max * r_max >= target:
+        return 1
+    n = _smallest_n(r_max, alpha, target, lambda m: sum_r2_closed(m, r_max, alpha))
+    band = _CONFIRM_REL * target
+    near = (abs(sum_r2_closed(n, r_max, alpha) - target) < band
+            or (n > 2 and abs(sum_r2_closed(n - 1, r_max, alpha) - target) < band))
+    if near and n <= _CONFIRM_MAX_N:
+        def exact(m):
+            return sum_r2(m, r_max, alpha)
+        while exact(n) < target:
+            n += 1
+        while n > 2 and exact(n - 1) >= target:
+            n -= 1
+    return int(n)
