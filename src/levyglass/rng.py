@@ -12,6 +12,7 @@ The kernels here are tiny ``@njit`` functions operating on a ``uint64[4]`` state
 from __future__ import annotations
 
 import hashlib
+import secrets
 
 import numpy as np
 from numba import njit, uint64
@@ -28,16 +29,24 @@ __all__ = [
 _MASK32 = (1 << 32) - 1
 
 
+#: Fresh seeds (and seeds drawn from a Generator) are below 2**53: every JSON reader,
+#: spreadsheet and netCDF attribute keeps them exactly (a float64 holds every integer up
+#: to 2**53).
+FRESH_SEED_BITS = 53
+
+
 def resolve_seed(seed) -> int:
     """Turn ``seed`` (None, int or Generator) into a non-negative int that is recorded.
 
-    ``None`` draws fresh OS entropy; the drawn value is returned so that the run can be
-    repeated exactly from its output file.
+    ``None`` draws 53 bits of fresh OS entropy; the drawn value is returned so that the run
+    can be repeated exactly from its output file (and from what ``jq`` or a spreadsheet
+    shows of it: it is below 2**53).  A Generator gives a draw below 2**53 too.  An integer
+    is used as given (any size; old files with 128-bit seeds still repeat).
     """
     if seed is None:
-        return int(np.random.SeedSequence().entropy)
+        return secrets.randbits(FRESH_SEED_BITS)
     if isinstance(seed, np.random.Generator):
-        return int(seed.integers(0, 2**63 - 1))
+        return int(seed.integers(0, 2**FRESH_SEED_BITS))
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise ValueError(f"seed must be None, a non-negative integer or a numpy Generator, got {seed!r}")
     if seed < 0:

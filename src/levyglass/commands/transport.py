@@ -141,15 +141,15 @@ def register(cli, plot):
                              "density": ("l_bin", st.density)},
                             coords={"l_bin": st.centers},
                             attrs=dict(n=st.n, underflow=st.underflow, overflow=st.overflow,
-                                       total=st.total, total2=st.total2, mfp=mfp,
+                                       total=st.total, total2=st.total2, mfp=mfp, seed=st.seed,
                                        kind="levyglass-steps"))
             _write(ds, output)
         if as_json:
             emit_json(dict(packing=str(packing), n=st.n, mean=st.mean, mean_error=st.mean_error,
-                           edges=st.edges, counts=st.counts))
+                           seed=st.seed, mfp=mfp, edges=st.edges, counts=st.counts))
         else:
             click.echo(f"{packing}: {st.n} steps, <l> = {st.mean:.6g} ± {st.mean_error:.2g} "
-                       f"(mfp {mfp:g})")
+                       f"(mfp {mfp:g}, seed {st.seed})")
 
     @plot.command("trajectory")
     @click.argument("packing", type=click.Path(dir_okay=False))

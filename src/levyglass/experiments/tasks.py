@@ -69,6 +69,7 @@ __all__ = [
     "transmit_task",
     "spread_task",
     "tasks_from_config",
+    "check_pack",
     "cached_packing",
     "accumulators",
     "as_transport",
@@ -166,6 +167,30 @@ def _ordered_pack(pack: dict) -> dict:
     return {k: pack[k] for k in names if k in pack}
 
 
+@functools.lru_cache(maxsize=4096)
+def _check_pack_json(pack_json: str) -> None:
+    from ..geometry.packing import resolve_pack_params
+
+    pack = json.loads(pack_json)
+    missing = [k for k in ("alpha", "r_max") if k not in pack]
+    if missing:
+        raise ValueError(f"packing parameter(s) {missing} missing; packing parameters: {_pack_names()}")
+    resolve_pack_params(**pack)
+
+
+def check_pack(pack: dict) -> dict:
+    """Check packing parameters as :func:`levyglass.pack` does (types, ranges, unknown
+    keys, and that the packing fits in memory: :mod:`levyglass.geometry.budget`), before any
+    task runs; returns them in :func:`levyglass.pack`'s order, unchanged."""
+    pack = _ordered_pack(pack)
+    try:
+        key = json.dumps(pack, sort_keys=True, allow_nan=False)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"packing parameters must be JSON numbers and strings ({e})") from None
+    _check_pack_json(key)
+    return pack
+
+
 def packing_key(pack: dict, sample: int) -> str:
     """The key a packing seed comes from: the packing parameters and the sample index
     (no batch index, no transport parameters)."""
@@ -203,7 +228,7 @@ def toy_task(*, sample: int, n: int = 1000, bins: int = 8, sleep: float = 0.0, s
 
 def geometry_task(pack: dict, *, sample: int) -> Task:
     """Pack one sample and record its statistics (see :func:`run_geometry`)."""
-    pack = _ordered_pack(pack)
+    pack = check_pack(pack)
     params = {"pack": pack, "sample": _check_index("sample", sample)}
     return Task("geometry", make_key("geometry", {**pack, "sample": sample}), params)
 
@@ -214,7 +239,7 @@ def transmit_task(pack: dict, *, mfp: float, n_rays: int, sample: int, batch: in
     path ``mfp``; ``options`` go to :func:`levyglass.transmit` as keywords."""
     from .._validation import check_int, check_real
 
-    pack = _ordered_pack(pack)
+    pack = check_pack(pack)
     mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
     n_rays = check_int("n_rays", n_rays, lo=1)
     opts = dict(sorted(options.items()))
@@ -231,7 +256,7 @@ def spread_task(pack: dict, *, mfp: float, n_walkers: int, times, sample: int, b
     """``n_walkers`` walkers in a periodic packing sample, observed at ``times``."""
     from .._validation import check_int, check_real
 
-    pack = _ordered_pack({**pack, "boundary": "periodic"})
+    pack = check_pack({**pack, "boundary": "periodic"})
     mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
     n_walkers = check_int("n_walkers", n_walkers, lo=1)
     times = [check_real("times", t, lo=0.0) for t in times]
@@ -258,7 +283,28 @@ def _check_options(fname: str, options: dict, fixed: set) -> None:
     names = set(inspect.signature(fn).parameters) - fixed
     unknown = set(options) - names
     if unknown:
-        raise ValueError(f"unknown option(s) {sorted(unknown)} for levyglass.{fname}; known: {sorted(names)}")
+        own = {"transmit": ["mfp", "n_rays"], "spread": ["mfp", "n_walkers", "times"]}[fname]
+        raise ValueError(f"unknown parameter(s) {sorted(unknown)} for {fname} tasks; valid: "
+                         f"packing {_pack_names()}, {fname} {own + sorted(names)}")
+
+
+def _build(gi, builder, pack, kw):
+    """Call a task builder; a missing or unexpected keyword is a ValueError naming it."""
+    sig = inspect.signature(builder)
+    takes_pack = "pack" in sig.parameters
+    required = [n for n, q in sig.parameters.items()
+                if q.default is q.empty and q.kind in (q.KEYWORD_ONLY, q.POSITIONAL_OR_KEYWORD)
+                and n != "pack"]
+    missing = [n for n in required if n not in kw]
+    if missing:
+        raise ValueError(f"group {gi}: {builder.__name__.removesuffix('_task')} tasks need "
+                         f"{missing} (in \"grid\" or \"fixed\")")
+    if not any(q.kind == q.VAR_KEYWORD for q in sig.parameters.values()):
+        extra = sorted(set(kw) - set(sig.parameters))
+        if extra:
+            raise ValueError(f"group {gi}: unknown parameter(s) {extra}; valid: "
+                             f"{sorted(n for n in sig.parameters if n not in ('sample', 'batch'))}")
+    return builder(pack, **kw) if takes_pack else builder(**kw)
 
 
 _BUILDERS = {"toy": toy_task, "geometry": geometry_task, "transmit": transmit_task, "spread": spread_task}
@@ -284,9 +330,13 @@ def tasks_from_config(config: dict) -> list[Task]:
     groups = config.get("groups", [config] if "kind" in config else None)
     if not groups:
         raise ValueError('a sweep configuration needs "groups": [{"kind": ..., "grid": {...}}, ...]')
+    if not isinstance(groups, list):
+        raise ValueError('"groups" must be a list of groups [{"kind": ..., "grid": {...}}, ...]')
     tasks: list[Task] = []
     seen: set[str] = set()
     for gi, g in enumerate(groups):
+        if not isinstance(g, dict):
+            raise ValueError(f"group {gi}: a group is a JSON object, got {type(g).__name__}")
         allowed = {"kind", "grid", "fixed", "samples", "batches"}
         extra = set(g) - allowed
         if extra:
@@ -296,39 +346,53 @@ def tasks_from_config(config: dict) -> list[Task]:
             raise ValueError(f"group {gi}: unknown kind {kind!r}; known: {sorted(_BUILDERS)}")
         grid = g.get("grid", {}) or {}
         fixed = g.get("fixed", {}) or {}
+        for what, d in (("grid", grid), ("fixed", fixed)):
+            if not isinstance(d, dict):
+                raise ValueError(f"group {gi}: {what!r} must be a JSON object of parameters")
         overlap = set(grid) & set(fixed)
         if overlap:
             raise ValueError(f"group {gi}: {sorted(overlap)} both in grid and fixed")
         for k, v in grid.items():
             if not isinstance(v, list) or not v:
                 raise ValueError(f"group {gi}: grid[{k!r}] must be a non-empty list")
-        samples = _check_index("samples", g.get("samples", 1))
-        batches = _check_index("batches", g.get("batches", 1))
+        from .._validation import check_int
+
+        samples = check_int("samples", g.get("samples", 1), lo=1)
+        batches = check_int("batches", g.get("batches", 1), lo=1)
         if kind == "geometry" and "batches" in g:
             raise ValueError(f"group {gi}: geometry tasks have no batches")
-        names = list(grid)
-        pack_names = set(_pack_names())
-        for combo in itertools.product(*(grid[k] for k in names)):
-            p = {**fixed, **dict(zip(names, combo))}
-            for s in range(samples):
-                for b in range(batches if kind != "geometry" else 1):
-                    if kind == "toy":
-                        t = toy_task(sample=s, batch=b, **p)
-                    else:
-                        pk = {k: v for k, v in p.items() if k in pack_names}
-                        rest = {k: v for k, v in p.items() if k not in pack_names}
-                        if kind == "geometry":
-                            if rest:
-                                raise ValueError(f"group {gi}: geometry takes packing parameters only, "
-                                                 f"not {sorted(rest)}")
-                            t = geometry_task(pk, sample=s)
-                        else:
-                            t = _BUILDERS[kind](pk, sample=s, batch=b, **rest)
-                    if t.key in seen:
-                        raise ValueError(f"task key {t.key} occurs twice in the configuration")
-                    seen.add(t.key)
-                    tasks.append(t)
+        try:
+            _expand_group(gi, g, kind, grid, fixed, samples, batches, tasks, seen)
+        except ValueError as e:
+            msg = str(e)
+            raise ValueError(msg if msg.startswith("group ") else f"group {gi}: {msg}") from None
     return tasks
+
+
+def _expand_group(gi, g, kind, grid, fixed, samples, batches, tasks, seen):
+    """Append the tasks of group ``gi`` to ``tasks`` (keys in ``seen`` must not repeat)."""
+    names = list(grid)
+    pack_names = set(_pack_names())
+    for combo in itertools.product(*(grid[k] for k in names)):
+        p = {**fixed, **dict(zip(names, combo))}
+        for s in range(samples):
+            for b in range(batches if kind != "geometry" else 1):
+                if kind == "toy":
+                    t = _build(gi, toy_task, {}, dict(sample=s, batch=b, **p))
+                else:
+                    pk = {k: v for k, v in p.items() if k in pack_names}
+                    rest = {k: v for k, v in p.items() if k not in pack_names}
+                    if kind == "geometry":
+                        if rest:
+                            raise ValueError(f"group {gi}: geometry takes packing parameters only, "
+                                             f"not {sorted(rest)}")
+                        t = geometry_task(pk, sample=s)
+                    else:
+                        t = _build(gi, _BUILDERS[kind], pk, dict(sample=s, batch=b, **rest))
+                if t.key in seen:
+                    raise ValueError(f"task key {t.key} occurs twice in the configuration")
+                seen.add(t.key)
+                tasks.append(t)
 
 
 # ---------------------------------------------------------------------------- running

@@ -23,7 +23,8 @@ from .._validation import check_choice, check_int, check_real
 from .index import DiskIndex, build_index, image_shift
 
 __all__ = ["Packing", "load_packing", "pack", "BOUNDARIES", "METHODS", "STRATEGIES",
-           "FORMAT_NAME", "FORMAT_VERSION", "OVERLAP_TOL", "DEFAULT_ATTEMPTS"]
+           "FORMAT_NAME", "FORMAT_VERSION", "OVERLAP_TOL", "DEFAULT_ATTEMPTS",
+           "resolve_pack_params"]
 
 BOUNDARIES = ("slab", "periodic")
 METHODS = ("random", "close", "roll")
@@ -380,6 +381,24 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
     from . import placement
     from ..rng import resolve_seed
 
+    params, lx, ly = resolve_pack_params(
+        alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill, method=method, n=n,
+        coverage=coverage, strategy=strategy, attempts=attempts)
+    seed = resolve_seed(seed)
+    return placement.place(params, seed, lx=lx, ly=ly, cell=cell, progress=progress)
+
+
+def resolve_pack_params(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None,
+                        method="random", n=None, coverage=1.0, strategy="trials",
+                        attempts=DEFAULT_ATTEMPTS, check_memory=True) -> tuple[dict, float, float]:
+    """Check :func:`pack`'s parameters and return ``(params, lx, ly)``.
+
+    The one validation of packing parameters, shared by :func:`pack`, the sweep
+    configurations and the CLI: each bad value is a ``ValueError`` naming the parameter and
+    its allowed range.  With ``check_memory`` the number of radii is found in closed form
+    (:func:`~levyglass.geometry.radii.n_for_coverage`) and a packing that would not fit in
+    memory is refused (:mod:`levyglass.geometry.budget`) before anything is allocated.
+    """
     alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
     r_max = check_real("r_max", r_max, lo=1.0)
     rs = check_real("rs", rs, lo=0.0, lo_open=True)
@@ -397,6 +416,9 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
     attempts = check_int("attempts", attempts, lo=1)
     lx = rs * r_max
     ly = aspect * lx
+    if not math.isfinite(lx * ly):
+        raise ValueError(f"rs and aspect give a box lx * ly too large to represent "
+                         f"(rs={rs}, aspect={aspect}, r_max={r_max})")
     if boundary == "slab" and 2 * r_max > lx:
         raise ValueError(f"rs must be >= 2 for a slab (the largest disk must fit), got {rs}")
     # a period must hold the largest disk with a few grid cells to spare (the kernels'
@@ -406,7 +428,24 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
     if ly < 2 * r_max + 4:
         raise ValueError(f"aspect must be >= (2 r_max + 4)/(rs r_max) (the periodic width ly must be "
                          f">= 2 r_max + 4), got aspect={aspect}")
-    seed = resolve_seed(seed)
     params = dict(alpha=alpha, r_max=r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
                   method=method, n=n, coverage=coverage, strategy=strategy, attempts=attempts)
-    return placement.place(params, seed, lx=lx, ly=ly, cell=cell, progress=progress)
+    if check_memory:
+        _check_pack_memory(params, lx, ly)
+    return params, lx, ly
+
+
+def _check_pack_memory(params, lx, ly) -> None:
+    from .budget import MAX_DISKS, check_budget, pack_bytes
+    from .radii import n_for_coverage
+
+    n = params["n"]
+    name, value = ("n", n) if n is not None else ("r_max", params["r_max"])
+    if n is None:
+        share = params["coverage"] if params["fill"] is None else params["fill"]
+        n = n_for_coverage(params["r_max"], params["alpha"], share * lx * ly)
+    what = f"a packing of {n:.3g} radii in a {lx:.4g} x {ly:.4g} box"
+    if n > MAX_DISKS:
+        raise ValueError(f"{name}={value!r} is too large: {what} exceeds the {MAX_DISKS} disks "
+                         "the packing kernels can number")
+    check_budget(name, value, pack_bytes(n, lx, ly, params["strategy"]), what)

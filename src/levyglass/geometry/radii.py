@@ -48,6 +48,9 @@ def radii(n: int, r_max: float, alpha: float, d: int = 2) -> np.ndarray:
     r_max = check_real("r_max", r_max, lo=1.0)
     alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
     d = check_int("d", d, lo=1, hi=3)
+    from .budget import check_budget
+
+    check_budget("n", n, 32.0 * n, f"{n:.3g} radii")
     beta = beta_of(alpha, d)
     if n == 1:
         return np.array([r_max])

@@ -75,6 +75,7 @@ def _log_edges(name, bins, default_range):
         per = check_int(name, bins, lo=1)
         lo, hi = default_range
         n = int(round((hi - lo) * per))
+        _check_memory(name, bins, 8.0 * (n + 1) * 4, f"{n} histogram bins")
         return np.logspace(lo, hi, n + 1)
     e = np.asarray(bins, dtype=np.float64)
     if e.ndim != 1 or e.size < 2 or not np.all(np.isfinite(e)) or e[0] <= 0 or np.any(np.diff(e) <= 0):
@@ -85,6 +86,19 @@ def _log_edges(name, bins, default_range):
     if not np.allclose(d, d[0], rtol=1e-6, atol=0):
         raise ValueError(f"{name} edges must be log-spaced (equal ratios)")
     return e
+
+
+def _check_memory(name, value, estimate, what):
+    from ..geometry.budget import check_budget
+
+    check_budget(name, value, estimate, what)
+
+
+def _chunk_bytes(n, chunk, width):
+    """Bytes of the per-chunk tallies of ``n`` rays or walkers: ``width`` int64/float64
+    slots a chunk (padded to cache lines) and a random state."""
+    nch = -(-int(n) // chunk)
+    return float(nch) * (8.0 * (width + 8 * 8) + 32.0 + 200.0)
 
 
 def _bin_params(edges):
@@ -282,6 +296,9 @@ class StepLengths:
         Number of steps tallied (including under/overflow).
     total, total2 : float
         Sum of l and of l^2 over the steps (exact mean, not binned).
+    seed : int or None
+        The root seed of the run (set by :func:`steps`; ``None`` after a merge of runs
+        with different seeds).
     """
 
     edges: np.ndarray
@@ -291,6 +308,7 @@ class StepLengths:
     n: int = 0
     total: float = 0.0
     total2: float = 0.0
+    seed: int | None = None
 
     @property
     def density(self) -> np.ndarray:
@@ -326,7 +344,8 @@ class StepLengths:
             raise ValueError("cannot merge step histograms with different edges")
         return StepLengths(self.edges, self.counts + other.counts, self.underflow + other.underflow,
                            self.overflow + other.overflow, self.n + other.n,
-                           self.total + other.total, self.total2 + other.total2)
+                           self.total + other.total, self.total2 + other.total2,
+                           seed=self.seed if self.seed == other.seed else None)
 
 
 # ============================================================================ transmission
@@ -408,7 +427,8 @@ class Transmission:
     def steps(self) -> StepLengths:
         """The step-length histogram as :class:`StepLengths`."""
         return StepLengths(self.step_edges, self.step_hist, self.step_underflow,
-                           self.step_overflow, self.step_count, self.step_sum, self.step_sum2)
+                           self.step_overflow, self.step_count, self.step_sum, self.step_sum2,
+                           seed=self.seed if isinstance(self.seed, int) else None)
 
     @property
     def time_centers(self) -> np.ndarray:
@@ -577,6 +597,9 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
     workers = _workers(workers)
     tedges = _log_edges("time_bins", time_bins, TIME_RANGE)
     ledges = _log_edges("step_bins", step_bins, STEP_RANGE)
+    _check_memory("n_rays", n_rays, _chunk_bytes(n_rays, RAY_CHUNK, K.C_NCOUNT + K.F_NSUM
+                                                  + 2 * tedges.size + ledges.size + 8),
+                  f"the tallies of {n_rays} rays")
     seed = resolve_seed(seed)
     g = _grid(packing)
     E = g.E
@@ -758,6 +781,7 @@ def _r_edges(r_bins, tmax):
         r_bins = 100
     if np.ndim(r_bins) == 0:
         n = check_int("r_bins", r_bins, lo=1)
+        _check_memory("r_bins", r_bins, 8.0 * (n + 1) * 4, f"{n} radial bins")
         hi = max(tmax, 1e-3) * (1 + 1e-12)
         return np.concatenate([[0.0], np.logspace(-3, np.log10(hi), n)])
     e = np.asarray(r_bins, dtype=np.float64)
@@ -767,7 +791,11 @@ def _r_edges(r_bins, tmax):
 
 
 def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key, step_edges,
-          progress=False):
+          progress=False, name="n_walkers"):
+    _check_memory(name, n_walkers,
+                  _chunk_bytes(n_walkers, WALKER_CHUNK, K.C_NCOUNT + K.F_NSUM + step_edges.size
+                               + times.size * (r_edges.size + 10)),
+                  f"the tallies of {n_walkers} walkers at {times.size} times")
     g = _grid(packing)
     E = g.E
     llo, linv, lnb = _bin_params(step_edges)
@@ -891,8 +919,10 @@ def steps(packing, n_rays, *, mfp=1.0, seed=None, workers=None, bins=None, durat
     seed = resolve_seed(seed)
     c, _, _, _, _, lh, f = _walk(packing, n_rays, np.array([duration]), mfp, seed,
                                  _workers(workers), np.array([0.0, duration * 2]), MAX_STEPS,
-                                 key, ledges)
-    return StepLengths._from_full(ledges, lh, c[K.C_STEPS], f[K.F_STEP_SUM], f[K.F_STEP_SUM2])
+                                 key, ledges, name="n_rays")
+    st = StepLengths._from_full(ledges, lh, c[K.C_STEPS], f[K.F_STEP_SUM], f[K.F_STEP_SUM2])
+    st.seed = seed
+    return st
 
 
 # ============================================================================ trajectories
@@ -916,6 +946,10 @@ def trajectories(packing, n_rays, *, mfp=1.0, seed=None, max_points=100_000,
     max_points = check_int("max_points", max_points, lo=2)
     _check_periods(packing)
     injection = check_choice("injection", injection, tuple(INJECTIONS))
+    _check_memory("n_rays", n_rays, 16.0 * max_points * 2 + 64.0 * n_rays,
+                  f"{n_rays} paths of up to {max_points} points")
+    _check_memory("max_points", max_points, 16.0 * max_points * 2,
+                  f"a path buffer of {max_points} points")
     seed = resolve_seed(seed)
     g = _grid(packing)
     E = g.E

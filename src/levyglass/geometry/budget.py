@@ -1,0 +1,107 @@
+"""Memory budgets: what a call is about to allocate, estimated in closed form beforehand.
+
+Why this module exists: a size that cannot fit this machine (``pack(alpha=1, r_max=1e7)``
+asks for ~1.4e14 disks) must be refused at once with a ``ValueError`` naming the
+parameter, the estimate and the limit, not after minutes of work or an out-of-memory kill.
+Every entry point that allocates in proportion to its input (``radii``, ``pack``,
+``Packing.from_arrays``, ``transmit``, ``spread``, ``steps``, ``trajectories`` and the
+tasks of a sweep) asks here first.
+
+The estimates are peaks of resident memory, not exact byte counts.  For the packing
+kernels they are calibrated against measured peaks (one core, this 24 GB machine):
+
+* ``strategy="trials"``, alpha = 1, r_max = 1500 (7.0e6 radii, 3.55e6 placed): 2.1 GB;
+* ``strategy="free"``, alpha = 2.8, r_max = 1500 (4.8e7 radii): 7.3 GB.
+
+Both are reproduced (2.3 and 7.6 GB) by the grid cells (8 bytes a cell for ``trials``, 30
+for ``free``, at most 6e7 cells), the blocked-pixel tiles (~16 bytes a tile of 64 pixels,
+at most ~4e9 pixels) and :data:`BYTES_PER_RADIUS` per radius of eq. (1).
+
+The limit is this machine's physical memory (``psutil``), or ``LEVYGLASS_MEMORY_LIMIT``
+(bytes, e.g. ``8e9``) when set.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+__all__ = ["memory_limit", "check_budget", "pack_bytes", "index_bytes", "MAX_DISKS",
+           "BYTES_PER_RADIUS"]
+
+#: Peak bytes per radius of eq. (1) in the packing kernels (radii, output, ids, boundary
+#: lists, buckets), fitted to the two measured peaks of the module docstring (89 and 94).
+BYTES_PER_RADIUS = 100.0
+#: The packing kernels number disks with int32 ids.
+MAX_DISKS = 2**31 - 2
+
+
+def memory_limit() -> float:
+    """Bytes a single call may allocate: ``LEVYGLASS_MEMORY_LIMIT`` if set, else the
+    machine's physical memory."""
+    env = os.environ.get("LEVYGLASS_MEMORY_LIMIT")
+    if env:
+        try:
+            v = float(env)
+        except ValueError:
+            raise ValueError(f"LEVYGLASS_MEMORY_LIMIT must be a number of bytes, got {env!r}") from None
+        if not (math.isfinite(v) and v > 0):
+            raise ValueError(f"LEVYGLASS_MEMORY_LIMIT must be a positive number of bytes, got {env!r}")
+        return v
+    import psutil
+
+    return float(psutil.virtual_memory().total)
+
+
+def _fmt(b: float) -> str:
+    for unit, k in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
+        if b >= k:
+            return f"{b / k:.3g} {unit}"
+    return f"{b:.3g} bytes"
+
+
+def check_budget(name: str, value, estimate: float, what: str) -> float:
+    """Raise ``ValueError`` if ``estimate`` bytes exceed :func:`memory_limit`.
+
+    The message names the parameter ``name=value``, what would be allocated, the estimate
+    and the limit."""
+    limit = memory_limit()
+    if not math.isfinite(estimate) or estimate > limit:
+        src = "LEVYGLASS_MEMORY_LIMIT" if os.environ.get("LEVYGLASS_MEMORY_LIMIT") else "this machine's memory"
+        raise ValueError(f"{name}={value!r} is too large: {what} needs about {_fmt(estimate)}, "
+                         f"more than the limit of {_fmt(limit)} ({src})")
+    return estimate
+
+
+def _grid_cells(lx: float, ly: float, cell: float, max_cells: float) -> float:
+    if lx * ly / (cell * cell) > max_cells:
+        cell = math.sqrt(lx * ly / max_cells) * 1.0001
+    return math.ceil(lx / cell - 1e-9) * math.ceil(ly / cell - 1e-9)
+
+
+def pack_bytes(n_radii: float, lx: float, ly: float, strategy: str) -> float:
+    """Peak bytes of the packing kernels for ``n_radii`` radii in an ``lx`` x ``ly`` box
+    (see the module docstring for the calibration)."""
+    from . import placement
+
+    free = strategy == "free"
+    cells = _grid_cells(lx, ly, placement.default_cell(strategy), placement._MAX_CELLS)
+    per_cell = 30.0 if free else 8.0
+    hpix = max(0.2, math.sqrt(lx * ly / 4.0e9))
+    tiles = math.ceil(lx / (8.0 * hpix)) * math.ceil(ly / (8.0 * hpix))
+    return BYTES_PER_RADIUS * float(n_radii) + per_cell * cells + 16.2 * tiles
+
+
+def index_bytes(r, lx: float, ly: float, cell: float | None = None) -> float:
+    """Bytes of the boundary-cell index (:mod:`levyglass.geometry.index`) and of the ray
+    kernels' cell table for disks of radii ``r``: 16 bytes a cell, 32 an entry."""
+    from .index import default_cell
+
+    c = default_cell(lx, ly) if cell is None else cell
+    cells = math.ceil(lx / c) * math.ceil(ly / c)
+    r = np.asarray(r, dtype=np.float64)
+    span = np.floor(2.0 * r / c) if r.size else np.zeros(0)
+    entries = float(np.sum(np.minimum((span + 2.0) ** 2, 4.0 * (span + 3.0))))
+    return 16.0 * cells + 32.0 * entries + 64.0 * r.size
