@@ -218,7 +218,7 @@ def test_overlaps_finds_planted_overlaps():
     x[5], y[5] = x[3], y[3]
     x[9] = p.x[4]
     y[9] = (p.y[4] + 0.5 * (p.r[4] + p.r[9])) % p.ly
-    q = Packing.from_arrays(x, y, p.r, p.lx, p.ly, p.boundary)
+    q = Packing.from_arrays(x, y, p.r, p.lx, p.ly, p.boundary, check_overlaps=False)
     m, pairs = q.overlaps()
     assert m == kdtree_overlaps(q) >= 2
     found = {tuple(sorted(t)) for t in pairs.tolist()}

@@ -187,9 +187,13 @@ def build_index(x, y, r, lx, ly, periodic_x: bool, cell: float | None = None) ->
         raise ValueError(f"cell must be > 0, got {cell!r}")
     nx = max(1, int(np.ceil(lx / cell - 1e-9)))
     ny = max(1, int(np.ceil(ly / cell - 1e-9)))
+    ncell = nx * ny
+    from .budget import check_budget
+
+    check_budget("lx, ly", f"{lx:g} x {ly:g}", 28.0 * ncell + 40.0 * r.size,
+                 f"a spatial index of {ncell:.3g} cells")
     cx = lx / nx
     cy = ly / ny
-    ncell = nx * ny
     # A tolerance far above rounding (coordinates up to ~1e5) but far below any gap that
     # matters: listing a disk in one cell too many costs a test, never a wrong answer.
     tol = 1e-9 * max(1.0, lx, ly)

@@ -9,6 +9,9 @@ HDF5 file that is never unpickled.  The placement algorithms themselves live in
 
 from __future__ import annotations
 
+import contextvars
+import errno
+import hashlib
 import json
 import math
 import os
@@ -34,6 +37,9 @@ STRATEGIES = ("trials", "free")
 #: The number of uniform trials a disk makes under the paper's rule.  The paper does not
 #: state it; 10**4 is levyglass's choice, recorded in every packing's parameters.
 DEFAULT_ATTEMPTS = 10_000
+#: At most this many trials a disk (more would run for days; the saturated limit of the
+#: rule is ``strategy="free"``).
+MAX_ATTEMPTS = 10**9
 FORMAT_NAME = "levyglass-packing"
 FORMAT_VERSION = 1
 #: Two disks overlap when their centres are closer than r_i + r_j - OVERLAP_TOL.
@@ -121,12 +127,18 @@ class Packing:
     # ------------------------------------------------------------------ construction
     @classmethod
     def from_arrays(cls, x, y, r, lx, ly, boundary="slab", *, params=None, seed=None,
-                    stats=None) -> "Packing":
-        """Build a packing from arrays, checking shapes, finite values and containment.
+                    stats=None, check_overlaps=True) -> "Packing":
+        """Build a packing from arrays, checking shapes, finite values, containment and
+        overlaps.
 
         In a slab every disk must satisfy ``0 <= x - r`` and ``x + r <= lx`` and
         ``0 <= y < ly``; in a periodic box ``0 <= x < lx`` and ``0 <= y < ly``.  A disk may
-        not be wider than a periodic period.  Overlaps are checked by :meth:`validate`.
+        not be wider than a periodic period.  With ``check_overlaps`` (the default) no two
+        disks may overlap (closer than ``r_i + r_j - OVERLAP_TOL``): the package's own
+        index finds every pair in O(n), and the error says "overlap" and names a pair, so a
+        bad packing never reaches a kernel.  ``check_overlaps=False`` skips that (for
+        experts who know the disks are valid; :meth:`validate` checks later).  The index
+        built for the check is kept (:attr:`index`).
         """
         boundary = check_choice("boundary", boundary, BOUNDARIES)
         lx = check_real("lx", lx, lo=0.0, lo_open=True)
@@ -158,8 +170,21 @@ class Packing:
                 raise ValueError(f"every x must be in [0, lx) = [0, {lx}) in a periodic box")
             if r.size and 2 * r.max() > lx:
                 raise ValueError(f"a disk of diameter {2 * r.max()} does not fit the period lx = {lx}")
-        return cls(x=x, y=y, r=r, lx=lx, ly=ly, boundary=boundary, params=dict(params or {}),
-                   seed=seed, stats=dict(stats or {}))
+        p = cls(x=x, y=y, r=r, lx=lx, ly=ly, boundary=boundary, params=dict(params or {}),
+                seed=seed, stats=dict(stats or {}))
+        if check_overlaps and not _BUILT_BY_PACK.get() and p.n > 1:
+            from .budget import check_budget, index_bytes
+
+            check_budget("x, y, r", f"{p.n} disks", index_bytes(r, lx, ly),
+                         f"the overlap check's index of {p.n} disks")
+            m, pairs = p.overlaps(max_pairs=1)
+            if m:
+                i, j = (int(v) for v in pairs[0])
+                raise ValueError(
+                    f"disks overlap: {m} overlapping pair(s), e.g. disks {i} (x={x[i]:.17g}, "
+                    f"y={y[i]:.17g}, r={r[i]:.17g}) and {j} (x={x[j]:.17g}, y={y[j]:.17g}, "
+                    f"r={r[j]:.17g}); check_overlaps=False skips this check")
+        return p
 
     # ------------------------------------------------------------------ derived
     @property
@@ -212,11 +237,12 @@ class Packing:
 
     def validate(self) -> "Packing":
         """Check containment and that no two disks overlap; raise ``ValueError`` if not."""
-        Packing.from_arrays(self.x, self.y, self.r, self.lx, self.ly, self.boundary)
+        Packing.from_arrays(self.x, self.y, self.r, self.lx, self.ly, self.boundary,
+                            check_overlaps=False)
         m, pairs = self.overlaps(max_pairs=5)
         if m:
             i, j = pairs[0]
-            raise ValueError(f"{m} overlapping disk pair(s), e.g. disks {i} and {j}")
+            raise ValueError(f"disks overlap: {m} overlapping disk pair(s), e.g. disks {i} and {j}")
         return self
 
     def summary(self) -> dict:
@@ -240,11 +266,22 @@ class Packing:
         y = np.mod(self.y + dy, self.ly)
         y[y >= self.ly] = 0.0
         return Packing.from_arrays(self.x, y, self.r, self.lx, self.ly, self.boundary,
-                                   params=self.params, seed=self.seed, stats=self.stats)
+                                   params=self.params, seed=self.seed, stats=self.stats,
+                                   check_overlaps=False)  # a translation keeps the gaps
 
     def __repr__(self) -> str:
         return (f"Packing(n={self.n}, lx={self.lx:g}, ly={self.ly:g}, boundary={self.boundary!r}, "
                 f"filling_fraction={self.filling_fraction:.4f})")
+
+    def checksum(self) -> str:
+        """``"sha256:..."`` of the box, the boundary and the disks' float64 bytes: written
+        into every file :meth:`save` makes, so that :func:`load_packing` can trust the
+        disks without the overlap check."""
+        h = hashlib.sha256()
+        h.update(json.dumps([float(self.lx), float(self.ly), self.boundary, self.n]).encode())
+        for a in (self.x, self.y, self.r):
+            h.update(np.ascontiguousarray(a, dtype="<f8").tobytes())
+        return "sha256:" + h.hexdigest()
 
     # ------------------------------------------------------------------ files
     def save(self, path) -> Path:
@@ -252,11 +289,15 @@ class Packing:
 
         The file holds datasets ``x``, ``y``, ``r`` and attributes ``format``,
         ``format_version``, ``lx``, ``ly``, ``boundary``, ``seed``, ``params`` (JSON),
-        ``stats`` (JSON) and ``levyglass_version``.
+        ``stats`` (JSON), ``checksum`` (:meth:`checksum`) and ``levyglass_version``.  A path
+        that cannot be written (missing directory, no permission, a full disk) is a
+        ``ValueError`` naming it; nothing is left behind.
         """
         import h5py
 
-        path = Path(path)
+        from .._validation import check_output_path
+
+        path = check_output_path(path, "packing file")
         tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
         try:
             with h5py.File(tmp, "w") as f:
@@ -271,9 +312,15 @@ class Packing:
                 f.attrs["seed"] = str(-1 if self.seed is None else int(self.seed))
                 f.attrs["params"] = json.dumps(self.params, sort_keys=True, default=_json_default)
                 f.attrs["stats"] = json.dumps(self.stats, sort_keys=True, default=_json_default)
+                f.attrs["checksum"] = self.checksum()
                 for name in ("x", "y", "r"):
                     f.create_dataset(name, data=getattr(self, name))
+                f.flush()
+            with open(tmp, "rb") as fh:
+                os.fsync(fh.fileno())
             os.replace(tmp, path)
+        except OSError as e:
+            raise ValueError(f"{path}: cannot write the packing ({_os_reason(e)})") from None
         finally:
             if tmp.exists():
                 tmp.unlink()
@@ -281,6 +328,28 @@ class Packing:
 
 
 from .._json import json_default as _json_default  # noqa: E402
+
+#: Set while :func:`pack` builds its result: the placement kernels place no overlapping
+#: disks, so :meth:`Packing.from_arrays` does not check them again.
+_BUILT_BY_PACK = contextvars.ContextVar("levyglass_built_by_pack", default=False)
+
+
+def _os_reason(e: OSError) -> str:
+    """A short reason for an OSError, from its errno (h5py's texts are long and raw)."""
+    code = getattr(e, "errno", None)
+    if code is None:
+        text = str(e)
+        for c, word in ((errno.ENOSPC, "No space left"), (errno.EACCES, "Permission denied"),
+                        (errno.ENOENT, "No such file"), (errno.EROFS, "Read-only")):
+            if word.lower() in text.lower():
+                code = c
+                break
+    if code is not None:
+        return os.strerror(code)
+    return str(e).splitlines()[0][:200] if str(e) else type(e).__name__
+
+#: How another tool's packing is brought in (see :mod:`levyglass.geometry.importing`).
+IMPORT_HINT = "bring it in with `levyglass import {path} -o pack.h5` (x, y, r columns in CSV, NPZ or HDF5)"
 
 
 def load_packing(path) -> Packing:
@@ -304,7 +373,9 @@ def load_packing(path) -> Packing:
             if isinstance(fmt, bytes):
                 fmt = fmt.decode()
             if fmt != FORMAT_NAME:
-                raise ValueError(f"{path}: not a levyglass packing (format attribute is {fmt!r})")
+                what = "no format attribute" if fmt is None else f"format attribute is {fmt!r}"
+                raise ValueError(f"{path}: not a levyglass packing ({what}); if it is a packing "
+                                 f"from another tool, {IMPORT_HINT.format(path=path)}")
             ver = int(f.attrs.get("format_version", -1))
             if ver != FORMAT_VERSION:
                 raise ValueError(f"{path}: packing format version {ver} is not supported (this is {FORMAT_VERSION})")
@@ -316,6 +387,9 @@ def load_packing(path) -> Packing:
                 seed = int(f.attrs["seed"])
                 params = json.loads(str(f.attrs["params"]))
                 stats = json.loads(str(f.attrs["stats"]))
+                checksum = f.attrs.get("checksum")
+                if isinstance(checksum, bytes):
+                    checksum = checksum.decode()
                 x = np.asarray(f["x"][...], dtype=np.float64)
                 y = np.asarray(f["y"][...], dtype=np.float64)
                 r = np.asarray(f["r"][...], dtype=np.float64)
@@ -329,10 +403,15 @@ def load_packing(path) -> Packing:
         raise ValueError(f"{path}: inconsistent packing file (n = {n} but arrays of length "
                          f"{x.size}, {y.size}, {r.size})")
     try:
-        return Packing.from_arrays(x, y, r, lx, ly, boundary, params=params,
-                                   seed=None if seed < 0 else seed, stats=stats)
+        p = Packing.from_arrays(x, y, r, lx, ly, boundary, params=params,
+                                seed=None if seed < 0 else seed, stats=stats,
+                                check_overlaps=checksum is None)
     except ValueError as e:
         raise ValueError(f"{path}: inconsistent packing file ({e})") from None
+    if checksum is not None and str(checksum) != p.checksum():
+        raise ValueError(f"{path}: damaged packing file (its disks do not match the checksum "
+                         f"levyglass wrote); if it was edited on purpose, {IMPORT_HINT.format(path=path)}")
+    return p
 
 
 def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method="random",
@@ -385,7 +464,11 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
         alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill, method=method, n=n,
         coverage=coverage, strategy=strategy, attempts=attempts)
     seed = resolve_seed(seed)
-    return placement.place(params, seed, lx=lx, ly=ly, cell=cell, progress=progress)
+    token = _BUILT_BY_PACK.set(True)
+    try:
+        return placement.place(params, seed, lx=lx, ly=ly, cell=cell, progress=progress)
+    finally:
+        _BUILT_BY_PACK.reset(token)
 
 
 def resolve_pack_params(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None,
@@ -413,7 +496,7 @@ def resolve_pack_params(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fi
     coverage = check_real("coverage", coverage, lo=0.0, lo_open=True)
     if fill is not None and (n is not None or coverage != 1.0):
         raise ValueError("fill sets the number of radii (paper §V); give fill, or n/coverage, not both")
-    attempts = check_int("attempts", attempts, lo=1)
+    attempts = check_int("attempts", attempts, lo=1, hi=MAX_ATTEMPTS)
     lx = rs * r_max
     ly = aspect * lx
     if not math.isfinite(lx * ly):
@@ -444,7 +527,8 @@ def _check_pack_memory(params, lx, ly) -> None:
     if n is None:
         share = params["coverage"] if params["fill"] is None else params["fill"]
         n = n_for_coverage(params["r_max"], params["alpha"], share * lx * ly)
-    what = f"a packing of {n:.3g} radii in a {lx:.4g} x {ly:.4g} box"
+    what = (f"a packing of {n:.3g} radii in a {lx:.4g} x {ly:.4g} box (r_max={params['r_max']!r}, "
+            f"rs={params['rs']!r}, aspect={params['aspect']!r})")
     if n > MAX_DISKS:
         raise ValueError(f"{name}={value!r} is too large: {what} exceeds the {MAX_DISKS} disks "
                          "the packing kernels can number")
