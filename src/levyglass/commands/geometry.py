@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import click
 
-from . import emit_json
+from . import emit_json, output_path
 
 
 def register(cli, plot):
@@ -35,7 +35,7 @@ def register(cli, plot):
     @click.option("--coverage", type=float, default=1.0, show_default=True,
                   help="sum(pi r^2) / (Lx Ly) of the radii when --n is not given.")
     @click.option("--seed", type=int, default=None, help="Root seed (default: fresh, recorded).")
-    @click.option("-o", "--output", "output", type=click.Path(dir_okay=False), required=True,
+    @click.option("-o", "--output", "output", type=click.Path(dir_okay=False), callback=output_path, required=True,
                   help="HDF5 file to write.")
     @click.option("--json", "as_json", is_flag=True, help="Print one JSON summary object.")
     @click.pass_context
@@ -59,9 +59,38 @@ def register(cli, plot):
             click.echo(f"{output}: {s['placed']} disks placed, {s['skipped']} skipped ({rule}), "
                        f"filling fraction {s['filling_fraction']:.4f}{target}, {s['seconds']:.2f} s")
 
+    @cli.command("import")
+    @click.argument("file", type=click.Path(dir_okay=False))
+    @click.option("-o", "--output", "output", type=click.Path(dir_okay=False), callback=output_path,
+                  required=True, help="levyglass packing file (HDF5) to write.")
+    @click.option("--lx", type=float, default=None, help="Box thickness (default: from the file).")
+    @click.option("--ly", type=float, default=None, help="Box width, the periodic direction "
+                  "(default: from the file).")
+    @click.option("--boundary", default=None, help="slab or periodic (default: from the file, else slab).")
+    @click.option("--format", "fmt", default=None, help="csv, npz or hdf5 (default: from the file's bytes).")
+    @click.option("--json", "as_json", is_flag=True, help="Print one JSON summary object.")
+    def import_cmd(file, output, lx, ly, boundary, fmt, as_json):
+        """Bring in a packing made by another tool: x, y, r columns of CSV, NPZ or HDF5.
+
+        The disks are checked (finite, inside the box, no overlap) before OUTPUT is written
+        as a levyglass packing.  CSV: a header line x,y,r (any order; other columns are
+        ignored) and optional comments '# lx = 120', '# ly = 480', '# boundary = slab'.
+        """
+        from ..geometry.importing import import_packing
+
+        p = import_packing(file, lx=lx, ly=ly, boundary=boundary, fmt=fmt)
+        p.save(output)
+        s = p.summary()
+        s["file"] = str(output)
+        if as_json:
+            emit_json(s)
+        else:
+            click.echo(f"{output}: {p.n} disks from {file}, {p.boundary} {p.lx:g} x {p.ly:g}, "
+                       f"filling fraction {p.filling_fraction:.4f}")
+
     @plot.command("packing")
     @click.argument("file", type=click.Path(dir_okay=False))
-    @click.option("-o", "--output", "output", type=click.Path(dir_okay=False), required=True,
+    @click.option("-o", "--output", "output", type=click.Path(dir_okay=False), callback=output_path, required=True,
                   help="Image file to write (png, pdf, svg).")
     def plot_packing_cmd(file, output):
         """Draw the disks of a packing file with their periodic images and the box."""
