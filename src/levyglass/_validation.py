@@ -13,6 +13,7 @@ __all__ = [
     "check_real",
     "check_int",
     "check_choice",
+    "check_output_path",
 ]
 
 
@@ -55,3 +56,44 @@ def check_choice(name: str, value, choices) -> str:
         opts = ", ".join(repr(c) for c in choices)
         raise ValueError(f"{name} must be one of {opts}, got {value!r}")
     return value
+
+
+def check_output_path(path, name: str = "output", *, directory: bool = False):
+    """Check, before any work is done, that ``path`` can be written.
+
+    A file path needs an existing, writable parent directory and must not be a directory;
+    with ``directory=True`` the path is a directory that may not exist yet (it is created
+    later), so its nearest existing ancestor must be a writable directory and the path
+    itself may not be a file.  Returns ``Path(path)``; raises ``ValueError`` naming it.
+    """
+    import os
+    from pathlib import Path
+
+    p = Path(path)
+    if str(path) == "":
+        raise ValueError(f"{name}: an empty path")
+    if directory:
+        if p.exists() and not p.is_dir():
+            raise ValueError(f"{name} {p}: exists and is not a directory")
+        anc = p
+        while not anc.exists():
+            if anc.parent == anc:
+                break
+            anc = anc.parent
+        if not anc.is_dir():
+            raise ValueError(f"{name} {p}: {anc} is not a directory")
+        if not os.access(anc, os.W_OK | os.X_OK):
+            raise ValueError(f"{name} {p}: directory {anc} is not writable")
+        return p
+    if p.is_dir():
+        raise ValueError(f"{name} {p}: is a directory, not a file")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.exists():
+        raise ValueError(f"{name} {p}: directory {parent} does not exist")
+    if not parent.is_dir():
+        raise ValueError(f"{name} {p}: {parent} is not a directory")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(f"{name} {p}: directory {parent} is not writable")
+    if p.exists() and not os.access(p, os.W_OK):
+        raise ValueError(f"{name} {p}: the file is not writable")
+    return p

@@ -74,9 +74,15 @@ def main(argv=None) -> int:
         msg = e.format_message().replace("\n", " ")
         click.echo(f"levyglass: error: {msg}", err=True)
         return 2
-    except (ValueError, FileNotFoundError, PermissionError, IsADirectoryError) as e:
+    except ValueError as e:
         msg = str(e).replace("\n", " ")
         click.echo(f"levyglass: error: {msg}", err=True)
+        return 2
+    except OSError as e:  # a file that cannot be read or written, a full disk, ...
+        what = e.filename if getattr(e, "filename", None) else None
+        reason = e.strerror or str(e).splitlines()[0] if str(e) else type(e).__name__
+        msg = f"{what}: {reason}" if what else str(reason)
+        click.echo(f"levyglass: error: {msg}".replace("\n", " "), err=True)
         return 2
     except RuntimeError as e:  # a sweep whose tasks failed: the rest are stored
         from .experiments.sweep import SweepError

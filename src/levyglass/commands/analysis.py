@@ -19,7 +19,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from . import emit_json
+from . import emit_json, output_path
 
 __all__ = ["register", "geometry_series", "series_report"]
 
@@ -235,7 +235,7 @@ def register(cli, plot):
                   help="Independent packings per size.")
     @click.option("--seed", type=int, default=0, show_default=True, help="Root seed.")
     @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
-    @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
+    @click.option("-o", "--output", type=click.Path(dir_okay=False), callback=output_path, default=None,
                   help="Save the series as netCDF.")
     def geometry_cmd(alpha, r_max, more_r_max, rs, aspect, fill, method, boundary, strategy,
                      samples, seed, as_json, output):
@@ -263,7 +263,7 @@ def register(cli, plot):
 
     @plot.command("geometry")
     @click.argument("series", type=click.Path(dir_okay=False))
-    @click.option("-o", "--output", type=click.Path(dir_okay=False), required=True,
+    @click.option("-o", "--output", type=click.Path(dir_okay=False), callback=output_path, required=True,
                   help="Image file (PNG, PDF, SVG).")
     def plot_geometry_cmd(series, output):
         """Draw phi(L), V/A(L), alpha_eff(L) and epsilon(L) of a series written by `geometry -o`."""

@@ -6,25 +6,47 @@ import json
 
 import click
 
-from . import emit_json
+from . import emit_json, output_dir
 from .sweep import scheduler_options
 
 
-def _parse_set(items):
-    """``--set rays=20000 --set r_max=10,20,40`` -> {"rays": 20000, "r_max": [10, 20, 40]}."""
-    out = {}
-    for it in items:
-        if "=" not in it:
-            raise click.BadParameter(f"--set takes KEY=VALUE, got {it!r}")
-        k, v = it.split("=", 1)
+#: Scale fields that hold a list (a single value becomes a one-element list).
+_LIST_KEYS = ("r_max", "r_max_small_mfp", "geometry_alphas", "alpha_series")
+
+
+def _parse_value(v: str):
+    """A ``--set`` value: JSON (``20000``, ``1e5``, ``[10, 20]``, ``"free"``), else a
+    comma-separated list of JSON values (``10,20,40``), else the bare string (``free``)."""
+    try:
+        return json.loads(v)
+    except json.JSONDecodeError:
+        pass
+    if "," in v:
         vals = []
         for x in v.split(","):
             try:
                 vals.append(json.loads(x))
             except json.JSONDecodeError:
-                vals.append(x)
-        out[k.strip()] = vals if len(vals) > 1 or k.strip() in ("r_max", "r_max_small_mfp",
-                                                                "geometry_alphas", "alpha_series") else vals[0]
+                vals.append(x.strip())
+        return vals
+    return v.strip()
+
+
+def _parse_set(items):
+    """``--set rays=20000 --set r_max=10,20,40`` -> {"rays": 20000, "r_max": [10, 20, 40]}.
+
+    Only parsing happens here; types and ranges are checked by :class:`Scale` itself, the
+    same checks as for keyword overrides in Python."""
+    out = {}
+    for it in items:
+        if "=" not in it:
+            raise click.BadParameter(f"--set takes KEY=VALUE, got {it!r}")
+        k, v = it.split("=", 1)
+        k = k.strip()
+        val = _parse_value(v)
+        if k in _LIST_KEYS and not isinstance(val, list):
+            val = [val]
+        out[k] = val
     return out
 
 
@@ -41,7 +63,8 @@ def register(cli, plot):
                   show_default=True, help="quick: ~15 min on 2 cores; standard: hours; paper: the paper's sizes.")
     @click.option("--only", multiple=True, metavar="ID", help="Preset id(s) to run (repeat or comma-separate); "
                   "see `levyglass presets`.")
-    @click.option("--out", "out", default=None, help="Output directory [default: results/SCALE].")
+    @click.option("--out", "out", default=None, callback=output_dir,
+                  help="Output directory [default: results/SCALE].")
     @click.option("--seed", type=click.IntRange(min=0), default=None, help="Root seed [default: the scale's pinned seed].")
     @click.option("--alpha", "alphas", multiple=True, type=float, help="Override every preset's alpha list.")
     @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE", help="Override a scale field (rays, r_max, ...).")
@@ -64,6 +87,8 @@ def register(cli, plot):
                        "n_tasks": len(tasks), "tasks_by_kind": {k: sum(t.kind == k for t in tasks)
                                                                 for k in sorted({t.kind for t in tasks})}})
             return
+        if out is None:
+            output_dir(ctx, click.Option(["--out"]), f"results/{scale}")
         res = rp.reproduce(scale, only=ids, out=out or f"results/{scale}", seed=seed, scheduler=scheduler,
                            n_workers=workers, progress=not ctx.obj.get("quiet"),
                            alpha=list(alphas) or None, **overrides)

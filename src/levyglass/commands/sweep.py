@@ -15,6 +15,8 @@ from pathlib import Path
 
 import click
 
+from . import output_dir
+
 __all__ = ["register", "scheduler_options"]
 
 log = logging.getLogger(__name__)
@@ -43,18 +45,48 @@ def scheduler_options(f):
     return wrapper
 
 
+#: A sweep configuration is a few kilobytes of JSON; anything this large is not one.
+_MAX_CONFIG_BYTES = 10_000_000
+
+
 def _read_config(path: Path) -> dict:
+    """The sweep configuration in ``path``: a JSON object in UTF-8 text.  A file that is
+    missing, not text (a packing, an image), not JSON or not an object is refused with a
+    ``ValueError`` naming it."""
+    path = Path(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        size = path.stat().st_size
+        if size > _MAX_CONFIG_BYTES:
+            raise ValueError(f"{path}: not a sweep configuration ({size} bytes; a configuration "
+                             "is a small JSON file)")
+        raw = path.read_bytes()
     except OSError as e:
         raise ValueError(f"{path}: cannot read the sweep configuration ({e.strerror or e})") from None
+    if b"\x00" in raw:
+        raise ValueError(f"{path}: not a sweep configuration (a binary file, not JSON text)")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: not a sweep configuration (not UTF-8 text: byte {e.start})") from None
     try:
         cfg = json.loads(text)
     except json.JSONDecodeError as e:
         raise ValueError(f"{path}: not valid JSON ({e})") from None
+    except RecursionError:
+        raise ValueError(f"{path}: not a sweep configuration (JSON nested too deeply)") from None
     if not isinstance(cfg, dict):
-        raise ValueError(f"{path}: a sweep configuration is a JSON object")
+        raise ValueError(f"{path}: a sweep configuration is a JSON object, got {type(cfg).__name__}")
     return cfg
+
+
+def _config_tasks(path: Path, cfg: dict):
+    """The tasks of ``cfg``; a wrongly shaped configuration is refused naming the file."""
+    from ..experiments.tasks import tasks_from_config
+
+    try:
+        return tasks_from_config(cfg)
+    except ValueError as e:
+        raise ValueError(f"{path}: {e}") from None
 
 
 def _status_lines(st: dict) -> list[str]:
@@ -70,7 +102,8 @@ def register(cli, plot) -> None:
 
     @cli.command("sweep")
     @click.argument("config", type=click.Path(dir_okay=False, path_type=Path))
-    @click.option("--out", "out", required=True, type=click.Path(file_okay=False, path_type=Path),
+    @click.option("--out", "out", required=True, callback=output_dir,
+                  type=click.Path(file_okay=False, path_type=Path),
                   help="Store directory (created; rerunning with the same configuration resumes).")
     @scheduler_options
     @click.option("--seed", type=click.IntRange(min=0), default=None,
@@ -85,13 +118,18 @@ def register(cli, plot) -> None:
         task; `levyglass status DIR` shows what is done.
         """
         from ..experiments.sweep import SweepError, run_sweep
-        from ..experiments.tasks import tasks_from_config
-
         cfg = _read_config(config)
         cfg_seed = cfg.pop("seed", None)
+        if cfg_seed is not None:
+            from .._validation import check_int
+
+            try:
+                cfg_seed = check_int("seed", cfg_seed, lo=0)
+            except ValueError as e:
+                raise ValueError(f"{config}: {e}") from None
         if seed is None:
             seed = cfg_seed
-        tasks = tasks_from_config(cfg)
+        tasks = _config_tasks(config, cfg)
         quiet = bool((ctx.obj or {}).get("quiet"))
         try:
             store = run_sweep(tasks, out, cfg, seed=seed, scheduler=scheduler, n_workers=workers,

@@ -14,7 +14,7 @@ import logging
 import click
 import numpy as np
 
-from . import emit_json
+from . import emit_json, output_path
 
 __all__ = ["register", "parse_times"]
 
@@ -53,8 +53,26 @@ def _load(path):
 
 
 def _write(ds, output):
+    """Write ``ds`` as netCDF atomically (temporary file, fsync, rename); a failed write
+    (full disk, ...) is one line naming the file and leaves nothing behind."""
     if output:
-        ds.to_netcdf(output, engine="h5netcdf")
+        import os
+        from pathlib import Path
+
+        from ..geometry.packing import _os_reason
+
+        path = Path(output)
+        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+        try:
+            ds.to_netcdf(tmp, engine="h5netcdf")
+            with open(tmp, "rb") as fh:
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+        except OSError as e:
+            raise ValueError(f"{path}: cannot write the result ({_os_reason(e)})") from None
+        finally:
+            if tmp.exists():
+                tmp.unlink()
         log.info("wrote %s", output)
 
 
@@ -64,7 +82,7 @@ def _common(f):
     f = click.option("--seed", type=int, default=None, help="Root seed (default: fresh, recorded).")(f)
     f = click.option("--workers", type=int, default=None, help="Threads (default: all cores).")(f)
     f = click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")(f)
-    f = click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
+    f = click.option("-o", "--output", type=click.Path(dir_okay=False), callback=output_path, default=None,
                      help="Write the result as netCDF.")(f)
     return f
 
@@ -153,7 +171,7 @@ def register(cli, plot):
 
     @plot.command("trajectory")
     @click.argument("packing", type=click.Path(dir_okay=False))
-    @click.option("-o", "--output", type=click.Path(dir_okay=False), required=True,
+    @click.option("-o", "--output", type=click.Path(dir_okay=False), callback=output_path, required=True,
                   help="Image file (png, pdf, svg).")
     @click.option("--rays", type=int, default=5, show_default=True, help="Number of paths.")
     @click.option("--mfp", type=float, default=1.0, show_default=True)

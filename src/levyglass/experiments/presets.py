@@ -95,6 +95,38 @@ class Scale:
     attempts: int = 10_000
     large_fit_points: int = 0
 
+    def __post_init__(self):
+        # every field is checked on construction, so a bad override (API keyword, CLI
+        # --set) is refused with the same message, naming the field and its range
+        from .._validation import check_int, check_real
+
+        def series(name, lo, lo_open=False):
+            v = getattr(self, name)
+            if isinstance(v, (str, bytes)) or not isinstance(v, (tuple, list)):
+                raise ValueError(f"{name} must be a list of numbers, got {v!r}")
+            if not v:
+                raise ValueError(f"{name} must list at least one value")
+            for x in v:
+                check_real(name, x, lo=lo, lo_open=lo_open)
+            if len(set(v)) != len(v):
+                raise ValueError(f"{name} values must be distinct, got {list(v)}")
+            if isinstance(v, list):
+                object.__setattr__(self, name, tuple(v))
+
+        if not isinstance(self.name, str):
+            raise ValueError(f"name must be a string, got {self.name!r}")
+        series("r_max", 1.0)
+        series("r_max_small_mfp", 1.0)
+        series("geometry_alphas", 0.0, lo_open=True)
+        series("alpha_series", 0.0, lo_open=True)
+        for name in ("rays", "rays_small_mfp", "samples", "batches", "walkers", "attempts"):
+            check_int(name, getattr(self, name), lo=1)
+        check_int("seed", self.seed, lo=0)
+        check_int("large_fit_points", self.large_fit_points, lo=0)
+        check_real("spread_r_max", self.spread_r_max, lo=1.0)
+        check_real("spread_t_max", self.spread_t_max, lo=0.0, lo_open=True)
+        check_choice("strategy", self.strategy, ("trials", "free"))
+
     def to_dict(self) -> dict:
         return {f.name: (list(getattr(self, f.name)) if isinstance(getattr(self, f.name), tuple)
                          else getattr(self, f.name)) for f in fields(self)}
@@ -137,7 +169,7 @@ def get_scale(name: str = "quick", **overrides) -> Scale:
     s = SCALES[name]
     if not overrides:
         return s
-    known = {f.name for f in fields(Scale)}
+    known = {f.name for f in fields(Scale)} - {"name"}
     bad = set(overrides) - known
     if bad:
         raise ValueError(f"unknown scale override(s) {sorted(bad)}; known: {sorted(known)}")

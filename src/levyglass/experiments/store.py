@@ -373,6 +373,12 @@ class Store:
                 os.fsync(fh.fileno())
             os.replace(tmp, path)
             _fsync_dir(path.parent)
+        except OSError as e:
+            reason = os.strerror(e.errno) if e.errno else str(e)
+            raise ValueError(f"{path}: cannot write the result of task {key} ({reason}); the "
+                             f"{len(self.done_keys()) if path.parent.is_dir() else 0} results "
+                             "stored so far are intact: fix that and rerun the same command "
+                             "to resume") from None
         finally:
             if tmp.exists():
                 tmp.unlink()
