@@ -36,6 +36,10 @@ __all__ = ["Scale", "SCALES", "get_scale", "Preset", "PRESETS", "preset_ids", "g
            "Series", "PAPER_TABLES"]
 
 
+#: Most tasks one series of a reproduction may have (samples x batches x sizes).
+MAX_SERIES_TASKS = 20_000
+
+
 @dataclass(frozen=True)
 class Scale:
     """How big a reproduction is.
@@ -121,6 +125,11 @@ class Scale:
         series("alpha_series", 0.0, lo_open=True)
         for name in ("rays", "rays_small_mfp", "samples", "batches", "walkers", "attempts"):
             check_int(name, getattr(self, name), lo=1)
+        per_series = int(self.samples) * int(self.batches) * max(len(self.r_max),
+                                                                len(self.r_max_small_mfp))
+        if per_series > MAX_SERIES_TASKS:
+            raise ValueError(f"samples={self.samples!r} and batches={self.batches!r} give "
+                             f"{per_series} tasks a series, more than {MAX_SERIES_TASKS}")
         check_int("seed", self.seed, lo=0)
         check_int("large_fit_points", self.large_fit_points, lo=0)
         check_real("spread_r_max", self.spread_r_max, lo=1.0)

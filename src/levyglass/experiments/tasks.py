@@ -77,6 +77,8 @@ __all__ = [
 ]
 
 _SEED_MASK = (1 << 63) - 1
+#: Most tasks one sweep may hold (each is a few hundred bytes in memory and a file on disk).
+MAX_TASKS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -242,6 +244,9 @@ def transmit_task(pack: dict, *, mfp: float, n_rays: int, sample: int, batch: in
     pack = check_pack(pack)
     mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
     n_rays = check_int("n_rays", n_rays, lo=1)
+    from ..transport.observables import check_run_size
+
+    check_run_size(n_rays)
     opts = dict(sorted(options.items()))
     _check_options("transmit", opts, {"packing", "n_rays", "mfp", "seed", "workers", "key"})
     params = {"pack": pack, "mfp": mfp, "n_rays": n_rays, "options": opts,
@@ -262,6 +267,9 @@ def spread_task(pack: dict, *, mfp: float, n_walkers: int, times, sample: int, b
     times = [check_real("times", t, lo=0.0) for t in times]
     if not times:
         raise ValueError("times must list at least one time")
+    from ..transport.observables import check_run_size
+
+    check_run_size(n_walkers, walkers=True, n_times=len(times))
     opts = dict(sorted(options.items()))
     _check_options("spread", opts, {"packing", "n_walkers", "times", "mfp", "seed", "workers", "key"})
     params = {"pack": pack, "mfp": mfp, "n_walkers": n_walkers, "times": times, "options": opts,
@@ -361,6 +369,10 @@ def tasks_from_config(config: dict) -> list[Task]:
         batches = check_int("batches", g.get("batches", 1), lo=1)
         if kind == "geometry" and "batches" in g:
             raise ValueError(f"group {gi}: geometry tasks have no batches")
+        n_tasks = math.prod(len(v) for v in grid.values()) * samples * (1 if kind == "geometry" else batches)
+        if len(tasks) + n_tasks > MAX_TASKS:
+            raise ValueError(f"group {gi}: {n_tasks} tasks (grid x samples x batches) is too many; "
+                             f"a sweep holds at most {MAX_TASKS} tasks")
         try:
             _expand_group(gi, g, kind, grid, fixed, samples, batches, tasks, seen)
         except ValueError as e:

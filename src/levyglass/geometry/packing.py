@@ -497,6 +497,9 @@ def resolve_pack_params(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fi
     if fill is not None and (n is not None or coverage != 1.0):
         raise ValueError("fill sets the number of radii (paper §V); give fill, or n/coverage, not both")
     attempts = check_int("attempts", attempts, lo=1, hi=MAX_ATTEMPTS)
+    from .radii import check_beta_span
+
+    check_beta_span(alpha, r_max)
     lx = rs * r_max
     ly = aspect * lx
     if not math.isfinite(lx * ly):

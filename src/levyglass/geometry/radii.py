@@ -22,6 +22,15 @@ def beta_of(alpha: float, d: int = 2) -> float:
     return float(alpha) + d - 1
 
 
+def check_beta_span(alpha: float, r_max: float, d: int = 2) -> None:
+    """Refuse ``alpha`` and ``r_max`` for which r_max**beta overflows a float64 (eq. (1)
+    would then give zeros and NaNs): beta ln(r_max) must stay <= 700."""
+    beta = beta_of(alpha, d)
+    if beta * math.log(r_max) > 700.0:
+        raise ValueError(f"alpha must be <= {700.0 / math.log(r_max) - d + 1:.6g} for r_max={r_max!r} "
+                         f"(r_max**(alpha + {d - 1}) overflows), got alpha={alpha!r}")
+
+
 def radii(n: int, r_max: float, alpha: float, d: int = 2) -> np.ndarray:
     """The ``n`` radii of eq. (1), largest first.
 
@@ -48,6 +57,7 @@ def radii(n: int, r_max: float, alpha: float, d: int = 2) -> np.ndarray:
     r_max = check_real("r_max", r_max, lo=1.0)
     alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
     d = check_int("d", d, lo=1, hi=3)
+    check_beta_span(alpha, r_max, d)
     from .budget import check_budget
 
     check_budget("n", n, 32.0 * n, f"{n:.3g} radii")
@@ -187,6 +197,7 @@ def n_for_coverage(r_max: float, alpha: float, area: float) -> int:
     r_max = check_real("r_max", r_max, lo=1.0)
     alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
     area = check_real("area", area, lo=0.0)
+    check_beta_span(alpha, r_max)
     target = area / math.pi
     if r_max * r_max >= target:
         return 1

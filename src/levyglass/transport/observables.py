@@ -77,7 +77,10 @@ def _log_edges(name, bins, default_range):
         n = int(round((hi - lo) * per))
         _check_memory(name, bins, 8.0 * (n + 1) * 4, f"{n} histogram bins")
         return np.logspace(lo, hi, n + 1)
-    e = np.asarray(bins, dtype=np.float64)
+    try:
+        e = np.asarray(bins, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an int or a sequence of bin edges, got {bins!r}") from None
     if e.ndim != 1 or e.size < 2 or not np.all(np.isfinite(e)) or e[0] <= 0 or np.any(np.diff(e) <= 0):
         raise ValueError(f"{name} must be an int (bins per decade) or >= 2 positive, strictly "
                          "increasing, log-spaced edges")
@@ -99,6 +102,20 @@ def _chunk_bytes(n, chunk, width):
     slots a chunk (padded to cache lines) and a random state."""
     nch = -(-int(n) // chunk)
     return float(nch) * (8.0 * (width + 8 * 8) + 32.0 + 200.0)
+
+
+def check_run_size(n, *, walkers=False, n_times=1, name=None):
+    """Refuse (``ValueError`` naming ``name``) a run of ``n`` rays, or walkers observed at
+    ``n_times`` times, whose tallies cannot fit memory; for sweeps, before any task runs."""
+    nb_t = int(round((TIME_RANGE[1] - TIME_RANGE[0]) * BINS_PER_DECADE)) + 1
+    nb_l = int(round((STEP_RANGE[1] - STEP_RANGE[0]) * BINS_PER_DECADE)) + 1
+    if walkers:
+        width = K.C_NCOUNT + K.F_NSUM + nb_l + n_times * (100 + 10)
+        est = _chunk_bytes(n, WALKER_CHUNK, width)
+    else:
+        est = _chunk_bytes(n, RAY_CHUNK, K.C_NCOUNT + K.F_NSUM + 2 * nb_t + nb_l + 8)
+    what = f"the tallies of {n} {'walkers' if walkers else 'rays'}"
+    _check_memory(name or ("n_walkers" if walkers else "n_rays"), n, est, what)
 
 
 def _bin_params(edges):
@@ -592,7 +609,7 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
     n_rays = check_int("n_rays", n_rays, lo=1)
     mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
     injection = check_choice("injection", injection, tuple(INJECTIONS))
-    max_steps = check_int("max_steps", max_steps, lo=1)
+    max_steps = check_int("max_steps", max_steps, lo=1, hi=2**62)
     record = check_int("record", record, lo=0)
     workers = _workers(workers)
     tedges = _log_edges("time_bins", time_bins, TIME_RANGE)
@@ -766,7 +783,10 @@ class Spread:
 
 
 def _check_times(times):
-    t = np.atleast_1d(np.asarray(times, dtype=np.float64))
+    try:
+        t = np.atleast_1d(np.asarray(times, dtype=np.float64))
+    except (TypeError, ValueError):
+        raise ValueError(f"times must be a sequence of numbers, got {times!r}") from None
     if t.ndim != 1 or t.size < 1:
         raise ValueError("times must be a non-empty one-dimensional sequence")
     if not np.all(np.isfinite(t)) or t.min() < 0:
@@ -784,7 +804,10 @@ def _r_edges(r_bins, tmax):
         _check_memory("r_bins", r_bins, 8.0 * (n + 1) * 4, f"{n} radial bins")
         hi = max(tmax, 1e-3) * (1 + 1e-12)
         return np.concatenate([[0.0], np.logspace(-3, np.log10(hi), n)])
-    e = np.asarray(r_bins, dtype=np.float64)
+    try:
+        e = np.asarray(r_bins, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"r_bins must be an int or a sequence of bin edges, got {r_bins!r}") from None
     if e.ndim != 1 or e.size < 2 or not np.all(np.isfinite(e)) or e[0] < 0 or np.any(np.diff(e) <= 0):
         raise ValueError("r_bins must be an int or >= 2 non-negative, strictly increasing edges")
     return e
@@ -863,7 +886,7 @@ def spread(packing, n_walkers, times, *, mfp=1.0, seed=None, workers=None, r_bin
     n_walkers = check_int("n_walkers", n_walkers, lo=1)
     mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
     times = _check_times(times)
-    max_steps = check_int("max_steps", max_steps, lo=1)
+    max_steps = check_int("max_steps", max_steps, lo=1, hi=2**62)
     workers = _workers(workers)
     if packing.turbid_fraction <= 0:
         raise ValueError("packing: no turbid region to start walkers in")
@@ -946,10 +969,9 @@ def trajectories(packing, n_rays, *, mfp=1.0, seed=None, max_points=100_000,
     max_points = check_int("max_points", max_points, lo=2)
     _check_periods(packing)
     injection = check_choice("injection", injection, tuple(INJECTIONS))
-    _check_memory("n_rays", n_rays, 16.0 * max_points * 2 + 64.0 * n_rays,
-                  f"{n_rays} paths of up to {max_points} points")
     _check_memory("max_points", max_points, 16.0 * max_points * 2,
                   f"a path buffer of {max_points} points")
+    _check_memory("n_rays", n_rays, 200.0 * n_rays, f"the states and lists of {n_rays} paths")
     seed = resolve_seed(seed)
     g = _grid(packing)
     E = g.E
