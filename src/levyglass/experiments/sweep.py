@@ -351,7 +351,11 @@ def _run(store, tasks, seed, *, client, scheduler, n_workers, progress, worker_t
         finally:
             bar.close()
             wall = time.perf_counter() - t_start
-            store.log_event("end", run_id=run_id, written=n_written, failed=len(failed), seconds=wall)
+            try:
+                store.log_event("end", run_id=run_id, written=n_written, failed=len(failed),
+                                seconds=wall)
+            except OSError as e:  # a full disk: keep the error that stopped the run
+                log.warning("could not log the end of the run in %s: %s", store.path, e)
     log.info("stored %d task(s) in %.1f s%s", n_written, wall, f", {len(failed)} failed" if failed else "")
     if failed:
         first = next(iter(failed.items()))
