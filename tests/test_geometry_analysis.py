@@ -236,12 +236,12 @@ def test_tab_alpha_exp_reading():
 
 # ----------------------------------------------------------------------------- epsilon, series
 def _packing(lx, ly, r, seed=0):
-    """Disks on a non-overlapping lattice (enough for area sums; overlaps are not used here)."""
+    """Disks at random places (they may overlap: only area sums are used here)."""
     rng = np.random.default_rng(seed)
     n = len(r)
     x = np.clip(rng.uniform(0, lx, n), r, lx - r)
     y = rng.uniform(0, ly, n)
-    return Packing.from_arrays(x, y, r, lx, ly)
+    return Packing.from_arrays(x, y, r, lx, ly, check_overlaps=False)
 
 
 def test_epsilon_against_independent_computation():
