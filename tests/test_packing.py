@@ -176,13 +176,17 @@ def test_save_load_round_trip(tmp_path):
 
 
 def test_fresh_seed_is_recorded_and_round_trips(tmp_path):
-    # seed=None draws 128 bits of OS entropy; the file keeps them exactly
+    # seed=None draws 53 bits of OS entropy (exact in any JSON reader); the file keeps it
     p = pack(1.0, 5.0, seed=None)
-    assert p.seed > 2**64
+    assert 0 <= p.seed < 2**53
     q = load_packing(p.save(tmp_path / "fresh.h5"))
     assert q.seed == p.seed
     again = pack(1.0, 5.0, seed=q.seed)
     assert np.array_equal(again.x, p.x)
+    # old 128-bit seeds still load and repeat exactly
+    big = pack(1.0, 5.0, seed=2**127 + 12345)
+    b = load_packing(big.save(tmp_path / "big.h5"))
+    assert b.seed == 2**127 + 12345 and np.array_equal(pack(1.0, 5.0, seed=b.seed).x, big.x)
 
 
 def test_bad_files_are_refused_with_their_name(tmp_path):

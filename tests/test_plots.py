@@ -80,7 +80,8 @@ def test_plot_packing_many_disks_fast(tmp_path):
     rng = np.random.default_rng(0)
     n = 100_000
     r = radii(n, 20.0, 1.0) * 0.05
-    p = Packing.from_arrays(rng.uniform(2, 118, n), rng.uniform(0, 480, n), r, 120.0, 480.0)
+    p = Packing.from_arrays(rng.uniform(2, 118, n), rng.uniform(0, 480, n), r, 120.0, 480.0,
+                            check_overlaps=False)  # drawing speed only: overlaps do not matter
     t0 = time.perf_counter()
     ax = plots.plot_packing(p)
     plots.save_figure(ax, tmp_path / "big.png", dpi=60)

@@ -155,6 +155,14 @@ def _atomic_write_text(path: Path, text: str) -> None:
     _fsync_dir(path.parent)
 
 
+class StoreWriteError(OSError, ValueError):
+    """A result could not be written (full disk, ...): an ``OSError`` that is also a
+    ``ValueError``, so the CLI shows it as one line; the store is left as it was."""
+
+    def __str__(self):
+        return str(self.args[0]) if self.args else ""
+
+
 class Store:
     """A results store in a directory; open it with :meth:`Store.open`.
 
@@ -375,7 +383,7 @@ class Store:
             _fsync_dir(path.parent)
         except OSError as e:
             reason = os.strerror(e.errno) if e.errno else str(e)
-            raise ValueError(f"{path}: cannot write the result of task {key} ({reason}); the "
+            raise StoreWriteError(f"{path}: cannot write the result of task {key} ({reason}); the "
                              f"{len(self.done_keys()) if path.parent.is_dir() else 0} results "
                              "stored so far are intact: fix that and rerun the same command "
                              "to resume") from None

@@ -292,7 +292,7 @@ def _check_options(fname: str, options: dict, fixed: set) -> None:
     unknown = set(options) - names
     if unknown:
         own = {"transmit": ["mfp", "n_rays"], "spread": ["mfp", "n_walkers", "times"]}[fname]
-        raise ValueError(f"unknown parameter(s) {sorted(unknown)} for {fname} tasks; valid: "
+        raise ValueError(f"unknown option(s) {sorted(unknown)} for {fname} tasks; valid: "
                          f"packing {_pack_names()}, {fname} {own + sorted(names)}")
 
 
