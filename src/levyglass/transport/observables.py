@@ -75,8 +75,12 @@ def _log_edges(name, bins, default_range):
         per = check_int(name, bins, lo=1)
         lo, hi = default_range
         n = int(round((hi - lo) * per))
+        _check_memory(name, bins, 8.0 * (n + 1) * 4, f"{n} histogram bins")
         return np.logspace(lo, hi, n + 1)
-    e = np.asarray(bins, dtype=np.float64)
+    try:
+        e = np.asarray(bins, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an int or a sequence of bin edges, got {bins!r}") from None
     if e.ndim != 1 or e.size < 2 or not np.all(np.isfinite(e)) or e[0] <= 0 or np.any(np.diff(e) <= 0):
         raise ValueError(f"{name} must be an int (bins per decade) or >= 2 positive, strictly "
                          "increasing, log-spaced edges")
@@ -85,6 +89,33 @@ def _log_edges(name, bins, default_range):
     if not np.allclose(d, d[0], rtol=1e-6, atol=0):
         raise ValueError(f"{name} edges must be log-spaced (equal ratios)")
     return e
+
+
+def _check_memory(name, value, estimate, what):
+    from ..geometry.budget import check_budget
+
+    check_budget(name, value, estimate, what)
+
+
+def _chunk_bytes(n, chunk, width):
+    """Bytes of the per-chunk tallies of ``n`` rays or walkers: ``width`` int64/float64
+    slots a chunk (padded to cache lines) and a random state."""
+    nch = -(-int(n) // chunk)
+    return float(nch) * (8.0 * (width + 8 * 8) + 32.0 + 200.0)
+
+
+def check_run_size(n, *, walkers=False, n_times=1, name=None):
+    """Refuse (``ValueError`` naming ``name``) a run of ``n`` rays, or walkers observed at
+    ``n_times`` times, whose tallies cannot fit memory; for sweeps, before any task runs."""
+    nb_t = int(round((TIME_RANGE[1] - TIME_RANGE[0]) * BINS_PER_DECADE)) + 1
+    nb_l = int(round((STEP_RANGE[1] - STEP_RANGE[0]) * BINS_PER_DECADE)) + 1
+    if walkers:
+        width = K.C_NCOUNT + K.F_NSUM + nb_l + n_times * (100 + 10)
+        est = _chunk_bytes(n, WALKER_CHUNK, width)
+    else:
+        est = _chunk_bytes(n, RAY_CHUNK, K.C_NCOUNT + K.F_NSUM + 2 * nb_t + nb_l + 8)
+    what = f"the tallies of {n} {'walkers' if walkers else 'rays'}"
+    _check_memory(name or ("n_walkers" if walkers else "n_rays"), n, est, what)
 
 
 def _bin_params(edges):
@@ -282,6 +313,9 @@ class StepLengths:
         Number of steps tallied (including under/overflow).
     total, total2 : float
         Sum of l and of l^2 over the steps (exact mean, not binned).
+    seed : int or None
+        The root seed of the run (set by :func:`steps`; ``None`` after a merge of runs
+        with different seeds).
     """
 
     edges: np.ndarray
@@ -291,6 +325,7 @@ class StepLengths:
     n: int = 0
     total: float = 0.0
     total2: float = 0.0
+    seed: int | None = None
 
     @property
     def density(self) -> np.ndarray:
@@ -326,7 +361,8 @@ class StepLengths:
             raise ValueError("cannot merge step histograms with different edges")
         return StepLengths(self.edges, self.counts + other.counts, self.underflow + other.underflow,
                            self.overflow + other.overflow, self.n + other.n,
-                           self.total + other.total, self.total2 + other.total2)
+                           self.total + other.total, self.total2 + other.total2,
+                           seed=self.seed if self.seed == other.seed else None)
 
 
 # ============================================================================ transmission
@@ -408,7 +444,8 @@ class Transmission:
     def steps(self) -> StepLengths:
         """The step-length histogram as :class:`StepLengths`."""
         return StepLengths(self.step_edges, self.step_hist, self.step_underflow,
-                           self.step_overflow, self.step_count, self.step_sum, self.step_sum2)
+                           self.step_overflow, self.step_count, self.step_sum, self.step_sum2,
+                           seed=self.seed if isinstance(self.seed, int) else None)
 
     @property
     def time_centers(self) -> np.ndarray:
@@ -572,11 +609,14 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
     n_rays = check_int("n_rays", n_rays, lo=1)
     mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
     injection = check_choice("injection", injection, tuple(INJECTIONS))
-    max_steps = check_int("max_steps", max_steps, lo=1)
+    max_steps = check_int("max_steps", max_steps, lo=1, hi=2**62)
     record = check_int("record", record, lo=0)
     workers = _workers(workers)
     tedges = _log_edges("time_bins", time_bins, TIME_RANGE)
     ledges = _log_edges("step_bins", step_bins, STEP_RANGE)
+    _check_memory("n_rays", n_rays, _chunk_bytes(n_rays, RAY_CHUNK, K.C_NCOUNT + K.F_NSUM
+                                                  + 2 * tedges.size + ledges.size + 8),
+                  f"the tallies of {n_rays} rays")
     seed = resolve_seed(seed)
     g = _grid(packing)
     E = g.E
@@ -743,7 +783,10 @@ class Spread:
 
 
 def _check_times(times):
-    t = np.atleast_1d(np.asarray(times, dtype=np.float64))
+    try:
+        t = np.atleast_1d(np.asarray(times, dtype=np.float64))
+    except (TypeError, ValueError):
+        raise ValueError(f"times must be a sequence of numbers, got {times!r}") from None
     if t.ndim != 1 or t.size < 1:
         raise ValueError("times must be a non-empty one-dimensional sequence")
     if not np.all(np.isfinite(t)) or t.min() < 0:
@@ -758,16 +801,24 @@ def _r_edges(r_bins, tmax):
         r_bins = 100
     if np.ndim(r_bins) == 0:
         n = check_int("r_bins", r_bins, lo=1)
+        _check_memory("r_bins", r_bins, 8.0 * (n + 1) * 4, f"{n} radial bins")
         hi = max(tmax, 1e-3) * (1 + 1e-12)
         return np.concatenate([[0.0], np.logspace(-3, np.log10(hi), n)])
-    e = np.asarray(r_bins, dtype=np.float64)
+    try:
+        e = np.asarray(r_bins, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"r_bins must be an int or a sequence of bin edges, got {r_bins!r}") from None
     if e.ndim != 1 or e.size < 2 or not np.all(np.isfinite(e)) or e[0] < 0 or np.any(np.diff(e) <= 0):
         raise ValueError("r_bins must be an int or >= 2 non-negative, strictly increasing edges")
     return e
 
 
 def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key, step_edges,
-          progress=False):
+          progress=False, name="n_walkers"):
+    _check_memory(name, n_walkers,
+                  _chunk_bytes(n_walkers, WALKER_CHUNK, K.C_NCOUNT + K.F_NSUM + step_edges.size
+                               + times.size * (r_edges.size + 10)),
+                  f"the tallies of {n_walkers} walkers at {times.size} times")
     g = _grid(packing)
     E = g.E
     llo, linv, lnb = _bin_params(step_edges)
@@ -835,7 +886,7 @@ def spread(packing, n_walkers, times, *, mfp=1.0, seed=None, workers=None, r_bin
     n_walkers = check_int("n_walkers", n_walkers, lo=1)
     mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
     times = _check_times(times)
-    max_steps = check_int("max_steps", max_steps, lo=1)
+    max_steps = check_int("max_steps", max_steps, lo=1, hi=2**62)
     workers = _workers(workers)
     if packing.turbid_fraction <= 0:
         raise ValueError("packing: no turbid region to start walkers in")
@@ -891,8 +942,10 @@ def steps(packing, n_rays, *, mfp=1.0, seed=None, workers=None, bins=None, durat
     seed = resolve_seed(seed)
     c, _, _, _, _, lh, f = _walk(packing, n_rays, np.array([duration]), mfp, seed,
                                  _workers(workers), np.array([0.0, duration * 2]), MAX_STEPS,
-                                 key, ledges)
-    return StepLengths._from_full(ledges, lh, c[K.C_STEPS], f[K.F_STEP_SUM], f[K.F_STEP_SUM2])
+                                 key, ledges, name="n_rays")
+    st = StepLengths._from_full(ledges, lh, c[K.C_STEPS], f[K.F_STEP_SUM], f[K.F_STEP_SUM2])
+    st.seed = seed
+    return st
 
 
 # ============================================================================ trajectories
@@ -916,6 +969,9 @@ def trajectories(packing, n_rays, *, mfp=1.0, seed=None, max_points=100_000,
     max_points = check_int("max_points", max_points, lo=2)
     _check_periods(packing)
     injection = check_choice("injection", injection, tuple(INJECTIONS))
+    _check_memory("max_points", max_points, 16.0 * max_points * 2,
+                  f"a path buffer of {max_points} points")
+    _check_memory("n_rays", n_rays, 200.0 * n_rays, f"the states and lists of {n_rays} paths")
     seed = resolve_seed(seed)
     g = _grid(packing)
     E = g.E
