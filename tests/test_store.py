@@ -39,11 +39,12 @@ def tasks():
 # ---------------------------------------------------------------------------- keys and seeds
 def test_seed_is_pinned_by_root_and_key():
     # a pinned value: changing how seeds are derived would silently change every result
-    assert derive_seed(7, "toy/n=1000/bins=8/sample=0/batch=0") == 5615574964799830374
+    assert derive_seed(7, "toy/n=1000/bins=8/sample=0/batch=0") == 2741979963281167
     assert derive_seed(7, "a") != derive_seed(7, "b")
     assert derive_seed(7, "a") != derive_seed(8, "a")
     ss = np.random.SeedSequence(7, spawn_key=__import__("levyglass.rng", fromlist=["x"]).key_to_ints("a"))
-    assert derive_seed(7, "a") == int(ss.generate_state(1, dtype=np.uint64)[0]) & ((1 << 63) - 1)
+    # the top 53 bits: every recorded seed stays exact in JSON, spreadsheets and netCDF
+    assert derive_seed(7, "a") == int(ss.generate_state(1, dtype=np.uint64)[0]) >> 11 < 2**53
 
 
 def test_keys_are_readable_and_whole_floats_normalised():

@@ -28,8 +28,10 @@ log = logging.getLogger(__name__)
 
 def _sample_seed(seed, i, j):
     """A reproducible integer seed for size ``i``, sample ``j`` of a series rooted at ``seed``."""
+    from ..rng import FRESH_SEED_BITS
+
     return int(np.random.SeedSequence([int(seed), int(i), int(j)]).generate_state(1, dtype=np.uint64)[0]
-               >> np.uint64(1))
+               >> np.uint64(64 - FRESH_SEED_BITS))
 
 
 def geometry_series(alpha, r_maxes, *, samples=1, seed=0, pack=None, **pack_kwargs):

@@ -53,7 +53,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..rng import key_to_ints
+from ..rng import FRESH_SEED_BITS, key_to_ints
 
 __all__ = [
     "Task",
@@ -76,7 +76,6 @@ __all__ = [
     "execute",
 ]
 
-_SEED_MASK = (1 << 63) - 1
 #: Most tasks one sweep may hold (each is a few hundred bytes in memory and a file on disk).
 MAX_TASKS = 1_000_000
 
@@ -150,9 +149,10 @@ def make_key(kind: str, parts: dict) -> str:
 
 
 def derive_seed(root_seed: int, key: str) -> int:
-    """A 63-bit seed from ``SeedSequence(root_seed, spawn_key=key_to_ints(key))``."""
+    """A seed below 2**53 from ``SeedSequence(root_seed, spawn_key=key_to_ints(key))`` (exact in
+    JSON, spreadsheets and netCDF, like every seed levyglass records)."""
     ss = np.random.SeedSequence(int(root_seed), spawn_key=key_to_ints(key))
-    return int(ss.generate_state(1, dtype=np.uint64)[0]) & _SEED_MASK
+    return int(ss.generate_state(1, dtype=np.uint64)[0]) >> (64 - FRESH_SEED_BITS)
 
 
 def _pack_names() -> list[str]:
