@@ -10,12 +10,13 @@ tasks of a sweep) asks here first.
 The estimates are peaks of resident memory, not exact byte counts.  For the packing
 kernels they are calibrated against measured peaks (one core, this 24 GB machine):
 
-* ``strategy="trials"``, alpha = 1, r_max = 1500 (7.0e6 radii, 3.55e6 placed): 2.1 GB;
+* ``strategy="trials"``, alpha = 1, r_max = 1500 (7.0e6 radii, 3.55e6 placed): 3.9 GB;
 * ``strategy="free"``, alpha = 2.8, r_max = 1500 (4.8e7 radii): 7.3 GB.
 
-Both are reproduced (2.3 and 7.6 GB) by the grid cells (8 bytes a cell for ``trials``, 30
-for ``free``, at most 6e7 cells), the blocked-pixel tiles (~16 bytes a tile of 64 pixels,
-at most ~4e9 pixels) and :data:`BYTES_PER_RADIUS` per radius of eq. (1).
+Both are reproduced to about 10 % (3.5 and 7.6 GB) by the grid cells (30 bytes a cell:
+``trials`` builds the free-region cells as the cover of its trials; at most 6e7 cells), the
+blocked-pixel tiles (~16 bytes a tile of 64 pixels, at most ~4e9 pixels) and
+:data:`BYTES_PER_RADIUS` per radius of eq. (1).
 
 The limit is this machine's physical memory (``psutil``), or ``LEVYGLASS_MEMORY_LIMIT``
 (bytes, e.g. ``8e9``) when set.
@@ -86,9 +87,8 @@ def pack_bytes(n_radii: float, lx: float, ly: float, strategy: str) -> float:
     (see the module docstring for the calibration)."""
     from . import placement
 
-    free = strategy == "free"
     cells = _grid_cells(lx, ly, placement.default_cell(strategy), placement._MAX_CELLS)
-    per_cell = 30.0 if free else 8.0
+    per_cell = 30.0  # "trials" builds the free-region cells too, as the cover of its trials
     hpix = max(0.2, math.sqrt(lx * ly / 4.0e9))
     tiles = math.ceil(lx / (8.0 * hpix)) * math.ceil(ly / (8.0 * hpix))
     return BYTES_PER_RADIUS * float(n_radii) + per_cell * cells + 16.2 * tiles
