@@ -3,7 +3,7 @@
 Why this module exists: the kernels are compiled on first use and cached on disk
 (``cache=True``); compiling them all takes a minute or two, which a newcomer's first command
 would otherwise spend in silence.  ``make run`` / ``make test`` run this module at set-up, and
-the CLI says in one line on stderr when a command is about to compile (:func:`cold`).
+the CLI says in one line on stderr when a command compiles (:func:`announce_compiles`).
 """
 
 from __future__ import annotations
@@ -11,31 +11,40 @@ from __future__ import annotations
 import sys
 import time
 
-__all__ = ["cold", "warm_up", "COMPILE_MINUTES"]
+__all__ = ["announce_compiles", "warm_up", "COMPILE_MINUTES"]
 
 #: About how long compiling every kernel takes on a 2-core machine (minutes).
 COMPILE_MINUTES = 2
 
 
-def _entry_kernels():
-    """The dispatchers whose compiled code a first pack, transmit or spread needs."""
-    from .geometry import placement
-    from .transport import kernels
-
-    return [placement._pack_kernel, kernels.transmit_chunk, kernels.spread_chunk]
+_announcer = None
 
 
-def cold() -> bool:
-    """True when a main kernel has no valid on-disk cache (the next run compiles it)."""
-    try:
-        from numba.core.caching import FunctionCache
+def announce_compiles(stream=None) -> None:
+    """Say in one line on ``stream`` (stderr) when the process first compiles a kernel.
 
-        for disp in _entry_kernels():
-            if not FunctionCache(disp.py_func)._cache_file._load_index():
-                return True
-    except Exception:  # noqa: BLE001 - numba's cache layout is private: never fail on it
-        return False
-    return False
+    A numba listener on its compile event: nothing is said when every kernel loads from
+    the on-disk cache, or when a command stops on bad input before any kernel runs."""
+    global _announcer
+    if _announcer is not None:
+        return
+    from numba.core import event
+
+    class _Announce(event.Listener):
+        said = False
+
+        def on_start(self, ev):
+            if not self.said:
+                self.said = True
+                print(f"levyglass: compiling the numba kernels on first use (about {COMPILE_MINUTES} "
+                      "min, once; `make` set-up or `python -m levyglass._warmup` does it ahead)",
+                      file=stream or sys.stderr, flush=True)
+
+        def on_end(self, ev):
+            pass
+
+    _announcer = _Announce()
+    event.register("numba:compile", _announcer)
 
 
 def warm_up() -> float:

@@ -26,10 +26,6 @@ _COMMAND_MODULES = (
 )
 
 
-#: Commands that run numba kernels (and so compile them when the cache is cold).
-_COMPILING = {"pack", "transmit", "spread", "steps", "geometry", "sweep", "reproduce", "plot"}
-
-
 class CliError(click.ClickException):
     """An error to show as one line, exit status 2."""
 
@@ -48,13 +44,9 @@ def cli(ctx, verbose, quiet):
     ctx.ensure_object(dict)
     ctx.obj["quiet"] = quiet
     ctx.obj["verbose"] = verbose
-    if ctx.invoked_subcommand in _COMPILING and "--help" not in sys.argv and "-h" not in sys.argv:
-        from ._warmup import COMPILE_MINUTES, cold
+    from ._warmup import announce_compiles
 
-        if cold():
-            click.echo(f"levyglass: compiling the numba kernels on first use (about {COMPILE_MINUTES} "
-                       "min, once; `make` set-up or `python -m levyglass._warmup` does it ahead)",
-                       err=True)
+    announce_compiles()  # one line on stderr if a kernel must be compiled (cold cache)
 
 
 @cli.group()
