@@ -12,7 +12,10 @@ at the time, because this 2-core machine is shared and timings are noisy.
     python bench/bench_pack.py scaling           # free: time vs n over r_max = 25 .. 400
     python bench/bench_pack.py big --alpha 1.0   # r_max 1500 slab (each case in its own process)
     python bench/bench_pack.py one --alpha 2.8 --r-max 1500 --strategy free [--fill 0.7]
-    (--strategy: free, trials, or trials-literal)
+    (--strategy: free, trials (the cover sampler), trials-pixels (the pixel sampler) or
+    trials-literal)
+    python bench/bench_pack.py samplers --repeat 3   # the target case, trials with the cover
+                                                     # and the pixel sampler in turn
 """
 
 from __future__ import annotations
@@ -39,8 +42,10 @@ def run_one(alpha, r_max, strategy, seed, attempts, coverage, method="random", f
     import time
 
     c0 = time.process_time()
-    if strategy == "trials-literal":
-        # the paper's rule drawing every trial (the reference the skip-ahead is tested against)
+    if strategy in ("trials-literal", "trials-pixels"):
+        # the paper's rule drawing every trial (the reference the skip-ahead is tested
+        # against), or skipping only the trials in full pixel tiles (the sampler before the
+        # cover)
         import numpy as np
         from levyglass.geometry.placement import n_for_coverage, place_radii
         from levyglass.geometry.radii import radii
@@ -49,8 +54,9 @@ def run_one(alpha, r_max, strategy, seed, attempts, coverage, method="random", f
         ly = 4.0 * lx
         rad = radii(n_for_coverage(r_max, alpha, coverage * lx * ly), r_max, alpha)
         t0 = time.perf_counter()
+        kw = dict(literal=True) if strategy == "trials-literal" else dict(sampler="pixels")
         x, y, r, s = place_radii(rad, lx, ly, "slab", strategy="trials", attempts=attempts,
-                                 seed=seed, literal=True)
+                                 seed=seed, **kw)
         s["seconds_total"] = time.perf_counter() - t0
         filling = float(np.pi * np.sum(r * r) / (lx * ly))
     else:
@@ -110,9 +116,30 @@ def ratio(repeat, attempts=10_000):
           flush=True)
 
 
+def samplers(repeat, attempts=10_000, r_max=200.0, alpha=1.0):
+    """"trials" with the cover sampler (default) and the pixel sampler in turn, ``repeat``
+    rounds (seed 1 + round for both): per round the time ratio pixels / cover, and the
+    filling of both (same law: they agree within the seeds' spread)."""
+    rounds = []
+    for i in range(repeat):
+        load = _load()
+        row = {s: run_one(alpha, r_max, s, 1 + i, attempts, 1.0) for s in ("trials", "trials-pixels")}
+        rnd = dict(round=i, load1=load, cover_s=row["trials"]["seconds"],
+                   pixels_s=row["trials-pixels"]["seconds"],
+                   pixels_over_cover=row["trials-pixels"]["seconds"] / row["trials"]["seconds"],
+                   cover_filling=row["trials"]["filling"], pixels_filling=row["trials-pixels"]["filling"],
+                   cover_placed=row["trials"]["placed"], pixels_placed=row["trials-pixels"]["placed"])
+        rounds.append(rnd)
+        print(json.dumps(rnd), flush=True)
+    med = {k: statistics.median(r[k] for r in rounds) for k in rounds[0]
+           if k not in ("round", "load1")}
+    print(json.dumps(dict(case="samplers", alpha=alpha, r_max=r_max, repeat=repeat, medians=med,
+                          cpus=os.cpu_count())), flush=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("what", choices=["target", "ratio", "scaling", "big", "one", "warm"])
+    ap.add_argument("what", choices=["target", "ratio", "samplers", "scaling", "big", "one", "warm"])
     ap.add_argument("--alpha", type=float, default=1.0)
     ap.add_argument("--r-max", type=float, default=200.0)
     ap.add_argument("--strategy", default="free")
@@ -137,6 +164,8 @@ def main(argv=None):
             case(1.0, 200.0, "trials-literal", a.repeat, attempts=a.attempts)
     elif a.what == "ratio":
         ratio(a.repeat, attempts=a.attempts)
+    elif a.what == "samplers":
+        samplers(a.repeat, attempts=a.attempts, r_max=a.r_max, alpha=a.alpha)
     elif a.what == "scaling":
         for rm in a.sizes:
             case(a.alpha, rm, a.strategy, a.repeat)
