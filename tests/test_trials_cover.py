@@ -44,7 +44,9 @@ def test_cover_sampler_keeps_the_law_of_the_literal_rule(boundary, attempts, hea
     # alpha = 1, r_max = 8 at maximal filling: about half the disks are skipped with so few
     # attempts, so the number placed, the trials used and the filling all depend on the law
     # of each disk's trials; head 0 builds the cells at once (S larger than D at first:
-    # trials over D), the default after the first disk that fails its head trials
+    # trials over D), the default after the first disk that fails its head trials.  It can
+    # fail: with q taken 1.2 |S|/|D| the slab case's filling is 23 sigma off (placed 3.4,
+    # trials 4.1); with the trial drawn from S left uncounted, trials 17 and filling 17 sigma
     rad, lx, ly = _box(8.0)
     n = 300
     lit = _runs(rad, lx, ly, boundary, range(1000, 1000 + n), attempts, literal=True)
