@@ -60,7 +60,7 @@ def _ids(only):
 def register(cli, plot):
     @cli.command()
     @click.option("--scale", type=click.Choice(["quick", "standard", "paper"]), default="quick",
-                  show_default=True, help="quick: ~15 min on 2 cores; standard: hours; paper: the paper's sizes.")
+                  show_default=True, help="quick: ~13 min on 2 cores; standard: ~2 h; paper: the paper's sizes (a cluster).")
     @click.option("--only", multiple=True, metavar="ID", help="Preset id(s) to run (repeat or comma-separate); "
                   "see `levyglass presets`.")
     @click.option("--out", "out", default=None, callback=output_dir,

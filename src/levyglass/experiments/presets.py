@@ -9,7 +9,7 @@ to draw it lives in :mod:`levyglass.experiments.reproduce`; this module knows no
 Scales
 ------
 ``quick``
-    The whole set in about a quarter of an hour on a 2-core machine: r_max up to 80
+    The whole set in about 13 minutes on a 2-core machine: r_max up to 80
     (L = R_S r_max up to 480), 10^4 rays per size.  Sizes are a decade below the paper's,
     and since z(L) grows with L our z come out smaller than the paper's (the report says so).
 ``standard``

@@ -964,11 +964,13 @@ def _an_attempts(sec, res, scale, out, alpha):
             g = an_geometry_series(res, Series(**{**s.__dict__, "kind": "geometry"}), scale)
             ser = res.T_series(s)
             fr = _fit_z(ser)
-            style = dict(ls="-", marker="o", ms=3) if strategy == "trials" else dict(ls="--", color="k")
-            axes[0].plot(g.L, g.phi, label=rule if j == 0 else None, alpha=0.4 + 0.3 * j, **style)
-            axes[1].plot(g.L, g.eps, alpha=0.4 + 0.3 * j, **style)
+            # colour: the rule (black dashed: free); marker: alpha
+            col = "k" if strategy == "free" else f"C{int(round(np.log10(attempts))) - 3}"
+            style = dict(color=col, marker="os^"[j], ms=3, ls="--" if strategy == "free" else "-")
+            axes[0].plot(g.L, g.phi, label=rule if j == 0 else None, **style)
+            axes[1].plot(g.L, g.eps, label=f"α = {a:g}" if rule.startswith("1,000 ") else None, **style)
             x = np.log10(attempts) if attempts else 6.0
-            axes[2].errorbar([x], [fr.z], [fr.z_err], fmt="os^"[j], color=f"C{j}",
+            axes[2].errorbar([x], [fr.z], [fr.z_err], fmt="os^"[j], color=col,
                              label=f"α = {a:g}" if rule.startswith("1,000 ") else None)
             t.add({"alpha": a, "rule": rule}, None, fr.z, fr.z_err,
                   phi_L_max=float(g.phi[-1]), eps_L_max=float(g.eps[-1]),
@@ -978,9 +980,11 @@ def _an_attempts(sec, res, scale, out, alpha):
             sec.data[f"geometry_{_slug(s.label())}"] = g
             sec.data[f"T_{_slug(s.label())}"] = _T_dataset(ser, s)
     axes[0].set(xscale="log", yscale="log", xlabel="L", ylabel="φ(L) = 1 − f",
-                title="turbid fraction (α = " + ", ".join(f"{a:g}" for a in alphas) + ", light to dark)")
+                title="turbid fraction (colour: trials a disk)")
     axes[0].legend(fontsize=6)
-    axes[1].set(xscale="log", yscale="log", xlabel="L", ylabel="ε(L)", title="mean turbid thickness")
+    axes[1].set(xscale="log", yscale="log", xlabel="L", ylabel="ε(L)",
+                title="mean turbid thickness (marker: α)")
+    axes[1].legend(fontsize=6)
     axes[2].set(xlabel="log10(trials per disk)  (6: free, the saturated limit)", ylabel="z from T(L)",
                 title="z against the number of trials")
     axes[2].legend(fontsize=6)
@@ -1195,14 +1199,18 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
     return out
 
 
-def write_report(out: Path, sections, scale: Scale, checks, seconds: float, store_dir: Path, seed: int):
+def write_report(out: Path, sections, scale: Scale, checks, seconds: float, store_dir: Path, seed: int,
+                 n_run: int | None = None, n_stored: int = 0):
     from .. import __version__
     from .presets import SCALES
 
     paper = SCALES["paper"]
     lines = [f"# levyglass reproduction of Burioni, Ubaldi & Vezzani — scale `{scale.name}`", "",
              f"levyglass {__version__}; root seed {seed}; {len(sections)} presets; "
-             f"{seconds / 60:.1f} min wall time; results store `{store_dir.relative_to(out)}`.", "",
+             f"{seconds / 60:.1f} min wall time"
+             + (f" ({n_run} tasks run, {n_stored} read from the store of an earlier run)" if n_stored else
+                (f" ({n_run} tasks)" if n_run is not None else ""))
+             + f"; results store `{store_dir.relative_to(out)}`.", "",
              f"Sizes: r_max ∈ {list(scale.r_max)} (L = R_S·r_max), {scale.rays:,} rays per size, "
              f"{scale.samples} packing sample(s) per size. The paper: r_max up to {max(paper.r_max):g}, "
              f"{paper.rays:,} rays.", "",
@@ -1283,6 +1291,14 @@ def reproduce(scale="quick", *, only=None, out="results", seed=None, client=None
     store_dir = out / "store" / f"{sc.name}-{digest}"
     cfg = {"reproduce": {"scale": sc.to_dict(), "only": ids, "alpha": alpha}}
     log.info("%d presets, %d tasks -> %s", len(ids), len(tasks), store_dir)
+    n_stored = 0
+    if (store_dir / "config.json").is_file():  # a rerun: what the store holds is not run again
+        from .store import Store
+
+        try:
+            n_stored = len(Store.load(store_dir).done_keys() & {t.key for t in tasks})
+        except ValueError:
+            n_stored = 0
     store = run_sweep(tasks, store_dir, cfg, seed=seed, client=client, scheduler=scheduler,
                       n_workers=n_workers, progress=progress) if tasks else None
     res = Results(store, sc)
@@ -1304,6 +1320,7 @@ def reproduce(scale="quick", *, only=None, out="results", seed=None, client=None
         sections.append(sec)
     checks = headline_checks(sections)
     seconds = time.perf_counter() - t0
-    report = write_report(out, sections, sc, checks, seconds, store_dir, seed)
+    report = write_report(out, sections, sc, checks, seconds, store_dir, seed,
+                          n_run=len(tasks) - n_stored, n_stored=n_stored)
     log.info("report: %s (%.1f min)", report, seconds / 60)
     return ReproduceResult(out=out, report=report, sections=sections, checks=checks, seconds=seconds)
