@@ -14,7 +14,7 @@ import time
 __all__ = ["announce_compiles", "warm_up", "COMPILE_MINUTES"]
 
 #: About how long compiling every kernel takes on a 2-core machine (minutes).
-COMPILE_MINUTES = 2
+COMPILE_MINUTES = 3
 
 
 _announcer = None
