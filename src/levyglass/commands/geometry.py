@@ -13,6 +13,18 @@ import click
 from . import emit_json, output_path
 
 
+def _save(p, output, as_json):
+    """Write packing ``p`` to ``output``; print its JSON summary (and return None) with
+    ``--json``, else return the summary for a one-line report."""
+    p.save(output)
+    s = p.summary()
+    s["file"] = str(output)
+    if as_json:
+        emit_json(s)
+        return None
+    return s
+
+
 def register(cli, plot):
     """Add ``pack`` to ``cli`` and ``packing`` to the ``plot`` group."""
 
@@ -48,12 +60,8 @@ def register(cli, plot):
         p = pack(alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill, method=method,
                  n=n, coverage=coverage, seed=seed, strategy=strategy, attempts=attempts,
                  progress=not quiet)
-        p.save(output)
-        s = p.summary()
-        s["file"] = str(output)
-        if as_json:
-            emit_json(s)
-        else:
+        s = _save(p, output, as_json)
+        if s is not None:
             rule = (f"trials, {attempts} attempts" if strategy == "trials" else strategy)
             target = "" if fill is None else f" (target {fill:g})"
             click.echo(f"{output}: {s['placed']} disks placed, {s['skipped']} skipped ({rule}), "
@@ -79,12 +87,7 @@ def register(cli, plot):
         from ..geometry.importing import import_packing
 
         p = import_packing(file, lx=lx, ly=ly, boundary=boundary, fmt=fmt)
-        p.save(output)
-        s = p.summary()
-        s["file"] = str(output)
-        if as_json:
-            emit_json(s)
-        else:
+        if _save(p, output, as_json) is not None:
             click.echo(f"{output}: {p.n} disks from {file}, {p.boundary} {p.lx:g} x {p.ly:g}, "
                        f"filling fraction {p.filling_fraction:.4f}")
 
