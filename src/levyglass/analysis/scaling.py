@@ -523,7 +523,7 @@ def collapse_prt(r_edges, p_rt, times, z, counts=False, labels=None, measure=Tru
         xs.append(r / ell)
         ys.append(ell * dens)
         xe.append(ed / ell)
-    labs = list(labels) if labels is not None else [f"t={v:g}" for v in times]
+    labs = list(labels) if labels is not None else [f"t={v:.3g}" for v in times]
     c = Collapse(xs=xs, ys=ys, yerrs=es if counts else None, labels=labs, z=z, kind="prt",
                  x_edges=xe, masses=ms, counted=bool(counts))
     if measure:
