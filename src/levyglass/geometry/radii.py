@@ -22,6 +22,23 @@ def beta_of(alpha: float, d: int = 2) -> float:
     return float(alpha) + d - 1
 
 
+def eq1_span(beta: float, r_max: float) -> float:
+    """r_max^beta - 1 of eq. (1), with expm1 (precise when r_max is close to 1)."""
+    return np.expm1(beta * np.log(r_max))
+
+
+def eq1(k, kmax, r_max, span, beta):
+    """Eq. (1): r_k = r_max [1 + (k / kmax)(r_max^beta - 1)]^(-1/beta), ``span`` =
+    :func:`eq1_span`.  The one place the formula is written: :func:`radii` evaluates it on
+    arrays, the numba kernels through :data:`_eq1_nb`, the closed-form sums on their head."""
+    return r_max * (1.0 + (k / kmax) * span) ** (-1.0 / beta)
+
+
+#: :func:`eq1` and :func:`eq1_span` compiled for the kernels (inlined).
+_eq1_nb = njit(cache=True, nogil=True, inline="always")(eq1)
+_eq1_span_nb = njit(cache=True, nogil=True, inline="always")(eq1_span)
+
+
 def check_beta_span(alpha: float, r_max: float, d: int = 2) -> None:
     """Refuse ``alpha`` and ``r_max`` for which r_max**beta overflows a float64 (eq. (1)
     would then give zeros and NaNs): beta ln(r_max) must stay <= 700."""
@@ -65,10 +82,7 @@ def radii(n: int, r_max: float, alpha: float, d: int = 2) -> np.ndarray:
     if n == 1:
         return np.array([r_max])
     k = np.arange(n, dtype=np.float64)
-    kmax = float(n - 1)
-    # r_max^beta - 1 computed with expm1 keeps precision when r_max is close to 1.
-    span = np.expm1(beta * np.log(r_max))
-    r = r_max * (1.0 + (k / kmax) * span) ** (-1.0 / beta)
+    r = eq1(k, float(n - 1), r_max, eq1_span(beta, r_max), beta)
     r[0] = r_max
     r[-1] = 1.0
     return r
@@ -80,7 +94,7 @@ def _sum_r2_kernel(n, r_max, beta, chunk):
     """sum_k r_k(n)^2 of eq. (1), in fixed chunks (deterministic whatever the threads)."""
     if n == 1:
         return r_max * r_max
-    span = np.expm1(beta * np.log(r_max))
+    span = _eq1_span_nb(beta, r_max)
     kmax = float(n - 1)
     nch = (n + chunk - 1) // chunk
     part = np.zeros(nch)
@@ -94,7 +108,7 @@ def _sum_r2_kernel(n, r_max, beta, chunk):
             elif k == n - 1:
                 t = 1.0
             else:
-                t = r_max * (1.0 + (k / kmax) * span) ** (-1.0 / beta)
+                t = _eq1_nb(k, kmax, r_max, span, beta)
             s += t * t
         part[c] = s
     tot = 0.0
@@ -133,11 +147,11 @@ def sum_r2_closed(n: int, r_max: float, alpha: float) -> float:
     if n <= 2 * _EXACT_TERMS:
         r = radii(n, r_max, alpha)
         return float(np.sum(r * r))
-    span = math.expm1(beta * math.log(r_max))
+    span = eq1_span(beta, r_max)
     kmax = float(n - 1)
     K = _EXACT_TERMS
     k = np.arange(K, dtype=np.float64)
-    head = r_max * (1.0 + (k / kmax) * span) ** (-1.0 / beta)
+    head = eq1(k, kmax, r_max, span, beta)
     head[0] = r_max
     s_head = float(np.sum(head * head))
     a = span / kmax
