@@ -332,11 +332,7 @@ def test_bad_input_raises_value_error(call):
 @pytest.mark.slow
 @pytest.mark.parametrize("alpha", [0.8, 1.2])
 def test_alpha_exp_tracks_alpha_eff_on_real_packings(alpha):
-    """Paper §III: where epsilon(L) is constant, alpha_exp from phi(L) ~ alpha_eff over the range.
-
-    (A run of this on 2026-12-13, r_max = 5..40, strategy "trials", gave alpha_exp = 0.626 +-
-    0.012 vs alpha_eff = 0.622 at alpha = 0.8 and 0.747 +- 0.024 vs 0.763 at alpha = 1.2.)
-    """
+    """Paper §III: where epsilon(L) is constant, alpha_exp from phi(L) ~ alpha_eff over the range."""
     from levyglass.commands.analysis import geometry_series
 
     ds, packs = geometry_series(alpha, [5, 10, 20, 40], seed=1, strategy="trials")

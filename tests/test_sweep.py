@@ -312,3 +312,22 @@ def test_local_cluster_polls_less():
         assert c.scheduler_info()["workers"] and all(
             w["nthreads"] == 1 for w in c.scheduler_info()["workers"].values())
     assert dask.config.get("distributed.worker.profile.enabled") is True
+
+
+def test_geometry_series_packs_what_a_sweep_packs():
+    """One seed derivation: ``levyglass geometry`` (geometry_series) and a sweep's geometry
+    task with the same root seed, parameters and sample build the same packing."""
+    import levyglass
+    from levyglass.commands.analysis import geometry_series
+    from levyglass.experiments.tasks import geometry_task, packing_key, resolve_params
+
+    ds, packs = geometry_series(1.0, [6.0, 8.0], samples=2, seed=11, rs=4.0, fill=None)
+    keys = json.loads(ds.attrs["packing_keys"])
+    assert keys[3] == packing_key({"alpha": 1.0, "r_max": 8, "rs": 4}, 1)
+    for (rm, j), p in zip([(6, 0), (6, 1), (8, 0), (8, 1)], packs):
+        params = resolve_params(geometry_task({"alpha": 1.0, "r_max": rm, "rs": 4.0}, sample=j), 11)
+        q = levyglass.pack(**params["pack"], seed=params["packing_seed"])
+        assert p.seed == q.seed
+        np.testing.assert_array_equal(p.x, q.x)
+        np.testing.assert_array_equal(p.r, q.r)
+    assert packs[0].seed != packs[1].seed

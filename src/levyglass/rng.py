@@ -19,6 +19,7 @@ from numba import njit, uint64
 
 __all__ = [
     "resolve_seed",
+    "derive_seed",
     "key_to_ints",
     "stream_states",
     "next_u64",
@@ -27,6 +28,8 @@ __all__ = [
 ]
 
 _MASK32 = (1 << 32) - 1
+#: 2**-53: a 53-bit integer times this is a double uniform on [0, 1).
+INV_2_53 = 1.0 / 9007199254740992.0
 
 
 #: Fresh seeds (and seeds drawn from a Generator) are below 2**53: every JSON reader,
@@ -52,6 +55,18 @@ def resolve_seed(seed) -> int:
     if seed < 0:
         raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
     return int(seed)
+
+
+def derive_seed(root_seed: int, key) -> int:
+    """The seed of the task ``key`` under ``root_seed``: the top 53 bits of
+    ``SeedSequence(root_seed, spawn_key=key_to_ints(key))``.
+
+    The one derivation of a seed from another: a sweep's tasks, the packings its tasks
+    build (key :func:`levyglass.experiments.tasks.packing_key`) and ``levyglass geometry``
+    all use it, so the same root seed and key give the same packing everywhere.  Below
+    2**53, like every seed levyglass records (exact in JSON, spreadsheets and netCDF)."""
+    ss = np.random.SeedSequence(int(root_seed), spawn_key=key_to_ints(key))
+    return int(ss.generate_state(1, dtype=np.uint64)[0]) >> (64 - FRESH_SEED_BITS)
 
 
 def key_to_ints(key) -> tuple[int, ...]:
@@ -129,7 +144,7 @@ def store_state(s, s0, s1, s2, s3):
 @njit(cache=True, nogil=True, inline="always")
 def bits_to_double(bits):
     """A double uniform on [0, 1) from the top 53 of 64 random bits."""
-    return float(bits >> uint64(11)) * (1.0 / 9007199254740992.0)
+    return float(bits >> uint64(11)) * INV_2_53
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -152,7 +167,7 @@ def next_u64(s):
 @njit(cache=True, nogil=True, _nrt=False)
 def next_double(s):
     """A double uniform on [0, 1) with 53 random bits."""
-    return float(next_u64(s) >> uint64(11)) * (1.0 / 9007199254740992.0)
+    return float(next_u64(s) >> uint64(11)) * INV_2_53
 
 
 @njit(cache=True, nogil=True, _nrt=False)

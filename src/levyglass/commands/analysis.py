@@ -26,14 +26,6 @@ __all__ = ["register", "geometry_series", "series_report"]
 log = logging.getLogger(__name__)
 
 
-def _sample_seed(seed, i, j):
-    """A reproducible integer seed for size ``i``, sample ``j`` of a series rooted at ``seed``."""
-    from ..rng import FRESH_SEED_BITS
-
-    return int(np.random.SeedSequence([int(seed), int(i), int(j)]).generate_state(1, dtype=np.uint64)[0]
-               >> np.uint64(64 - FRESH_SEED_BITS))
-
-
 def geometry_series(alpha, r_maxes, *, samples=1, seed=0, pack=None, **pack_kwargs):
     """Pack a size series and analyse it.
 
@@ -43,8 +35,12 @@ def geometry_series(alpha, r_maxes, *, samples=1, seed=0, pack=None, **pack_kwar
     r_maxes : sequence of float
         Largest radii of the series (distinct, each >= 1).
     samples : int
-        Independent packings per size (seeds derived from ``seed``, size and sample).
+        Independent packings per size.
     seed : int
+        Root seed.  Packing ``j`` of size ``r_max`` gets the seed a sweep gives it:
+        ``rng.derive_seed(seed, tasks.packing_key({"alpha", "r_max", **pack_kwargs}, j))``,
+        so a sweep's geometry task with the same root seed, parameters and sample builds
+        the same packing (the keys are in the dataset's ``packing_keys`` attribute).
     pack : callable, optional
         The packing function (default :func:`levyglass.pack`).
     **pack_kwargs
@@ -69,16 +65,23 @@ def geometry_series(alpha, r_maxes, *, samples=1, seed=0, pack=None, **pack_kwar
         raise ValueError("give at least one --r-max")
     if len(set(r_maxes)) != len(r_maxes):
         raise ValueError(f"r_max values must be distinct, got {r_maxes}")
-    packings = []
-    for i, rm in enumerate(sorted(r_maxes)):
+    from ..experiments.tasks import packing_key
+    from ..rng import derive_seed
+
+    packings, keys = [], []
+    for rm in sorted(r_maxes):
         for j in range(samples):
             t0 = time.perf_counter()
-            p = pack(alpha, rm, seed=_sample_seed(seed, i, j), **pack_kwargs)
+            given = {k: v for k, v in pack_kwargs.items() if v is not None}
+            key = packing_key({"alpha": alpha, "r_max": rm, **given}, j)
+            keys.append(key)
+            p = pack(alpha, rm, seed=derive_seed(seed, key), **pack_kwargs)
             log.info("packed r_max=%g sample %d: %d disks, f=%.4f in %.1fs", rm, j, p.n,
                      p.filling_fraction, time.perf_counter() - t0)
             packings.append(p)
     ds = turbid_series(packings, alpha=alpha)
     ds.attrs["seed"] = seed
+    ds.attrs["packing_keys"] = json.dumps(keys)
     ds.attrs["samples"] = samples
     ds.attrs["pack_kwargs"] = json.dumps(pack_kwargs, sort_keys=True, default=str)
     _attach_fit(ds)

@@ -53,7 +53,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..rng import FRESH_SEED_BITS, key_to_ints
+from ..rng import derive_seed, key_to_ints  # noqa: F401  (re-exported: tests, callers)
 
 __all__ = [
     "Task",
@@ -146,13 +146,6 @@ def format_value(v) -> str:
 def make_key(kind: str, parts: dict) -> str:
     """``kind/name=value/...`` in the given order of ``parts``."""
     return "/".join([kind] + [f"{k}={format_value(v)}" for k, v in parts.items()])
-
-
-def derive_seed(root_seed: int, key: str) -> int:
-    """A seed below 2**53 from ``SeedSequence(root_seed, spawn_key=key_to_ints(key))`` (exact in
-    JSON, spreadsheets and netCDF, like every seed levyglass records)."""
-    ss = np.random.SeedSequence(int(root_seed), spawn_key=key_to_ints(key))
-    return int(ss.generate_state(1, dtype=np.uint64)[0]) >> (64 - FRESH_SEED_BITS)
 
 
 def _pack_names() -> list[str]:

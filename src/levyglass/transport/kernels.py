@@ -53,7 +53,7 @@ from numba import njit, types, uint64
 from numba.core.extending import intrinsic
 
 from ..geometry.index import point_in_disk
-from ..rng import bits_to_double, xoshiro_step
+from ..rng import INV_2_53, bits_to_double, xoshiro_step
 
 __all__ = [
     "INJ_ISOTROPIC", "INJ_LAMBERTIAN", "INJ_NORMAL",
@@ -89,7 +89,6 @@ ST_RIGHT = 1  # reached x = lx
 ST_LEFT = 2   # reached x = 0
 ST_STUCK = 3  # too many crossings in one step
 
-_INV53 = 1.0 / 9007199254740992.0
 _INV32 = 1.0 / 4294967296.0
 
 
@@ -135,7 +134,7 @@ def _exp_tail(iz, jz, s0, s1, s2, s3):
     while True:
         if iz == 0:
             bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
-            return _ZR - np.log((float(bits >> uint64(11)) + 1.0) * _INV53), s0, s1, s2, s3
+            return _ZR - np.log((float(bits >> uint64(11)) + 1.0) * INV_2_53), s0, s1, s2, s3
         x = float(jz) * _ZWE[iz]
         bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
         if _ZFE[iz] + _u01(bits) * (_ZFE[iz - 1] - _ZFE[iz]) < np.exp(-x):
