@@ -76,19 +76,14 @@ def check_budget(name: str, value, estimate: float, what: str) -> float:
     return estimate
 
 
-def _grid_cells(lx: float, ly: float, cell: float, max_cells: float) -> float:
-    if lx * ly / (cell * cell) > max_cells:
-        cell = math.sqrt(lx * ly / max_cells) * 1.0001
-    return math.ceil(lx / cell - 1e-9) * math.ceil(ly / cell - 1e-9)
-
-
 def pack_bytes(n_radii: float, lx: float, ly: float, strategy: str) -> float:
     """Peak bytes of the packing kernels for ``n_radii`` radii in an ``lx`` x ``ly`` box
     (see the module docstring for the calibration)."""
     from . import placement
 
-    cells = _grid_cells(lx, ly, placement.default_cell(strategy), placement._MAX_CELLS)
-    per_cell = 30.0  # "trials" builds the free-region cells too, as the cover of its trials
+    nx, ny = placement._grid(lx, ly, placement.default_cell(strategy))
+    cells = float(nx) * float(ny)
+    per_cell = placement.BYTES_PER_CELL  # "trials" builds the free-region cells too, as its cover
     hpix = max(0.2, math.sqrt(lx * ly / 4.0e9))
     tiles = math.ceil(lx / (8.0 * hpix)) * math.ceil(ly / (8.0 * hpix))
     return BYTES_PER_RADIUS * float(n_radii) + per_cell * cells + 16.2 * tiles
@@ -96,12 +91,13 @@ def pack_bytes(n_radii: float, lx: float, ly: float, strategy: str) -> float:
 
 def index_bytes(r, lx: float, ly: float, cell: float | None = None) -> float:
     """Bytes of the boundary-cell index (:mod:`levyglass.geometry.index`) and of the ray
-    kernels' cell table for disks of radii ``r``: 16 bytes a cell, 32 an entry."""
-    from .index import default_cell
+    kernels' cell table for disks of radii ``r``: 16 bytes a cell (``INDEX_BYTES_PER_CELL``), 32 an entry."""
+    from .index import INDEX_BYTES_PER_CELL, default_cell
 
     c = default_cell(lx, ly) if cell is None else cell
     cells = math.ceil(lx / c) * math.ceil(ly / c)
+    per_cell = float(INDEX_BYTES_PER_CELL)
     r = np.asarray(r, dtype=np.float64)
     span = np.floor(2.0 * r / c) if r.size else np.zeros(0)
     entries = float(np.sum(np.minimum((span + 2.0) ** 2, 4.0 * (span + 3.0))))
-    return 16.0 * cells + 32.0 * entries + 64.0 * r.size
+    return per_cell * cells + 32.0 * entries + 64.0 * r.size

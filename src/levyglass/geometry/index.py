@@ -23,27 +23,45 @@ The arrays are CSR: the disks listed in cell ``c = iy * nx + ix`` are
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
-__all__ = ["DiskIndex", "build_index", "default_cell", "image_shift", "point_in_disk"]
+__all__ = ["DiskIndex", "build_index", "default_cell", "capped_cell", "grid_shape", "image_shift",
+           "point_in_disk"]
 
 #: Cells narrower than this (units of r_min) only add entries; wider ones add tests.
 DEFAULT_CELL = 2.0
-#: Upper bound on the number of cells (memory: 8 bytes a cell for start and cover).
-MAX_CELLS = 120_000_000
+#: Memory a grid of cells may take (bytes).  The one cell cap of levyglass: each grid's
+#: largest number of cells is this over its bytes a cell (:func:`capped_cell`).
+GRID_BYTES = 2_000_000_000
+#: Bytes a cell of this index and of the ray kernels' cell table (start, cover, table).
+INDEX_BYTES_PER_CELL = 16
+#: Largest number of cells of this index.
+MAX_CELLS = GRID_BYTES // INDEX_BYTES_PER_CELL
+
+
+def capped_cell(lx: float, ly: float, cell: float, bytes_per_cell: float) -> float:
+    """``cell``, widened if needed so that an ``lx`` x ``ly`` grid of cells of
+    ``bytes_per_cell`` bytes stays within :data:`GRID_BYTES`."""
+    max_cells = GRID_BYTES // bytes_per_cell
+    area = lx * ly
+    if area / (cell * cell) > max_cells:
+        cell = math.sqrt(area / max_cells) * 1.0001
+    return float(cell)
+
+
+def grid_shape(lx: float, ly: float, cell: float) -> tuple[int, int]:
+    """Cells along x and y of a grid of (at least) ``cell``-wide cells over the box."""
+    return max(1, int(math.ceil(lx / cell - 1e-9))), max(1, int(math.ceil(ly / cell - 1e-9)))
 
 
 def default_cell(lx: float, ly: float) -> float:
-    """The cell size used by default: 2 r_min, widened so that the grid stays under
-    :data:`MAX_CELLS` cells."""
-    c = DEFAULT_CELL
-    area = lx * ly
-    if area / (c * c) > MAX_CELLS:
-        c = float(np.sqrt(area / MAX_CELLS)) * 1.0001
-    return c
+    """The cell size used by default: :data:`DEFAULT_CELL`, widened so that the grid stays
+    under :data:`MAX_CELLS` cells."""
+    return capped_cell(lx, ly, DEFAULT_CELL, INDEX_BYTES_PER_CELL)
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,8 +203,7 @@ def build_index(x, y, r, lx, ly, periodic_x: bool, cell: float | None = None) ->
         cell = default_cell(lx, ly)
     if not (cell > 0):
         raise ValueError(f"cell must be > 0, got {cell!r}")
-    nx = max(1, int(np.ceil(lx / cell - 1e-9)))
-    ny = max(1, int(np.ceil(ly / cell - 1e-9)))
+    nx, ny = grid_shape(lx, ly, cell)
     ncell = nx * ny
     from .budget import check_budget
 

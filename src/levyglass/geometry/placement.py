@@ -95,7 +95,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..rng import bits_to_double, next_double, store_state, stream_states, xoshiro_step
-from .index import _classify, image_shift
+from .index import _classify, capped_cell, grid_shape, image_shift
 from .packing import OVERLAP_TOL, Packing
 from .radii import beta_of, radii
 
@@ -120,8 +120,9 @@ _BOX_REJ = 32
 #: r_max = 200: cell 1.25 took 0.93 of the time of cell 1, 1.5 0.93 of 1.25, 2 0.97 of 1.5;
 #: alpha = 2.8, r_max = 100: 1.5 took 0.97 of cell 1, but 2 took 1.07.
 _CELL = 1.5
-#: Largest number of cells of the placement grid (memory: ~33 bytes a cell).
-_MAX_CELLS = 60_000_000
+#: Bytes a cell of the placement grid and its free-region cells (the grid's cell cap is
+#: :data:`levyglass.geometry.index.GRID_BYTES` over this: :func:`_grid`).
+BYTES_PER_CELL = 33
 #: Room boxes are computed for rb = r - _CACHE_SLACK * (excess radius of the room).
 _CACHE_SLACK = 1.0
 #: The same for "trials", whose rooms outlive more radii (most of its disks are skipped, not
@@ -2658,12 +2659,8 @@ _METHOD_CODE = {"random": 0, "close": 1, "roll": 2}
 
 
 def _grid(lx, ly, cell):
-    area = lx * ly
-    if area / (cell * cell) > _MAX_CELLS:
-        cell = math.sqrt(area / _MAX_CELLS) * 1.0001
-    nx = max(1, int(math.ceil(lx / cell - 1e-9)))
-    ny = max(1, int(math.ceil(ly / cell - 1e-9)))
-    return nx, ny
+    """The placement grid's (nx, ny) for target ``cell``, within the one cell cap."""
+    return grid_shape(lx, ly, capped_cell(lx, ly, cell, BYTES_PER_CELL))
 
 
 def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
@@ -2713,7 +2710,7 @@ def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
 
 def default_cell(strategy, sampler="cover"):
     """The placement grid's cell side (units of r_min) for a strategy (and the sampler of
-    "trials"), before the cap of :data:`_MAX_CELLS` (:func:`_grid`)."""
+    "trials"), before the cell cap (:func:`_grid`)."""
     return _CELL if strategy == "free" or sampler == "cover" else 2.0
 
 
@@ -2745,8 +2742,8 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
         Stop once the disk area reaches this value.
     cell : float, optional
         Grid cell (units of r_min); by default 1.5 (:data:`_CELL`), 2 for "trials" with the
-        pixel sampler or ``literal``, larger where the box would have more than
-        :data:`_MAX_CELLS` cells.
+        pixel sampler or ``literal``, wider where the grid would pass the cell cap
+        (:data:`levyglass.geometry.index.GRID_BYTES` over :data:`BYTES_PER_CELL`).
     fixed : tuple of arrays (x, y, r), optional
         Disks already in the box (they come first in the result; for tests).
     head_trials : int
