@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import csv
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,8 +22,6 @@ from levyglass.geometry.analysis import (
 )
 from levyglass.geometry.packing import Packing
 from levyglass.geometry.radii import radii
-
-VALIDATION = Path(__file__).parent / "validation"
 
 alphas = st.floats(min_value=0.0, max_value=3.0, allow_nan=False)
 rmaxes = st.floats(min_value=1.0, max_value=1e5, allow_nan=False)
@@ -217,20 +213,21 @@ def test_alpha_eff_window_is_a_fit_of_va():
 
 
 def test_tab_alpha_exp_reading():
-    """Our reading of tab:alpha_exp_2_4_6 (tests/validation/README.md): a *measured* alpha_exp.
+    """Our reading of tab:alpha_exp_2_4_6 (docs/paper_tables.md): a *measured* alpha_exp.
 
     For alpha < 1/2 the analytic alpha_eff lies in (alpha, 1/2) at every size, yet the table
     gives 0.53-0.56 at alpha = 0.4, so those entries cannot be the analytic alpha_eff; for
     alpha >= 0.8 they agree with alpha_eff at the paper's large sizes (r_max ~ 10^3).
     """
-    rows = list(csv.DictReader(open(VALIDATION / "tab_alpha_exp_2_4_6.csv")))
-    assert len(rows) == 24
+    from levyglass.experiments.presets import PAPER_TABLES
+
+    table = PAPER_TABLES["tab:alpha_exp_2_4_6"]
+    assert len(table) == 24
     rr = np.geomspace(1.0, 1e12, 400)
-    for row in rows:
-        a, val = float(row["alpha"]), float(row["alpha_exp_paper"])
+    for (rs, a), val in table.items():
         if a < 0.5:
             assert np.all(alpha_eff(a, rr) <= 0.5) and val > 0.5
-        if a >= 0.8 and float(row["rs"]) == 6:
+        if a >= 0.8 and rs == 6:
             assert abs(alpha_eff(a, 1000.0) - val) < 0.03
 
 

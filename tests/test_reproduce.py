@@ -3,7 +3,6 @@ presets hold the paper's values, and a tiny reproduction writes its report, CSVs
 
 from __future__ import annotations
 
-import csv
 import re
 from pathlib import Path
 
@@ -31,37 +30,39 @@ def test_a_preset_for_every_figure_and_table():
     assert labels == {p for p in ps.preset_ids() if not p.startswith("ext:")}
 
 
-def _validation_rows(name):
-    with open(HERE / "validation" / f"{name}.csv") as f:
-        return list(csv.DictReader(f))
+def _numbers(cell):
+    return [float(v) for v in re.findall(r"\d+(?:\.\d+)?", cell)]
 
 
-def test_preset_tables_match_validation_data():
-    # the validation CSVs were transcribed separately from the paper (tests/validation/README.md)
-    rows = _validation_rows("tab_z_d2r")
-    t = ps.PAPER_TABLES["tab:z_d2r"]
-    assert len(rows) == len(t)
-    for r in rows:
-        assert t[(float(r["alpha"]), float(r["rs"]))] == pytest.approx(float(r["z_paper"]))
-    rows = _validation_rows("tab_z_mfp_max")
-    t = ps.PAPER_TABLES["tab:z_mfp_max"]
-    for r in rows:
-        assert t[(float(r["alpha"]), float(r["mfp"]))] == pytest.approx(float(r["z_paper"]))
-    rows = _validation_rows("tab_z_d2r_f_fix")
-    t = ps.PAPER_TABLES["tab:z_d2r_f_fix"]
-    assert len(rows) == len(t)
-    for r in rows:
-        assert t[(float(r["alpha"]), float(r["rs"]))] == pytest.approx(float(r["z_paper"]))
-    rows = _validation_rows("tab_z_tutti_casi")
-    t = ps.PAPER_TABLES["tab:z_tutti_casi"]
-    assert len(rows) == len(t)
-    for r in rows:
-        assert t[((float(r["mfp"]), float(r["alpha"])), float(r["fill"]))] == pytest.approx(float(r["z_paper"]))
-    rows = _validation_rows("tab_alpha_exp_2_4_6")
-    t = ps.PAPER_TABLES["tab:alpha_exp_2_4_6"]
-    assert len(rows) == len(t)
-    for r in rows:
-        assert t[(float(r["rs"]), float(r["alpha"]))] == pytest.approx(float(r["alpha_exp_paper"]))
+def _tex_table(label, n_cols):
+    """Table ``label`` read from the paper's LaTeX: {(row label(s), column label): value},
+    '-' entries left out, a ditto (``''``) repeating the row label above it."""
+    text = PAPER.read_text()
+    end = text.index(f"\\label{{{label}}}")
+    beg = text.rindex("\\begin{tabular}", 0, end)
+    body = re.sub(r"\\begin\{tabular\}\{[^}]*\}", "", text[beg:text.index("\\end{tabular}", beg)])
+    rows = [r.replace("\\hline", "").strip() for r in body.split("\\\\")]
+    rows = [[c.strip() for c in r.split("&")] for r in rows if r]
+    cols = [_numbers(c)[-1] for c in rows[0][-n_cols:]]
+    out, last = {}, None
+    for r in rows[1:]:
+        labels = [last[i] if c == "$''$" else _numbers(c)[-1] for i, c in enumerate(r[:-n_cols])]
+        last = labels
+        key = labels[0] if len(labels) == 1 else tuple(labels)
+        for c, cell in zip(cols, r[-n_cols:]):
+            if cell != "$-$":
+                out[(key, c)] = _numbers(cell)[0]
+    return out
+
+
+@pytest.mark.parametrize("label", sorted(ps.PAPER_TABLES))
+def test_paper_tables_are_the_papers(label):
+    """PAPER_TABLES (the one copy of the paper's tables) against the tables of the LaTeX source."""
+    if not PAPER.is_file():
+        pytest.skip("the paper is not beside this checkout")
+    ours = ps.PAPER_TABLES[label]
+    n_cols = len({c for _, c in ours})
+    assert _tex_table(label, n_cols) == ours
 
 
 def test_scale_overrides_and_errors():
