@@ -45,10 +45,8 @@ WORKER_TIMEOUT = 60.0
 
 
 #: Dask settings of the LocalCluster that :func:`run_sweep` starts.  Dask's defaults poll
-#: often, which costs a tenth of a core or more on a 2-core machine -- a core that the tasks
-#: need when there is one worker per core (measured with 2 workers: the driver, holding the
-#: scheduler and the nannies, 4.7 % of a core idle, workers 3.7 % each idle and 4-5 % each
-#: busy; with these settings 1.3 %, 0.5 % and under 1 %):
+#: often, which costs a few per cent of a core in every process -- a core that the tasks need
+#: when there is one worker per core (bench/bench_sweep.py measures the overhead):
 #:
 #: * the statistical profiler samples the task thread's stack every 10 ms (dashboard only);
 #: * the event-loop health tick every 20 ms on the scheduler, every nanny and worker;

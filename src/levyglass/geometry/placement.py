@@ -116,9 +116,9 @@ _Q_ROUND = 1e-9
 _BB_AFTER = 2
 #: Rejections in one boxed cell (since its boxes were built) before they are refined.
 _BOX_REJ = 32
-#: Side of the placement grid's cells for "free" (units of r_min).  Pairs at once, alpha = 1,
-#: r_max = 200: cell 1.25 took 0.93 of the time of cell 1, 1.5 0.93 of 1.25, 2 0.97 of 1.5;
-#: alpha = 2.8, r_max = 100: 1.5 took 0.97 of cell 1, but 2 took 1.07.
+#: Side of the placement grid's cells for "free" (units of r_min): the fastest of 1, 1.25,
+#: 1.5 and 2 at alpha = 1 and 2.8 (wider cells list more disks a cell, narrower ones hold
+#: more cells a disk).  Re-measure with bench/pair_pack.py, two trees differing in it.
 _CELL = 1.5
 #: Bytes a cell of the placement grid and its free-region cells (the grid's cell cap is
 #: :data:`levyglass.geometry.index.GRID_BYTES` over this: :func:`_grid`).
@@ -126,8 +126,8 @@ BYTES_PER_CELL = 33
 #: Room boxes are computed for rb = r - _CACHE_SLACK * (excess radius of the room).
 _CACHE_SLACK = 1.0
 #: The same for "trials", whose rooms outlive more radii (most of its disks are skipped, not
-#: placed in them): alpha = 1, r_max = 100, slack 3 made 0.43 as many box rebuilds as 1 and
-#: took 0.79 of the time.
+#: placed in them): a wider slack rebuilds a room's boxes less often, at the price of looser
+#: boxes.  3 is the fastest of those tried at alpha = 1 (bench/pair_pack.py --strategy trials).
 _CACHE_SLACK_TRIALS = 3.0
 #: The overlap test visits only the cells its circle meets when the radius exceeds this
 #: many cells.
