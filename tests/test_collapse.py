@@ -171,20 +171,22 @@ class _FakeResults:
 
 
 def test_prt_panels_use_z_from_T(tmp_path, monkeypatch):
-    from levyglass.experiments import reproduce as rp
+    from levyglass.experiments.reproduce.analyses import spread
+    from levyglass.experiments.reproduce.output import _slug
+    from levyglass.experiments.reproduce.sections import Section
 
     titles = []
-    save = rp._fig
+    save = spread._fig
 
     def _fig(fig, path):
         titles.extend(ax.get_title() for ax in fig.axes)
         save(fig, path)
 
-    monkeypatch.setattr(rp, "_fig", _fig)
+    monkeypatch.setattr(spread, "_fig", _fig)
     sc = ps.get_scale("quick")
-    sec = rp.Section(ps.get_preset("fig:res_d2r_fig"))
+    sec = Section(ps.get_preset("fig:res_d2r_fig"))
     res = _FakeResults(z_T=1.9, z_P=1.6)
-    rp._an_prt_rs2(sec, res, sc, tmp_path, None)
+    spread._an_prt_rs2(sec, res, sc, tmp_path, None)
     assert len(titles) == 1 and "z = 1.90 ± " in titles[0] and "from T(L)" in titles[0]
     # the R_S = 2.2 box is rescaled with z from the R_S = 2 slabs
     assert [(s.kind, s.rs, s.alpha, s.mfp, s.fill) for s in res.asked] == [("transmit", 2.0, 1.0, 1.0, None)]
@@ -198,19 +200,20 @@ def test_prt_panels_use_z_from_T(tmp_path, monkeypatch):
     z_c, e_c = sec.numbers[k]
     assert abs(z_c - 1.6) < max(4 * e_c, 0.02)
     assert sec.numbers[[k for k in sec.numbers if "at its minimum" in k][0]] < q_T
-    assert (tmp_path / f"{rp._slug('fig:res_d2r_fig')}.png").stat().st_size > 1000
+    assert (tmp_path / f"{_slug('fig:res_d2r_fig')}.png").stat().st_size > 1000
 
 
 def test_prt_lambda_panels_take_z_from_their_own_lambda(tmp_path, monkeypatch):
     import levyglass.analysis.scaling as scaling
-    from levyglass.experiments import reproduce as rp
+    from levyglass.experiments.reproduce.analyses import spread
+    from levyglass.experiments.reproduce.sections import Section
 
     fit = scaling.fit_z_collapse
     monkeypatch.setattr(scaling, "fit_z_collapse",
                         lambda *a, **k: fit(*a, **{**k, "error": "curvature"}))  # no bootstrap
-    sec = rp.Section(ps.get_preset("fig:prt_lambda"))
+    sec = Section(ps.get_preset("fig:prt_lambda"))
     res = _FakeResults(z_T=1.93, z_P=1.93)
-    rp._an_prt_lambda(sec, res, ps.get_scale("quick"), tmp_path, None)
+    spread._an_prt_lambda(sec, res, ps.get_scale("quick"), tmp_path, None)
     assert sorted((s.kind, s.rs, s.alpha, s.mfp) for s in res.asked) == [
         ("transmit", 6.0, 1.2, 0.1), ("transmit", 6.0, 1.2, 10.0)]
     zs = {k: v for k, v in sec.numbers.items() if k.startswith("z from T(L)")}

@@ -3,6 +3,7 @@ presets hold the paper's values, and a tiny reproduction writes its report, CSVs
 
 from __future__ import annotations
 
+import csv
 import re
 from pathlib import Path
 
@@ -115,7 +116,7 @@ def test_show_config_shows_the_packing_rule(capsys):
 
 
 def test_report_prose_comes_from_the_configuration():
-    from levyglass.experiments.reproduce import _differences
+    from levyglass.experiments.reproduce.report import _differences
 
     text = " ".join(_differences([], ps.get_scale("quick", attempts=1234, rays=777), {}))
     assert "1,234 uniform trials" in text and "777 rays" in text
@@ -129,7 +130,7 @@ def test_report_prose_comes_from_the_configuration():
 
 
 def _section(pid, numbers=None):
-    from levyglass.experiments.reproduce import Section
+    from levyglass.experiments.reproduce.sections import Section
 
     sec = Section(ps.get_preset(pid))
     sec.numbers.update(numbers or {})
@@ -141,7 +142,7 @@ def _section(pid, numbers=None):
     (0.32, -0.50, 1.5, False),   # a saturated packing: eps flat, phi keeps falling, one regime
 ])
 def test_packing_failure_checks(eps_hi, slope_hi, z_hi, holds):
-    from levyglass.experiments.reproduce import headline_checks
+    from levyglass.experiments.reproduce.checks import headline_checks
 
     eps = _section("fig:epsilon_L", {
         "alpha=0.2: eps(L_min), eps(L_max)": [0.3, eps_hi],
@@ -220,3 +221,12 @@ def test_tiny_reproduction_writes_report(tmp_path):
         with xr.open_dataset(f, engine="h5netcdf") as ds:
             for name in ds.variables:
                 assert {"long_name", "units"} <= set(ds[name].attrs), (f.name, name)
+
+
+def test_every_preset_has_its_analysis_and_every_analysis_a_preset():
+    """The explicit registry of analyses is the presets' (no name dispatched by string lookup)."""
+    from levyglass.experiments.reproduce.analyses import ANALYSES
+
+    named = {ps.get_preset(i).analysis for i in ps.preset_ids()}
+    assert named == set(ANALYSES)
+    assert all(callable(f) for f in ANALYSES.values())

@@ -1,0 +1,59 @@
+"""Beyond the paper: how phi(L), epsilon(L) and z depend on the unstated number of
+tries of the placement rule (``ext:attempts``).
+"""
+
+from __future__ import annotations
+
+
+import numpy as np
+
+from ...presets import Series
+from ._common import _T_dataset, _fit_z, _log_slope, _transmit_series_of, an_geometry_series
+from ..output import _fig, _slug, _subplots
+from ..sections import Table
+
+
+
+def _an_attempts(sec, res, scale, out, alpha):
+    """ext:attempts: phi(L), epsilon(L) and z against the number of trials a disk."""
+    fig, axes = _subplots(3, 3, size=(4.2, 3.4))
+    t = Table(sec.preset.id, sec.preset.title)
+    alphas = sorted({s.alpha for s in _transmit_series_of(sec.preset, scale, alpha)})
+    for j, a in enumerate(alphas):
+        for s in [x for x in _transmit_series_of(sec.preset, scale, alpha) if x.alpha == a]:
+            strategy, attempts = s.rule(scale)
+            rule = "free (saturated)" if strategy == "free" else f"{attempts:,} trials"
+            g = an_geometry_series(res, Series(**{**s.__dict__, "kind": "geometry"}), scale)
+            ser = res.T_series(s)
+            fr = _fit_z(ser)
+            # colour: the rule (black dashed: free); marker: alpha
+            col = "k" if strategy == "free" else f"C{int(round(np.log10(attempts))) - 3}"
+            style = dict(color=col, marker="os^"[j], ms=3, ls="--" if strategy == "free" else "-")
+            axes[0].plot(g.L, g.phi, label=rule if j == 0 else None, **style)
+            axes[1].plot(g.L, g.eps, label=f"α = {a:g}" if rule.startswith("1,000 ") else None, **style)
+            x = np.log10(attempts) if attempts else 6.0
+            axes[2].errorbar([x], [fr.z], [fr.z_err], fmt="os^"[j], color=col,
+                             label=f"α = {a:g}" if rule.startswith("1,000 ") else None)
+            t.add({"alpha": a, "rule": rule}, None, fr.z, fr.z_err,
+                  phi_L_max=float(g.phi[-1]), eps_L_max=float(g.eps[-1]),
+                  phi_slope_upper=_log_slope(g.L.values[-3:], g.phi.values[-3:]),
+                  skipped_L_max=float(g.skipped[-1]))
+            g.attrs.update(strategy=strategy, attempts=-1 if attempts is None else attempts)
+            sec.data[f"geometry_{_slug(s.label())}"] = g
+            sec.data[f"T_{_slug(s.label())}"] = _T_dataset(ser, s)
+    axes[0].set(xscale="log", yscale="log", xlabel="L", ylabel="φ(L) = 1 − f",
+                title="turbid fraction (colour: trials a disk)")
+    axes[0].legend(fontsize=6)
+    axes[1].set(xscale="log", yscale="log", xlabel="L", ylabel="ε(L)",
+                title="mean turbid thickness (marker: α)")
+    axes[1].legend(fontsize=6)
+    axes[2].set(xlabel="log10(trials per disk)  (6: free, the saturated limit)", ylabel="z from T(L)",
+                title="z against the number of trials")
+    axes[2].legend(fontsize=6)
+    fn = f"{_slug(sec.preset.id)}.png"
+    _fig(fig, out / fn)
+    sec.figures.append((fn, sec.preset.what))
+    sec.tables.append(t)
+    sec.notes.append("The paper does not state how many uniform trials a disk makes before it is skipped; "
+                     f"levyglass uses {scale.attempts:,} by default. 'free' places every disk that fits "
+                     "anywhere (the limit of infinitely many trials).")

@@ -1,0 +1,60 @@
+"""The plan of a reproduction: the presets' series at a scale, turned into sweep tasks."""
+
+from __future__ import annotations
+
+
+
+from ..presets import (Scale, Series, get_preset, log_times)
+
+
+
+def _series_tasks(s: Series, scale: Scale):
+    from ..tasks import geometry_task, spread_task, transmit_task
+
+    out = []
+    for r_max in (s.sizes(scale) if s.kind != "spread" else ()):
+        pk = s.pack_params(r_max, scale)
+        for sample in range(scale.samples):
+            if s.kind == "geometry":
+                out.append(geometry_task(pk, sample=sample))
+            elif s.kind == "transmit":
+                rays = scale.rays_small_mfp if s.mfp < 0.5 else scale.rays
+                per = max(1, rays // scale.batches)
+                for b in range(scale.batches):
+                    out.append(transmit_task(pk, mfp=s.mfp, n_rays=per, sample=sample, batch=b))
+    if s.kind == "spread":
+        pk = s.pack_params(scale.spread_r_max, scale)
+        per = max(1, scale.walkers // scale.batches)
+        for b in range(scale.batches):
+            out.append(spread_task(pk, mfp=s.mfp, n_walkers=per, times=log_times(scale.spread_t_max),
+                                   sample=0, batch=b))
+    return out
+
+
+def build_tasks(ids, scale: Scale, alpha=None):
+    """Unique tasks of the presets ``ids`` at ``scale``, most expensive first."""
+    tasks = {}
+    for pid in ids:
+        for s in get_preset(pid).series(scale, alpha=alpha):
+            for t in _series_tasks(s, scale):
+                tasks.setdefault(t.key, t)
+
+    from ..tasks import packing_key
+
+    def cost(t):
+        p = t.params
+        L = p["pack"]["rs"] * p["pack"]["r_max"]
+        if t.kind == "transmit":
+            return p["n_rays"] * L / p["mfp"] ** 0.5
+        if t.kind == "spread":
+            return p["n_walkers"] * max(p["times"]) / p["mfp"] ** 0.5
+        return L * L * p["pack"]["aspect"] * 0.3
+
+    # tasks on one packing stay together (a worker builds it once), biggest groups first
+    group = {}
+    for t in tasks.values():
+        g = packing_key(t.params["pack"], t.params["sample"])
+        group.setdefault(g, []).append(t)
+    gcost = {g: sum(cost(t) for t in ts) for g, ts in group.items()}
+    return [t for g in sorted(group, key=lambda g: (-gcost[g], g))
+            for t in sorted(group[g], key=lambda t: (t.kind != "geometry", t.key))]
