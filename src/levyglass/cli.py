@@ -2,8 +2,9 @@
 
 Why this module exists: it is the thin shell around the API.  It owns logging, the
 ``-q/-v`` flags and error reporting: a bad argument or a refused file prints one line
-``levyglass: error: ...`` on stderr and exits with status 2, never a traceback.  The
-commands themselves live in :mod:`levyglass.commands`, one module per part of the
+``levyglass: error: ...`` on stderr and exits with status 2, never a traceback, in the
+CLI's words (``--rays``, not the API's ``n_rays``: :mod:`levyglass.commands.options`).
+The commands themselves live in :mod:`levyglass.commands`, one module per part of the
 package, each with a ``register(cli, plot)`` function.
 """
 
@@ -14,6 +15,8 @@ import logging
 import sys
 
 import click
+
+from .commands.options import Group
 
 __all__ = ["cli", "main"]
 
@@ -32,7 +35,7 @@ class CliError(click.ClickException):
     exit_code = 2
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(cls=Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.option("-v", "--verbose", count=True, help="More logging (-vv for debug).")
 @click.option("-q", "--quiet", is_flag=True, help="Only errors; no progress bars.")
 @click.version_option(package_name="levyglass")
