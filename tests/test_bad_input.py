@@ -88,7 +88,7 @@ def test_paper_sizes_pass_the_budget():
 def test_huge_pack_cli(capsys, tmp_path):
     t0 = time.perf_counter()
     rc, out, err = run_cli(capsys, "pack", "--alpha", 1, "--r-max", 1e7, "-o", tmp_path / "x.h5")
-    assert_one_line_error(rc, err, "r_max", "too large")
+    assert_one_line_error(rc, err, "--r-max", "too large")
     assert time.perf_counter() - t0 < 5.0
     assert list(tmp_path.iterdir()) == []
 
@@ -294,13 +294,13 @@ def test_seeds_recorded_by_every_transport_command(capsys, files):
                 ["spread", files / "box.h5", "--walkers", 50, "--times", "1,5"],
                 ["steps", files / "slab.h5", "--rays", 50],
                 ["steps", files / "box.h5", "--rays", 20, "--duration", 20]):
-        rc, out, err = run_cli(capsys, *cmd, "--json", "--workers", 1)
+        rc, out, err = run_cli(capsys, *cmd, "--json", "--threads", 1)
         assert rc == 0, err
         d = json.loads(out)
         seed = d["seed"]
         assert isinstance(seed, int) and 0 <= seed < 2**53
         assert float(seed) == seed  # what jq or a spreadsheet shows is the seed
-        rc, out2, _ = run_cli(capsys, *cmd, "--json", "--workers", 1, "--seed", seed)
+        rc, out2, _ = run_cli(capsys, *cmd, "--json", "--threads", 1, "--seed", seed)
         d2 = json.loads(out2)
         for k in ("seconds", "packing"):
             d.pop(k, None), d2.pop(k, None)
@@ -340,7 +340,7 @@ _CASES = [
     (["transmit", "{slab}", "--rays", "10", "-o", "{out}/t.nc"], "--max-steps", _BAD_COUNT),
     (["transmit", "{slab}", "--rays", "10", "-o", "{out}/t.nc"], "--seed",
      st.one_of(_NOT_NUMBERS, st.sampled_from(["-1", "2.5"]))),
-    (["transmit", "{slab}", "--rays", "10", "-o", "{out}/t.nc"], "--workers", _BAD_COUNT),
+    (["transmit", "{slab}", "--rays", "10", "-o", "{out}/t.nc"], "--threads", _BAD_COUNT),
     (["transmit", "{slab}", "--rays", "10", "-o", "{out}/t.nc"], "--injection",
      _not("isotropic", "lambertian", "normal")),
     (["transmit", "{box}", "--rays", "10", "-o", "{out}/t.nc"], "--mfp", st.just("1")),

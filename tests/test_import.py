@@ -86,10 +86,10 @@ def test_cli_import_then_transmit(tmp_path, ref, capsys):
     out = tmp_path / "a.h5"
     assert main(["import", str(src), "-o", str(out), "--json"]) == 0
     s = json.loads(capsys.readouterr().out)
-    assert s["n"] == ref.n and s["file"] == str(out)
+    assert s["n_disks"] == ref.n and s["packing"] == str(out)
     p = load_packing(out)
     assert _same(p, ref) and p.params["imported_from"] == str(src)
-    assert main(["transmit", str(out), "--rays", "100", "--seed", "1", "--workers", "1"]) == 0
+    assert main(["transmit", str(out), "--rays", "100", "--seed", "1", "--threads", "1"]) == 0
 
 
 def test_cli_import_bad_file_one_line(tmp_path, capsys):

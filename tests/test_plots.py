@@ -199,11 +199,11 @@ def test_cli_geometry_json_and_plot(tmp_path, fake_pack, capsys):
 
 
 @pytest.mark.parametrize("argv,needle", [
-    (["geometry", "--alpha", "-1", "--r-max", "10"], "alpha"),
-    (["geometry", "--alpha", "1", "--r-max", "0.5"], "r_max"),
-    (["geometry", "--alpha", "1"], "r-max"),
+    (["geometry", "--alpha", "-1", "--r-max", "10"], "--alpha"),
+    (["geometry", "--alpha", "1", "--r-max", "0.5"], "--r-max"),
+    (["geometry", "--alpha", "1"], "--r-max"),
     (["geometry", "--alpha", "1", "--r-max", "10", "10"], "distinct"),
-    (["geometry", "--alpha", "1", "--r-max", "10", "--samples", "0"], "samples"),
+    (["geometry", "--alpha", "1", "--r-max", "10", "--samples", "0"], "--samples"),
 ])
 def test_cli_geometry_bad_input(argv, needle, fake_pack, capsys):
     from levyglass.cli import main

@@ -48,7 +48,7 @@ def test_spread_and_steps(files, capsys):
     assert len(j["msd"]) == 5 and np.all(np.diff(j["msd"]) > 0)
     assert main(["steps", str(box), "--rays", "50", "--duration", "200", "--seed", "1", "--json"]) == 0
     j = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert j["n"] > 0 and j["mean"] > 1.0
+    assert j["n_steps"] > 0 and j["mean"] > 1.0
 
 
 def test_plot_trajectory(files, capsys):
@@ -62,14 +62,14 @@ def test_plot_trajectory(files, capsys):
 
 
 @pytest.mark.parametrize("args, word", [
-    (["transmit", "{slab}", "--rays", "0"], "n_rays"),
+    (["transmit", "{slab}", "--rays", "0"], "--rays"),
     (["transmit", "{slab}", "--mfp", "-1"], "mfp"),
     (["transmit", "{box}", "--rays", "10"], "slab"),
-    (["transmit", "{slab}", "--injection", "up"], "injection"),
+    (["transmit", "{slab}", "--injection", "up"], "--injection"),
     (["spread", "{slab}", "--times", "1"], "periodic"),
-    (["spread", "{box}", "--times", "5,1"], "times"),
-    (["spread", "{box}", "--times", "-1,1"], "times"),
-    (["spread", "{box}", "--times", "abc"], "times"),
+    (["spread", "{box}", "--times", "5,1"], "--times"),
+    (["spread", "{box}", "--times", "-1,1"], "--times"),
+    (["spread", "{box}", "--times", "abc"], "--times"),
     (["transmit", "/nonexistent/p.h5"], "no such"),
 ])
 def test_errors_one_line_exit_2(files, capsys, args, word):

@@ -19,7 +19,10 @@ from pathlib import Path
 import click
 import numpy as np
 
-from . import emit_json, output_path
+from . import emit_json
+from .options import RS_HELP, Count, LazyChoice, out_option
+
+_PACKING = "levyglass.geometry.packing"
 
 __all__ = ["register", "geometry_series", "series_report"]
 
@@ -32,6 +35,11 @@ def _sample_seed(seed, i, j):
 
     return int(np.random.SeedSequence([int(seed), int(i), int(j)]).generate_state(1, dtype=np.uint64)[0]
                >> np.uint64(64 - FRESH_SEED_BITS))
+
+
+#: Most packings one series may ask for (sizes x samples), the bound of a reproduction's
+#: series (:data:`levyglass.experiments.presets.MAX_SERIES_TASKS`): more would run for weeks.
+MAX_SERIES_PACKINGS = 20_000
 
 
 def geometry_series(alpha, r_maxes, *, samples=1, seed=0, pack=None, **pack_kwargs):
@@ -62,11 +70,15 @@ def geometry_series(alpha, r_maxes, *, samples=1, seed=0, pack=None, **pack_kwar
     if pack is None:
         from ..geometry.packing import pack
     alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
-    samples = check_int("samples", samples, lo=1)
+    samples = check_int("samples", samples, lo=1, hi=MAX_SERIES_PACKINGS)
     seed = check_int("seed", seed, lo=0)
     r_maxes = [check_real("r_max", r, lo=1.0) for r in r_maxes]
     if not r_maxes:
         raise ValueError("give at least one --r-max")
+    if samples * len(r_maxes) > MAX_SERIES_PACKINGS:
+        raise ValueError(f"samples must be an integer in [1, {MAX_SERIES_PACKINGS // len(r_maxes)}] "
+                         f"with {len(r_maxes)} sizes (at most {MAX_SERIES_PACKINGS} packings in a "
+                         f"series), got {samples}")
     if len(set(r_maxes)) != len(r_maxes):
         raise ValueError(f"r_max values must be distinct, got {r_maxes}")
     packings = []
@@ -104,13 +116,17 @@ def _attach_fit(ds):
     return ds
 
 
+#: Dataset variable -> ``--json`` key where the two differ (``n_disks``, as in ``pack --json``).
+_JSON_KEYS = {"n": "n_disks"}
+
+
 def series_report(ds) -> dict:
     """A JSON-ready summary of a geometry series dataset."""
     out = {"alpha": ds.attrs.get("alpha"), "rs": ds.attrs.get("rs")}
     for k in ("L", "r_max", "n", "n_samples", "phi", "phi_err", "f", "va", "va_radii",
               "va_analytic", "epsilon", "alpha_eff"):
         if k in ds:
-            out[k] = np.asarray(ds[k].values).tolist()
+            out[_JSON_KEYS.get(k, k)] = np.asarray(ds[k].values).tolist()
     for k in ("alpha_exp", "alpha_exp_err", "alpha_eff_window", "seed", "samples"):
         if k in ds.attrs:
             out[k] = ds.attrs[k]
@@ -131,7 +147,8 @@ def _no_nan(o):
 
 
 def _format_table(ds) -> str:
-    lines = [f"alpha = {ds.attrs['alpha']:g}, R_S = {ds.attrs['rs']:g}",
+    seed = f", seed = {ds.attrs['seed']}" if "seed" in ds.attrs else ""
+    lines = [f"alpha = {ds.attrs['alpha']:g}, R_S = {ds.attrs['rs']:g} (Lx = R_S r_max){seed}",
              f"{'L':>9} {'r_max':>8} {'n':>9} {'phi':>9} {'V/A':>9} {'V/A eq.':>9} "
              f"{'eps':>8} {'a_eff':>7}"]
     for i in range(ds.sizes["L"]):
@@ -226,21 +243,22 @@ def register(cli, plot):
     @click.option("--r-max", "r_max", type=float, multiple=True,
                   help="Largest radius of each size: --r-max 10 20 50 (or repeat the option).")
     @click.argument("more_r_max", nargs=-1, type=float, metavar="[R_MAX]...")
-    @click.option("--rs", type=float, default=6.0, show_default=True, help="R_S = L / r_max.")
+    @click.option("--rs", type=float, default=6.0, show_default=True, help=RS_HELP)
     @click.option("--aspect", type=float, default=4.0, show_default=True, help="Ly / Lx.")
     @click.option("--fill", type=float, default=None, help="Fixed filling fraction (default: maximal).")
-    @click.option("--method", default="random", show_default=True,
-                  help="Placement: random, close or roll.")
-    @click.option("--boundary", default="slab", show_default=True, help="slab or periodic.")
-    @click.option("--strategy", default=None, help="Placement strategy (free or trials).")
-    @click.option("--samples", type=int, default=1, show_default=True,
+    @click.option("--method", type=LazyChoice(f"{_PACKING}:METHODS"), default="random", show_default=True,
+                  help="Placement (as in pack).")
+    @click.option("--boundary", type=LazyChoice(f"{_PACKING}:BOUNDARIES"), default="slab",
+                  show_default=True, help="Boundary of the packings (as in pack).")
+    @click.option("--strategy", type=LazyChoice(f"{_PACKING}:STRATEGIES"), default=None,
+                  help="Placement strategy (as in pack) [default: trials].")
+    @click.option("--samples", type=Count(min=1), default=1, show_default=True,
                   help="Independent packings per size.")
-    @click.option("--seed", type=int, default=0, show_default=True, help="Root seed.")
+    @click.option("--seed", type=int, default=None, help="Root seed (default: fresh, recorded).")
     @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
-    @click.option("-o", "--output", type=click.Path(dir_okay=False), callback=output_path, default=None,
-                  help="Save the series as netCDF.")
+    @out_option(old_output=True, help="Save the series as netCDF (read by `plot geometry`).")
     def geometry_cmd(alpha, r_max, more_r_max, rs, aspect, fill, method, boundary, strategy,
-                     samples, seed, as_json, output):
+                     samples, seed, as_json, out):
         """Pack a size series and print phi(L), V/A, epsilon, alpha_eff and alpha_exp (paper §III)."""
         sizes = list(r_max) + list(more_r_max)
         if not sizes:
@@ -248,27 +266,30 @@ def register(cli, plot):
         kw = dict(rs=rs, aspect=aspect, fill=fill, method=method, boundary=boundary)
         if strategy is not None:
             kw["strategy"] = strategy
+        if seed is None:  # a fresh root seed, as in every command; recorded and printed
+            from ..rng import resolve_seed
+
+            seed = resolve_seed(None)
         t0 = time.perf_counter()
         ds, _ = geometry_series(alpha, sizes, samples=samples, seed=seed, **kw)
         ds.attrs["seconds"] = time.perf_counter() - t0
-        if output:
-            save_series(ds, output)
+        if out:
+            save_series(ds, out)
         if as_json:
             rep = series_report(ds)
-            if output:
-                rep["output"] = str(output)
+            if out:
+                rep["series"] = str(out)
             emit_json(rep)
         else:
             click.echo(_format_table(ds))
-            if output:
-                click.echo(f"wrote {output}")
+            if out:
+                click.echo(f"wrote {out}")
 
     @plot.command("geometry")
     @click.argument("series", type=click.Path(dir_okay=False))
-    @click.option("-o", "--output", type=click.Path(dir_okay=False), callback=output_path, required=True,
-                  help="Image file (PNG, PDF, SVG).")
-    def plot_geometry_cmd(series, output):
+    @out_option(required=True, old_output=True, help="Image file (PNG, PDF, SVG).")
+    def plot_geometry_cmd(series, out):
         """Draw phi(L), V/A(L), alpha_eff(L) and epsilon(L) of a series written by `geometry -o`."""
         ds = load_series(series)
-        plot_series(ds, output)
-        click.echo(f"wrote {output}")
+        plot_series(ds, out)
+        click.echo(f"wrote {out}")

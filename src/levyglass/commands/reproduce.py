@@ -7,6 +7,7 @@ import json
 import click
 
 from . import emit_json, output_dir
+from .options import LazyChoice, out_option
 from .sweep import scheduler_options
 
 
@@ -59,12 +60,11 @@ def _ids(only):
 
 def register(cli, plot):
     @cli.command()
-    @click.option("--scale", type=click.Choice(["quick", "standard", "paper"]), default="quick",
+    @click.option("--scale", type=LazyChoice("levyglass.experiments.presets:SCALES"), default="quick",
                   show_default=True, help="quick: ~13 min on 2 cores; standard: ~2 h; paper: the paper's sizes (a cluster).")
     @click.option("--only", multiple=True, metavar="ID", help="Preset id(s) to run (repeat or comma-separate); "
                   "see `levyglass presets`.")
-    @click.option("--out", "out", default=None, callback=output_dir,
-                  help="Output directory [default: results/SCALE].")
+    @out_option(directory=True, help="Output directory [default: results/SCALE].")
     @click.option("--seed", type=click.IntRange(min=0), default=None, help="Root seed [default: the scale's pinned seed].")
     @click.option("--alpha", "alphas", multiple=True, type=float, help="Override every preset's alpha list.")
     @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE", help="Override a scale field (rays, r_max, ...).")

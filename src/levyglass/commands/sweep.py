@@ -1,9 +1,9 @@
-"""CLI for sweeps: ``levyglass sweep CONFIG.json --out DIR`` and ``levyglass status DIR``.
+"""CLI for sweeps: ``levyglass sweep CONFIG.json -o DIR`` and ``levyglass status DIR``.
 
 Why this module exists: a user-defined sweep (a JSON file listing task kinds and
 parameter grids) must be runnable, resumable and inspectable from the shell, on this
 machine or on a Dask cluster.  :func:`scheduler_options` is the click decorator for
-``--scheduler`` and ``--workers``, shared with ``levyglass reproduce``.
+``--scheduler`` and ``--workers`` (Dask worker processes), shared with ``levyglass reproduce``.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import click
 
-from . import output_dir
+from .options import Count, out_option
 
 __all__ = ["register", "scheduler_options"]
 
@@ -36,8 +36,8 @@ def scheduler_options(f):
     @click.option("--scheduler", metavar="tcp://HOST:PORT", default=None,
                   help="Run on the Dask cluster of this scheduler (started with `dask scheduler`); "
                        "default: a local cluster on this machine.")
-    @click.option("--workers", type=click.IntRange(min=1), default=None,
-                  help="Worker processes of the local cluster (default: one per core).")
+    @click.option("--workers", type=Count(min=1), default=None,
+                  help="Dask worker processes of the local cluster (default: one per core).")
     @functools.wraps(f)
     def wrapper(*args, **kwargs):
         return f(*args, **kwargs)
@@ -102,15 +102,14 @@ def register(cli, plot) -> None:
 
     @cli.command("sweep")
     @click.argument("config", type=click.Path(dir_okay=False, path_type=Path))
-    @click.option("--out", "out", required=True, callback=output_dir,
-                  type=click.Path(file_okay=False, path_type=Path),
-                  help="Store directory (created; rerunning with the same configuration resumes).")
+    @out_option(required=True, directory=True,
+                help="Store directory (created; rerunning with the same configuration resumes).")
     @scheduler_options
     @click.option("--seed", type=click.IntRange(min=0), default=None,
                   help="Root seed (default: the config's \"seed\", else the store's, else fresh).")
     @click.pass_context
     def sweep_cmd(ctx, config, out, scheduler, workers, seed):
-        """Run the sweep described by CONFIG (JSON) into the store --out DIR.
+        """Run the sweep described by CONFIG (JSON) into the store -o/--out DIR.
 
         CONFIG is {"seed": 1, "groups": [{"kind": "transmit", "grid": {"alpha": [0.5, 1]},
         "fixed": {"r_max": 20, "mfp": 1, "n_rays": 1000}, "samples": 4, "batches": 2}]};

@@ -14,7 +14,8 @@ import logging
 import click
 import numpy as np
 
-from . import emit_json, output_path
+from . import emit_json
+from .options import Count, LazyChoice, out_option, threads_option
 
 __all__ = ["register", "parse_times"]
 
@@ -80,31 +81,31 @@ def _common(f):
     f = click.option("--mfp", type=float, default=1.0, show_default=True,
                      help="Scattering mean free path lambda (> 0, units of r_min).")(f)
     f = click.option("--seed", type=int, default=None, help="Root seed (default: fresh, recorded).")(f)
-    f = click.option("--workers", type=int, default=None, help="Threads (default: all cores).")(f)
+    f = threads_option(f)
     f = click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")(f)
-    f = click.option("-o", "--output", type=click.Path(dir_okay=False), callback=output_path, default=None,
-                     help="Write the result as netCDF.")(f)
+    f = out_option(old_output=True, help="Write the result as netCDF.")(f)
     return f
 
 
 def register(cli, plot):
     @cli.command("transmit")
     @click.argument("packing", type=click.Path(dir_okay=False))
-    @click.option("--rays", type=float, default=1e5, show_default=True, help="Number of rays (>= 1).")
-    @click.option("--injection", default="isotropic", show_default=True,
-                  help="First direction: isotropic (uniform angle), lambertian or normal.")
-    @click.option("--max-steps", type=float, default=1e9, show_default=True,
+    @click.option("--rays", type=Count(min=1), default=100_000, show_default=True, help="Number of rays.")
+    @click.option("--injection", type=LazyChoice("levyglass.transport.observables:INJECTIONS"),
+                  default="isotropic", show_default=True,
+                  help="First direction: uniform in angle, cosine-weighted, or along +x.")
+    @click.option("--max-steps", type=Count(min=1), default=10**9, show_default=True,
                   help="Scatterings after which a ray is counted as lost.")
     @_common
     @click.pass_context
-    def transmit_cmd(ctx, packing, rays, injection, max_steps, mfp, seed, workers, as_json, output):
+    def transmit_cmd(ctx, packing, rays, injection, max_steps, mfp, seed, threads, as_json, out):
         """Send rays through the slab PACKING: T, R, exit times, step lengths (paper §IV.A)."""
         from ..transport.observables import transmit
 
         p = _load(packing)
-        t = transmit(p, rays, mfp=mfp, seed=seed, workers=workers, injection=injection,
+        t = transmit(p, rays, mfp=mfp, seed=seed, workers=threads, injection=injection,
                      max_steps=max_steps, progress=not (ctx.obj or {}).get("quiet"))
-        _write(t.to_dataset(), output)
+        _write(t.to_dataset(), out)
         if as_json:
             emit_json(dict(t.summary(), packing=str(packing)))
         else:
@@ -116,22 +117,24 @@ def register(cli, plot):
 
     @cli.command("spread")
     @click.argument("packing", type=click.Path(dir_okay=False))
-    @click.option("--walkers", type=float, default=1e4, show_default=True, help="Number of walkers.")
+    @click.option("--walkers", type=Count(min=1), default=10_000, show_default=True,
+                  help="Number of walkers.")
     @click.option("--times", "times", multiple=True, required=True,
                   help="Sampling times: 1,10,100 or log:1:1e4:20 (repeatable).")
-    @click.option("--r-bins", type=int, default=100, show_default=True, help="Radial bins of P(r,t).")
+    @click.option("--r-bins", type=Count(min=1), default=100, show_default=True,
+                  help="Radial bins of P(r,t).")
     @_common
     @click.pass_context
-    def spread_cmd(ctx, packing, walkers, times, r_bins, mfp, seed, workers, as_json, output):
+    def spread_cmd(ctx, packing, walkers, times, r_bins, mfp, seed, threads, as_json, out):
         """Walkers in the periodic box PACKING: MSD(t) and P(r, t) (paper §IV.B)."""
         from ..transport.observables import spread
 
         p = _load(packing)
-        s = spread(p, walkers, parse_times(times), mfp=mfp, seed=seed, workers=workers,
+        s = spread(p, walkers, parse_times(times), mfp=mfp, seed=seed, workers=threads,
                    r_bins=r_bins, progress=not (ctx.obj or {}).get("quiet"))
-        _write(s.to_dataset(), output)
+        _write(s.to_dataset(), out)
         if as_json:
-            emit_json(dict(packing=str(packing), n_walkers=s.n_walkers, lost=s.lost, seed=s.seed,
+            emit_json(dict(packing=str(packing), n_rays=s.n_walkers, lost=s.lost, seed=s.seed,
                            mfp=s.mfp, scatterings=s.scatterings, times=s.times, msd=s.msd,
                            msd_error=s.msd_error))
         else:
@@ -141,29 +144,29 @@ def register(cli, plot):
 
     @cli.command("steps")
     @click.argument("packing", type=click.Path(dir_okay=False))
-    @click.option("--rays", type=float, default=1e4, show_default=True,
+    @click.option("--rays", type=Count(min=1), default=10_000, show_default=True,
                   help="Rays (slab) or walkers (periodic box).")
     @click.option("--duration", type=float, default=None,
                   help="Path length per walker in a periodic box (default 1000 mfp).")
     @_common
-    def steps_cmd(packing, rays, duration, mfp, seed, workers, as_json, output):
+    def steps_cmd(packing, rays, duration, mfp, seed, threads, as_json, out):
         """Step lengths l = s + s̄ between scatterings in PACKING (paper Fig. ps_3lambda)."""
         import xarray as xr
 
         from ..transport.observables import steps
 
         p = _load(packing)
-        st = steps(p, rays, mfp=mfp, seed=seed, workers=workers, duration=duration)
-        if output:
+        st = steps(p, rays, mfp=mfp, seed=seed, workers=threads, duration=duration)
+        if out:
             ds = xr.Dataset({"edges": ("l_edge", st.edges), "counts": ("l_bin", st.counts),
                              "density": ("l_bin", st.density)},
                             coords={"l_bin": st.centers},
                             attrs=dict(n=st.n, underflow=st.underflow, overflow=st.overflow,
                                        total=st.total, total2=st.total2, mfp=mfp, seed=st.seed,
                                        kind="levyglass-steps"))
-            _write(ds, output)
+            _write(ds, out)
         if as_json:
-            emit_json(dict(packing=str(packing), n=st.n, mean=st.mean, mean_error=st.mean_error,
+            emit_json(dict(packing=str(packing), n_steps=st.n, mean=st.mean, mean_error=st.mean_error,
                            seed=st.seed, mfp=mfp, edges=st.edges, counts=st.counts))
         else:
             click.echo(f"{packing}: {st.n} steps, <l> = {st.mean:.6g} ± {st.mean_error:.2g} "
@@ -171,21 +174,25 @@ def register(cli, plot):
 
     @plot.command("trajectory")
     @click.argument("packing", type=click.Path(dir_okay=False))
-    @click.option("-o", "--output", type=click.Path(dir_okay=False), callback=output_path, required=True,
-                  help="Image file (png, pdf, svg).")
-    @click.option("--rays", type=int, default=5, show_default=True, help="Number of paths.")
-    @click.option("--mfp", type=float, default=1.0, show_default=True)
-    @click.option("--seed", type=int, default=0, show_default=True)
-    @click.option("--max-points", type=int, default=100_000, show_default=True)
+    @out_option(required=True, old_output=True, help="Image file (png, pdf, svg).")
+    @click.option("--rays", type=Count(min=1), default=5, show_default=True, help="Number of paths.")
+    @click.option("--mfp", type=float, default=1.0, show_default=True,
+                  help="Scattering mean free path lambda (> 0, units of r_min).")
+    @click.option("--seed", type=int, default=None, help="Root seed (default: fresh, recorded).")
+    @click.option("--max-points", type=Count(min=2), default=100_000, show_default=True,
+                  help="Points per path at most.")
     @click.option("--no-images", is_flag=True, help="Do not draw periodic copies.")
-    def plot_trajectory_cmd(packing, output, rays, mfp, seed, max_points, no_images):
+    def plot_trajectory_cmd(packing, out, rays, mfp, seed, max_points, no_images):
         """Draw a few ray paths over PACKING with its periodic copies (paper Fig. 3b)."""
+        from ..rng import resolve_seed
         from ..transport.observables import trajectories
 
         p = _load(packing)
+        seed = resolve_seed(seed)  # drawn here when not given, to be printed
         paths = trajectories(p, rays, mfp=mfp, seed=seed, max_points=max_points)
         from ..plots import plot_trajectories, save_figure
 
         ax = plot_trajectories(p, paths, images=not no_images)
-        save_figure(ax, output)
-        click.echo(f"wrote {output} ({len(paths)} paths, {sum(len(q) for q in paths)} points)")
+        save_figure(ax, out)
+        click.echo(f"wrote {out} ({len(paths)} paths, {sum(len(q) for q in paths)} points, "
+                   f"seed {seed})")
