@@ -119,6 +119,17 @@ def test_count_refuses_above_its_maximum():
         Count(min=2, max=9).convert("10", None, None)
 
 
+def test_threads_and_workers_are_bounded(capsys):
+    # a slip such as 1e20 threads or processes is refused, naming the option
+    for name, flag in (("transmit", "--threads"), ("sweep", "--workers"), ("reproduce", "--workers")):
+        (p,) = [p for p in ALL[name].params if flag in p.opts and not p.hidden]
+        assert (p.type.min, p.type.max) == (1, 1024)
+    capsys.readouterr()
+    assert main(["reproduce", "--show-config", "--workers", "1e20"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "'--workers'" in err and "[1, 1024]" in err
+
+
 def test_counts_are_integers_everywhere():
     # every option counting something is a Count (none is FLOAT)
     counts = {"--rays", "--walkers", "--max-steps", "--r-bins", "--samples", "--attempts", "--n",

@@ -24,7 +24,7 @@ from decimal import Decimal, InvalidOperation
 
 import click
 
-__all__ = ["API_NAMES", "Command", "Count", "Group", "LazyChoice", "RS_HELP", "cli_words",
+__all__ = ["API_NAMES", "MAX_PARALLEL", "Command", "Count", "Group", "LazyChoice", "RS_HELP", "cli_words",
            "out_option", "threads_option"]
 
 #: The paper's R_S (one definition for ``pack``, ``geometry`` and the sweeps).
@@ -42,6 +42,10 @@ API_NAMES = {
 
 #: A count written with more digits than this is refused before it is converted.
 _MAX_DIGITS = 40
+
+#: Most threads (``--threads``) or worker processes (``--workers``) one command may ask for:
+#: more than any one machine has cores, so a larger number is a slip (``1e20``), refused.
+MAX_PARALLEL = 1024
 
 
 def _interval(lo, hi) -> str:
@@ -171,8 +175,9 @@ def threads_option(f):
     f = _alias(f, name="threads", old="workers__old",
                note="--workers is --threads here (threads in this process); "
                     "--workers names Dask worker processes in sweep and reproduce")
-    f = click.option("--workers", "workers__old", type=Count(min=1), default=None, hidden=True)(f)
-    f = click.option("--threads", type=Count(min=1), default=None,
+    f = click.option("--workers", "workers__old", type=Count(min=1, max=MAX_PARALLEL), default=None,
+                     hidden=True)(f)
+    f = click.option("--threads", type=Count(min=1, max=MAX_PARALLEL), default=None,
                      help="Threads in this process (default: all cores).")(f)
     return f
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import click
 
-from .options import Count, out_option
+from .options import MAX_PARALLEL, Count, out_option
 
 __all__ = ["register", "scheduler_options"]
 
@@ -36,7 +36,7 @@ def scheduler_options(f):
     @click.option("--scheduler", metavar="tcp://HOST:PORT", default=None,
                   help="Run on the Dask cluster of this scheduler (started with `dask scheduler`); "
                        "default: a local cluster on this machine.")
-    @click.option("--workers", type=Count(min=1), default=None,
+    @click.option("--workers", type=Count(min=1, max=MAX_PARALLEL), default=None,
                   help="Dask worker processes of the local cluster (default: one per core).")
     @functools.wraps(f)
     def wrapper(*args, **kwargs):
