@@ -137,7 +137,17 @@ def test_plot_collapse(tmp_path):
     c = collapse_time_transmission(edges, hists, Ls, 1.7, n_rays=1e6)
     ax = plots.plot_collapse(c, xlabel="t / L^z", ylabel="L^(2z-1) T")
     assert len(ax.lines) == 3 and "z = 1.700" in ax.get_title()
+    # the collapse carries Poisson errors (n_rays given): one shaded 1-sigma band a curve
+    assert c.yerrs is not None and len(ax.collections) == 3
+    band = ax.collections[0].get_paths()[0].vertices[:, 1]
+    y0 = c.ys[0][c.ys[0] > 0]
+    e0 = c.yerrs[0][c.ys[0] > 0]
+    assert np.nanmax(band) == pytest.approx(y0.max() + e0[np.argmax(y0)])
+    assert np.nanmin(band[np.isfinite(band)]) < y0[e0 < y0].min()
     _png_ok(plots.save_figure(ax, tmp_path / "c.png"))
+    # without errors, no bands
+    ax2 = plots.plot_collapse([(x, y, lab) for x, y, lab in zip(c.xs, c.ys, c.labels)])
+    assert len(ax2.lines) == 3 and len(ax2.collections) == 0
     plt.close("all")
 
 

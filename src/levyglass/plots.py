@@ -32,6 +32,7 @@ __all__ = [
     "tex",
     "periodic_images",
     "plot_packing",
+    "draw_curves",
     "plot_phi",
     "plot_va",
     "plot_alpha_eff",
@@ -465,27 +466,46 @@ def plot_z_alpha(alpha, z, z_err=None, ax=None, alpha_eff=None, label=None, theo
     return ax
 
 
+def draw_curves(ax, xs, ys, yerrs=None, labels=None, fmt=".-", loglog=True, **kw):
+    """Curves with their 1-sigma errors as shaded bands (where an error is smaller than
+    its value: on log axes a band reaching zero says nothing).  ``kw`` go to ``plot``."""
+    yerrs = [None] * len(xs) if yerrs is None else yerrs
+    labels = [None] * len(xs) if labels is None else labels
+    for x, y, e, lab in zip(xs, ys, yerrs, labels):
+        x = np.asarray(x, float)
+        y = np.asarray(y, float)
+        m = (y > 0) & np.isfinite(y) if loglog else np.isfinite(y)
+        (line,) = ax.plot(x[m], y[m], fmt, label=lab, **kw)
+        if e is not None:
+            e = np.asarray(e, float)[m]
+            ok = np.isfinite(e) & (e < y[m])
+            if ok.any():
+                ax.fill_between(x[m], np.where(ok, y[m] - e, np.nan), np.where(ok, y[m] + e, np.nan),
+                                color=line.get_color(), alpha=0.25, linewidth=0)
+    return ax
+
+
 def plot_collapse(curves, ax=None, xlabel="x", ylabel="y", title=None, loglog=True):
-    """Draw rescaled curves on top of each other (paper Fig. prt_T_t).
+    """Draw rescaled curves on top of each other (paper Fig. prt_T_t), each with its 1-sigma
+    band when the collapse carries errors.
 
     Parameters
     ----------
     curves : Collapse or sequence of (x, y, label)
-        A :class:`levyglass.analysis.scaling.Collapse` (its ``xs``, ``ys``, ``labels``,
-        ``quality`` and ``z`` are used), or a list of triples.
+        A :class:`levyglass.analysis.scaling.Collapse` (its ``xs``, ``ys``, ``yerrs``,
+        ``labels``, ``quality`` and ``z`` are used), or a list of triples.
     """
     ax = new_axes(ax)
     if hasattr(curves, "xs"):
-        triples = list(zip(curves.xs, curves.ys, curves.labels))
+        xs, ys, labels = list(curves.xs), list(curves.ys), list(curves.labels)
+        yerrs = getattr(curves, "yerrs", None)
         if title is None and getattr(curves, "z", None) is not None:
             title = f"z = {curves.z:.3f}, quality = {curves.quality:.3g}"
     else:
         triples = list(curves)
-    for x, y, lab in triples:
-        x = np.asarray(x, float)
-        y = np.asarray(y, float)
-        m = (y > 0) & np.isfinite(y) if loglog else np.isfinite(y)
-        ax.plot(x[m], y[m], ".-", markersize=3, linewidth=0.8, label=lab)
+        xs, ys, labels = [t[0] for t in triples], [t[1] for t in triples], [t[2] for t in triples]
+        yerrs = None
+    draw_curves(ax, xs, ys, yerrs, labels, fmt=".-", loglog=loglog, markersize=3, linewidth=0.8)
     if loglog:
         ax.set_xscale("log")
         ax.set_yscale("log")
@@ -493,7 +513,7 @@ def plot_collapse(curves, ax=None, xlabel="x", ylabel="y", title=None, loglog=Tr
     ax.set_ylabel(ylabel)
     if title:
         ax.set_title(title)
-    if any(lab is not None for _, _, lab in triples):
+    if any(lab is not None for lab in labels):
         ax.legend(fontsize="x-small")
     return ax
 

@@ -11,8 +11,6 @@ import math
 import numpy as np
 
 
-
-
 #: The thresholds of the headline checks, by name (what "holds" means in the report).
 THRESHOLDS = {
     "z_alpha_corr": 0.8,          # Pearson r of z against alpha at maximal filling

@@ -9,8 +9,6 @@ import math
 import numpy as np
 
 
-
-
 #: CF metadata of the variables the report writes: name -> (long_name, units).  Lengths are
 #: in units of r_min (the smallest radius), times in units of r_min / c.
 _CF = {

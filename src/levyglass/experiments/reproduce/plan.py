@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-
-
 from ..presets import (Scale, Series, get_preset, log_times)
-
 
 
 def _series_tasks(s: Series, scale: Scale):

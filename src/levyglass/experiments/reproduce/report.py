@@ -15,7 +15,6 @@ from ..presets import Scale
 from .output import _jsonable, _slug
 
 
-
 def _sci(v) -> str:
     """5000000 -> '5·10⁶' (a power of ten times a mantissa, for prose)."""
     e = int(math.floor(math.log10(abs(v)))) if v else 0

@@ -10,7 +10,6 @@ from ..presets import (Scale, Series)
 from .plan import _series_tasks
 
 
-
 class Results:
     """Read access to the stored results, by series and size (merged over batches)."""
 

@@ -13,7 +13,6 @@ import numpy as np
 from ..presets import Preset
 
 
-
 @dataclass
 class Table:
     id: str

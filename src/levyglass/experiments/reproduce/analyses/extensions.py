@@ -4,14 +4,12 @@ tries of the placement rule (``ext:attempts``).
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from ...presets import Series
 from ._common import _T_dataset, _fit_z, _log_slope, _transmit_series_of, an_geometry_series
 from ..output import _fig, _slug, _subplots
 from ..sections import Table
-
 
 
 def _an_attempts(sec, res, scale, out, alpha):

@@ -2,11 +2,8 @@
 
 from __future__ import annotations
 
-
-
 from ._common import _large_note, _table_z
 from .transmission import _an_z_L
-
 
 
 def _an_z_L_fix(sec, res, scale, out, alpha):

@@ -4,13 +4,11 @@ the fitted alpha_exp (with its table for R_S = 2, 4, 6).
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from ._common import _geo_series, _log_slope, _va_all_radii, an_geometry_series
 from ..output import _fig, _slug, _subplots
 from ..sections import Table
-
 
 
 def _an_phi(sec, res, scale, out, alpha):

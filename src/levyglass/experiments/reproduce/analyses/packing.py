@@ -4,11 +4,8 @@ steps, and a Lévy glass with its rays.
 
 from __future__ import annotations
 
-
-
 from ._common import _geo_series, an_geometry_series
 from ..output import _fig, _slug, _subplots
-
 
 
 def _an_phi_methods(sec, res, scale, out, alpha):

@@ -4,16 +4,15 @@ rescaled with the z of the T(L) fit of the same (alpha, lambda, R_S).
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from ._common import _fit_z, _transmit_series_of, _zdict
 from ..output import _fig, _slug, _subplots
 
 
-
 def _an_collapse(sec, res, scale, out, alpha):
     from ....analysis.scaling import collapse_time_transmission, fit_z_collapse
+    from ....plots import draw_curves
 
     sp = sec.preset.spec
     fig, axes = _subplots(2, 2)
@@ -27,9 +26,7 @@ def _an_collapse(sec, res, scale, out, alpha):
     edges = [t.time_edges for t in trs][sel]
     Ls = ser["L"][sel]
     c = collapse_time_transmission(edges, hists, Ls, fr.z, n_rays=ser["n_rays"][sel])
-    for x, y, lab in zip(c.xs, c.ys, c.labels):
-        m = y > 0
-        axes[0].plot(x[m], y[m], ".-", ms=2, lw=0.6, label=lab)
+    draw_curves(axes[0], c.xs, c.ys, c.yerrs, c.labels, fmt=".-", ms=2, lw=0.6)
     axes[0].set(xscale="log", yscale="log", xlabel="t / L^z", ylabel="L^(2z-1) T(L, t)",
                 title=f"(a) alpha={s.alpha:g}, z={fr.z:.2f} from T(L)")
     axes[0].legend(fontsize=6)
@@ -61,6 +58,7 @@ def _prt_panel(sec, res, scale, ss, ax, alpha=None, tag=""):
     slab series (paper Figs. prt_T_t b, prt_lambda, res_d2r_fig); the z minimising the
     collapse is a secondary number."""
     from ....analysis.scaling import collapse_prt, fit_z_collapse
+    from ....plots import draw_curves
 
     spr = res.spread(ss)
     times = np.asarray(spr.times)
@@ -92,9 +90,7 @@ def _prt_panel(sec, res, scale, ss, ax, alpha=None, tag=""):
         src = "from T(L)"
     c = collapse_prt(spr.r_edges, p_rt, times, z, counts=True)
     sec.numbers[f"{tag}P(r,t) collapse quality at z {src} ({ss.label()})"] = c.quality
-    for x, y, lab in zip(c.xs, c.ys, c.labels):
-        m = y > 0
-        ax.plot(x[m], y[m], "-", lw=0.7, label=lab)
+    draw_curves(ax, c.xs, c.ys, c.yerrs, c.labels, fmt="-", lw=0.7)
     ax.set(xscale="log", yscale="log", xlabel="r / t^(1/z)", ylabel="t^(1/z) P(r, t)",
            title=f"P(r,t) {ss.label()}\nz = {z:.2f} ± {z_err:.2f} {src}, collapse {c.quality:.3g}")
     ax.title.set_fontsize(7)

@@ -16,7 +16,6 @@ from .geometry import _alpha_exp_and_eff
 from ..output import _fig, _slug, _subplots
 
 
-
 def _an_t_and_phi(sec, res, scale, out, alpha):
     from ....analysis.fits import fit_z
 
