@@ -21,6 +21,10 @@ import numpy as np
 from numba import njit
 
 from levyglass.geometry import placement as P
+from levyglass.geometry.placement import bnb as P_bnb
+from levyglass.geometry.placement import cells as P_cells
+from levyglass.geometry.placement import driver as P_driver
+from levyglass.geometry.placement import grid as P_grid
 from levyglass.geometry.radii import radii
 
 
@@ -28,7 +32,7 @@ from levyglass.geometry.radii import radii
 def _exact_loop(gx, gy, gr, lst):
     s = 0.0
     for i in range(gx.shape[0]):
-        v = P._exact_max(0.0, 0.0, 1.0, 1.0, gx[i], gy[i], gr[i], lst, 0, 3, -1e300)
+        v = P_bnb._exact_max(0.0, 0.0, 1.0, 1.0, gx[i], gy[i], gr[i], lst, 0, 3, -1e300)
         if v > -1e9:
             s += v
     return s
@@ -38,7 +42,7 @@ def _exact_loop(gx, gy, gr, lst):
 def _bucket_loop(keys, rad, gt, k0):
     s = 0
     for i in range(keys.shape[0]):
-        s += P._bucket_of(keys[i], rad, gt, k0)
+        s += P_cells._bucket_of(keys[i], rad, gt, k0)
     return s
 
 
@@ -46,7 +50,7 @@ def _bucket_loop(keys, rad, gt, k0):
 def _index(x, y, r, hc, ent, nx, ny, cx, cy, tol):
     nent = 0
     for i in range(x.shape[0]):
-        nent = P._insert(i, x[i], y[i], r[i], hc, ent, nent, nx, ny, cx, cy, False, tol)
+        nent = P_grid._insert(i, x[i], y[i], r[i], hc, ent, nent, nx, ny, cx, cy, False, tol)
     return nent
 
 
@@ -54,7 +58,7 @@ def _index(x, y, r, hc, ent, nx, ny, cx, cy, tol):
 def _gather_loop(cs, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, gstamp, gc, gx, gy, gr):
     s = 0
     for c in cs:
-        s += P._gather_cell(c, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, False, gstamp, gc,
+        s += P_grid._gather_cell(c, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, False, gstamp, gc,
                             gx, gy, gr)
     return s
 
@@ -80,11 +84,11 @@ def main():
     lx = 1200.0
     rad = radii(P.n_for_coverage(200.0, 1.0, lx * 4 * lx), 200.0, 1.0)
     keys = np.random.default_rng(1).uniform(1.0, 1.8, 2_000_000)
-    ns, _ = _best(_bucket_loop, keys, rad, P.radius_guide(rad), 50_000, n=keys.size)
+    ns, _ = _best(_bucket_loop, keys, rad, P_cells.radius_guide(rad), 50_000, n=keys.size)
     print(json.dumps(dict(kernel="_bucket_of", ns_per_key=round(ns, 1), n_radii=rad.size)))
     ly = 4 * lx
     x, y, r, _ = P.place_radii(rad, lx, ly, "slab", seed=1)
-    nx, ny = P._grid(lx, ly, 1.0)
+    nx, ny = P_driver._grid(lx, ly, 1.0)
     hc = np.full(2 * nx * ny, -1, np.int32)
     ent = np.empty(2 * int(np.sum(16 * r + 24)), np.int32)  # the kernel's bound on entries
     _index(x, y, r, hc, ent, nx, ny, lx / nx, ly / ny, 1e-9 * ly)

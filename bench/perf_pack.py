@@ -34,6 +34,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="levyglass-perf-")
     from levyglass.geometry import placement as P
+    from levyglass.geometry.placement import kernel as P_kernel
     from levyglass.geometry.radii import radii
 
     lx = 6.0 * a.r_max
@@ -41,7 +42,7 @@ def main(argv=None) -> int:
     rad = radii(P.n_for_coverage(a.r_max, a.alpha, lx * ly), a.r_max, a.alpha)
     P.place_radii(rad[:100], lx / 10, ly / 10, "slab", strategy=a.strategy, seed=1)  # compile
     syms = {}
-    for cres in P._pack_kernel.overloads.values():
+    for cres in P_kernel._pack_kernel.overloads.values():
         lib = cres.library
         for f in lib._final_module.functions:
             if not f.is_declaration:

@@ -22,6 +22,9 @@ import time
 import numpy as np
 
 from levyglass.geometry import placement as P
+from levyglass.geometry.placement import counters as P_counters
+from levyglass.geometry.placement import driver as P_driver
+from levyglass.geometry.placement import kernel as P_kernel
 from levyglass.geometry.radii import radii
 from levyglass.rng import stream_states
 
@@ -45,12 +48,12 @@ def main(argv) -> int:
     sampler = "pixels" if strategy == "trials-pixels" else "cover"
     strategy = "trials" if strategy == "trials-pixels" else strategy
     free = strategy == "free"
-    cells = P._uses_cells(strategy, sampler, False)
-    nx, ny = P._grid(lx, ly, P.default_cell(strategy, sampler))
+    cells = P_driver._uses_cells(strategy, sampler, False)
+    nx, ny = P_driver._grid(lx, ly, P.default_cell(strategy, sampler))
     none = np.empty(0)
     ox, oy, orr = np.empty(n), np.empty(n), np.empty(n)
-    stats = np.zeros(P._NSTATS, dtype=np.int64)
-    arrays = P._kernel_arrays(rad, none, lx, ly, nx, ny, cells, P.HEAD_TRIALS)
+    stats = np.zeros(P_counters._NSTATS, dtype=np.int64)
+    arrays = P_driver._kernel_arrays(rad, none, lx, ly, nx, ny, cells, P.HEAD_TRIALS)
     state = stream_states(1, "placement", 1)[0].copy()
     args = (rad, none, none, none, lx, ly, False, nx, ny, free, 0, 10_000, math.inf, state,
             ox, oy, orr, stats, *arrays, P.HEAD_TRIALS, False, cells and not free)
@@ -58,7 +61,7 @@ def main(argv) -> int:
     print(json.dumps({"event": "start", "strategy": strategy, "sampler": sampler, "n": n,
                       "grid": [nx, ny], "setup_s": t1 - t0}), file=log, flush=True)
     out = []
-    th = threading.Thread(target=lambda: out.append(P._pack_kernel(*args)), daemon=True)
+    th = threading.Thread(target=lambda: out.append(P_kernel._pack_kernel(*args)), daemon=True)
     th.start()
     while th.is_alive():
         th.join(30)

@@ -7,6 +7,14 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from levyglass.geometry import placement as P
+from levyglass.geometry.placement import bnb as P_bnb
+from levyglass.geometry.placement import cells as P_cells
+from levyglass.geometry.placement import driver as P_driver
+from levyglass.geometry.placement import grid as P_grid
+from levyglass.geometry.placement import pixels as P_pixels
+from levyglass.geometry.placement import rooms as P_rooms
+from levyglass.geometry.placement import tuning as P_tuning
+from levyglass.geometry import index as P_index
 from levyglass.geometry.packing import OVERLAP_TOL
 from levyglass.geometry.radii import radii
 from levyglass.rng import next_double, stream_states
@@ -131,13 +139,13 @@ def test_overlap_test_finds_every_overlap(seed, periodic, cell):
     rad = np.sort(rng.uniform(3.0, 9.0, 40))[::-1]  # query circles many cells wide
     x, y, r, _ = P.place_radii(rad, lx, ly, "periodic" if periodic else "slab",
                                strategy="trials", attempts=200, seed=seed)
-    nx, ny = P._grid(lx, ly, cell)
+    nx, ny = P_driver._grid(lx, ly, cell)
     cx, cy = lx / nx, ly / ny
     hc = np.full(2 * nx * ny, -1, dtype=np.int32)
     ent = np.empty(2 * 200_000, dtype=np.int32)
     nent = 0
     for i in range(x.size):
-        nent = P._insert(i, x[i], y[i], r[i], hc, ent, nent, nx, ny, cx, cy, periodic, 1e-9 * ly)
+        nent = P_grid._insert(i, x[i], y[i], r[i], hc, ent, nent, nx, ny, cx, cy, periodic, 1e-9 * ly)
     q = 4000
     rr = rng.uniform(0.05, r.min(), q)
     px = rng.uniform(0.0, lx, q)
@@ -160,7 +168,7 @@ def test_overlap_test_finds_every_overlap(seed, periodic, cell):
     s = rr[:, None] + r[None, :] - OVERLAP_TOL
     brute = (dx * dx + dy * dy < s * s).any(axis=1)
     for ring in (False, True):
-        got = np.array([P._overlap(a, b, c, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic,
+        got = np.array([P_grid._overlap(a, b, c, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic,
                                    OVERLAP_TOL, ring) for a, b, c in zip(px, py, rr)])
         np.testing.assert_array_equal(got >= 0, brute)
         # the disk returned does overlap
@@ -193,10 +201,10 @@ def test_marked_pixels_lie_wholly_within_reach(xj, yj, rj, periodic):
     ntile = (nbx >> 3) * (nby >> 3)
     tiles, full, ntl, tpos, colnf = empty_bitmap(nbx, nby)
     args = (tiles, full, nbx, nby, hx, hy, periodic, ntl, tpos, colnf)
-    P._mark_blocked(xj, yj, rj, rmin, *args)
+    P_pixels._mark_blocked(xj, yj, rj, rmin, *args)
     # a second disk, then the first again (which changes nothing)
-    P._mark_blocked(xj + 1.7, yj - 0.9, 0.5 * rj, rmin, *args)
-    P._mark_blocked(xj, yj, rj, rmin, *args)
+    P_pixels._mark_blocked(xj + 1.7, yj - 0.9, 0.5 * rj, rmin, *args)
+    P_pixels._mark_blocked(xj, yj, rj, rmin, *args)
     iy, ix = np.mgrid[0:nby, 0:nbx]
     t = (iy >> 3) * (nbx >> 3) + (ix >> 3)
     bit = ((tiles[t] >> ((iy & 7) * 8 + (ix & 7)).astype(np.uint64)) & np.uint64(1)).astype(bool)
@@ -246,7 +254,7 @@ def test_a_cell_is_blocked_only_where_no_disk_fits(seed, n, ncx, periodic):
     ys = rng.uniform(0.0, ly, n)
     rs = rng.uniform(0.5, 9.0, n)
     for xj, yj, rj in zip(xs, ys, rs):
-        P._mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic, ntl, tpos,
+        P_pixels._mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic, ntl, tpos,
                         colnf)
     nx, ny = ncx, 2 * ncx + 1  # cells that do not line up with the pixels
     cx, cy = lx / nx, ly / ny
@@ -256,7 +264,7 @@ def test_a_cell_is_blocked_only_where_no_disk_fits(seed, n, ncx, periodic):
     shifts_x = [-lx, 0.0, lx] if periodic else [0.0]
     blocked = 0
     for c in range(nx * ny):
-        got = P._cell_blocked(c, nx, cx, cy, tiles, nbx, nby, hx, hy)
+        got = P_pixels._cell_blocked(c, nx, cx, cy, tiles, nbx, nby, hx, hy)
         x0, y0 = (c % nx) * cx, (c // nx) * cy
         # the pixels whose closed square meets the closed cell (a hair inside its edges,
         # so that a pixel touching it at an edge alone does not count)
@@ -293,15 +301,15 @@ def test_build_keys_are_the_single_disk_bounds(seed, periodic, cell):
     with minimum images: equal wherever the cell may hold a disk, <= rdead elsewhere."""
     rng = np.random.default_rng(seed)
     lx, ly = 30.0, 44.0
-    nx, ny = P._grid(lx, ly, cell)
+    nx, ny = P_driver._grid(lx, ly, cell)
     cx, cy = lx / nx, ly / ny
     rcur, rdead = 1.3, 1.0 - OVERLAP_TOL
-    key = np.full(nx * ny, P._BIG)
+    key = np.full(nx * ny, P_tuning._BIG)
     ref = key.copy()
     iy, ix = np.divmod(np.arange(nx * ny), nx)
     for _ in range(8):
         xj, yj, rj = rng.uniform(0.0, lx), rng.uniform(0.0, ly), rng.uniform(0.2, 9.0)
-        P._lower_keys(xj, yj, rj, rcur, rdead, key, nx, ny, cx, cy, periodic)
+        P_cells._lower_keys(xj, yj, rj, rcur, rdead, key, nx, ny, cx, cy, periodic)
         for sx in ((-lx, 0.0, lx) if periodic else (0.0,)):
             for sy in (-ly, 0.0, ly):
                 x0, y0 = ix * cx - (xj + sx), iy * cy - (yj + sy)
@@ -327,7 +335,7 @@ def test_insert_lists_and_covers_as_cell_by_cell(seed, periodic, cell):
     cell of the disk's box in row order: the same covers, lists and entry numbers."""
     rng = np.random.default_rng(seed)
     lx, ly = 30.0, 44.0
-    nx, ny = P._grid(lx, ly, cell)
+    nx, ny = P_driver._grid(lx, ly, cell)
     cx, cy = lx / nx, ly / ny
     tol = 1e-9 * ly
     hc = np.full(2 * nx * ny, -1, dtype=np.int32)
@@ -339,12 +347,12 @@ def test_insert_lists_and_covers_as_cell_by_cell(seed, periodic, cell):
         xi, yi = rng.uniform(0.0, lx), rng.uniform(0.0, ly)
         ri = rng.uniform(4.0, 12.0) if i == 0 else rng.choice([rng.uniform(0.05, 1.0),
                                                                rng.uniform(1.0, 12.0)])
-        nent = P._insert(i, xi, yi, ri, hc, ent, nent, nx, ny, cx, cy, periodic, tol)
-        ix0, ix1 = P._xrange(xi, ri, cx, nx, periodic)
-        iy0, iy1 = P._yrange(yi, ri, cy, ny)
+        nent = P_grid._insert(i, xi, yi, ri, hc, ent, nent, nx, ny, cx, cy, periodic, tol)
+        ix0, ix1 = P_grid._xrange(xi, ri, cx, nx, periodic)
+        iy0, iy1 = P_grid._yrange(yi, ri, cy, ny)
         for iy in range(iy0, iy1 + 1):
             for ix in range(ix0, ix1 + 1):
-                k = P._classify(xi, yi, ri, ix, iy, cx, cy, tol)
+                k = P_index._classify(xi, yi, ri, ix, iy, cx, cy, tol)
                 c = (iy % ny) * nx + ix % nx
                 if k == 1:
                     ref_lists[c].insert(0, i)
@@ -387,8 +395,8 @@ def test_free_radius_brackets_the_true_maximum(seed, n):
     rcur = rad[k]
     hs, hn = (np.empty(4096, dtype=np.int64) for _ in range(2))
     bl = np.empty(int(rng.integers(n, 400)), dtype=np.int32)  # also when it fills up
-    lo, hi = P._free_radius(0.0, 0.0, 1.0, 1.0, rcur, cap, gx, gy, gr, n, False, 1.0, 1e-9,
-                            rad, P.radius_guide(rad), k, hu, hx, hy, hw, hh, hd, hs, hn, bl)
+    lo, hi = P_bnb._free_radius(0.0, 0.0, 1.0, 1.0, rcur, cap, gx, gy, gr, n, False, 1.0, 1e-9,
+                            rad, P_cells.radius_guide(rad), k, hu, hx, hy, hw, hh, hd, hs, hn, bl)
     q = rng.uniform(0.0, 1.0, (20000, 2))
     f = phi_brute(q[:, 0], q[:, 1], gx, gy, gr, cap).max()
     assert lo <= hi + 1e-15
@@ -439,8 +447,8 @@ def test_exact_box_maximum_of_two_or_three_disks(seed, n, spread):
     gy = rng.uniform(0.5 - spread, 0.5 + spread, n)
     gr = rng.uniform(0.05, 0.3 * spread + 0.2, n)
     lst = np.arange(n, dtype=np.int32)
-    ex = P._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, -np.inf)
-    if ex == -P._BIG:
+    ex = P_bnb._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, -np.inf)
+    if ex == -P_tuning._BIG:
         return  # degenerate (collinear centres): the caller refines instead
 
     def f(X, Y):
@@ -450,9 +458,9 @@ def test_exact_box_maximum_of_two_or_three_disks(seed, n, spread):
     assert ref <= ex + 1e-9  # nothing in the box beats it
     assert ex <= ref + 1e-9  # and it is attained (phi at a point of the box)
     # with a threshold: the maximum when it exceeds the threshold, else a value below it
-    below = P._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, ref - 0.01)
+    below = P_bnb._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, ref - 0.01)
     assert abs(below - ex) <= 1e-12 * max(1.0, abs(ex))
-    above = P._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, ref + 0.01)
+    above = P_bnb._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, ref + 0.01)
     assert above <= ref + 1e-9  # phi at a point of the box: below the threshold, not the max
 
 
@@ -467,8 +475,8 @@ def test_free_radius_matches_a_refined_maximum():
         n = int(rng.integers(3, 10))
         gx, gy, gr = random_disks(rng, n, 1.0)
         bl = np.empty(400, dtype=np.int32)
-        lo, hi = P._free_radius(0.0, 0.0, 1.0, 1.0, 3.0, 3.0, gx, gy, gr, n, False, 1.0, 1e-9,
-                                rad, P.radius_guide(rad), 0, hu, hx, hy, hw, hh, hd, hs, hn, bl)
+        lo, hi = P_bnb._free_radius(0.0, 0.0, 1.0, 1.0, 3.0, 3.0, gx, gy, gr, n, False, 1.0, 1e-9,
+                                rad, P_cells.radius_guide(rad), 0, hu, hx, hy, hw, hh, hd, hs, hn, bl)
 
         def f(X, Y):
             d = np.sqrt((X[..., None] - gx) ** 2 + (Y[..., None] - gy) ** 2) - gr
@@ -483,10 +491,10 @@ def _room_boxes_of(gx, gy, gr, rr, cap, dmax):
     ox = np.empty(1 << 16)
     oy = np.empty(1 << 16)
     od = np.empty(1 << 16, dtype=np.int64)
-    sx, sy, su = (np.empty(P._NFRAME) for _ in range(3))
-    sd, ss, sn = (np.empty(P._NFRAME, dtype=np.int64) for _ in range(3))
-    lst = P._bb_lst(64)
-    m = P._room_boxes(0.0, 0.0, 1.0, 1.0, rr, cap, gx, gy, gr, gx.size, False, 1.0, dmax, ox, oy,
+    sx, sy, su = (np.empty(P_bnb._NFRAME) for _ in range(3))
+    sd, ss, sn = (np.empty(P_bnb._NFRAME, dtype=np.int64) for _ in range(3))
+    lst = P_bnb._bb_lst(64)
+    m = P_rooms._room_boxes(0.0, 0.0, 1.0, 1.0, rr, cap, gx, gy, gr, gx.size, False, 1.0, dmax, ox, oy,
                       od, 0, sx, sy, sd, ss, sn, su, lst)
     assert 0 <= m <= ox.size
     return ox[:m], oy[:m], 0.5 ** od[:m], od[:m]
@@ -531,7 +539,7 @@ def test_room_boxes_cover_a_tiny_room(seed, n, excess):
         return  # the cap, not the disks, bounds phi here
     rr = fmax - excess
     rb = rr - excess  # the engine's cache slack: boxes for a radius the excess lower
-    dmax = P._box_depth(fmax - rb, np.sqrt(2.0))
+    dmax = P_bnb._box_depth(fmax - rb, np.sqrt(2.0))
     ox, oy, side, od = _room_boxes_of(gx, gy, gr, rb, cap, dmax)
     assert ox.size > 0
     # points of the room for rb: around the maximum (found by the fine search) and uniform
@@ -572,7 +580,7 @@ def test_bucket_of_is_the_first_smaller_radius():
     cases.append(np.full(50, 2.5))
     for rad in cases:
         n = rad.size
-        gt = P.radius_guide(rad)
+        gt = P_cells.radius_guide(rad)
         m, e0, nb = gt[:3]
         edges = np.ldexp(0.5 + (np.arange(nb + 1) % (1 << m)) / float(1 << (m + 1)),
                          (e0 + np.arange(nb + 1) // (1 << m)).astype(np.int32))
@@ -584,7 +592,7 @@ def test_bucket_of_is_the_first_smaller_radius():
         for k_from in sorted({0, 1, n // 3, n // 2, max(0, n - 1), n}):
             for key in keys:
                 want = _first_smaller(rad, key, k_from)
-                assert P._bucket_of(key, rad, gt, k_from) == want, (n, key, k_from)
+                assert P_cells._bucket_of(key, rad, gt, k_from) == want, (n, key, k_from)
 
 
 def test_fenwick_tree_draws_slots_by_weight_after_many_updates():
@@ -598,28 +606,28 @@ def test_fenwick_tree_draws_slots_by_weight_after_many_updates():
     for _ in range(20000):
         s = int(rng.integers(n))
         w = float(rng.uniform(0.0, 1.0))
-        P._fen_add(fw, s, w - sw[s])
+        P_cells._fen_add(fw, s, w - sw[s])
         sw[s] = w
     for s in range(n):  # leave only tiny weights behind, on a few slots
-        P._fen_add(fw, s, -sw[s])
+        P_cells._fen_add(fw, s, -sw[s])
         sw[s] = 0.0
     tiny = 4.0 ** -25
     for s in (3, 17, 40):
         sw[s] = tiny * (1 + s % 3)
-        P._fen_add(fw, s, sw[s])
+        P_cells._fen_add(fw, s, sw[s])
     # the failure the sampler guards against: the tree's total is mostly rounding, and
     # fw[0] bounds it ("trials" rebuilds when it exceeds _Q_ROUND of the total)
     assert fw[n] > 10 * sw.sum()
     assert abs(fw[n] - sw.sum()) <= fw[0]
-    assert fw[0] > 1e3 * P._Q_ROUND * fw[n]
-    slots = [P._fen_find(fw, u)[0] for u in rng.uniform(0.0, fw[n], 200)]
+    assert fw[0] > 1e3 * P_tuning._Q_ROUND * fw[n]
+    slots = [P_cells._fen_find(fw, u)[0] for u in rng.uniform(0.0, fw[n], 200)]
     assert sum(s >= n or sw[s] == 0.0 for s in slots) > 100  # most draws land on no cell
-    P._fen_build(fw, sw)
+    P_cells._fen_build(fw, sw)
     assert fw[n] == pytest.approx(sw.sum(), rel=1e-12)
-    assert abs(fw[n] - sw.sum()) <= fw[0] < P._Q_ROUND * fw[n]
+    assert abs(fw[n] - sw.sum()) <= fw[0] < P_tuning._Q_ROUND * fw[n]
     counts = np.zeros(n)
     for u in rng.uniform(0.0, fw[n], 6000):
-        s, rem = P._fen_find(fw, u)
+        s, rem = P_cells._fen_find(fw, u)
         assert 0 <= s < n and sw[s] > 0 and -1e-30 <= rem <= sw[s] * (1 + 1e-9)
         counts[s] += 1
     p = sw / sw.sum()

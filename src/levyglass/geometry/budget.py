@@ -80,8 +80,9 @@ def pack_bytes(n_radii: float, lx: float, ly: float, strategy: str) -> float:
     """Peak bytes of the packing kernels for ``n_radii`` radii in an ``lx`` x ``ly`` box
     (see the module docstring for the calibration)."""
     from . import placement
+    from .placement.driver import _grid
 
-    nx, ny = placement._grid(lx, ly, placement.default_cell(strategy))
+    nx, ny = _grid(lx, ly, placement.default_cell(strategy))
     cells = float(nx) * float(ny)
     per_cell = placement.BYTES_PER_CELL  # "trials" builds the free-region cells too, as its cover
     hpix = max(0.2, math.sqrt(lx * ly / 4.0e9))

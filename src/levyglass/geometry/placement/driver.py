@@ -1,0 +1,237 @@
+"""The Python layer of the placement: the grid's size, the work arrays, the progress bar,
+:func:`place_radii` (radii in, disks and stats out) and :func:`place` (for :func:`pack`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ...rng import stream_states
+from ..index import capped_cell, grid_shape
+from ..packing import Packing
+from ..radii import n_for_coverage, radii
+from .cells import radius_guide
+from .counters import REPORTED, S_FILL_REACHED, S_NAMES, S_PROGRESS, S_TRIED, _NSTATS
+from .kernel import _pack_kernel
+from .tuning import BYTES_PER_CELL, HEAD_TRIALS, _CELL
+
+
+_METHOD_CODE = {"random": 0, "close": 1, "roll": 2}
+
+
+def _grid(lx, ly, cell):
+    """The placement grid's (nx, ny) for target ``cell``, within the one cell cap."""
+    return grid_shape(lx, ly, capped_cell(lx, ly, cell, BYTES_PER_CELL))
+
+
+def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
+    """The kernel's big work arrays, allocated (and initialised) by numpy; ``free``: with the
+    free-region cells ("free", or "trials" with the cover sampler)."""
+    ncell = nx * ny
+    n = rad.size
+    # per cell (cover, list head): a disk containing the whole cell, the first entry of its
+    # boundary list (side by side: a lookup touches one cache line)
+    hc = np.full(2 * ncell, -1, dtype=np.int32)
+    # entries of the boundary lists if every disk were placed (a bound; the kernel grows it)
+    cmin = min(lx / nx, ly / ny)
+    span = np.floor(2.0 * np.concatenate([rad, fr]) / cmin)
+    cap0 = max(1024, int(np.sum(np.minimum((span + 2.0) ** 2, 4.0 * (span + 3.0)))) + 1024)
+    ent = np.empty(2 * cap0, dtype=np.int32)  # list entries (disk, next entry)
+    m = ncell if free else 1
+    key = np.empty(m)
+    apos = np.full(m, -1, dtype=np.int32)
+    alive = np.empty(m, dtype=np.int32)
+    bnext = np.full(m, -1, dtype=np.int32)
+    inb = np.zeros(m, dtype=np.uint8)
+    rej = np.zeros(m, dtype=np.uint8)
+    bhead = np.full(n + 1 if free else 1, -1, dtype=np.int32)
+    gstamp = np.full(n + fr.size, -1, dtype=np.int32)
+    if free and head_trials == 0:
+        nbx = nby = 8
+    else:
+        # blocked-pixel bitmap: pixels of about r_min / 5 (at most ~4e9) in tiles of 8 x 8
+        rmin = float(rad[-1]) if n else 1.0
+        hpix = max(rmin / 5.0, math.sqrt(lx * ly / 4.0e9))
+        nbx = 8 * max(1, int(math.ceil(lx / (8.0 * hpix))))
+        nby = 8 * max(1, int(math.ceil(ly / (8.0 * hpix))))
+    ntile = (nbx >> 3) * (nby >> 3)
+    tiles = np.zeros(ntile, dtype=np.uint64)
+    full = np.zeros((ntile + 7) // 8, dtype=np.uint8)
+    tdims = np.array([nbx, nby], dtype=np.int64)
+    # open (not full) tiles: a list with positions, and their count by tile column (last: all)
+    ntl = np.arange(ntile, dtype=np.int32)
+    tpos = np.arange(ntile, dtype=np.int32)
+    colnf = np.full((nbx >> 3) + 1, nby >> 3, dtype=np.int64)
+    colnf[-1] = ntile
+    rbh = np.full(n + 1 if free else 1, -1, dtype=np.int32)  # rb buckets of boxed cells
+    gt = radius_guide(rad) if free else np.zeros(5, dtype=np.int64)
+    return (hc, ent, key, apos, alive, bnext, inb, rej, bhead, gstamp,
+            tiles, full, tdims, ntl, tpos, colnf, rbh, gt)
+
+
+def default_cell(strategy, sampler="cover"):
+    """The placement grid's cell side (units of r_min) for a strategy (and the sampler of
+    "trials"), before the cell cap (:func:`_grid`)."""
+    return _CELL if strategy == "free" or sampler == "cover" else 2.0
+
+
+#: Samplers of the trials of strategy "trials" (:func:`place_radii`).
+SAMPLERS = ("cover", "pixels")
+
+
+def _uses_cells(strategy, sampler, literal):
+    """Whether the kernel keeps the free-region cells: "free", and "trials" with the cover
+    sampler (not when every trial is drawn)."""
+    return strategy == "free" or (sampler == "cover" and not literal)
+
+
+def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random",
+                attempts=10_000, seed=0, fill_area=None, cell=None, fixed=None,
+                head_trials=HEAD_TRIALS, literal=False, sampler="cover", progress=False):
+    """Place disks of the given radii (descending) in a box; the engine of :func:`place`.
+
+    Parameters
+    ----------
+    rad : array_like of float64
+        Radii, largest first.
+    lx, ly : float
+        Box; y is periodic, x too when ``boundary == "periodic"``.
+    strategy, method, attempts : see :func:`levyglass.pack`.
+    seed : int
+        Root seed of the single random stream.
+    fill_area : float, optional
+        Stop once the disk area reaches this value.
+    cell : float, optional
+        Grid cell (units of r_min); by default 1.5 (:data:`_CELL`), 2 for "trials" with the
+        pixel sampler or ``literal``, wider where the grid would pass the cell cap
+        (:data:`levyglass.geometry.index.GRID_BYTES` over :data:`BYTES_PER_CELL`).
+    fixed : tuple of arrays (x, y, r), optional
+        Disks already in the box (they come first in the result; for tests).
+    head_trials : int
+        "free", and "trials" with the cover sampler: uniform trials a disk makes (over the
+        open pixel tiles; "trials": at most its attempts) before the free-region cells are
+        built, which happens when a disk first fails them (0: build them at once).  Exact
+        either way; see the module docstring.
+    literal : bool
+        "trials": draw every uniform trial one by one (the paper's rule as written, kept as
+        the reference the tests compare with); ``sampler`` is then ignored.
+    sampler : {"cover", "pixels"}
+        "trials": how the sure failures are skipped, same law of trials and positions
+        either way (module docstring).  "cover" (default): the trials outside the cover S
+        of the valid region kept by the free-region cells (those of "free") are counted,
+        a geometric number with q = |S|/|D|, and the others drawn from S.  "pixels": the
+        trials in full pixel tiles are counted, the others drawn over the open tiles
+        (:func:`_skip_trials`; every disk, as before the cover existed).
+    progress : bool
+        Show a progress bar (tqdm, on a terminal only) of the radii gone through.
+
+    Returns
+    -------
+    (x, y, r, stats) : arrays of the disks in the box and a dict of counts.
+    """
+    rad = np.ascontiguousarray(rad, dtype=np.float64)
+    if rad.ndim != 1:
+        raise ValueError("rad must be one-dimensional")
+    if rad.size > 1 and np.any(np.diff(rad) > 0):
+        raise ValueError("rad must be in descending order")
+    if rad.size and rad[-1] <= 0:
+        raise ValueError("radii must be > 0")
+    if rad.size > np.iinfo(np.int32).max - 1:
+        raise ValueError("too many disks for int32 ids")
+    if sampler not in SAMPLERS:
+        raise ValueError(f"sampler must be one of {SAMPLERS}, not {sampler!r}")
+    periodic = boundary == "periodic"
+    free = strategy == "free"
+    cells = _uses_cells(strategy, sampler, literal)
+    cover = cells and not free
+    if cell is None:
+        cell = default_cell(strategy, "pixels" if literal else sampler)
+    nx, ny = _grid(lx, ly, float(cell))
+    if fixed is None:
+        fx = fy = fr = np.empty(0)
+    else:
+        fx, fy, fr = (np.ascontiguousarray(a, dtype=np.float64) for a in fixed)
+    n_out = rad.size + fx.size
+    ox = np.empty(n_out)
+    oy = np.empty(n_out)
+    orr = np.empty(n_out)
+    stats = np.zeros(_NSTATS, dtype=np.int64)
+    arrays = _kernel_arrays(rad, fr, lx, ly, nx, ny, cells, head_trials)
+    state = stream_states(int(seed), "placement", 1)[0].copy()
+    fa = math.inf if fill_area is None else float(fill_area)
+    t0 = time.perf_counter()
+    args = (rad, fx, fy, fr, float(lx), float(ly), periodic, nx, ny, free, _METHOD_CODE[method],
+            int(attempts), fa, state, ox, oy, orr, stats, *arrays, int(head_trials), bool(literal),
+            cover)
+    if progress:
+        m = _with_progress(args, stats, rad.size)
+    else:
+        m = _pack_kernel(*args)
+    secs = time.perf_counter() - t0
+    st = {name: int(stats[S_NAMES.index(name)]) for name in REPORTED}
+    st.update(fill_reached=bool(stats[S_FILL_REACHED]), seconds=secs, strategy=strategy,
+              sampler=None if free else ("literal" if literal else sampler), method=method,
+              n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
+    return ox[:m].copy(), oy[:m].copy(), orr[:m].copy(), st
+
+
+def _with_progress(args, stats, n):
+    """Run the kernel (it releases the GIL) in a thread while this one shows its progress
+    (``stats[S_PROGRESS]``, the radius reached) as a tqdm bar with an ETA."""
+    import threading
+
+    from tqdm.auto import tqdm
+
+    out = []
+
+    def run():
+        try:
+            out.append(_pack_kernel(*args))
+        except BaseException as e:  # re-raised in the caller's thread
+            out.append(e)
+
+    th = threading.Thread(target=run, name="levyglass-pack", daemon=True)
+    with tqdm(total=n, desc="packing", unit="disk", unit_scale=True, disable=None,
+              mininterval=1.0) as bar:
+        th.start()
+        done = 0
+        while th.is_alive():
+            th.join(0.5)
+            k = int(stats[S_PROGRESS])
+            if k > done:
+                bar.update(k - done)
+                done = k
+        bar.update(max(0, int(stats[S_TRIED]) - done))
+    if isinstance(out[0], BaseException):
+        raise out[0]
+    return out[0]
+
+
+def place(params, seed, *, lx, ly, cell=None, progress=False) -> Packing:
+    """Build the packing :func:`levyglass.pack` asked for (arguments already validated);
+    ``progress`` shows a progress bar (on a terminal).
+
+    The radii are those of eq. (1) for ``n`` disks.  At maximal filling ``n`` is the
+    smallest with sum(pi r_k^2) >= coverage * lx * ly; at fixed filling (paper §V: "we
+    increment the number of disks until we reach the desired value of f", r_min = 1) it is
+    the smallest with sum(pi r_k^2) >= fill * lx * ly, and all of them are placed by the
+    usual rule, so the filling fraction is ``fill`` less the area of the skipped disks."""
+    t0 = time.perf_counter()
+    n = params.get("n")
+    fill = params.get("fill")
+    if n is None:
+        share = params["coverage"] if fill is None else fill
+        n = n_for_coverage(params["r_max"], params["alpha"], share * lx * ly)
+    rad = radii(n, params["r_max"], params["alpha"])
+    x, y, r, st = place_radii(rad, lx, ly, params["boundary"], strategy=params["strategy"],
+                              method=params["method"], attempts=params["attempts"], seed=seed,
+                              cell=cell, progress=progress)
+    st["seconds_total"] = time.perf_counter() - t0
+    if fill is not None:
+        st["fill_target"] = float(fill)
+        st["skipped_area"] = float(np.pi * (np.sum(rad * rad) - np.sum(r * r)))
+    return Packing.from_arrays(x, y, r, lx, ly, params["boundary"], params=params, seed=seed,
+                               stats=st)

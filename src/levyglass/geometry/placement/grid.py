@@ -1,0 +1,303 @@
+"""The overlap grid: per cell a covering disk and a boundary list; inserting a disk, the
+exact overlap test, and gathering the disks near a region.
+"""
+
+from __future__ import annotations
+
+
+import numpy as np
+from numba import njit
+
+from ..index import _classify
+from .tuning import _BIG, _RING_CELLS
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _xrange(xc, rr, cx, nx, periodic):
+    ix0 = int(np.floor((xc - rr) / cx))
+    ix1 = int(np.floor((xc + rr) / cx))
+    if not periodic:
+        if ix0 < 0:
+            ix0 = 0
+        if ix1 > nx - 1:
+            ix1 = nx - 1
+    elif ix1 - ix0 + 1 > nx:
+        ix0 = 0
+        ix1 = nx - 1
+    return ix0, ix1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _yrange(yc, rr, cy, ny):
+    iy0 = int(np.floor((yc - rr) / cy))
+    iy1 = int(np.floor((yc + rr) / cy))
+    if iy1 - iy0 + 1 > ny:
+        iy0 = 0
+        iy1 = ny - 1
+    return iy0, iy1
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _count_cells(xi, yi, ri, nx, ny, cx, cy, periodic, tol):
+    ix0, ix1 = _xrange(xi, ri, cx, nx, periodic)
+    iy0, iy1 = _yrange(yi, ri, cy, ny)
+    m = 0
+    for iy in range(iy0, iy1 + 1):
+        for ix in range(ix0, ix1 + 1):
+            if _classify(xi, yi, ri, ix, iy, cx, cy, tol) == 1:
+                m += 1
+    return m
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _insert(i, xi, yi, ri, hc, ent, nent, nx, ny, cx, cy, periodic, tol):
+    """List disk ``i`` in the cells its boundary crosses, mark the cells it covers."""
+    ix0, ix1 = _xrange(xi, ri, cx, nx, periodic)
+    iy0, iy1 = _yrange(yi, ri, cy, ny)
+    for iy in range(iy0, iy1 + 1):
+        jy = iy % ny
+        for ix in range(ix0, ix1 + 1):
+            k = _classify(xi, yi, ri, ix, iy, cx, cy, tol)
+            if k == 0:
+                continue
+            c = jy * nx + (ix % nx)
+            if k == 1:
+                ent[2 * nent] = i
+                ent[2 * nent + 1] = hc[2 * c + 1]
+                hc[2 * c + 1] = nent
+                nent += 1
+            else:
+                hc[2 * c] = i
+    return nent
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _near(d, period, half):
+    """Minimum-image difference for |d| < 1.5 period (0 period: not periodic)."""
+    if period == 0.0:
+        return d
+    if d > half:
+        return d - period
+    if d < -half:
+        return d + period
+    return d
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
+    dx = _near(x[j] - px, perx, hx)
+    dy = _near(y[j] - py, ly, hy)
+    s = rr + r[j] - tol
+    return s > 0.0 and dx * dx + dy * dy < s * s
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _list_hit(e, px, py, rr, x, y, r, ent, perx, hx, ly, hy, tol):
+    """The first disk of the cell list starting at entry e that :func:`_hits`, or -1."""
+    while e >= 0:
+        j = ent[2 * e]
+        if _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
+            return j
+        e = ent[2 * e + 1]
+    return -1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _row_cells(iy, jx0, jx1, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny, perx, hx, ly, hy,
+               tol):
+    """The cells ix = jx0..jx1 (unwrapped) of grid row iy: a disk of :func:`_overlap`'s
+    test in one of them, or -1."""
+    row = (iy % ny) * nx
+    jx = jx0 % nx - 1  # ix % nx, kept by increments (no division a cell)
+    for ix in range(jx0, jx1 + 1):
+        jx += 1
+        if jx == nx:
+            jx = 0
+        c = row + jx
+        if c == c0:
+            continue
+        j = hc[2 * c]
+        if j >= 0 and _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
+            return j
+        j = _list_hit(hc[2 * c + 1], px, py, rr, x, y, r, ent, perx, hx, ly, hy, tol)
+        if j >= 0:
+            return j
+    return -1
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _overlap(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic, tol, ring):
+    """Id of a disk that a disk of radius ``rr`` centred at (px, py) would overlap, or -1.
+
+    The centre's cell is looked at first (its cover, then its list: most rejected trials
+    end there), then the cells the new disk reaches.  ``ring`` (no disk in the box is
+    smaller than rr, as when placing largest first): only the cells its boundary circle
+    meets.  A disk j with r_j >= rr that overlaps it either contains its centre (the
+    centre's cell is covered by j or lists it) or its circle crosses the new circle, at a
+    point of a cell that the circle meets and that lists j; none lies wholly inside it.
+    This visits O(rr) cells, not O(rr**2)."""
+    perx = lx if periodic else 0.0
+    hx = 0.5 * lx
+    hy = 0.5 * ly
+    jx = int(np.floor(px / cx))
+    if periodic:
+        jx = jx % nx
+    else:
+        jx = min(max(jx, 0), nx - 1)
+    jy = int(np.floor(py / cy)) % ny
+    c0 = jy * nx + jx
+    if hc[2 * c0] >= 0:
+        return hc[2 * c0]
+    j = _list_hit(hc[2 * c0 + 1], px, py, rr, x, y, r, ent, perx, hx, ly, hy, tol)
+    if j >= 0:
+        return j
+    ix0, ix1 = _xrange(px, rr, cx, nx, periodic)
+    iy0, iy1 = _yrange(py, rr, cy, ny)
+    # the ring pays where the circle is several cells wide (a small one's row arithmetic
+    # costs more than the few cells it saves), and needs unwrapped ranges shorter than a period
+    if (ring and rr > _RING_CELLS * max(cx, cy) and iy1 - iy0 + 1 < ny
+            and (not periodic or ix1 - ix0 + 1 < nx)):
+        m = 1e-7  # margin (lengths are in r_min; rounding is ~1e-11 here)
+        for iy in range(iy0, iy1 + 1):
+            a = iy * cy - py
+            b = a + cy
+            near = 0.0 if a <= 0.0 <= b else min(abs(a), abs(b))
+            if near > rr + m:
+                continue  # the circle does not reach this row
+            far = max(abs(a), abs(b))
+            wo = np.sqrt(max(rr * rr - near * near, 0.0)) + m
+            wi = np.sqrt(rr * rr - far * far) - m if far < rr else 0.0
+            # the circle's points in the row have |x - px| in [wi, wo]
+            la = max(int(np.floor((px - wo) / cx)), ix0)
+            rb = min(int(np.floor((px + wo) / cx)), ix1)
+            if wi <= 0.0:
+                j = _row_cells(iy, la, rb, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny,
+                               perx, hx, ly, hy, tol)
+                if j >= 0:
+                    return j
+                continue
+            lb = min(int(np.floor((px - wi) / cx)), rb)
+            ra = max(int(np.floor((px + wi) / cx)), la)
+            if lb + 1 >= ra:
+                lb = rb  # the two arcs' cells touch: one run
+            j = _row_cells(iy, la, lb, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny,
+                           perx, hx, ly, hy, tol)
+            if j >= 0:
+                return j
+            if lb < rb:
+                j = _row_cells(iy, ra, rb, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny,
+                               perx, hx, ly, hy, tol)
+                if j >= 0:
+                    return j
+        return -1
+    for iy in range(iy0, iy1 + 1):
+        j = _row_cells(iy, ix0, ix1, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny, perx,
+                       hx, ly, hy, tol)
+        if j >= 0:
+            return j
+    return -1
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _near_shift(d, period):
+    """The shift (0 or +-period) that brings a point to within half a period of another,
+    d being their difference (|d| < 1.5 period): :func:`image_shift` without a division."""
+    if d >= 0.5 * period:
+        return period
+    if d < -0.5 * period:
+        return -period
+    return 0.0
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _gather(x0, y0, w, h, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
+            periodic, gstamp, gcount, gx, gy, gr):
+    """Disks whose surface comes within ``reach`` of the rectangle [x0, x0+w] x [y0, y0+h],
+    as centres in the rectangle's frame (x0, y0 as given, not wrapped) in gx, gy, gr.  Every
+    periodic image within reach is listed, so that boxes as narrow as 2 r_max stay exact.
+    Returns how many (the buffers must be long enough: see the caller)."""
+    xm = x0 + 0.5 * w
+    ym = y0 + 0.5 * h
+    ix0, ix1 = _xrange(xm, 0.5 * w + reach, cx, nx, periodic)
+    iy0, iy1 = _yrange(ym, 0.5 * h + reach, cy, ny)
+    nsx = 1 if periodic else 0
+    m = 0
+    # corner grid cells beyond reach are skipped (unless a range spans a whole period, where
+    # the unwrapped positions no longer tell the distances)
+    r2 = reach * reach if (iy1 - iy0 + 1 < ny and (not periodic or ix1 - ix0 + 1 < nx)) else _BIG
+    jx0 = ix0 % nx
+    for iy in range(iy0, iy1 + 1):
+        row = (iy % ny) * nx
+        gyap = max(y0 - (iy + 1) * cy, iy * cy - (y0 + h), 0.0)
+        jx = jx0 - 1  # ix % nx, kept by increments (no division a cell)
+        for ix in range(ix0, ix1 + 1):
+            jx += 1
+            if jx == nx:
+                jx = 0
+            gxap = max(x0 - (ix + 1) * cx, ix * cx - (x0 + w), 0.0)
+            if gxap * gxap + gyap * gyap > r2:
+                continue  # a corner grid cell beyond reach: a surface within reach of the
+                # rectangle crosses a grid cell within reach, whose list holds its disk
+            c = row + jx
+            j = hc[2 * c]
+            e = hc[2 * c + 1]
+            while True:
+                if j >= 0 and gstamp[j] != gcount:
+                    gstamp[j] = gcount
+                    bx = x[j] + (_near_shift(xm - x[j], lx) if periodic else 0.0)
+                    by = y[j] + _near_shift(ym - y[j], ly)
+                    # images other than the nearest are farther than half a period
+                    kx = nsx if 0.5 * (lx - w) - r[j] < reach else 0
+                    ky = 1 if 0.5 * (ly - h) - r[j] < reach else 0
+                    for sxi in range(-kx, kx + 1):
+                        xj = bx + sxi * lx
+                        qx = min(max(xj, x0), x0 + w)
+                        for syi in range(-ky, ky + 1):
+                            yj = by + syi * ly
+                            qy = min(max(yj, y0), y0 + h)
+                            # the surface within reach: dist < reach + r (both > 0)
+                            rq = reach + r[j]
+                            if (qx - xj) ** 2 + (qy - yj) ** 2 < rq * rq:
+                                if m < gx.shape[0]:
+                                    gx[m] = xj
+                                    gy[m] = yj
+                                    gr[m] = r[j]
+                                m += 1
+                if e < 0:
+                    break
+                j = ent[2 * e]
+                e = ent[2 * e + 1]
+    return m
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _gather_cell(c, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic,
+                 gstamp, gc, gx, gy, gr):
+    """:func:`_gather` for grid cell ``c`` under a new stamp (``gc[0] += 1``); returns how
+    many disks there are.  The kernel sizes the buffers from a bound before each disk
+    (:func:`_gbuffers`), so more than they hold is an internal error."""
+    gc[0] += 1
+    g = _gather((c % nx) * cx, (c // nx) * cy, cx, cy, reach, x, y, r, hc, ent,
+                nx, ny, cx, cy, lx, ly, periodic, gstamp, gc[0], gx, gy, gr)
+    if g > gx.shape[0]:
+        raise RuntimeError("levyglass: the gather bound was exceeded")
+    return g
+
+
+@njit(cache=True, nogil=True)
+def _grown(a, size, keep, fill):
+    """A new array of ``size`` entries (a's dtype): a's first ``keep``, then ``fill``."""
+    out = np.empty(size, dtype=a.dtype)
+    out[:keep] = a[:keep]
+    out[keep:] = fill
+    return out
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _wrap(v, period):
+    v = v - period * np.floor(v / period)
+    if v >= period:
+        v -= period
+    if v < 0.0:
+        v = 0.0
+    return v
