@@ -164,13 +164,13 @@ def _ordered_pack(pack: dict) -> dict:
 
 @functools.lru_cache(maxsize=4096)
 def _check_pack_json(pack_json: str) -> None:
-    from ..geometry.packing import resolve_pack_params
+    from ..geometry.params import PackParams
 
     pack = json.loads(pack_json)
     missing = [k for k in ("alpha", "r_max") if k not in pack]
     if missing:
         raise ValueError(f"packing parameter(s) {missing} missing; packing parameters: {_pack_names()}")
-    resolve_pack_params(**pack)
+    PackParams.check(**pack)
 
 
 def check_pack(pack: dict) -> dict:

@@ -3,8 +3,10 @@
 Why this module exists: everything downstream (rays, walkers, analysis, sweeps) takes a
 ``Packing``.  It holds plain float64 arrays ``x, y, r`` and the box, knows how it was
 made (parameters and seed), checks itself, and round-trips through a self-describing
-HDF5 file that is never unpickled.  The placement algorithms themselves live in
-:mod:`levyglass.geometry.placement`; :func:`pack` validates and dispatches to them.
+HDF5 file that is never unpickled.  :func:`pack` validates its parameters once
+(:class:`~levyglass.geometry.params.PackParams`), has
+:func:`levyglass.geometry.placement.place` put the disks (arrays in, arrays and stats
+out) and wraps them in a ``Packing``.
 """
 
 from __future__ import annotations
@@ -22,28 +24,19 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from .._validation import check_choice, check_int, check_real
+from .._validation import check_choice, check_real
+from .._json import json_default as _json_default
 from .index import DiskIndex, build_index, image_shift
+from .params import (BOUNDARIES, DEFAULT_ATTEMPTS, MAX_ATTEMPTS, METHODS, OVERLAP_TOL,  # noqa: F401
+                     STRATEGIES, PackParams, resolve_pack_params)
+from .placement import place
 
 __all__ = ["Packing", "load_packing", "pack", "BOUNDARIES", "METHODS", "STRATEGIES",
            "FORMAT_NAME", "FORMAT_VERSION", "OVERLAP_TOL", "DEFAULT_ATTEMPTS",
            "resolve_pack_params"]
 
-BOUNDARIES = ("slab", "periodic")
-METHODS = ("random", "close", "roll")
-#: "trials" (the default): the paper's rule, uniform trials with a cap of ``attempts`` per
-#: disk; "free": the saturated limit of the same rule (attempts -> infinity), sampled exactly.
-STRATEGIES = ("trials", "free")
-#: The number of uniform trials a disk makes under the paper's rule.  The paper does not
-#: state it; 10**4 is levyglass's choice, recorded in every packing's parameters.
-DEFAULT_ATTEMPTS = 10_000
-#: At most this many trials a disk (more would run for days; the saturated limit of the
-#: rule is ``strategy="free"``).
-MAX_ATTEMPTS = 10**9
 FORMAT_NAME = "levyglass-packing"
 FORMAT_VERSION = 1
-#: Two disks overlap when their centres are closer than r_i + r_j - OVERLAP_TOL.
-OVERLAP_TOL = 1e-9
 
 
 def _version() -> str:
@@ -327,7 +320,6 @@ class Packing:
         return path
 
 
-from .._json import json_default as _json_default  # noqa: E402
 
 #: Set while :func:`pack` builds its result: the placement kernels place no overlapping
 #: disks, so :meth:`Packing.from_arrays` does not check them again.
@@ -457,82 +449,15 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
         Trials per disk for ``strategy="trials"`` (>= 1; default 10**4, a choice of
         levyglass: the paper does not state its number).
     """
-    from . import placement
     from ..rng import resolve_seed
 
-    params, lx, ly = resolve_pack_params(
-        alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill, method=method, n=n,
-        coverage=coverage, strategy=strategy, attempts=attempts)
+    p = PackParams.check(alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
+                         method=method, n=n, coverage=coverage, strategy=strategy, attempts=attempts)
     seed = resolve_seed(seed)
-    token = _BUILT_BY_PACK.set(True)
+    x, y, r, stats = place(p, seed, cell=cell, progress=progress)
+    token = _BUILT_BY_PACK.set(True)  # the kernels place no overlapping disks: no re-check
     try:
-        return placement.place(params, seed, lx=lx, ly=ly, cell=cell, progress=progress)
+        return Packing.from_arrays(x, y, r, p.lx, p.ly, p.boundary, params=p.to_dict(), seed=seed,
+                                   stats=stats)
     finally:
         _BUILT_BY_PACK.reset(token)
-
-
-def resolve_pack_params(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None,
-                        method="random", n=None, coverage=1.0, strategy="trials",
-                        attempts=DEFAULT_ATTEMPTS, check_memory=True) -> tuple[dict, float, float]:
-    """Check :func:`pack`'s parameters and return ``(params, lx, ly)``.
-
-    The one validation of packing parameters, shared by :func:`pack`, the sweep
-    configurations and the CLI: each bad value is a ``ValueError`` naming the parameter and
-    its allowed range.  With ``check_memory`` the number of radii is found in closed form
-    (:func:`~levyglass.geometry.radii.n_for_coverage`) and a packing that would not fit in
-    memory is refused (:mod:`levyglass.geometry.budget`) before anything is allocated.
-    """
-    alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
-    r_max = check_real("r_max", r_max, lo=1.0)
-    rs = check_real("rs", rs, lo=0.0, lo_open=True)
-    aspect = check_real("aspect", aspect, lo=0.0, lo_open=True)
-    boundary = check_choice("boundary", boundary, BOUNDARIES)
-    method = check_choice("method", method, METHODS)
-    strategy = check_choice("strategy", strategy, STRATEGIES)
-    if fill is not None:
-        fill = check_real("fill", fill, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
-    if n is not None:
-        n = check_int("n", n, lo=1)
-    coverage = check_real("coverage", coverage, lo=0.0, lo_open=True)
-    if fill is not None and (n is not None or coverage != 1.0):
-        raise ValueError("fill sets the number of radii (paper §V); give fill, or n/coverage, not both")
-    attempts = check_int("attempts", attempts, lo=1, hi=MAX_ATTEMPTS)
-    from .radii import check_beta_span
-
-    check_beta_span(alpha, r_max)
-    lx = rs * r_max
-    ly = aspect * lx
-    if not math.isfinite(lx * ly):
-        raise ValueError(f"rs and aspect give a box lx * ly too large to represent "
-                         f"(rs={rs}, aspect={aspect}, r_max={r_max})")
-    if boundary == "slab" and 2 * r_max > lx:
-        raise ValueError(f"rs must be >= 2 for a slab (the largest disk must fit), got {rs}")
-    # a period must hold the largest disk with a few grid cells to spare (the kernels'
-    # cell ranges then never wrap onto themselves)
-    if boundary == "periodic" and lx < 2 * r_max + 4:
-        raise ValueError(f"rs must be >= 2 + 4/r_max for a periodic box (lx >= 2 r_max + 4), got rs={rs}")
-    if ly < 2 * r_max + 4:
-        raise ValueError(f"aspect must be >= (2 r_max + 4)/(rs r_max) (the periodic width ly must be "
-                         f">= 2 r_max + 4), got aspect={aspect}")
-    params = dict(alpha=alpha, r_max=r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
-                  method=method, n=n, coverage=coverage, strategy=strategy, attempts=attempts)
-    if check_memory:
-        _check_pack_memory(params, lx, ly)
-    return params, lx, ly
-
-
-def _check_pack_memory(params, lx, ly) -> None:
-    from .budget import MAX_DISKS, check_budget, pack_bytes
-    from .radii import n_for_coverage
-
-    n = params["n"]
-    name, value = ("n", n) if n is not None else ("r_max", params["r_max"])
-    if n is None:
-        share = params["coverage"] if params["fill"] is None else params["fill"]
-        n = n_for_coverage(params["r_max"], params["alpha"], share * lx * ly)
-    what = (f"a packing of {n:.3g} radii in a {lx:.4g} x {ly:.4g} box (r_max={params['r_max']!r}, "
-            f"rs={params['rs']!r}, aspect={params['aspect']!r})")
-    if n > MAX_DISKS:
-        raise ValueError(f"{name}={value!r} is too large: {what} exceeds the {MAX_DISKS} disks "
-                         "the packing kernels can number")
-    check_budget(name, value, pack_bytes(n, lx, ly, params["strategy"]), what)

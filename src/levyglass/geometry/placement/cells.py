@@ -9,7 +9,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..packing import OVERLAP_TOL
+from ..params import OVERLAP_TOL
 from .counters import IO_PIXEL_KILLS
 from .grid import _xrange, _yrange
 from .pixels import _cell_blocked

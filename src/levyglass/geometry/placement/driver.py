@@ -11,8 +11,7 @@ import numpy as np
 
 from ...rng import stream_states
 from ..index import capped_cell, grid_shape
-from ..packing import Packing
-from ..radii import n_for_coverage, radii
+from ..radii import radii
 from .cells import radius_guide
 from .counters import REPORTED, S_FILL_REACHED, S_NAMES, S_PROGRESS, S_TRIED, _NSTATS
 from .kernel import _pack_kernel
@@ -210,28 +209,22 @@ def _with_progress(args, stats, n):
     return out[0]
 
 
-def place(params, seed, *, lx, ly, cell=None, progress=False) -> Packing:
-    """Build the packing :func:`levyglass.pack` asked for (arguments already validated);
+def place(p, seed, *, cell=None, progress=False):
+    """The disks :func:`levyglass.pack` asked for: ``p`` a validated
+    :class:`~levyglass.geometry.params.PackParams`; returns ``(x, y, r, stats)``.
     ``progress`` shows a progress bar (on a terminal).
 
-    The radii are those of eq. (1) for ``n`` disks.  At maximal filling ``n`` is the
-    smallest with sum(pi r_k^2) >= coverage * lx * ly; at fixed filling (paper §V: "we
-    increment the number of disks until we reach the desired value of f", r_min = 1) it is
-    the smallest with sum(pi r_k^2) >= fill * lx * ly, and all of them are placed by the
-    usual rule, so the filling fraction is ``fill`` less the area of the skipped disks."""
+    The radii are those of eq. (1) for ``p.n_radii()`` disks.  At maximal filling that is
+    the smallest ``n`` with sum(pi r_k^2) >= coverage * lx * ly; at fixed filling (paper
+    §V: "we increment the number of disks until we reach the desired value of f", r_min =
+    1) the smallest with sum(pi r_k^2) >= fill * lx * ly, and all of them are placed by
+    the usual rule, so the filling fraction is ``fill`` less the area of the skipped disks."""
     t0 = time.perf_counter()
-    n = params.get("n")
-    fill = params.get("fill")
-    if n is None:
-        share = params["coverage"] if fill is None else fill
-        n = n_for_coverage(params["r_max"], params["alpha"], share * lx * ly)
-    rad = radii(n, params["r_max"], params["alpha"])
-    x, y, r, st = place_radii(rad, lx, ly, params["boundary"], strategy=params["strategy"],
-                              method=params["method"], attempts=params["attempts"], seed=seed,
-                              cell=cell, progress=progress)
+    rad = radii(p.n_radii(), p.r_max, p.alpha)
+    x, y, r, st = place_radii(rad, p.lx, p.ly, p.boundary, strategy=p.strategy, method=p.method,
+                              attempts=p.attempts, seed=seed, cell=cell, progress=progress)
     st["seconds_total"] = time.perf_counter() - t0
-    if fill is not None:
-        st["fill_target"] = float(fill)
+    if p.fill is not None:
+        st["fill_target"] = float(p.fill)
         st["skipped_area"] = float(np.pi * (np.sum(rad * rad) - np.sum(r * r)))
-    return Packing.from_arrays(x, y, r, lx, ly, params["boundary"], params=params, seed=seed,
-                               stats=st)
+    return x, y, r, st

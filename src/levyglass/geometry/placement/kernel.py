@@ -9,7 +9,7 @@ import numpy as np
 from numba import njit
 
 from ...rng import next_double
-from ..packing import OVERLAP_TOL
+from ..params import OVERLAP_TOL
 from .bnb import _MAXD, _NFRAME, _bb_lst, _gbuffers
 from .cells import _alive_add, _bucket_of, _bucket_put, _build_cells, _fen_build, _fen_find, _kill_around, _rb_list
 from .closeroll import _move_close, _roll

@@ -9,7 +9,7 @@ import numpy as np
 from numba import njit
 
 from ...rng import bits_to_double, store_state, xoshiro_step
-from ..packing import OVERLAP_TOL
+from ..params import OVERLAP_TOL
 from .grid import _overlap
 
 

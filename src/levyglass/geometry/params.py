@@ -1,0 +1,142 @@
+"""Packing parameters: their allowed values, their one validation, a frozen record.
+
+Why this module exists: :func:`levyglass.pack`, sweep configurations and the CLI all take
+the same packing parameters.  They are checked here once (each bad value a ``ValueError``
+naming the parameter and its range, and a packing too big for this machine refused before
+anything is allocated), and travel as a :class:`PackParams`: frozen, with the box it
+implies.  The placement kernels (:mod:`levyglass.geometry.placement`) take a
+``PackParams`` and return arrays; :class:`~levyglass.geometry.packing.Packing` stores its
+``to_dict()`` with the disks.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from .._validation import check_choice, check_int, check_real
+
+__all__ = ["PackParams", "resolve_pack_params", "BOUNDARIES", "METHODS", "STRATEGIES",
+           "DEFAULT_ATTEMPTS", "MAX_ATTEMPTS", "OVERLAP_TOL"]
+
+BOUNDARIES = ("slab", "periodic")
+METHODS = ("random", "close", "roll")
+#: "trials" (the default): the paper's rule, uniform trials with a cap of ``attempts`` per
+#: disk; "free": the saturated limit of the same rule (attempts -> infinity), sampled exactly.
+STRATEGIES = ("trials", "free")
+#: The number of uniform trials a disk makes under the paper's rule.  The paper does not
+#: state it; 10**4 is levyglass's choice, recorded in every packing's parameters.
+DEFAULT_ATTEMPTS = 10_000
+#: At most this many trials a disk (more would run for days; the saturated limit of the
+#: rule is ``strategy="free"``).
+MAX_ATTEMPTS = 10**9
+#: Two disks overlap when their centres are closer than r_i + r_j - OVERLAP_TOL.
+OVERLAP_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class PackParams:
+    """The parameters of one packing, validated (build with :meth:`check`).
+
+    Lengths in units of r_min = 1.  ``lx = rs * r_max`` is the slab thickness (the paper's
+    L_x = R_S r_max), ``ly = aspect * lx`` the periodic width."""
+
+    alpha: float
+    r_max: float
+    rs: float = 6.0
+    aspect: float = 4.0
+    boundary: str = "slab"
+    fill: float | None = None
+    method: str = "random"
+    n: int | None = None
+    coverage: float = 1.0
+    strategy: str = "trials"
+    attempts: int = DEFAULT_ATTEMPTS
+
+    @property
+    def lx(self) -> float:
+        return self.rs * self.r_max
+
+    @property
+    def ly(self) -> float:
+        return self.aspect * self.lx
+
+    def to_dict(self) -> dict:
+        """The parameters as a plain dict (what a packing file records)."""
+        return asdict(self)
+
+    def n_radii(self) -> int:
+        """The number of radii of eq. (1): ``n``, or the smallest whose disks cover
+        ``coverage`` (maximal filling) or ``fill`` (paper Sec. V) of the box."""
+        if self.n is not None:
+            return self.n
+        from .radii import n_for_coverage
+
+        share = self.coverage if self.fill is None else self.fill
+        return n_for_coverage(self.r_max, self.alpha, share * self.lx * self.ly)
+
+    @classmethod
+    def check(cls, alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method="random",
+              n=None, coverage=1.0, strategy="trials", attempts=DEFAULT_ATTEMPTS,
+              check_memory=True) -> "PackParams":
+        """Validate :func:`levyglass.pack`'s parameters: the one validation of packing
+        parameters, shared by :func:`~levyglass.pack`, the sweep configurations and the
+        CLI.  With ``check_memory`` the number of radii is found in closed form
+        (:func:`~levyglass.geometry.radii.n_for_coverage`) and a packing that would not fit
+        in memory is refused (:mod:`levyglass.geometry.budget`) before anything is
+        allocated."""
+        alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
+        r_max = check_real("r_max", r_max, lo=1.0)
+        rs = check_real("rs", rs, lo=0.0, lo_open=True)
+        aspect = check_real("aspect", aspect, lo=0.0, lo_open=True)
+        boundary = check_choice("boundary", boundary, BOUNDARIES)
+        method = check_choice("method", method, METHODS)
+        strategy = check_choice("strategy", strategy, STRATEGIES)
+        if fill is not None:
+            fill = check_real("fill", fill, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+        if n is not None:
+            n = check_int("n", n, lo=1)
+        coverage = check_real("coverage", coverage, lo=0.0, lo_open=True)
+        if fill is not None and (n is not None or coverage != 1.0):
+            raise ValueError("fill sets the number of radii (paper §V); give fill, or n/coverage, not both")
+        attempts = check_int("attempts", attempts, lo=1, hi=MAX_ATTEMPTS)
+        from .radii import check_beta_span
+
+        check_beta_span(alpha, r_max)
+        lx = rs * r_max
+        ly = aspect * lx
+        if not math.isfinite(lx * ly):
+            raise ValueError(f"rs and aspect give a box lx * ly too large to represent "
+                             f"(rs={rs}, aspect={aspect}, r_max={r_max})")
+        if boundary == "slab" and 2 * r_max > lx:
+            raise ValueError(f"rs must be >= 2 for a slab (the largest disk must fit), got {rs}")
+        # a period must hold the largest disk with a few grid cells to spare (the kernels'
+        # cell ranges then never wrap onto themselves)
+        if boundary == "periodic" and lx < 2 * r_max + 4:
+            raise ValueError(f"rs must be >= 2 + 4/r_max for a periodic box (lx >= 2 r_max + 4), got rs={rs}")
+        if ly < 2 * r_max + 4:
+            raise ValueError(f"aspect must be >= (2 r_max + 4)/(rs r_max) (the periodic width ly must be "
+                             f">= 2 r_max + 4), got aspect={aspect}")
+        p = cls(alpha=alpha, r_max=r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
+                method=method, n=n, coverage=coverage, strategy=strategy, attempts=attempts)
+        if check_memory:
+            p._check_memory()
+        return p
+
+    def _check_memory(self) -> None:
+        from .budget import MAX_DISKS, check_budget, pack_bytes
+
+        n = self.n_radii()
+        name, value = ("n", self.n) if self.n is not None else ("r_max", self.r_max)
+        what = (f"a packing of {n:.3g} radii in a {self.lx:.4g} x {self.ly:.4g} box "
+                f"(r_max={self.r_max!r}, rs={self.rs!r}, aspect={self.aspect!r})")
+        if n > MAX_DISKS:
+            raise ValueError(f"{name}={value!r} is too large: {what} exceeds the {MAX_DISKS} disks "
+                             "the packing kernels can number")
+        check_budget(name, value, pack_bytes(n, self.lx, self.ly, self.strategy), what)
+
+
+def resolve_pack_params(alpha, r_max, **kw) -> tuple[dict, float, float]:
+    """:meth:`PackParams.check` as ``(params dict, lx, ly)``."""
+    p = PackParams.check(alpha, r_max, **kw)
+    return p.to_dict(), p.lx, p.ly
