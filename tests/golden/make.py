@@ -62,12 +62,32 @@ def transport_cases():
     return out
 
 
-def transport_digest(ds) -> str:
-    h = hashlib.sha256()
-    for name in sorted(ds.variables):
-        h.update(name.encode())
-        h.update(np.ascontiguousarray(ds[name].values).tobytes())
-    return h.hexdigest()
+#: The tallies a transport digest hashes, in this order: attributes of the result objects
+#: (:class:`levyglass.Transmission`, :class:`levyglass.Spread`).  Integer counts are hashed
+#: as one int64 array, float sums as one float64 array, then each array as it is; the
+#: dataset layout (variable names, attributes) does not enter, so renaming what
+#: ``to_dataset`` writes leaves the digests as they are.
+TRANSMISSION_TALLIES = (
+    ("n_rays", "transmitted", "reflected", "lost", "scatterings", "crossings",
+     "step_underflow", "step_overflow", "step_count"),
+    ("time_sum_transmitted", "time_sum_reflected", "step_sum", "step_sum2", "mfp"),
+    ("time_edges", "time_hist_transmitted", "time_hist_reflected", "time_underflow",
+     "time_overflow", "step_edges", "step_hist"),
+)
+SPREAD_TALLIES = (
+    ("n_walkers", "lost", "scatterings", "r_dropped"),
+    ("mfp",),
+    ("times", "samples", "sum_r2", "sum_r4", "r_edges", "p_rt"),
+)
+
+
+def transport_digest(res) -> str:
+    """SHA-256 of a transport result's tallies (:data:`TRANSMISSION_TALLIES` or
+    :data:`SPREAD_TALLIES`, by the result's type), independent of any file layout."""
+    ints, floats, arrays = (SPREAD_TALLIES if hasattr(res, "n_walkers") else TRANSMISSION_TALLIES)
+    return _h(np.array([getattr(res, k) for k in ints], dtype=np.int64),
+              np.array([getattr(res, k) for k in floats], dtype=np.float64),
+              *(getattr(res, k) for k in arrays))
 
 
 def compute() -> dict:
@@ -83,7 +103,7 @@ def compute() -> dict:
             res = lg.transmit(slab, **kw)
         else:
             res = lg.spread(box, **kw)
-        out["transport"][name] = transport_digest(res.to_dataset())
+        out["transport"][name] = transport_digest(res)
     return out
 
 
