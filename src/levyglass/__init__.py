@@ -32,10 +32,11 @@ _LAZY = {
     "fit_alpha_exp": "levyglass.geometry.analysis",
     # transport
     "transmit": "levyglass.transport.observables",
-    "Transmission": "levyglass.transport.observables",
+    "Transmission": "levyglass.transport.results",
     "spread": "levyglass.transport.observables",
-    "Spread": "levyglass.transport.observables",
+    "Spread": "levyglass.transport.results",
     "steps": "levyglass.transport.observables",
+    "StepLengths": "levyglass.transport.results",
     "trajectories": "levyglass.transport.observables",
     # analysis
     "fit_power_law": "levyglass.analysis.fits",

@@ -17,21 +17,21 @@ log-spaced bins with explicit underflow and overflow counts.
 from __future__ import annotations
 
 import itertools
-import json
 import logging
 import math
 import weakref
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from .._validation import check_choice, check_int, check_real
 from ..rng import resolve_seed, stream_states
 from . import kernels as K
+from .results import Spread, StepLengths, Transmission
 
 __all__ = ["transmit", "Transmission", "spread", "Spread", "steps", "StepLengths",
-           "trajectories", "INJECTIONS", "RAY_CHUNK", "WALKER_CHUNK"]
+           "trajectories", "INJECTIONS", "RAY_CHUNK", "WALKER_CHUNK"]  # result classes re-exported
 
 log = logging.getLogger(__name__)
 
@@ -45,17 +45,13 @@ WALKER_CHUNK = 1024
 MAX_STEPS = 10**9
 #: Bound on disk crossings within one step (a walker stuck in a loop is reported as lost).
 MAX_CROSS = 10**7
+#: Default bound on the points of one recorded path (``trajectories``, ``transmit(record=)``).
+MAX_POINTS = 100_000
 #: Default log-spaced ranges (decades) and bins per decade.
 TIME_RANGE = (-2.0, 10.0)
 STEP_RANGE = (-4.0, 6.0)
 BINS_PER_DECADE = 10
 _NOREC = np.empty((0, 2), dtype=np.float64)
-
-
-def _version() -> str:
-    from .. import __version__
-
-    return __version__
 
 
 def _workers(workers) -> int:
@@ -245,14 +241,17 @@ def _chunks(n, size):
 
 
 def _check_packing(packing, boundary, what):
+    """``packing`` checked for ``what``: a :class:`~levyglass.geometry.packing.Packing` of
+    the given ``boundary`` (``None``: either) whose periods the kernels can walk."""
     from ..geometry.packing import Packing
 
     if not isinstance(packing, Packing):
         raise ValueError(f"packing must be a levyglass Packing, got {type(packing).__name__}")
-    if packing.boundary != boundary:
+    if boundary is not None and packing.boundary != boundary:
         need = "a slab (boundary='slab')" if boundary == "slab" else "a periodic box (boundary='periodic')"
         raise ValueError(f"packing: {what} needs {need}, got boundary={packing.boundary!r}")
     _check_periods(packing)
+    return packing
 
 
 def _check_periods(packing):
@@ -269,290 +268,12 @@ def _check_periods(packing):
                              f"diagonals = {need:g} for transport (periodic images)")
 
 
-def _json(obj):
-    from .._json import json_default_str
-
-    return json.dumps(obj, sort_keys=True, default=json_default_str)
+def _check_mfp(mfp) -> float:
+    return check_real("mfp", mfp, lo=0.0, lo_open=True)
 
 
-#: parameters that may differ between runs that are merged: the stream key, and the packing
-#: sample (merging samples of one set of packing parameters is the disorder average)
-_MERGE_FREE = ("key", "packing_seed", "n_disks")
-
-
-def _merge_params(a: dict, b: dict, what: str) -> dict:
-    pa = {k: v for k, v in a.items() if k not in _MERGE_FREE}
-    pb = {k: v for k, v in b.items() if k not in _MERGE_FREE}
-    if _json(pa) != _json(pb):
-        diff = sorted(k for k in set(pa) | set(pb) if _json(pa.get(k)) != _json(pb.get(k)))
-        raise ValueError(f"cannot merge {what} with different configurations ({', '.join(diff)})")
-    out = dict(a)
-    if _json(a.get("packing_seed")) != _json(b.get("packing_seed")):
-        seeds = []
-        for v in (a.get("packing_seed"), b.get("packing_seed")):
-            seeds.extend(v if isinstance(v, list) else [v])
-        out["packing_seed"] = seeds
-        out.pop("n_disks", None)
-    return out
-
-
-# ============================================================================ step lengths
-@dataclass(eq=False)
-class StepLengths:
-    """Histogram of the actual step lengths l = s + s̄ between consecutive scatterings
-    (paper Fig. ps_3lambda).
-
-    Attributes
-    ----------
-    edges : ndarray, shape (nb + 1,)
-        Log-spaced bin edges (units of r_min).
-    counts : ndarray of int64, shape (nb,)
-    underflow, overflow : int
-        Steps shorter than ``edges[0]`` / longer than ``edges[-1]``.
-    n : int
-        Number of steps tallied (including under/overflow).
-    total, total2 : float
-        Sum of l and of l^2 over the steps (exact mean, not binned).
-    seed : int or None
-        The root seed of the run (set by :func:`steps`; ``None`` after a merge of runs
-        with different seeds).
-    """
-
-    edges: np.ndarray
-    counts: np.ndarray
-    underflow: int = 0
-    overflow: int = 0
-    n: int = 0
-    total: float = 0.0
-    total2: float = 0.0
-    seed: int | None = None
-
-    @property
-    def density(self) -> np.ndarray:
-        """p_s(l): counts / (n * bin width), normalised over all steps (shape (nb,))."""
-        w = np.diff(self.edges)
-        return self.counts / (max(self.n, 1) * w)
-
-    @property
-    def centers(self) -> np.ndarray:
-        """Geometric bin centres, shape (nb,)."""
-        return np.sqrt(self.edges[1:] * self.edges[:-1])
-
-    @property
-    def mean(self) -> float:
-        """Mean step length <l> (nan if no step)."""
-        return self.total / self.n if self.n else float("nan")
-
-    @property
-    def mean_error(self) -> float:
-        """Standard error of :attr:`mean`."""
-        if self.n < 2:
-            return float("nan")
-        var = (self.total2 - self.n * self.mean ** 2) / (self.n - 1)
-        return math.sqrt(max(var, 0.0) / self.n)
-
-    @classmethod
-    def _from_full(cls, edges, full, n, total, total2):
-        return cls(edges=edges, counts=full[1:-1].copy(), underflow=int(full[0]),
-                   overflow=int(full[-1]), n=int(n), total=float(total), total2=float(total2))
-
-    def merge(self, other: "StepLengths") -> "StepLengths":
-        if not np.array_equal(self.edges, other.edges):
-            raise ValueError("cannot merge step histograms with different edges")
-        return StepLengths(self.edges, self.counts + other.counts, self.underflow + other.underflow,
-                           self.overflow + other.overflow, self.n + other.n,
-                           self.total + other.total, self.total2 + other.total2,
-                           seed=self.seed if self.seed == other.seed else None)
-
-
-# ============================================================================ transmission
-@dataclass(eq=False)
-class Transmission:
-    """Tallies of a transmission run through a slab (paper §IV.A-B).
-
-    Attributes
-    ----------
-    n_rays, transmitted, reflected, lost : int
-        Rays injected; rays that reached x = lx; that came back to x = 0; that hit
-        ``max_steps`` (or the crossing bound) and count as neither.
-    scatterings : int
-        Scattering events over all rays (int64).
-    crossings : int
-        Disk crossings over all rays.
-    time_edges : ndarray, shape (nt + 1,)
-        Log-spaced exit-time bins (time = path length, units of r_min).
-    time_hist_transmitted, time_hist_reflected : ndarray of int64, shape (nt,)
-    time_underflow, time_overflow : ndarray of int64, shape (2,)
-        (transmitted, reflected) exit times below / above the bins.
-    time_sum_transmitted, time_sum_reflected : float
-        Sums of exit times (mean exit times without binning).
-    step_edges : ndarray, shape (nl + 1,)
-    step_hist : ndarray of int64, shape (nl,)
-        Step lengths l between consecutive scatterings (the injection step and steps ending
-        at a wall are not complete steps and are left out).
-    step_underflow, step_overflow, step_count : int
-    step_sum, step_sum2 : float
-    mfp : float
-    seed : int or tuple of int
-        Root seed (a tuple after :meth:`merge`).
-    params : dict
-        Resolved configuration (injection, bounds, key, packing parameters).
-    """
-
-    n_rays: int
-    transmitted: int
-    reflected: int
-    lost: int
-    scatterings: int
-    crossings: int
-    time_edges: np.ndarray
-    time_hist_transmitted: np.ndarray
-    time_hist_reflected: np.ndarray
-    time_underflow: np.ndarray
-    time_overflow: np.ndarray
-    time_sum_transmitted: float
-    time_sum_reflected: float
-    step_edges: np.ndarray
-    step_hist: np.ndarray
-    step_underflow: int
-    step_overflow: int
-    step_count: int
-    step_sum: float
-    step_sum2: float
-    mfp: float
-    seed: object
-    params: dict = field(default_factory=dict)
-    paths: list = field(default_factory=list)
-
-    @property
-    def transmission(self) -> float:
-        """T = transmitted / n_rays."""
-        return self.transmitted / self.n_rays
-
-    @property
-    def reflection(self) -> float:
-        """R = reflected / n_rays."""
-        return self.reflected / self.n_rays
-
-    @property
-    def transmission_error(self) -> float:
-        """Binomial standard error sqrt(T (1 - T) / n_rays)."""
-        t = self.transmission
-        return math.sqrt(max(t * (1.0 - t), 0.0) / self.n_rays)
-
-    @property
-    def steps(self) -> StepLengths:
-        """The step-length histogram as :class:`StepLengths`."""
-        return StepLengths(self.step_edges, self.step_hist, self.step_underflow,
-                           self.step_overflow, self.step_count, self.step_sum, self.step_sum2,
-                           seed=self.seed if isinstance(self.seed, int) else None)
-
-    @property
-    def time_centers(self) -> np.ndarray:
-        return np.sqrt(self.time_edges[1:] * self.time_edges[:-1])
-
-    def __repr__(self) -> str:
-        return (f"Transmission(n_rays={self.n_rays}, T={self.transmission:.6g} ± "
-                f"{self.transmission_error:.2g}, reflected={self.reflected}, lost={self.lost}, "
-                f"scatterings={self.scatterings}, mfp={self.mfp:g})")
-
-    def summary(self) -> dict:
-        """JSON-ready scalars."""
-        return dict(n_rays=self.n_rays, transmitted=self.transmitted, reflected=self.reflected,
-                    lost=self.lost, transmission=self.transmission,
-                    transmission_error=self.transmission_error, scatterings=self.scatterings,
-                    crossings=self.crossings, mfp=self.mfp, seed=self.seed,
-                    mean_step=self.steps.mean,
-                    mean_time_transmitted=(self.time_sum_transmitted / self.transmitted
-                                           if self.transmitted else None),
-                    mean_time_reflected=(self.time_sum_reflected / self.reflected
-                                         if self.reflected else None))
-
-    # ------------------------------------------------------------------ merging
-    def merge(self, other: "Transmission") -> "Transmission":
-        """Combine two runs on the same slab and configuration: counts add exactly."""
-        if not isinstance(other, Transmission):
-            raise ValueError("can only merge a Transmission with a Transmission")
-        if not (np.array_equal(self.time_edges, other.time_edges)
-                and np.array_equal(self.step_edges, other.step_edges)):
-            raise ValueError("cannot merge transmissions with different bins")
-        if self.mfp != other.mfp:
-            raise ValueError(f"cannot merge transmissions with different mfp ({self.mfp} vs {other.mfp})")
-        params = _merge_params(self.params, other.params, "transmissions")
-        sa = self.seed if isinstance(self.seed, tuple) else (self.seed,)
-        sb = other.seed if isinstance(other.seed, tuple) else (other.seed,)
-        return Transmission(
-            n_rays=self.n_rays + other.n_rays, transmitted=self.transmitted + other.transmitted,
-            reflected=self.reflected + other.reflected, lost=self.lost + other.lost,
-            scatterings=self.scatterings + other.scatterings,
-            crossings=self.crossings + other.crossings, time_edges=self.time_edges,
-            time_hist_transmitted=self.time_hist_transmitted + other.time_hist_transmitted,
-            time_hist_reflected=self.time_hist_reflected + other.time_hist_reflected,
-            time_underflow=self.time_underflow + other.time_underflow,
-            time_overflow=self.time_overflow + other.time_overflow,
-            time_sum_transmitted=self.time_sum_transmitted + other.time_sum_transmitted,
-            time_sum_reflected=self.time_sum_reflected + other.time_sum_reflected,
-            step_edges=self.step_edges, step_hist=self.step_hist + other.step_hist,
-            step_underflow=self.step_underflow + other.step_underflow,
-            step_overflow=self.step_overflow + other.step_overflow,
-            step_count=self.step_count + other.step_count,
-            step_sum=self.step_sum + other.step_sum, step_sum2=self.step_sum2 + other.step_sum2,
-            mfp=self.mfp, seed=sa + sb, params=params)
-
-    # ------------------------------------------------------------------ xarray
-    _SCALARS = ("n_rays", "transmitted", "reflected", "lost", "scatterings", "crossings",
-                "step_underflow", "step_overflow", "step_count")
-    _FLOATS = ("time_sum_transmitted", "time_sum_reflected", "step_sum", "step_sum2", "mfp")
-
-    def to_dataset(self):
-        """An ``xarray.Dataset`` with dims ``t_bin``, ``t_edge``, ``l_bin``, ``l_edge``,
-        ``side`` (transmitted, reflected); attrs hold the configuration, seed and version."""
-        import xarray as xr
-
-        ds = xr.Dataset(
-            {
-                "time_edges": ("t_edge", self.time_edges),
-                "time_hist_transmitted": ("t_bin", self.time_hist_transmitted),
-                "time_hist_reflected": ("t_bin", self.time_hist_reflected),
-                "time_underflow": ("side", self.time_underflow),
-                "time_overflow": ("side", self.time_overflow),
-                "step_edges": ("l_edge", self.step_edges),
-                "step_hist": ("l_bin", self.step_hist),
-            },
-            coords={"t_bin": np.sqrt(self.time_edges[1:] * self.time_edges[:-1]),
-                    "l_bin": np.sqrt(self.step_edges[1:] * self.step_edges[:-1]),
-                    "side": ["transmitted", "reflected"]},
-        )
-        for k in self._SCALARS:
-            ds.attrs[k] = int(getattr(self, k))
-        for k in self._FLOATS:
-            ds.attrs[k] = float(getattr(self, k))
-        ds.attrs["transmission"] = self.transmission
-        ds.attrs["transmission_error"] = self.transmission_error
-        ds.attrs["seed"] = _json(self.seed)
-        ds.attrs["params"] = _json(self.params)
-        ds.attrs["kind"] = "levyglass-transmission"
-        ds.attrs["levyglass_version"] = _version()
-        return ds
-
-    @classmethod
-    def from_dataset(cls, ds) -> "Transmission":
-        """Inverse of :meth:`to_dataset`."""
-        if ds.attrs.get("kind") != "levyglass-transmission":
-            raise ValueError("dataset is not a levyglass transmission (attrs['kind'])")
-        seed = json.loads(ds.attrs["seed"])
-        if isinstance(seed, list):
-            seed = tuple(seed)
-        kw = {k: int(ds.attrs[k]) for k in cls._SCALARS}
-        kw.update({k: float(ds.attrs[k]) for k in cls._FLOATS})
-        return cls(time_edges=np.asarray(ds["time_edges"].values, dtype=np.float64),
-                   time_hist_transmitted=np.asarray(ds["time_hist_transmitted"].values, dtype=np.int64),
-                   time_hist_reflected=np.asarray(ds["time_hist_reflected"].values, dtype=np.int64),
-                   time_underflow=np.asarray(ds["time_underflow"].values, dtype=np.int64),
-                   time_overflow=np.asarray(ds["time_overflow"].values, dtype=np.int64),
-                   step_edges=np.asarray(ds["step_edges"].values, dtype=np.float64),
-                   step_hist=np.asarray(ds["step_hist"].values, dtype=np.int64),
-                   seed=seed, params=json.loads(ds.attrs["params"]), **kw)
+def _check_injection(injection) -> str:
+    return check_choice("injection", injection, tuple(INJECTIONS))
 
 
 def _packing_params(packing):
@@ -605,19 +326,33 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
     -------
     Transmission
     """
-    _check_packing(packing, "slab", "transmit")
+    packing = _check_packing(packing, "slab", "transmit")
     n_rays = check_int("n_rays", n_rays, lo=1)
-    mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
-    injection = check_choice("injection", injection, tuple(INJECTIONS))
+    mfp = _check_mfp(mfp)
+    injection = _check_injection(injection)
     max_steps = check_int("max_steps", max_steps, lo=1, hi=2**62)
     record = check_int("record", record, lo=0)
     workers = _workers(workers)
     tedges = _log_edges("time_bins", time_bins, TIME_RANGE)
     ledges = _log_edges("step_bins", step_bins, STEP_RANGE)
+    record = min(record, n_rays)
+    if record:
+        _check_trajectory_memory(record, MAX_POINTS, "record")
+    seed = resolve_seed(seed)
+    res = _transmit(packing, n_rays, mfp, seed, workers, injection, max_steps, tedges, ledges,
+                    key, progress)
+    if record:
+        res.paths = _trajectories(packing, record, mfp, seed, MAX_POINTS, injection, (key, "paths"))
+    return res
+
+
+def _transmit(packing, n_rays, mfp, seed, workers, injection, max_steps, tedges, ledges, key,
+              progress) -> Transmission:
+    """:func:`transmit` on checked arguments (``seed`` resolved, ``tedges``/``ledges`` the
+    bin edges): run the chunks and reduce their tallies in chunk order."""
     _check_memory("n_rays", n_rays, _chunk_bytes(n_rays, RAY_CHUNK, K.C_NCOUNT + K.F_NSUM
                                                   + 2 * tedges.size + ledges.size + 8),
                   f"the tallies of {n_rays} rays")
-    seed = resolve_seed(seed)
     g = _grid(packing)
     E = g.E
     tlo, tinv, tnb = _bin_params(tedges)
@@ -664,124 +399,10 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
     if res.lost:
         log.warning("transmit: %d of %d rays lost (max_steps=%d or stuck); they count as "
                     "neither transmitted nor reflected", res.lost, n_rays, max_steps)
-    if record:
-        res.paths = trajectories(packing, min(record, n_rays), mfp=mfp, seed=seed,
-                                 injection=injection, key=(key, "paths"))
     return res
 
 
 # ============================================================================ spreading
-@dataclass(eq=False)
-class Spread:
-    """Displacements of walkers in a periodic box at fixed times (paper §IV.B, eq. prt_scaling).
-
-    Attributes
-    ----------
-    times : ndarray, shape (nt,)
-        Sampling times (= path length, units of r_min).
-    n_walkers, lost, scatterings : int
-    samples : ndarray of int64, shape (nt,)
-        Walkers sampled at each time (n_walkers unless some were lost).
-    sum_r2, sum_r4 : ndarray of float64, shape (nt,)
-        Sums of r^2 and r^4 over walkers (r = |unwrapped displacement|).
-    r_edges : ndarray, shape (nr + 1,)
-    p_rt : ndarray of int64, shape (nt, nr)
-        Counts of r in each bin (last bin closed); ``r_dropped`` samples fell outside.
-    mfp, seed, params
-    """
-
-    times: np.ndarray
-    n_walkers: int
-    lost: int
-    scatterings: int
-    samples: np.ndarray
-    sum_r2: np.ndarray
-    sum_r4: np.ndarray
-    r_edges: np.ndarray
-    p_rt: np.ndarray
-    r_dropped: int
-    mfp: float
-    seed: object
-    params: dict = field(default_factory=dict)
-
-    @property
-    def msd(self) -> np.ndarray:
-        """Mean square displacement <r^2>(t), shape (nt,)."""
-        return self.sum_r2 / np.maximum(self.samples, 1)
-
-    @property
-    def msd_error(self) -> np.ndarray:
-        """Standard error of :attr:`msd` over walkers, shape (nt,)."""
-        n = self.samples.astype(np.float64)
-        m = self.msd
-        var = (self.sum_r4 - n * m * m) / np.maximum(n - 1, 1)
-        return np.sqrt(np.maximum(var, 0.0) / np.maximum(n, 1))
-
-    @property
-    def density(self) -> np.ndarray:
-        """P(r, t) normalised per time over the radial bin widths, shape (nt, nr):
-        the probability density of r = |displacement| (integrates to 1 over r)."""
-        w = np.diff(self.r_edges)
-        return self.p_rt / (np.maximum(self.samples, 1)[:, None] * w[None, :])
-
-    def __repr__(self) -> str:
-        return (f"Spread(n_walkers={self.n_walkers}, times={self.times.size}, lost={self.lost}, "
-                f"mfp={self.mfp:g})")
-
-    def merge(self, other: "Spread") -> "Spread":
-        """Combine two runs with the same times, bins and configuration (counts add)."""
-        if not (np.array_equal(self.times, other.times) and np.array_equal(self.r_edges, other.r_edges)):
-            raise ValueError("cannot merge spreads with different times or r bins")
-        if self.mfp != other.mfp:
-            raise ValueError("cannot merge spreads with different mfp")
-        params = _merge_params(self.params, other.params, "spreads")
-        sa = self.seed if isinstance(self.seed, tuple) else (self.seed,)
-        sb = other.seed if isinstance(other.seed, tuple) else (other.seed,)
-        return Spread(self.times, self.n_walkers + other.n_walkers, self.lost + other.lost,
-                      self.scatterings + other.scatterings, self.samples + other.samples,
-                      self.sum_r2 + other.sum_r2, self.sum_r4 + other.sum_r4, self.r_edges,
-                      self.p_rt + other.p_rt, self.r_dropped + other.r_dropped, self.mfp,
-                      sa + sb, params)
-
-    def to_dataset(self):
-        """``xarray.Dataset`` with dims ``time``, ``r_bin``, ``r_edge``."""
-        import xarray as xr
-
-        ds = xr.Dataset(
-            {"samples": ("time", self.samples), "sum_r2": ("time", self.sum_r2),
-             "sum_r4": ("time", self.sum_r4), "msd": ("time", self.msd),
-             "msd_error": ("time", self.msd_error), "r_edges": ("r_edge", self.r_edges),
-             "p_rt": (("time", "r_bin"), self.p_rt)},
-            coords={"time": self.times, "r_bin": 0.5 * (self.r_edges[1:] + self.r_edges[:-1])},
-        )
-        for k in ("n_walkers", "lost", "scatterings", "r_dropped"):
-            ds.attrs[k] = int(getattr(self, k))
-        ds.attrs["mfp"] = self.mfp
-        ds.attrs["seed"] = _json(self.seed)
-        ds.attrs["params"] = _json(self.params)
-        ds.attrs["kind"] = "levyglass-spread"
-        ds.attrs["levyglass_version"] = _version()
-        return ds
-
-    @classmethod
-    def from_dataset(cls, ds) -> "Spread":
-        if ds.attrs.get("kind") != "levyglass-spread":
-            raise ValueError("dataset is not a levyglass spread (attrs['kind'])")
-        seed = json.loads(ds.attrs["seed"])
-        if isinstance(seed, list):
-            seed = tuple(seed)
-        return cls(times=np.asarray(ds["time"].values, dtype=np.float64),
-                   n_walkers=int(ds.attrs["n_walkers"]), lost=int(ds.attrs["lost"]),
-                   scatterings=int(ds.attrs["scatterings"]),
-                   samples=np.asarray(ds["samples"].values, dtype=np.int64),
-                   sum_r2=np.asarray(ds["sum_r2"].values, dtype=np.float64),
-                   sum_r4=np.asarray(ds["sum_r4"].values, dtype=np.float64),
-                   r_edges=np.asarray(ds["r_edges"].values, dtype=np.float64),
-                   p_rt=np.asarray(ds["p_rt"].values, dtype=np.int64),
-                   r_dropped=int(ds.attrs["r_dropped"]), mfp=float(ds.attrs["mfp"]), seed=seed,
-                   params=json.loads(ds.attrs["params"]))
-
-
 def _check_times(times):
     try:
         t = np.atleast_1d(np.asarray(times, dtype=np.float64))
@@ -882,16 +503,22 @@ def spread(packing, n_walkers, times, *, mfp=1.0, seed=None, workers=None, r_bin
     -------
     Spread
     """
-    _check_packing(packing, "periodic", "spread")
+    packing = _check_packing(packing, "periodic", "spread")
     n_walkers = check_int("n_walkers", n_walkers, lo=1)
-    mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
+    mfp = _check_mfp(mfp)
     times = _check_times(times)
     max_steps = check_int("max_steps", max_steps, lo=1, hi=2**62)
     workers = _workers(workers)
     if packing.turbid_fraction <= 0:
         raise ValueError("packing: no turbid region to start walkers in")
     r_edges = _r_edges(r_bins, float(times[-1]))
-    seed = resolve_seed(seed)
+    return _spread(packing, n_walkers, times, mfp, resolve_seed(seed), workers, r_edges,
+                   max_steps, key, progress)
+
+
+def _spread(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key,
+            progress) -> Spread:
+    """:func:`spread` on checked arguments."""
     c, samples, s2, s4, prt, _, _ = _walk(packing, n_walkers, times, mfp, seed, workers, r_edges,
                                           max_steps, key, _log_edges("step_bins", None, STEP_RANGE),
                                           progress)
@@ -925,31 +552,29 @@ def steps(packing, n_rays, *, mfp=1.0, seed=None, workers=None, bins=None, durat
     -------
     StepLengths
     """
-    from ..geometry.packing import Packing
-
-    if not isinstance(packing, Packing):
-        raise ValueError(f"packing must be a levyglass Packing, got {type(packing).__name__}")
+    packing = _check_packing(packing, None, "steps")
     n_rays = check_int("n_rays", n_rays, lo=1)
-    mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
-    _check_periods(packing)
+    mfp = _check_mfp(mfp)
+    injection = _check_injection(injection)
+    workers = _workers(workers)
+    ledges = _log_edges("bins", bins, STEP_RANGE)
     if packing.boundary == "slab":
-        t = transmit(packing, n_rays, mfp=mfp, seed=seed, workers=workers, injection=injection,
-                     step_bins=bins, key=key)
+        t = _transmit(packing, n_rays, mfp, resolve_seed(seed), workers, injection, MAX_STEPS,
+                      _log_edges("time_bins", None, TIME_RANGE), ledges, key, False)
         return t.steps
     duration = 1000.0 * mfp if duration is None else check_real("duration", duration, lo=0.0,
                                                                    lo_open=True)
-    ledges = _log_edges("bins", bins, STEP_RANGE)
     seed = resolve_seed(seed)
-    c, _, _, _, _, lh, f = _walk(packing, n_rays, np.array([duration]), mfp, seed,
-                                 _workers(workers), np.array([0.0, duration * 2]), MAX_STEPS,
-                                 key, ledges, name="n_rays")
+    c, _, _, _, _, lh, f = _walk(packing, n_rays, np.array([duration]), mfp, seed, workers,
+                                 np.array([0.0, duration * 2]), MAX_STEPS, key, ledges,
+                                 name="n_rays")
     st = StepLengths._from_full(ledges, lh, c[K.C_STEPS], f[K.F_STEP_SUM], f[K.F_STEP_SUM2])
     st.seed = seed
     return st
 
 
 # ============================================================================ trajectories
-def trajectories(packing, n_rays, *, mfp=1.0, seed=None, max_points=100_000,
+def trajectories(packing, n_rays, *, mfp=1.0, seed=None, max_points=MAX_POINTS,
                  injection="isotropic", key="trajectories"):
     """Paths of a few rays (slab: injected at x = 0 until they leave) or walkers (periodic:
     from the turbid region until ``max_points``), like paper Fig. 3b.
@@ -960,19 +585,23 @@ def trajectories(packing, n_rays, *, mfp=1.0, seed=None, max_points=100_000,
         Unwrapped points: start, every disk entry and exit, every scattering, the exit.
         A path is cut at ``max_points`` points.
     """
-    from ..geometry.packing import Packing
-
-    if not isinstance(packing, Packing):
-        raise ValueError(f"packing must be a levyglass Packing, got {type(packing).__name__}")
+    packing = _check_packing(packing, None, "trajectories")
     n_rays = check_int("n_rays", n_rays, lo=1)
-    mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
+    mfp = _check_mfp(mfp)
     max_points = check_int("max_points", max_points, lo=2)
-    _check_periods(packing)
-    injection = check_choice("injection", injection, tuple(INJECTIONS))
+    injection = _check_injection(injection)
+    _check_trajectory_memory(n_rays, max_points, "n_rays")
+    return _trajectories(packing, n_rays, mfp, resolve_seed(seed), max_points, injection, key)
+
+
+def _check_trajectory_memory(n_rays, max_points, name):
     _check_memory("max_points", max_points, 16.0 * max_points * 2,
                   f"a path buffer of {max_points} points")
-    _check_memory("n_rays", n_rays, 200.0 * n_rays, f"the states and lists of {n_rays} paths")
-    seed = resolve_seed(seed)
+    _check_memory(name, n_rays, 200.0 * n_rays, f"the states and lists of {n_rays} paths")
+
+
+def _trajectories(packing, n_rays, mfp, seed, max_points, injection, key) -> list:
+    """:func:`trajectories` on checked arguments."""
     g = _grid(packing)
     E = g.E
     states = stream_states(seed, key, n_rays)
