@@ -122,7 +122,7 @@ def test_merge_is_exact():
 def test_dataset_round_trip(tmp_path):
     a = lg.transmit(SLAB, 3000, seed=1)
     ds = a.to_dataset()
-    assert {"t_bin", "l_bin"} <= set(ds.dims)
+    assert set(ds.dims) == {"side", "time", "step_length", "nv"}
     assert ds.attrs["seed"] == "1" and "levyglass_version" in ds.attrs
     assert json.loads(ds.attrs["params"])["injection"] == "isotropic"
     f = tmp_path / "t.nc"

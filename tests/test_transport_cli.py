@@ -46,9 +46,19 @@ def test_spread_and_steps(files, capsys):
                  "--seed", "1", "--json"]) == 0
     j = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert len(j["msd"]) == 5 and np.all(np.diff(j["msd"]) > 0)
-    assert main(["steps", str(box), "--rays", "50", "--duration", "200", "--seed", "1", "--json"]) == 0
+    out = d / "st.nc"
+    assert main(["steps", str(box), "--rays", "50", "--duration", "200", "--seed", "1", "--json",
+                 "-o", str(out)]) == 0
     j = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert j["n"] > 0 and j["mean"] > 1.0
+    import xarray as xr
+
+    from levyglass.transport.results import StepLengths
+
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        assert ds.attrs["kind"] == "levyglass-steps" and "step_hist" in ds
+        st = StepLengths.from_dataset(ds.load())
+    assert st.n == j["n"] and st.seed == 1 and st.mfp == 1.0
 
 
 def test_plot_trajectory(files, capsys):

@@ -148,20 +148,11 @@ def register(cli, plot):
     @_common
     def steps_cmd(packing, rays, duration, mfp, seed, workers, as_json, output):
         """Step lengths l = s + s̄ between scatterings in PACKING (paper Fig. ps_3lambda)."""
-        import xarray as xr
-
         from ..transport.observables import steps
 
         p = _load(packing)
         st = steps(p, rays, mfp=mfp, seed=seed, workers=workers, duration=duration)
-        if output:
-            ds = xr.Dataset({"edges": ("l_edge", st.edges), "counts": ("l_bin", st.counts),
-                             "density": ("l_bin", st.density)},
-                            coords={"l_bin": st.centers},
-                            attrs=dict(n=st.n, underflow=st.underflow, overflow=st.overflow,
-                                       total=st.total, total2=st.total2, mfp=mfp, seed=st.seed,
-                                       kind="levyglass-steps"))
-            _write(ds, output)
+        _write(st.to_dataset(), output)
         if as_json:
             emit_json(dict(packing=str(packing), n=st.n, mean=st.mean, mean_error=st.mean_error,
                            seed=st.seed, mfp=mfp, edges=st.edges, counts=st.counts))

@@ -95,18 +95,23 @@ def encode_result(kind: str, key: str, params: dict, ds, *, seed: int, root_seed
     """The netCDF4 bytes of a task's result file (run where the task ran).
 
     The dataset's own attributes and encodings are dropped and the task's attributes set
-    (``key``, ``kind``, ``params`` as JSON, ``seed``, ``root_seed``, ``config_hash``,
-    ``levyglass_version``, ``format``, ``format_version`` and a completion mark).  Files
+    (``Conventions``, ``key``, ``kind``, ``params`` as JSON, ``seed``, ``root_seed``,
+    ``config_hash``, ``levyglass_version``, ``format``, ``format_version`` and a completion
+    mark); variables without ``units``/``long_name`` get them (:func:`levyglass._cf.describe`).  Files
     are always made this one way (in memory, h5netcdf), so equal inputs give equal bytes
     on the same software stack; HDF5 time tracking is checked to be off.
     """
     import h5py
 
+    from .._cf import CONVENTIONS, KIND_VARIABLES, describe
+
     ds = ds.copy()
     ds.attrs = {}
     for v in ds.variables.values():
         v.encoding = {}
+    describe(ds, KIND_VARIABLES.get(kind))
     ds.attrs.update({
+        "Conventions": CONVENTIONS,
         "format": TASK_FORMAT,
         "format_version": np.int64(FORMAT_VERSION),
         "key": key,
@@ -393,7 +398,12 @@ class Store:
         return path
 
     def read(self, key: str):
-        """The result of task ``key`` as an in-memory ``xarray.Dataset`` (with attrs)."""
+        """The result of task ``key`` as an in-memory ``xarray.Dataset`` (with attrs).
+
+        Transport results of the flat layout (``time_edges``, ``time_hist_transmitted``,
+        ...; ``r_edges``, ``p_rt``) come in the CF layout of
+        :mod:`levyglass.transport.results`, and every variable has ``units`` and
+        ``long_name``, whichever levyglass wrote the file."""
         import xarray as xr
 
         f = self.task_path(key)
@@ -403,9 +413,7 @@ class Store:
             raise ValueError(f"{f}: damaged task file")
         with xr.open_dataset(f, engine="h5netcdf") as ds:
             out = ds.load()
-        out.attrs.pop("_NCProperties", None)
-        out.attrs["params"] = json.loads(out.attrs["params"])
-        return out
+        return _layout(out)
 
     @contextlib.contextmanager
     def lock(self):
@@ -558,11 +566,15 @@ class Store:
             coords["n_tasks"] = len(members)
             out.append(ds.expand_dims("task").assign_coords({n: ("task", [v]) for n, v in coords.items()}))
         try:
-            res = xr.concat(out, dim="task", join="exact", combine_attrs="drop")
+            res = xr.concat(out, dim="task", join="exact", combine_attrs="drop_conflicts")
         except ValueError as e:
             raise ValueError(f"{kind} tasks with different coordinates cannot be concatenated ({e})") from None
-        res.attrs = {"kind": kind, "merge": str(merge)}
-        return res
+        from .._cf import CONVENTIONS, KIND_VARIABLES, describe
+
+        res.attrs = {"Conventions": CONVENTIONS, "title": f"levyglass results: {kind} tasks",
+                     "kind": kind, "merge": str(merge)}
+        res["key"].attrs.update(long_name="task key" if not merge else "keys of the tasks summed, joined by +")
+        return describe(res, KIND_VARIABLES.get(kind))
 
 
 def _add(a, b, what):
@@ -574,8 +586,24 @@ def _add(a, b, what):
             raise ValueError(f"{what} have different coordinate {c!r} and cannot be merged")
     out = a.copy()
     for v in a.data_vars:
-        out[v] = a[v] + b[v]
+        out[v] = (a[v] + b[v]).assign_attrs(a[v].attrs)
     return out
+
+
+def _layout(ds):
+    """A task file's dataset as :meth:`Store.read` gives it: ``params`` parsed, bounds
+    variables as coordinates, transport results in the CF layout
+    (:func:`levyglass.transport.results.upgrade_dataset`), CF attributes on every variable."""
+    from .._cf import KIND_VARIABLES, describe
+    from ..transport.results import upgrade_dataset
+
+    ds.attrs.pop("_NCProperties", None)
+    ds.attrs["params"] = json.loads(ds.attrs["params"])
+    kind = _str(ds.attrs.get("kind"))
+    bnds = [str(v.attrs["bounds"]) for v in ds.variables.values() if "bounds" in v.attrs]
+    ds = ds.set_coords([b for b in bnds if b in ds.data_vars])
+    ds = upgrade_dataset(ds, kind)
+    return describe(ds, KIND_VARIABLES.get(kind))
 
 
 def _format_group(v):

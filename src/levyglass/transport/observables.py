@@ -5,7 +5,10 @@ Why this module exists: it is the public face of the ray kernels.  It validates 
 splits the rays into fixed chunks that each own a random stream (so a seed fixes the
 result whatever the number of threads), runs the chunks on threads over the ``nogil``
 kernels of :mod:`levyglass.transport.kernels`, reduces the per-chunk tallies in chunk
-order, and wraps them in mergeable result objects with xarray round trips.
+order, and wraps them in the mergeable result objects of
+:mod:`levyglass.transport.results` (re-exported here).  Each public function (``transmit``,
+``spread``, ``steps``, ``trajectories``) checks its arguments once and calls a private
+implementation.
 
 Conventions: lengths and times in units of r_min (speed 1, so time = path length).
 Injection (``transmit``): at x = 0, y uniform in [0, ly); by default the first direction
@@ -545,12 +548,27 @@ def steps(packing, n_rays, *, mfp=1.0, seed=None, workers=None, bins=None, durat
 
     Parameters
     ----------
+    packing : Packing
+        A slab or a periodic box.
+    n_rays : int
+        Rays (slab) or walkers (periodic box), >= 1.
+    mfp, seed, workers, injection, key
+        As for :func:`transmit` (``injection`` on a slab only).
     bins : int or array_like, optional
         Bins per decade on 1e-4..1e6 or explicit log-spaced edges.
+    duration : float, optional
+        Path length each walker walks in a periodic box (> 0).
 
     Returns
     -------
     StepLengths
+        ``st.centers``, ``st.density``, ``st.mean``; ``st.to_dataset()`` gives the CF
+        dataset (``step_length`` with ``step_length_bounds``, ``step_hist``, ...).
+
+    Examples
+    --------
+    >>> st = lg.steps(lg.load_packing("pack.h5"), 10_000, seed=5)  # doctest: +SKIP
+    >>> st.to_dataset().to_netcdf("steps.nc")                 # doctest: +SKIP
     """
     packing = _check_packing(packing, None, "steps")
     n_rays = check_int("n_rays", n_rays, lo=1)
@@ -570,6 +588,9 @@ def steps(packing, n_rays, *, mfp=1.0, seed=None, workers=None, bins=None, durat
                                  name="n_rays")
     st = StepLengths._from_full(ledges, lh, c[K.C_STEPS], f[K.F_STEP_SUM], f[K.F_STEP_SUM2])
     st.seed = seed
+    st.mfp = mfp
+    st.params = dict(duration=duration, max_steps=MAX_STEPS, max_cross=MAX_CROSS, key=key,
+                     chunk=WALKER_CHUNK, **_packing_params(packing))
     return st
 
 

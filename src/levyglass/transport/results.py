@@ -1,13 +1,39 @@
 """Transport results: the mergeable tallies of ``transmit``, ``spread`` and ``steps``.
 
 Why this module exists: a run's result is a set of exact accumulators (int64 counts and
-histograms, float64 sums) that add when runs are merged, and that round-trip through an
-``xarray.Dataset`` (and so a netCDF file).  :class:`Transmission` (rays through a slab),
-:class:`Spread` (walkers in a periodic box) and :class:`StepLengths` (the step-length
-histogram) live here, apart from the code that computes them
+histograms, float64 sums) that add when runs are merged, and that round-trip through a
+self-describing ``xarray.Dataset`` (and so a netCDF file).  :class:`Transmission` (rays
+through a slab), :class:`Spread` (walkers in a periodic box) and :class:`StepLengths` (the
+step-length histogram) live here, apart from the code that computes them
 (:mod:`levyglass.transport.observables`).
 
-Conventions: lengths and times in units of r_min (speed 1, so time = path length).
+Datasets follow the CF conventions (:mod:`levyglass._cf`): every variable and coordinate
+has ``units`` and ``long_name`` (lengths and times in units of r_min, counts ``"1"``),
+histogram bins are coordinates whose ``bounds`` attribute names a ``(bin, nv)`` variable of
+(lower, upper) edges, the two sides of a slab are one ``side`` dimension, and the run's
+seed, version and parameters are global attributes:
+
+``Transmission.to_dataset()`` (``kind: levyglass-transmission``)
+    coordinates ``side`` ("transmitted", "reflected"), ``time`` + ``time_bounds``
+    (exit-time bins), ``step_length`` + ``step_length_bounds``; data ``time_hist(side,
+    time)``, ``time_underflow(side)``, ``time_overflow(side)``, ``time_sum(side)``, the
+    step-length histogram (below), the counts ``n_rays``, ``transmitted``, ``reflected``,
+    ``lost``, ``scatterings``, ``crossings`` and the derived ``transmission``,
+    ``transmission_error``.
+``Spread.to_dataset()`` (``kind: levyglass-spread``)
+    coordinates ``time`` (sampling times), ``r`` + ``r_bounds`` (distance bins); data
+    ``samples(time)``, ``sum_r2(time)``, ``sum_r4(time)``, ``r_hist(time, r)``, the counts
+    ``n_walkers``, ``lost``, ``scatterings``, ``r_dropped`` and the derived ``msd``,
+    ``msd_error``.
+``StepLengths.to_dataset()`` (``kind: levyglass-steps``)
+    the step-length histogram alone.
+The step-length histogram, the same in all three: ``step_hist(step_length)``,
+``step_underflow``, ``step_overflow``, ``step_count``, ``step_sum``, ``step_sum2``.
+
+``from_dataset`` also reads the flat layout (``time_edges``, ``time_hist_transmitted``,
+``time_hist_reflected``, ``step_edges``; ``r_edges``, ``p_rt``; ``edges``, ``counts``) with
+the counts as attributes, and :func:`upgrade_dataset` turns a stored task result of that
+layout into this one.
 """
 
 from __future__ import annotations
@@ -18,7 +44,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Transmission", "Spread", "StepLengths"]
+from .. import _cf
+from .._cf import LENGTH
+
+__all__ = ["Transmission", "Spread", "StepLengths", "SIDES", "upgrade_dataset"]
+
+#: The sides of a slab a ray leaves by, in the order of the ``side`` dimension.
+SIDES = ("transmitted", "reflected")
+_KIND = {"transmission": "levyglass-transmission", "spread": "levyglass-spread",
+         "steps": "levyglass-steps"}
+_TITLE = {"transmission": "levyglass: rays through a slab (transmission, exit times, steps)",
+          "spread": "levyglass: walkers in a periodic box (MSD and P(r, t))",
+          "steps": "levyglass: step lengths between scatterings"}
+_REFERENCES = ("R. Burioni, E. Ubaldi, A. Vezzani, Superdiffusion and transport in 2d systems "
+               "with Levy-like quenched disorder")
 
 
 def _version() -> str:
@@ -54,6 +93,237 @@ def _merge_params(a: dict, b: dict, what: str) -> dict:
     return out
 
 
+# ============================================================================ dataset pieces
+#: name -> (units, long_name) of every tally a dataset holds
+_VARS = {
+    # transmission
+    "n_rays": ("1", "rays injected"),
+    "transmitted": ("1", "rays transmitted (left the slab at x = L)"),
+    "reflected": ("1", "rays reflected (left the slab at x = 0)"),
+    "lost": ("1", "rays or walkers lost (max_steps scatterings or stuck), counted nowhere else"),
+    "scatterings": ("1", "scattering events"),
+    "crossings": ("1", "disk crossings"),
+    "transmission": ("1", "transmission T = transmitted / n_rays"),
+    "transmission_error": ("1", "binomial standard error of T, sqrt(T (1 - T) / n_rays)"),
+    "time_hist": ("1", "rays leaving by each side, per exit-time bin"),
+    "time_underflow": ("1", "rays leaving by each side before the first exit-time bin"),
+    "time_overflow": ("1", "rays leaving by each side after the last exit-time bin"),
+    "time_sum": (LENGTH, "sum of the exit times of the rays leaving by each side"),
+    # step lengths
+    "step_hist": ("1", "complete steps (scattering to scattering) per step-length bin"),
+    "step_underflow": ("1", "steps shorter than the first step-length bin"),
+    "step_overflow": ("1", "steps longer than the last step-length bin"),
+    "step_count": ("1", "complete steps tallied, under- and overflow included"),
+    "step_sum": (LENGTH, "sum of the step lengths l"),
+    "step_sum2": (LENGTH + "^2", "sum of the squared step lengths l^2"),
+    # spreading
+    "n_walkers": ("1", "walkers started"),
+    "r_dropped": ("1", "samples of r outside the distance bins"),
+    "samples": ("1", "walkers sampled at each time"),
+    "sum_r2": (LENGTH + "^2", "sum of r^2 over walkers, r = |unwrapped displacement|"),
+    "sum_r4": (LENGTH + "^4", "sum of r^4 over walkers"),
+    "msd": (LENGTH + "^2", "mean square displacement <r^2>(t)"),
+    "msd_error": (LENGTH + "^2", "standard error of the mean square displacement"),
+    "r_hist": ("1", "walkers per distance bin at each time (P(r, t) as counts)"),
+}
+_SIDE = {"side": ("side", list(SIDES), _cf.attrs(
+    None, "side of the slab a ray leaves by: transmitted (x = L) or reflected (x = 0)"))}
+_T_COUNTS = ("n_rays", "transmitted", "reflected", "lost", "scatterings", "crossings")
+_S_COUNTS = ("n_walkers", "lost", "scatterings", "r_dropped")
+_STEP_COUNTS = ("step_underflow", "step_overflow", "step_count")
+_STEP_SUMS = ("step_sum", "step_sum2")
+
+
+def _v(name, dims, data, dtype):
+    return (dims, np.asarray(data, dtype=dtype), _cf.attrs(*_VARS[name]))
+
+
+def _step_part(edges, hist, underflow, overflow, count, total, total2):
+    """Coordinates and data of a step-length histogram (the same in every dataset)."""
+    coords = _cf.bounds("step_length", edges, "step length l = s + s_bar between scatterings")
+    data = {"step_hist": _v("step_hist", "step_length", hist, np.int64)}
+    for k, v in zip(_STEP_COUNTS, (underflow, overflow, count)):
+        data[k] = _v(k, (), v, np.int64)
+    for k, v in zip(_STEP_SUMS, (total, total2)):
+        data[k] = _v(k, (), v, np.float64)
+    return coords, data
+
+
+def _dataset(coords, data, what, *, seed=None, mfp=None, params=None, attrs=True):
+    import xarray as xr
+
+    ds = xr.Dataset(data, coords=coords)
+    if attrs:
+        params = params or {}
+        core = {"Conventions": _cf.CONVENTIONS, "title": _TITLE[what], "kind": _KIND[what],
+                "source": f"levyglass {_version()}", "references": _REFERENCES,
+                "levyglass_version": _version(), "seed": _json(seed)}
+        if mfp is not None:
+            core["mfp"] = np.asarray(mfp, dtype=np.float64)  # a 0-d array: see _cf.run_attrs
+        run = {k: v for k, v in _cf.run_attrs(params).items() if k not in core}
+        ds.attrs.update(core)
+        ds.attrs.update(run)
+        ds.attrs["params"] = _json(params)
+    return ds
+
+
+def _check_kind(ds, what):
+    if ds.attrs.get("kind") != _KIND[what]:
+        raise ValueError(f"dataset is not a levyglass {what} (attrs['kind'] is "
+                         f"{ds.attrs.get('kind')!r}, not {_KIND[what]!r})")
+
+
+def _get(ds, name, *, default=None):
+    """A scalar tally: a 0-d variable, or an attribute (the flat layout, and datasets
+    rebuilt by :func:`levyglass.experiments.tasks.as_transport`)."""
+    if name in ds.variables and ds[name].ndim == 0:
+        return ds[name].values.item()
+    if name in ds.attrs:
+        v = ds.attrs[name]
+        return v.item() if isinstance(v, np.ndarray) else v
+    if default is not None:
+        return default
+    raise ValueError(f"dataset lacks {name!r}")
+
+
+def _arr(ds, name, dtype, *dims):
+    if name not in ds.variables:
+        raise ValueError(f"dataset lacks {name!r}")
+    v = ds[name]
+    return np.asarray((v.transpose(*dims) if dims else v).values, dtype=dtype)
+
+
+def _seed(v):
+    if isinstance(v, np.ndarray):
+        v = v.tolist()
+    if isinstance(v, (bytes, np.bytes_)):
+        v = v.decode()
+    if isinstance(v, str):
+        try:
+            v = json.loads(v)
+        except json.JSONDecodeError:
+            raise ValueError(f"dataset: attrs['seed'] is not a seed ({v!r})") from None
+    if isinstance(v, (list, tuple)):
+        return tuple(int(x) if x is not None else None for x in v)
+    return None if v is None else int(v)
+
+
+def _params(ds) -> dict:
+    v = ds.attrs.get("params", "{}")
+    return dict(v) if isinstance(v, dict) else json.loads(v)
+
+
+def _side(ds, name, dtype):
+    """The (transmitted, reflected) entries of ``name(side, ...)``, in :data:`SIDES` order."""
+    v = ds[name]
+    if "side" in ds.coords:
+        v = v.sel(side=list(SIDES))
+    return np.asarray(v.transpose("side", ...).values, dtype=dtype)
+
+
+def _transmission_fields(ds) -> dict:
+    """The tallies of a transmission dataset, either layout, as :class:`Transmission`
+    keywords (without ``mfp``, ``seed``, ``params``)."""
+    f = {k: int(_get(ds, k)) for k in _T_COUNTS + _STEP_COUNTS}
+    f.update({k: float(_get(ds, k)) for k in _STEP_SUMS})
+    if "time_hist_transmitted" in ds.variables:  # flat layout
+        f.update(time_edges=_arr(ds, "time_edges", np.float64),
+                 time_hist_transmitted=_arr(ds, "time_hist_transmitted", np.int64),
+                 time_hist_reflected=_arr(ds, "time_hist_reflected", np.int64),
+                 time_sum_transmitted=float(_get(ds, "time_sum_transmitted")),
+                 time_sum_reflected=float(_get(ds, "time_sum_reflected")),
+                 step_edges=_arr(ds, "step_edges", np.float64),
+                 step_hist=_arr(ds, "step_hist", np.int64))
+    else:
+        if "time_hist" not in ds.variables:
+            raise ValueError("dataset lacks 'time_hist' (or 'time_hist_transmitted')")
+        th = _side(ds, "time_hist", np.int64)
+        ts = _side(ds, "time_sum", np.float64)
+        f.update(time_edges=_cf.edges_of(ds, "time"), time_hist_transmitted=th[0].copy(),
+                 time_hist_reflected=th[1].copy(), time_sum_transmitted=float(ts[0]),
+                 time_sum_reflected=float(ts[1]), step_edges=_cf.edges_of(ds, "step_length"),
+                 step_hist=_arr(ds, "step_hist", np.int64))
+    f["time_underflow"] = _side(ds, "time_underflow", np.int64)
+    f["time_overflow"] = _side(ds, "time_overflow", np.int64)
+    return f
+
+
+def _transmission_dataset(f, *, derived=True, **attrs):
+    """The CF dataset of transmission tallies ``f`` (:class:`Transmission` fields)."""
+    coords = dict(_SIDE)
+    coords.update(_cf.bounds("time", f["time_edges"], "exit time t (path length travelled)"))
+    sc, sd = _step_part(f["step_edges"], f["step_hist"], f["step_underflow"], f["step_overflow"],
+                        f["step_count"], f["step_sum"], f["step_sum2"])
+    coords.update(sc)
+    data = {
+        "time_hist": _v("time_hist", ("side", "time"),
+                        np.stack([f["time_hist_transmitted"], f["time_hist_reflected"]]), np.int64),
+        "time_underflow": _v("time_underflow", "side", f["time_underflow"], np.int64),
+        "time_overflow": _v("time_overflow", "side", f["time_overflow"], np.int64),
+        "time_sum": _v("time_sum", "side", [f["time_sum_transmitted"], f["time_sum_reflected"]],
+                       np.float64),
+        **sd,
+    }
+    for k in _T_COUNTS:
+        data[k] = _v(k, (), f[k], np.int64)
+    if derived:
+        n = max(int(f["n_rays"]), 1)
+        t = f["transmitted"] / n
+        data["transmission"] = _v("transmission", (), t, np.float64)
+        data["transmission_error"] = _v("transmission_error", (), math.sqrt(max(t * (1 - t), 0.0) / n),
+                                        np.float64)
+    return _dataset(coords, data, "transmission", **attrs)
+
+
+def _spread_fields(ds) -> dict:
+    """The tallies of a spread dataset, either layout, as :class:`Spread` keywords
+    (without ``mfp``, ``seed``, ``params``)."""
+    f = {k: int(_get(ds, k)) for k in _S_COUNTS}
+    f.update(times=_arr(ds, "time", np.float64), samples=_arr(ds, "samples", np.int64),
+             sum_r2=_arr(ds, "sum_r2", np.float64), sum_r4=_arr(ds, "sum_r4", np.float64))
+    if "p_rt" in ds.variables:  # flat layout
+        f.update(r_edges=_arr(ds, "r_edges", np.float64), p_rt=_arr(ds, "p_rt", np.int64))
+    else:
+        f.update(r_edges=_cf.edges_of(ds, "r"), p_rt=_arr(ds, "r_hist", np.int64, "time", "r"))
+    return f
+
+
+def _spread_dataset(f, *, derived=True, **attrs):
+    """The CF dataset of spread tallies ``f`` (:class:`Spread` fields)."""
+    coords = {"time": ("time", np.asarray(f["times"], dtype=np.float64),
+                       _cf.attrs(LENGTH, "time t (path length walked)"))}
+    coords.update(_cf.bounds("r", f["r_edges"], "distance r from the starting point",
+                             centres="arithmetic"))
+    data = {"samples": _v("samples", "time", f["samples"], np.int64),
+            "sum_r2": _v("sum_r2", "time", f["sum_r2"], np.float64),
+            "sum_r4": _v("sum_r4", "time", f["sum_r4"], np.float64),
+            "r_hist": _v("r_hist", ("time", "r"), f["p_rt"], np.int64)}
+    for k in _S_COUNTS:
+        data[k] = _v(k, (), f[k], np.int64)
+    if derived:
+        s = Spread(mfp=float("nan"), seed=None, **f)
+        data["msd"] = _v("msd", "time", s.msd, np.float64)
+        data["msd_error"] = _v("msd_error", "time", s.msd_error, np.float64)
+    return _dataset(coords, data, "spread", **attrs)
+
+
+def upgrade_dataset(ds, kind: str):
+    """A stored task result (``kind`` "transmit" or "spread") of the flat layout in the CF
+    layout of this module; other kinds and CF datasets are returned as they are.
+
+    The result has the accumulators only (no derived values) and keeps ``ds``'s
+    attributes, as :meth:`levyglass.experiments.store.Store.read` gives them.
+    """
+    if kind == "transmit" and "time_hist_transmitted" in ds.variables:
+        new = _transmission_dataset(_transmission_fields(ds), derived=False, attrs=False)
+    elif kind == "spread" and "p_rt" in ds.variables:
+        new = _spread_dataset(_spread_fields(ds), derived=False, attrs=False)
+    else:
+        return ds
+    new.attrs = dict(ds.attrs)
+    return new
+
+
 # ============================================================================ step lengths
 @dataclass(eq=False)
 class StepLengths:
@@ -74,6 +344,14 @@ class StepLengths:
     seed : int or None
         The root seed of the run (set by :func:`steps`; ``None`` after a merge of runs
         with different seeds).
+    mfp : float or None
+        The run's mean free path λ (``None`` when not known).
+    params : dict
+        The run's resolved configuration (as for :class:`Transmission`).
+
+    In a dataset (:meth:`to_dataset`) these are ``step_length_bounds``, ``step_hist``,
+    ``step_underflow``, ``step_overflow``, ``step_count``, ``step_sum`` and ``step_sum2``,
+    as in :meth:`Transmission.to_dataset`.
     """
 
     edges: np.ndarray
@@ -84,6 +362,8 @@ class StepLengths:
     total: float = 0.0
     total2: float = 0.0
     seed: int | None = None
+    mfp: float | None = None
+    params: dict = field(default_factory=dict)
 
     @property
     def density(self) -> np.ndarray:
@@ -109,18 +389,58 @@ class StepLengths:
         var = (self.total2 - self.n * self.mean ** 2) / (self.n - 1)
         return math.sqrt(max(var, 0.0) / self.n)
 
+    def __repr__(self) -> str:
+        return (f"StepLengths(n={self.n}, mean={self.mean:.6g} ± {self.mean_error:.2g}, "
+                f"bins={self.counts.size}, seed={self.seed})")
+
     @classmethod
     def _from_full(cls, edges, full, n, total, total2):
         return cls(edges=edges, counts=full[1:-1].copy(), underflow=int(full[0]),
                    overflow=int(full[-1]), n=int(n), total=float(total), total2=float(total2))
 
     def merge(self, other: "StepLengths") -> "StepLengths":
+        """Combine two histograms with the same bins and configuration (counts add)."""
+        if not isinstance(other, StepLengths):
+            raise ValueError("can only merge StepLengths with StepLengths")
         if not np.array_equal(self.edges, other.edges):
             raise ValueError("cannot merge step histograms with different edges")
+        if self.mfp is not None and other.mfp is not None and self.mfp != other.mfp:
+            raise ValueError(f"cannot merge step histograms with different mfp ({self.mfp} vs {other.mfp})")
         return StepLengths(self.edges, self.counts + other.counts, self.underflow + other.underflow,
                            self.overflow + other.overflow, self.n + other.n,
                            self.total + other.total, self.total2 + other.total2,
-                           seed=self.seed if self.seed == other.seed else None)
+                           seed=self.seed if self.seed == other.seed else None,
+                           mfp=self.mfp if other.mfp is None else other.mfp,
+                           params=_merge_params(self.params, other.params, "step histograms"))
+
+    def to_dataset(self):
+        """A CF ``xarray.Dataset``: coordinate ``step_length`` (geometric bin centres) with
+        bounds ``step_length_bounds``, the histogram ``step_hist`` and its scalars (see the
+        module docstring); attributes ``kind``, ``seed``, ``mfp``, ``params`` and the run's
+        parameters one by one."""
+        coords, data = _step_part(self.edges, self.counts, self.underflow, self.overflow,
+                                  self.n, self.total, self.total2)
+        return _dataset(coords, data, "steps", seed=self.seed, mfp=self.mfp, params=self.params)
+
+    @classmethod
+    def from_dataset(cls, ds) -> "StepLengths":
+        """Inverse of :meth:`to_dataset`; also reads the flat layout (``edges``, ``counts``,
+        counts as attributes ``n``, ``underflow``, ``overflow``, ``total``, ``total2``)."""
+        _check_kind(ds, "steps")
+        if "counts" in ds.variables:  # flat layout
+            kw = dict(edges=_arr(ds, "edges", np.float64), counts=_arr(ds, "counts", np.int64),
+                      underflow=int(_get(ds, "underflow")), overflow=int(_get(ds, "overflow")),
+                      n=int(_get(ds, "n")), total=float(_get(ds, "total")),
+                      total2=float(_get(ds, "total2")))
+        else:
+            kw = dict(edges=_cf.edges_of(ds, "step_length"), counts=_arr(ds, "step_hist", np.int64),
+                      underflow=int(_get(ds, "step_underflow")),
+                      overflow=int(_get(ds, "step_overflow")), n=int(_get(ds, "step_count")),
+                      total=float(_get(ds, "step_sum")), total2=float(_get(ds, "step_sum2")))
+        mfp = _get(ds, "mfp", default=float("nan"))
+        seed = _seed(ds.attrs.get("seed"))
+        return cls(**kw, seed=seed if not isinstance(seed, tuple) else None,
+                   mfp=None if not math.isfinite(float(mfp)) else float(mfp), params=_params(ds))
 
 
 # ============================================================================ transmission
@@ -203,7 +523,8 @@ class Transmission:
         """The step-length histogram as :class:`StepLengths`."""
         return StepLengths(self.step_edges, self.step_hist, self.step_underflow,
                            self.step_overflow, self.step_count, self.step_sum, self.step_sum2,
-                           seed=self.seed if isinstance(self.seed, int) else None)
+                           seed=self.seed if isinstance(self.seed, int) else None,
+                           mfp=self.mfp, params=self.params)
 
     @property
     def time_centers(self) -> np.ndarray:
@@ -258,60 +579,26 @@ class Transmission:
             mfp=self.mfp, seed=sa + sb, params=params)
 
     # ------------------------------------------------------------------ xarray
-    _SCALARS = ("n_rays", "transmitted", "reflected", "lost", "scatterings", "crossings",
-                "step_underflow", "step_overflow", "step_count")
-    _FLOATS = ("time_sum_transmitted", "time_sum_reflected", "step_sum", "step_sum2", "mfp")
-
     def to_dataset(self):
-        """An ``xarray.Dataset`` with dims ``t_bin``, ``t_edge``, ``l_bin``, ``l_edge``,
-        ``side`` (transmitted, reflected); attrs hold the configuration, seed and version."""
-        import xarray as xr
-
-        ds = xr.Dataset(
-            {
-                "time_edges": ("t_edge", self.time_edges),
-                "time_hist_transmitted": ("t_bin", self.time_hist_transmitted),
-                "time_hist_reflected": ("t_bin", self.time_hist_reflected),
-                "time_underflow": ("side", self.time_underflow),
-                "time_overflow": ("side", self.time_overflow),
-                "step_edges": ("l_edge", self.step_edges),
-                "step_hist": ("l_bin", self.step_hist),
-            },
-            coords={"t_bin": np.sqrt(self.time_edges[1:] * self.time_edges[:-1]),
-                    "l_bin": np.sqrt(self.step_edges[1:] * self.step_edges[:-1]),
-                    "side": ["transmitted", "reflected"]},
-        )
-        for k in self._SCALARS:
-            ds.attrs[k] = int(getattr(self, k))
-        for k in self._FLOATS:
-            ds.attrs[k] = float(getattr(self, k))
-        ds.attrs["transmission"] = self.transmission
-        ds.attrs["transmission_error"] = self.transmission_error
-        ds.attrs["seed"] = _json(self.seed)
-        ds.attrs["params"] = _json(self.params)
-        ds.attrs["kind"] = "levyglass-transmission"
-        ds.attrs["levyglass_version"] = _version()
-        return ds
+        """A CF ``xarray.Dataset`` of the tallies (layout in the module docstring):
+        dims ``side`` (transmitted, reflected), ``time`` and ``step_length`` (bins, with
+        ``time_bounds`` and ``step_length_bounds``) and ``nv``; attributes ``kind``,
+        ``seed``, ``mfp``, ``params`` (JSON), the run's parameters one by one and the
+        version."""
+        f = {k: getattr(self, k) for k in _T_COUNTS + _STEP_COUNTS + _STEP_SUMS + (
+            "time_edges", "time_hist_transmitted", "time_hist_reflected", "time_underflow",
+            "time_overflow", "time_sum_transmitted", "time_sum_reflected", "step_edges",
+            "step_hist")}
+        return _transmission_dataset(f, seed=self.seed, mfp=self.mfp, params=self.params)
 
     @classmethod
     def from_dataset(cls, ds) -> "Transmission":
-        """Inverse of :meth:`to_dataset`."""
-        if ds.attrs.get("kind") != "levyglass-transmission":
-            raise ValueError("dataset is not a levyglass transmission (attrs['kind'])")
-        seed = json.loads(ds.attrs["seed"])
-        if isinstance(seed, list):
-            seed = tuple(seed)
-        kw = {k: int(ds.attrs[k]) for k in cls._SCALARS}
-        kw.update({k: float(ds.attrs[k]) for k in cls._FLOATS})
-        return cls(time_edges=np.asarray(ds["time_edges"].values, dtype=np.float64),
-                   time_hist_transmitted=np.asarray(ds["time_hist_transmitted"].values, dtype=np.int64),
-                   time_hist_reflected=np.asarray(ds["time_hist_reflected"].values, dtype=np.int64),
-                   time_underflow=np.asarray(ds["time_underflow"].values, dtype=np.int64),
-                   time_overflow=np.asarray(ds["time_overflow"].values, dtype=np.int64),
-                   step_edges=np.asarray(ds["step_edges"].values, dtype=np.float64),
-                   step_hist=np.asarray(ds["step_hist"].values, dtype=np.int64),
-                   seed=seed, params=json.loads(ds.attrs["params"]), **kw)
-
+        """Inverse of :meth:`to_dataset`; also reads the flat layout (``time_edges``,
+        ``time_hist_transmitted``, ``time_hist_reflected``, ``step_edges``, counts as
+        attributes)."""
+        _check_kind(ds, "transmission")
+        return cls(**_transmission_fields(ds), mfp=float(_get(ds, "mfp")),
+                   seed=_seed(ds.attrs.get("seed")), params=_params(ds))
 
 
 # ============================================================================ spreading
@@ -387,40 +674,19 @@ class Spread:
                       self.p_rt + other.p_rt, self.r_dropped + other.r_dropped, self.mfp,
                       sa + sb, params)
 
-    def to_dataset(self):
-        """``xarray.Dataset`` with dims ``time``, ``r_bin``, ``r_edge``."""
-        import xarray as xr
 
-        ds = xr.Dataset(
-            {"samples": ("time", self.samples), "sum_r2": ("time", self.sum_r2),
-             "sum_r4": ("time", self.sum_r4), "msd": ("time", self.msd),
-             "msd_error": ("time", self.msd_error), "r_edges": ("r_edge", self.r_edges),
-             "p_rt": (("time", "r_bin"), self.p_rt)},
-            coords={"time": self.times, "r_bin": 0.5 * (self.r_edges[1:] + self.r_edges[:-1])},
-        )
-        for k in ("n_walkers", "lost", "scatterings", "r_dropped"):
-            ds.attrs[k] = int(getattr(self, k))
-        ds.attrs["mfp"] = self.mfp
-        ds.attrs["seed"] = _json(self.seed)
-        ds.attrs["params"] = _json(self.params)
-        ds.attrs["kind"] = "levyglass-spread"
-        ds.attrs["levyglass_version"] = _version()
-        return ds
+    def to_dataset(self):
+        """A CF ``xarray.Dataset`` of the tallies (layout in the module docstring): dims
+        ``time`` (sampling times), ``r`` (distance bins, arithmetic centres, with
+        ``r_bounds``) and ``nv``; attributes as for :meth:`Transmission.to_dataset`."""
+        f = {k: getattr(self, k) for k in _S_COUNTS + ("times", "samples", "sum_r2", "sum_r4",
+                                                       "r_edges", "p_rt")}
+        return _spread_dataset(f, seed=self.seed, mfp=self.mfp, params=self.params)
 
     @classmethod
     def from_dataset(cls, ds) -> "Spread":
-        if ds.attrs.get("kind") != "levyglass-spread":
-            raise ValueError("dataset is not a levyglass spread (attrs['kind'])")
-        seed = json.loads(ds.attrs["seed"])
-        if isinstance(seed, list):
-            seed = tuple(seed)
-        return cls(times=np.asarray(ds["time"].values, dtype=np.float64),
-                   n_walkers=int(ds.attrs["n_walkers"]), lost=int(ds.attrs["lost"]),
-                   scatterings=int(ds.attrs["scatterings"]),
-                   samples=np.asarray(ds["samples"].values, dtype=np.int64),
-                   sum_r2=np.asarray(ds["sum_r2"].values, dtype=np.float64),
-                   sum_r4=np.asarray(ds["sum_r4"].values, dtype=np.float64),
-                   r_edges=np.asarray(ds["r_edges"].values, dtype=np.float64),
-                   p_rt=np.asarray(ds["p_rt"].values, dtype=np.int64),
-                   r_dropped=int(ds.attrs["r_dropped"]), mfp=float(ds.attrs["mfp"]), seed=seed,
-                   params=json.loads(ds.attrs["params"]))
+        """Inverse of :meth:`to_dataset`; also reads the flat layout (``r_edges``,
+        ``p_rt``, counts as attributes)."""
+        _check_kind(ds, "spread")
+        return cls(**_spread_fields(ds), mfp=float(_get(ds, "mfp")),
+                   seed=_seed(ds.attrs.get("seed")), params=_params(ds))
