@@ -1,5 +1,5 @@
 """Self-describing files: the CF metadata of the transport results and the results store,
-and the flat layout still read."""
+the flat layout still read, ``levyglass.open_store`` and ``levyglass collect``."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ import pytest
 import xarray as xr
 
 import levyglass as lg
+from levyglass.cli import main
 from levyglass.experiments.store import Store
 from levyglass.experiments.tasks import (
     accumulators, as_transport, derive_seed, execute, resolve_params, transmit_task,
@@ -229,7 +230,7 @@ def _flat_store(tmp_path):
 
 def test_flat_store_loads_in_the_cf_layout(tmp_path):
     d = _flat_store(tmp_path)
-    st = Store.load(d)
+    st = lg.open_store(d)
     assert isinstance(st, Store)
     res = st.results()
     assert set(res) == {"geometry", "spread", "transmit"}
@@ -301,3 +302,44 @@ def test_accumulators_of_a_cf_dataset_round_trip():
     assert acc.attrs == {}
     back = as_transport(acc, "transmit", mfp=t.mfp, seed=11, params=t.params)
     assert back.to_dataset().equals(t.to_dataset())
+
+
+# ---------------------------------------------------------------------------- open_store, collect
+def test_open_store_finds_the_one_store_in_a_directory(tmp_path):
+    d = _flat_store(tmp_path)
+    assert "open_store" in lg.__all__
+    assert lg.open_store(tmp_path).path == d
+    assert isinstance(lg.open_store(d).results("transmit"), xr.Dataset)
+    shutil.copytree(FLAT_STORE, tmp_path / "other")
+    with pytest.raises(ValueError, match="holds 2 stores"):
+        lg.open_store(tmp_path)
+    with pytest.raises(ValueError, match="not a levyglass store"):
+        lg.open_store(tmp_path / "flat" / "tasks")
+
+
+def test_collect_writes_one_group_per_kind(tmp_path, capsys):
+    d = _flat_store(tmp_path)
+    out = tmp_path / "results.nc"
+    assert main(["collect", str(d), "-o", str(out)]) == 0
+    assert "one group per kind" in capsys.readouterr().out
+    with xr.open_datatree(out, engine="h5netcdf") as tree:
+        assert set(tree.children) == {"geometry", "spread", "transmit"}
+        assert tree.attrs["kinds"] == "geometry spread transmit"
+        assert tree.attrs["Conventions"] == "CF-1.10"
+        assert tree.attrs["config_hash"] == Store.load(d).hash
+    ref = lg.open_store(d).results()
+    for kind in ("geometry", "spread", "transmit"):
+        with xr.open_dataset(out, group=kind, engine="h5netcdf") as g:
+            g = g.load()
+        assert_cf(g, kind)
+        for name in ref[kind].data_vars:
+            assert np.array_equal(g[name].values, ref[kind][name].values), (kind, name)
+    assert main(["collect", str(d), "--out", str(tmp_path / "m.nc"), "--merge", "sample", "--json"]) == 0
+    j = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert j["entries"] == {"geometry": 1, "spread": 1, "transmit": 2} and j["merge"] == "sample"
+    assert main(["collect", str(tmp_path / "nowhere"), "-o", str(tmp_path / "x.nc")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("levyglass: error:") and "not a levyglass store" in err
+    assert len(err.splitlines()) == 1 and not (tmp_path / "x.nc").exists()
+    assert main(["collect", str(d), "-o", str(tmp_path / "no" / "dir" / "x.nc")]) == 2
+    assert "--out" in capsys.readouterr().err

@@ -44,6 +44,7 @@ _LAZY = {
     "z_windows": "levyglass.analysis.fits",
     # experiments
     "run_sweep": "levyglass.experiments.sweep",
+    "open_store": "levyglass.experiments.store",
     "reproduce": "levyglass.experiments.reproduce",
     "PRESETS": "levyglass.experiments.presets",
 }

@@ -23,6 +23,7 @@ _COMMAND_MODULES = (
     "levyglass.commands.transport",
     "levyglass.commands.sweep",
     "levyglass.commands.reproduce",
+    "levyglass.commands.collect",
 )
 
 

@@ -42,7 +42,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Store", "config_hash", "safe_name", "encode_result", "STORE_FORMAT", "TASK_FORMAT", "FORMAT_VERSION"]
+__all__ = ["Store", "open_store", "config_hash", "safe_name", "encode_result", "STORE_FORMAT",
+           "TASK_FORMAT", "FORMAT_VERSION"]
 
 log = logging.getLogger(__name__)
 
@@ -158,6 +159,40 @@ def _atomic_write_text(path: Path, text: str) -> None:
         os.fsync(f.fileno())
     os.replace(tmp, path)
     _fsync_dir(path.parent)
+
+
+def open_store(path) -> "Store":
+    """Open the results store at ``path`` to read it, whatever its configuration.
+
+    ``path`` is a store directory (it holds ``config.json``), or a directory holding exactly
+    one store, as ``levyglass reproduce --out DIR`` makes under ``DIR/store``.
+
+    Examples
+    --------
+    >>> import levyglass as lg
+    >>> st = lg.open_store("results/quick/store")                    # doctest: +SKIP
+    >>> ds = st.results("transmit")                                   # doctest: +SKIP
+    >>> T = ds["transmitted"] / ds["n_rays"]                          # doctest: +SKIP
+    >>> hist = ds["time_hist"].sel(side="transmitted")                # doctest: +SKIP
+    >>> one = st.results("transmit", where={"alpha": 1.0}, merge="sample")  # doctest: +SKIP
+    >>> st.collect("results.nc")                                      # doctest: +SKIP
+
+    ``results(kind)`` returns an ``xarray.Dataset`` with one entry per task along ``task``
+    (``T`` above has one value per task), the task parameters (``alpha``, ``r_max``,
+    ``mfp``, ``sample``, ``batch``, ``key``, ...) as coordinates along ``task``, and the
+    variables of :mod:`levyglass.transport.results` with CF ``units``, ``long_name`` and
+    ``bounds``; ``merge="batch"`` or ``"sample"`` sums the tasks of one packing sample or
+    of all samples.  :meth:`Store.collect` writes every kind into one netCDF file.
+    """
+    d = Path(path)
+    if not (d / "config.json").is_file() and d.is_dir():
+        found = sorted(q for q in d.iterdir() if (q / "config.json").is_file())
+        if len(found) == 1:
+            d = found[0]
+        elif found:
+            raise ValueError(f"{path} holds {len(found)} stores ({', '.join(q.name for q in found)}); "
+                             "name one")
+    return Store.load(d)
 
 
 class StoreWriteError(OSError, ValueError):
@@ -534,6 +569,51 @@ class Store:
             raise ValueError(f"no finished {kind!r} tasks in {self.path}")
         return self._concat(kind, by_kind[kind], merge)
 
+    def collect(self, path, *, merge: str | None = None) -> Path:
+        """Write every kind of finished result into one netCDF4 file, one group per kind.
+
+        Group ``<kind>`` holds :meth:`results` ``(kind, merge=merge)``; the root group's
+        attributes give the store (``config`` as JSON, ``config_hash``, ``seed``, ``kinds``).
+        Read a kind back with ``xarray.open_dataset(path, group="transmit")``, or every kind
+        with ``xarray.open_datatree(path)``.  The file is written atomically (temporary file,
+        then rename); a path that cannot be written is a ``ValueError`` naming it.
+
+        Returns
+        -------
+        Path
+            ``path``.
+        """
+        import xarray as xr
+
+        from .._cf import CONVENTIONS
+        from ..geometry.packing import _os_reason
+
+        res = self.results(merge=merge)
+        if not res:
+            raise ValueError(f"{self.path}: no finished tasks to collect")
+        path = Path(path)
+        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+        root = xr.Dataset(attrs={
+            "Conventions": CONVENTIONS,
+            "title": f"levyglass results store {self.path.name}",
+            "kinds": " ".join(res), "merge": str(merge), "config_hash": self.hash,
+            "seed": json.dumps(self.seed), "config": _canonical(self.config),
+            "levyglass_version": _version(),
+            "comment": "one group per task kind: xarray.open_dataset(path, group=kind)"})
+        try:
+            root.to_netcdf(tmp, mode="w", engine="h5netcdf")
+            for kind, ds in res.items():
+                _writable(ds).to_netcdf(tmp, mode="a", group=kind, engine="h5netcdf")
+            with open(tmp, "rb") as fh:
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+        except OSError as e:
+            raise ValueError(f"{path}: cannot write the collected results ({_os_reason(e)})") from None
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+        return path
+
     @staticmethod
     def _concat(kind, dsets, merge):
         import xarray as xr
@@ -604,6 +684,19 @@ def _layout(ds):
     ds = ds.set_coords([b for b in bnds if b in ds.data_vars])
     ds = upgrade_dataset(ds, kind)
     return describe(ds, KIND_VARIABLES.get(kind))
+
+
+def _writable(ds):
+    """``ds`` with every object (string) variable made of strings only (a parameter that
+    some tasks lack is NaN in the others: it becomes "")."""
+    ds = ds.copy()
+    for name, v in list(ds.variables.items()):
+        if v.dtype == object:
+            vals = ["" if x is None or (isinstance(x, float) and x != x) else str(x)
+                    for x in np.asarray(v.values).ravel()]
+            arr = np.asarray(vals, dtype=object).reshape(v.shape)
+            ds[name] = v.copy(data=arr)
+    return ds
 
 
 def _format_group(v):
