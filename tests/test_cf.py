@@ -1,5 +1,5 @@
-"""Self-describing files: the CF metadata of the transport results and the results store,
-the flat layout still read, ``levyglass.open_store`` and ``levyglass collect``."""
+"""Self-describing files: the CF metadata of everything levyglass writes, the flat layout
+still read, ``levyglass.open_store``, ``levyglass collect`` and packings in xarray."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import json
 import shutil
 from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 import xarray as xr
@@ -17,7 +18,7 @@ from levyglass.experiments.store import Store
 from levyglass.experiments.tasks import (
     accumulators, as_transport, derive_seed, execute, resolve_params, transmit_task,
 )
-from levyglass.geometry.packing import Packing
+from levyglass.geometry.packing import FORMAT_NAME, FORMAT_VERSION, Packing
 
 from naive import rejection_packing
 
@@ -343,3 +344,32 @@ def test_collect_writes_one_group_per_kind(tmp_path, capsys):
     assert len(err.splitlines()) == 1 and not (tmp_path / "x.nc").exists()
     assert main(["collect", str(d), "-o", str(tmp_path / "no" / "dir" / "x.nc")]) == 2
     assert "--out" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------------------- packings
+def test_packing_file_opens_in_xarray_with_named_dimension(tmp_path):
+    p = SLAB
+    f = p.save(tmp_path / "p.h5")
+    with xr.open_dataset(f, engine="h5netcdf") as ds:
+        assert dict(ds.sizes) == {"disk": p.n}
+        assert set(ds.data_vars) == {"x", "y", "r"} and not ds.coords
+        assert_cf(ds, "packing")
+        assert all(ds[k].attrs["units"] == "r_min" for k in "xyr")
+        assert np.array_equal(ds["r"].values, p.r) and np.array_equal(ds["x"].values, p.x)
+        assert ds.attrs["Conventions"] == "CF-1.10" and ds.attrs["format"] == FORMAT_NAME
+    q = lg.load_packing(f)
+    assert np.array_equal(q.x, p.x) and np.array_equal(q.y, p.y) and np.array_equal(q.r, p.r)
+    assert q.checksum() == p.checksum()
+
+
+def test_packing_file_without_dimension_scales_loads(tmp_path):
+    p = BOX
+    f = tmp_path / "plain.h5"
+    with h5py.File(f, "w") as h:  # the layout of packing files without dimension scales
+        h.attrs.update(format=FORMAT_NAME, format_version=FORMAT_VERSION, levyglass_version="0.1.0",
+                       lx=p.lx, ly=p.ly, boundary=p.boundary, n=p.n, seed="-1",
+                       params=json.dumps(p.params), stats=json.dumps({}), checksum=p.checksum())
+        for k in "xyr":
+            h.create_dataset(k, data=getattr(p, k))
+    q = lg.load_packing(f)
+    assert np.array_equal(q.r, p.r) and q.boundary == "periodic" and q.seed is None

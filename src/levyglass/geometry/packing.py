@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from .._cf import CONVENTIONS, LENGTH
 from .._validation import check_choice, check_int, check_real
 from .index import DiskIndex, build_index, image_shift
 
@@ -287,16 +288,22 @@ class Packing:
     def save(self, path) -> Path:
         """Write the packing to an HDF5 file (atomically: a temporary file is renamed).
 
-        The file holds datasets ``x``, ``y``, ``r`` and attributes ``format``,
-        ``format_version``, ``lx``, ``ly``, ``boundary``, ``seed``, ``params`` (JSON),
-        ``stats`` (JSON), ``checksum`` (:meth:`checksum`) and ``levyglass_version``.  A path
-        that cannot be written (missing directory, no permission, a full disk) is a
-        ``ValueError`` naming it; nothing is left behind.
+        The file holds datasets ``x``, ``y``, ``r`` along the dimension ``disk`` (an HDF5
+        dimension scale in the netCDF-4 form, so ``xarray.open_dataset(path,
+        engine="h5netcdf")`` reads them as three variables of dimension ``disk``), each
+        with ``units`` ("r_min") and ``long_name``, and attributes ``format``,
+        ``format_version``, ``lx``, ``ly``, ``boundary``, ``n``, ``seed`` (decimal text),
+        ``params`` (JSON), ``stats`` (JSON), ``checksum`` (:meth:`checksum`),
+        ``levyglass_version``, ``Conventions`` and ``title``.  A path that cannot be
+        written (missing directory, no permission, a full disk) is a ``ValueError`` naming
+        it; nothing is left behind.
         """
         import h5py
 
         from .._validation import check_output_path
 
+        long_names = {"x": "x of the disk centre, 0 <= x < lx",
+                      "y": "y of the disk centre, 0 <= y < ly", "r": "disk radius"}
         path = check_output_path(path, "packing file")
         tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
         try:
@@ -313,8 +320,17 @@ class Packing:
                 f.attrs["params"] = json.dumps(self.params, sort_keys=True, default=_json_default)
                 f.attrs["stats"] = json.dumps(self.stats, sort_keys=True, default=_json_default)
                 f.attrs["checksum"] = self.checksum()
+                f.attrs["Conventions"] = CONVENTIONS
+                f.attrs["title"] = "levyglass packing: disks with Levy-distributed radii"
+                # the netCDF-4 form of a dimension without a coordinate variable: readers
+                # (xarray, ncdump) see x, y, r along a dimension named ``disk``
+                disk = f.create_dataset("disk", shape=(self.n,), dtype="f4")
+                disk.make_scale(f"This is a netCDF dimension but not a netCDF variable.{self.n:10d}")
                 for name in ("x", "y", "r"):
-                    f.create_dataset(name, data=getattr(self, name))
+                    d = f.create_dataset(name, data=getattr(self, name))
+                    d.dims[0].attach_scale(disk)
+                    d.attrs["units"] = LENGTH
+                    d.attrs["long_name"] = long_names[name]
                 f.flush()
             with open(tmp, "rb") as fh:
                 os.fsync(fh.fileno())
