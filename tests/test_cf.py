@@ -1,5 +1,6 @@
 """Self-describing files: the CF metadata of everything levyglass writes, the flat layout
-still read, ``levyglass.open_store``, ``levyglass collect`` and packings in xarray."""
+still read, ``levyglass.open_store``, ``levyglass collect``, packings in xarray and
+packings given as paths."""
 
 from __future__ import annotations
 
@@ -373,3 +374,23 @@ def test_packing_file_without_dimension_scales_loads(tmp_path):
             h.create_dataset(k, data=getattr(p, k))
     q = lg.load_packing(f)
     assert np.array_equal(q.r, p.r) and q.boundary == "periodic" and q.seed is None
+
+
+def test_transport_takes_a_packing_path(tmp_path):
+    slab = SLAB.save(tmp_path / "slab.h5")
+    box = BOX.save(tmp_path / "box.h5")
+    a, b = lg.transmit(str(slab), 700, seed=1), lg.transmit(SLAB, 700, seed=1)
+    assert a.to_dataset().equals(b.to_dataset())
+    s1, s2 = lg.spread(box, 100, [1.0, 4.0], seed=2), lg.spread(BOX, 100, [1.0, 4.0], seed=2)
+    assert np.array_equal(s1.p_rt, s2.p_rt) and np.array_equal(s1.sum_r2, s2.sum_r2)
+    for pk, path in ((SLAB, slab), (BOX, box)):
+        u, v = lg.steps(path, 60, seed=3, duration=50.0), lg.steps(pk, 60, seed=3, duration=50.0)
+        assert np.array_equal(u.counts, v.counts) and u.total == v.total
+    p1, p2 = lg.trajectories(slab, 2, seed=4), lg.trajectories(SLAB, 2, seed=4)
+    assert all(np.array_equal(x, y) for x, y in zip(p1, p2))
+    with pytest.raises(ValueError, match="no such packing file"):
+        lg.transmit(tmp_path / "missing.h5", 10, seed=1)
+    with pytest.raises(ValueError, match="spread needs a periodic box"):
+        lg.spread(slab, 10, [1.0], seed=1)
+    with pytest.raises(ValueError, match="packing must be a levyglass Packing or the path"):
+        lg.steps(42, 10, seed=1)

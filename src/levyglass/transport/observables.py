@@ -7,8 +7,9 @@ result whatever the number of threads), runs the chunks on threads over the ``no
 kernels of :mod:`levyglass.transport.kernels`, reduces the per-chunk tallies in chunk
 order, and wraps them in the mergeable result objects of
 :mod:`levyglass.transport.results` (re-exported here).  Each public function (``transmit``,
-``spread``, ``steps``, ``trajectories``) checks its arguments once and calls a private
-implementation.
+``spread``, ``steps``, ``trajectories``) checks its arguments once -- a packing may be given
+as a :class:`~levyglass.geometry.packing.Packing` or as the path of a packing file -- and
+calls a private implementation.
 
 Conventions: lengths and times in units of r_min (speed 1, so time = path length).
 Injection (``transmit``): at x = 0, y uniform in [0, ly); by default the first direction
@@ -22,6 +23,7 @@ from __future__ import annotations
 import itertools
 import logging
 import math
+import os
 import weakref
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -244,12 +246,16 @@ def _chunks(n, size):
 
 
 def _check_packing(packing, boundary, what):
-    """``packing`` checked for ``what``: a :class:`~levyglass.geometry.packing.Packing` of
-    the given ``boundary`` (``None``: either) whose periods the kernels can walk."""
-    from ..geometry.packing import Packing
+    """``packing`` checked for ``what``: a :class:`~levyglass.geometry.packing.Packing`, or
+    the path of a packing file (read with :func:`~levyglass.geometry.packing.load_packing`),
+    of the given ``boundary`` (``None``: either) whose periods the kernels can walk."""
+    from ..geometry.packing import Packing, load_packing
 
+    if isinstance(packing, (str, os.PathLike)):
+        packing = load_packing(packing)
     if not isinstance(packing, Packing):
-        raise ValueError(f"packing must be a levyglass Packing, got {type(packing).__name__}")
+        raise ValueError(f"packing must be a levyglass Packing or the path of a packing file, "
+                         f"got {type(packing).__name__}")
     if boundary is not None and packing.boundary != boundary:
         need = "a slab (boundary='slab')" if boundary == "slab" else "a periodic box (boundary='periodic')"
         raise ValueError(f"packing: {what} needs {need}, got boundary={packing.boundary!r}")
@@ -297,8 +303,8 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
 
     Parameters
     ----------
-    packing : Packing
-        A slab (``boundary="slab"``).
+    packing : Packing or path
+        A slab (``boundary="slab"``), or the path of a packing file (:meth:`Packing.save`).
     n_rays : int
         Number of rays (>= 1; whole floats such as 1e5 accepted).
     mfp : float
@@ -486,8 +492,8 @@ def spread(packing, n_walkers, times, *, mfp=1.0, seed=None, workers=None, r_bin
 
     Parameters
     ----------
-    packing : Packing
-        A periodic box (``boundary="periodic"``).
+    packing : Packing or path
+        A periodic box (``boundary="periodic"``), or the path of a packing file.
     n_walkers : int
         >= 1.
     times : array_like of float, shape (nt,)
@@ -548,8 +554,8 @@ def steps(packing, n_rays, *, mfp=1.0, seed=None, workers=None, bins=None, durat
 
     Parameters
     ----------
-    packing : Packing
-        A slab or a periodic box.
+    packing : Packing or path
+        A slab or a periodic box, or the path of a packing file.
     n_rays : int
         Rays (slab) or walkers (periodic box), >= 1.
     mfp, seed, workers, injection, key
@@ -567,7 +573,7 @@ def steps(packing, n_rays, *, mfp=1.0, seed=None, workers=None, bins=None, durat
 
     Examples
     --------
-    >>> st = lg.steps(lg.load_packing("pack.h5"), 10_000, seed=5)  # doctest: +SKIP
+    >>> st = lg.steps("pack.h5", 10_000, seed=5)              # doctest: +SKIP
     >>> st.to_dataset().to_netcdf("steps.nc")                 # doctest: +SKIP
     """
     packing = _check_packing(packing, None, "steps")
@@ -598,7 +604,8 @@ def steps(packing, n_rays, *, mfp=1.0, seed=None, workers=None, bins=None, durat
 def trajectories(packing, n_rays, *, mfp=1.0, seed=None, max_points=MAX_POINTS,
                  injection="isotropic", key="trajectories"):
     """Paths of a few rays (slab: injected at x = 0 until they leave) or walkers (periodic:
-    from the turbid region until ``max_points``), like paper Fig. 3b.
+    from the turbid region until ``max_points``), like paper Fig. 3b.  ``packing`` is a
+    :class:`Packing` or the path of a packing file.
 
     Returns
     -------
