@@ -372,3 +372,23 @@ def test_reprs_show_the_physics():
     assert repr(fr).startswith(f"ZFit(z={fr.z:.4f} ± {fr.z_err:.4f}") and "exponent" not in repr(fr)
     fa = fit_alpha_exp(L, 0.1 * (L / 60) ** -0.3)
     assert repr(fa).startswith(f"AlphaExpFit(alpha_exp={fa.alpha_exp:.4f}")
+
+
+def test_fit_z_samples_floor_bounds_the_error_bars():
+    """Two samples that happen to agree give no scatter: the counting error is the floor."""
+    from levyglass.analysis.fits import fit_z_samples
+
+    L = np.array([10.0, 20.0, 40.0, 80.0])
+    T = 0.5 * L ** -0.8
+    same = np.vstack([T, T])
+    with pytest.raises(ValueError, match="all equal"):
+        fit_z_samples(L, same)
+    floor = 0.01 * T
+    fr = fit_z_samples(L, same, floor=floor)
+    assert fr.z == pytest.approx(1.8, abs=1e-9) and fr.method.endswith("floored")
+    # where the samples scatter more than the floor, the floor changes nothing
+    rng = np.random.default_rng(3)
+    noisy = T * (1 + 0.1 * rng.standard_normal((2, L.size)))
+    a = fit_z_samples(L, noisy)
+    b = fit_z_samples(L, noisy, floor=1e-9 * T)
+    assert a.z == b.z and a.z_err == b.z_err

@@ -269,12 +269,15 @@ def fit_z(L, transmitted, n_rays, *, scale_errors=True) -> ZFit:
     return fr
 
 
-def fit_z_samples(L, T_samples, *, scale_errors=True) -> ZFit:
+def fit_z_samples(L, T_samples, *, scale_errors=True, floor=None) -> ZFit:
     """Fit ``T(L) ∝ L^-(z-1)`` over independent packing samples.
 
     At each L the transmission of the ``m >= 2`` samples is averaged and its standard
     error ``std(ddof=1) / sqrt(m)`` is the error bar, so sample-to-sample (quenched
-    disorder) fluctuations are included, not only the ray statistics.
+    disorder) fluctuations are included, not only the ray statistics.  ``floor`` (one
+    value per L, e.g. the counting error of all the rays at that L) is a lower bound of
+    each error bar: the counting error is part of the samples' variance, and with few
+    samples their scatter can come out far below it, or zero.
 
     Parameters
     ----------
@@ -309,10 +312,12 @@ def fit_z_samples(L, T_samples, *, scale_errors=True) -> ZFit:
             raise ValueError(f"fit_z_samples needs at least 2 samples at every L (L = {L[j]:g} has {c.size})")
         mean[j] = c.mean()
         sem[j] = c.std(ddof=1) / math.sqrt(c.size)
+    if floor is not None:
+        sem = np.maximum(sem, np.broadcast_to(np.asarray(floor, dtype=float), sem.shape))
     if np.any(sem <= 0):
         raise ValueError("the samples at some L are all equal: no error bar can be estimated")
     fr = fit_power_law(L, mean, sem, scale_errors=scale_errors, cls=ZFit)
-    fr.method = "wls-loglog-samples"
+    fr.method = "wls-loglog-samples" if floor is None else "wls-loglog-samples-floored"
     return fr
 
 

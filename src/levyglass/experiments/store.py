@@ -42,6 +42,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import __version__
+from .._json import json_default as _json_default
+
 __all__ = ["Store", "open_store", "config_hash", "safe_name", "encode_result", "STORE_FORMAT",
            "TASK_FORMAT", "FORMAT_VERSION"]
 
@@ -54,17 +57,9 @@ _COMPLETE_ATTR = "levyglass_complete"
 _SAFE = re.compile(r"[^A-Za-z0-9._=,-]")
 
 
-def _version() -> str:
-    from .. import __version__
-
-    return __version__
-
-
 def _canonical(obj) -> str:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False, default=_json_default)
 
-
-from .._json import json_default as _json_default  # noqa: E402
 
 
 def config_hash(config: dict) -> str:
@@ -121,7 +116,7 @@ def encode_result(kind: str, key: str, params: dict, ds, *, seed: int, root_seed
         "seed": np.int64(seed),
         "root_seed": np.int64(-1 if root_seed is None else root_seed),
         "config_hash": config_hash,
-        "levyglass_version": _version(),
+        "levyglass_version": __version__,
         _COMPLETE_ATTR: np.int64(1),
     })
     import dask
@@ -259,9 +254,9 @@ class Store:
                 raise ValueError(
                     f"{path} holds a store made by a different configuration (hash "
                     f"{meta['config_hash'][:12]}, this one {h[:12]}); use another --out directory")
-            if meta.get("levyglass_version") != _version():
+            if meta.get("levyglass_version") != __version__:
                 log.warning("%s was made by levyglass %s, this is %s", path,
-                            meta.get("levyglass_version"), _version())
+                            meta.get("levyglass_version"), __version__)
             store = cls(path, meta)
             (path / "tasks").mkdir(exist_ok=True)
             if tasks is not None and not (path / "tasks.json").is_file():
@@ -280,7 +275,7 @@ class Store:
         except OSError as e:
             raise ValueError(f"cannot create store directory {path}: {e.strerror or e}") from None
         meta = {"format": STORE_FORMAT, "format_version": FORMAT_VERSION, "config_hash": h,
-                "levyglass_version": _version(), "config": json.loads(_canonical(config))}
+                "levyglass_version": __version__, "config": json.loads(_canonical(config))}
         store = cls(path, meta)
         if tasks is not None:
             store._write_tasks(tasks)
@@ -598,7 +593,7 @@ class Store:
             "title": f"levyglass results store {self.path.name}",
             "kinds": " ".join(res), "merge": str(merge), "config_hash": self.hash,
             "seed": json.dumps(self.seed), "config": _canonical(self.config),
-            "levyglass_version": _version(),
+            "levyglass_version": __version__,
             "comment": "one group per task kind: xarray.open_dataset(path, group=kind)"})
         try:
             root.to_netcdf(tmp, mode="w", engine="h5netcdf")

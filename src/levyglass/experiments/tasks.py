@@ -149,9 +149,13 @@ def make_key(kind: str, parts: dict) -> str:
 
 
 def _pack_names() -> list[str]:
-    from ..geometry.packing import pack
+    """The packing parameters a task may set, in :func:`levyglass.pack`'s order: the fields
+    of :class:`~levyglass.geometry.params.PackParams` and the grid's ``cell``."""
+    import dataclasses
 
-    return [p for p in inspect.signature(pack).parameters if p not in ("seed", "progress")]
+    from ..geometry.params import PackParams
+
+    return [f.name for f in dataclasses.fields(PackParams)] + ["cell"]
 
 
 def _ordered_pack(pack: dict) -> dict:

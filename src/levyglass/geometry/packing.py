@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from .. import __version__
 from .._cf import CONVENTIONS, LENGTH
 from .._json import json_default as _json_default
 from .._validation import check_choice, check_real
@@ -38,15 +39,6 @@ __all__ = ["Packing", "load_packing", "pack", "BOUNDARIES", "METHODS", "STRATEGI
 
 FORMAT_NAME = "levyglass-packing"
 FORMAT_VERSION = 1
-
-
-def _version() -> str:
-    try:
-        from importlib.metadata import version
-
-        return version("levyglass")
-    except Exception:  # pragma: no cover - not installed
-        return "0+unknown"
 
 
 @njit(cache=True, nogil=True)
@@ -303,7 +295,7 @@ class Packing:
             with h5py.File(tmp, "w") as f:
                 f.attrs["format"] = FORMAT_NAME
                 f.attrs["format_version"] = FORMAT_VERSION
-                f.attrs["levyglass_version"] = _version()
+                f.attrs["levyglass_version"] = __version__
                 f.attrs["lx"] = self.lx
                 f.attrs["ly"] = self.ly
                 f.attrs["boundary"] = self.boundary
@@ -334,7 +326,6 @@ class Packing:
             if tmp.exists():
                 tmp.unlink()
         return path
-
 
 
 #: Set while :func:`pack` builds its result: the placement kernels place no overlapping

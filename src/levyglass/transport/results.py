@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import __version__
 from .. import _cf
 from .._cf import LENGTH
 
@@ -58,12 +59,6 @@ _TITLE = {"transmission": "levyglass: rays through a slab (transmission, exit ti
           "steps": "levyglass: step lengths between scatterings"}
 _REFERENCES = ("R. Burioni, E. Ubaldi, A. Vezzani, Superdiffusion and transport in 2d systems "
                "with Levy-like quenched disorder")
-
-
-def _version() -> str:
-    from .. import __version__
-
-    return __version__
 
 
 def _json(obj):
@@ -156,8 +151,8 @@ def _dataset(coords, data, what, *, seed=None, mfp=None, params=None, attrs=True
     if attrs:
         params = params or {}
         core = {"Conventions": _cf.CONVENTIONS, "title": _TITLE[what], "kind": _KIND[what],
-                "source": f"levyglass {_version()}", "references": _REFERENCES,
-                "levyglass_version": _version(), "seed": _json(seed)}
+                "source": f"levyglass {__version__}", "references": _REFERENCES,
+                "levyglass_version": __version__, "seed": _json(seed)}
         if mfp is not None:
             core["mfp"] = np.asarray(mfp, dtype=np.float64)  # a 0-d array: see _cf.run_attrs
         run = {k: v for k, v in _cf.run_attrs(params).items() if k not in core}

@@ -24,7 +24,11 @@ def _fit_z(ser, lo=0):
 
     sl = slice(lo, None)
     if ser["samples"] is not None:
-        return fit_z_samples(ser["L"][sl], ser["samples"][sl].T)
+        # sizes where no ray got through cannot enter a log-log fit; the error bar of the
+        # others is at least the counting error of all their rays (fit_z_samples' floor)
+        keep = np.flatnonzero(ser["transmitted"] > 0)
+        keep = keep[keep >= (lo if lo >= 0 else len(ser["L"]) + lo)]
+        return fit_z_samples(ser["L"][keep], ser["samples"][keep].T, floor=ser["T_err"][keep])
     return fit_z(ser["L"][sl], ser["transmitted"][sl], ser["n_rays"][sl])
 
 
