@@ -143,7 +143,7 @@ def test_plot_collapse(tmp_path):
     y0 = c.ys[0][c.ys[0] > 0]
     e0 = c.yerrs[0][c.ys[0] > 0]
     assert np.nanmax(band) == pytest.approx(y0.max() + e0[np.argmax(y0)])
-    assert np.nanmin(band[np.isfinite(band)]) < y0[e0 < y0].min()
+    assert np.nanmin(band[np.isfinite(band)]) >= 0.5 * y0[e0 <= 0.5 * y0].min()
     _png_ok(plots.save_figure(ax, tmp_path / "c.png"))
     # without errors, no bands
     ax2 = plots.plot_collapse([(x, y, lab) for x, y, lab in zip(c.xs, c.ys, c.labels)])

@@ -467,8 +467,9 @@ def plot_z_alpha(alpha, z, z_err=None, ax=None, alpha_eff=None, label=None, theo
 
 
 def draw_curves(ax, xs, ys, yerrs=None, labels=None, fmt=".-", loglog=True, **kw):
-    """Curves with their 1-sigma errors as shaded bands (where an error is smaller than
-    its value: on log axes a band reaching zero says nothing).  ``kw`` go to ``plot``."""
+    """Curves with their 1-sigma errors as shaded bands, where an error is at most half its
+    value (on log axes a band reaching towards zero says nothing and swamps the scale).
+    ``kw`` go to ``plot``."""
     yerrs = [None] * len(xs) if yerrs is None else yerrs
     labels = [None] * len(xs) if labels is None else labels
     for x, y, e, lab in zip(xs, ys, yerrs, labels):
@@ -478,7 +479,7 @@ def draw_curves(ax, xs, ys, yerrs=None, labels=None, fmt=".-", loglog=True, **kw
         (line,) = ax.plot(x[m], y[m], fmt, label=lab, **kw)
         if e is not None:
             e = np.asarray(e, float)[m]
-            ok = np.isfinite(e) & (e < y[m])
+            ok = np.isfinite(e) & (e <= 0.5 * y[m])
             if ok.any():
                 ax.fill_between(x[m], np.where(ok, y[m] - e, np.nan), np.where(ok, y[m] + e, np.nan),
                                 color=line.get_color(), alpha=0.25, linewidth=0)
