@@ -14,8 +14,7 @@ Scales
     and since z(L) grows with L our z come out smaller than the paper's (the report says so).
 ``standard``
     r_max up to 320 (453 for the geometry scans), 10^5 rays, two packing samples per size:
-    about two hours on a 2-core machine by a cost model of its tasks (packings ~65 min, rays
-    ~30 min of both cores).
+    2,529 tasks, about two hours on a 2-core machine (BENCHMARKS.md).
 ``paper``
     The paper's own sizes (r_max = 10 ... 1500) and counts (5 10^6 rays): meant for a cluster.
 
