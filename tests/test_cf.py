@@ -19,9 +19,8 @@ from levyglass.experiments.store import Store
 from levyglass.experiments.tasks import (
     accumulators, as_transport, derive_seed, execute, resolve_params, transmit_task,
 )
-from levyglass.geometry.packing import FORMAT_NAME, FORMAT_VERSION, Packing
+from levyglass.geometry.packing import FORMAT_NAME, FORMAT_VERSION
 
-from naive import rejection_packing
 
 HERE = Path(__file__).parent
 #: a results store written by the flat layout (two transmit tasks, a spread, a geometry)
@@ -40,20 +39,7 @@ STEP_VARS = {"step_hist", "step_underflow", "step_overflow", "step_count", "step
 STEP_COORDS = {"step_length", "step_length_bounds"}
 
 
-def _slab():
-    radii = [8.0, 6.0] + [3.0] * 8 + [1.0] * 100
-    x, y, r = rejection_packing(300, radii, 30.0, 40.0, "slab", seed=3)
-    return Packing.from_arrays(x, y, r, 30.0, 40.0, "slab")
-
-
-def _box():
-    radii = [8.0, 6.0] + [3.0] * 8 + [1.0] * 100
-    x, y, r = rejection_packing(300, radii, 40.0, 40.0, "periodic", seed=4)
-    return Packing.from_arrays(x, y, r, 40.0, 40.0, "periodic")
-
-
-SLAB = _slab()
-BOX = _box()
+from test_transport_api import BOX, SLAB  # noqa: E402  (the same two small packings)
 
 
 def assert_cf(ds, where=""):
