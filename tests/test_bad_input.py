@@ -23,35 +23,13 @@ import levyglass as lg
 from levyglass.cli import main
 from levyglass.geometry.packing import Packing, load_packing
 
-
-def run_cli(capsys, *argv):
-    """Run the CLI in this process: (exit status, stdout, stderr)."""
-    capsys.readouterr()
-    rc = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    return rc, out, err
-
-
-def assert_one_line_error(rc, err, *words):
-    assert rc == 2, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert lines[0].startswith("levyglass: error: "), err
-    assert "Traceback" not in err
-    for w in words:
-        assert w in lines[0], (w, err)
+from cli_checks import assert_one_line_error, run_cli, three_disk_files
 
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     """A small slab and a small periodic box saved as levyglass packings."""
-    d = tmp_path_factory.mktemp("bad")
-    x = np.array([5.0, 15.0, 10.0])
-    y = np.array([10.0, 20.0, 32.0])
-    r = np.array([3.0, 2.5, 1.5])
-    Packing.from_arrays(x, y, r, 24.0, 40.0, "slab").save(d / "slab.h5")
-    Packing.from_arrays(x, y, r, 30.0, 40.0, "periodic").save(d / "box.h5")
-    return d
+    return three_disk_files(tmp_path_factory.mktemp("bad"))
 
 
 # ------------------------------------------------------------------ sizes
@@ -265,14 +243,12 @@ def test_store_dir_that_is_a_file(capsys, tmp_path):
 def test_packing_save_reports_a_full_disk(monkeypatch, tmp_path):
     import os
 
-    import levyglass.geometry.packing as P
-
     p = Packing.from_arrays([5.0], [10.0], [3.0], 24.0, 40.0)
 
     def full(fd):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
-    monkeypatch.setattr(P.os, "fsync", full)
+    monkeypatch.setattr(os, "fsync", full)  # levyglass._files syncs every file it writes
     with pytest.raises(ValueError, match=r"p\.h5: cannot write the packing \(No space left on device\)"):
         p.save(tmp_path / "p.h5")
     assert list(tmp_path.iterdir()) == []

@@ -14,6 +14,7 @@ works on headless machines and in tests.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import matplotlib
 
@@ -24,6 +25,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import EllipseCollection  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
+
+from ._files import atomic_path  # noqa: E402
 
 __all__ = [
     "new_axes",
@@ -59,7 +62,11 @@ def save_figure(ax_or_fig, path, dpi=150):
     Returns the path.
     """
     fig = ax_or_fig.figure if hasattr(ax_or_fig, "figure") and not isinstance(ax_or_fig, plt.Figure) else ax_or_fig
-    fig.savefig(path, dpi=dpi, bbox_inches="tight")
+    path = Path(path)
+    if not path.suffix:
+        path = path.with_suffix(".png")  # as matplotlib names it
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=path.suffix[1:])
     plt.close(fig)
     return path
 

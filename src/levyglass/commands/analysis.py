@@ -172,18 +172,16 @@ def _format_table(ds) -> str:
 
 def save_series(ds, path) -> Path:
     """Write a series dataset to netCDF (h5netcdf engine), atomically."""
-    import os
+    from .._files import atomic_path, os_reason
 
     path = Path(path)
     if path.parent and not path.parent.exists():
         raise ValueError(f"{path}: directory {path.parent} does not exist")
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     try:
-        ds.to_netcdf(tmp, engine="h5netcdf")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+        with atomic_path(path) as tmp:
+            ds.to_netcdf(tmp, engine="h5netcdf")
+    except OSError as e:
+        raise ValueError(f"{path}: cannot write the series ({os_reason(e)})") from None
     return path
 
 

@@ -142,9 +142,8 @@ def register(cli, plot):
 
         matplotlib.use("Agg")
         from ..geometry.packing import load_packing
-        from ..plots import plot_packing
+        from ..plots import plot_packing, save_figure
 
         p = load_packing(file)
-        ax = plot_packing(p, ax=None)
-        ax.figure.savefig(out, dpi=150, bbox_inches="tight")
+        out = save_figure(plot_packing(p, ax=None), out)
         click.echo(str(out))

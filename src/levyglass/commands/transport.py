@@ -57,23 +57,13 @@ def _write(ds, output):
     """Write ``ds`` as netCDF atomically (temporary file, fsync, rename); a failed write
     (full disk, ...) is one line naming the file and leaves nothing behind."""
     if output:
-        import os
-        from pathlib import Path
+        from .._files import atomic_path, os_reason
 
-        from ..geometry.packing import _os_reason
-
-        path = Path(output)
-        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
         try:
-            ds.to_netcdf(tmp, engine="h5netcdf")
-            with open(tmp, "rb") as fh:
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
+            with atomic_path(output) as tmp:
+                ds.to_netcdf(tmp, engine="h5netcdf")
         except OSError as e:
-            raise ValueError(f"{path}: cannot write the result ({_os_reason(e)})") from None
-        finally:
-            if tmp.exists():
-                tmp.unlink()
+            raise ValueError(f"{output}: cannot write the result ({os_reason(e)})") from None
         log.info("wrote %s", output)
 
 

@@ -43,6 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
+from .._files import TMP_MARK, atomic_path, atomic_write, os_reason
 from .._json import json_default as _json_default
 
 __all__ = ["Store", "open_store", "config_hash", "safe_name", "encode_result", "STORE_FORMAT",
@@ -131,29 +132,6 @@ def encode_result(kind: str, key: str, params: dict, ds, *, seed: int, root_seed
                 raise RuntimeError(f"HDF5 time tracking is on for {name}; results would not be "
                                    "bit-reproducible")
     return data
-
-
-def _fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:  # pragma: no cover - platforms without directory fds
-        return
-    try:
-        os.fsync(fd)
-    except OSError:  # pragma: no cover
-        pass
-    finally:
-        os.close(fd)
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    with open(tmp, "w", encoding="utf-8") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-    _fsync_dir(path.parent)
 
 
 def open_store(path) -> "Store":
@@ -280,7 +258,7 @@ class Store:
         if tasks is not None:
             store._write_tasks(tasks)
         # config.json last: a directory with config.json is a store with its task list
-        _atomic_write_text(cfg_file, json.dumps(meta, sort_keys=True, indent=1) + "\n")
+        atomic_write(cfg_file, json.dumps(meta, sort_keys=True, indent=1) + "\n")
         log.info("created store %s (config %s)", path, h[:12])
         return store
 
@@ -306,7 +284,7 @@ class Store:
         return meta
 
     def _write_tasks(self, tasks) -> None:
-        _atomic_write_text(self.path / "tasks.json",
+        atomic_write(self.path / "tasks.json",
                            json.dumps([t.to_dict() for t in tasks], sort_keys=True) + "\n")
         self._tasks = list(tasks)
 
@@ -363,7 +341,7 @@ class Store:
             return done
         for f in sorted(d.iterdir()):
             if f.name.startswith("."):
-                if ".tmp-" in f.name and not _pid_alive(f.name.rsplit("-", 1)[-1]):
+                if TMP_MARK in f.name and not _pid_alive(f.name.rsplit("-", 1)[-1]):
                     try:
                         f.unlink()
                     except OSError:
@@ -408,23 +386,13 @@ class Store:
         if not ok:
             raise ValueError(f"task {key}: the result belongs to another task or store")
         path = self.task_path(key)
-        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
         try:
-            with open(tmp, "wb") as fh:
-                fh.write(data)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
-            _fsync_dir(path.parent)
+            atomic_write(path, data)
         except OSError as e:
-            reason = os.strerror(e.errno) if e.errno else str(e)
-            raise StoreWriteError(f"{path}: cannot write the result of task {key} ({reason}); the "
-                             f"{len(self.done_keys()) if path.parent.is_dir() else 0} results "
-                             "stored so far are intact: fix that and rerun the same command "
-                             "to resume") from None
-        finally:
-            if tmp.exists():
-                tmp.unlink()
+            raise StoreWriteError(f"{path}: cannot write the result of task {key} ({os_reason(e)}); "
+                                  f"the {len(self.done_keys()) if path.parent.is_dir() else 0} "
+                                  "results stored so far are intact: fix that and rerun the same "
+                                  "command to resume") from None
         return path
 
     def read(self, key: str):
@@ -581,13 +549,10 @@ class Store:
         import xarray as xr
 
         from .._cf import CONVENTIONS
-        from ..geometry.packing import _os_reason
-
         res = self.results(merge=merge)
         if not res:
             raise ValueError(f"{self.path}: no finished tasks to collect")
         path = Path(path)
-        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
         root = xr.Dataset(attrs={
             "Conventions": CONVENTIONS,
             "title": f"levyglass results store {self.path.name}",
@@ -596,17 +561,12 @@ class Store:
             "levyglass_version": __version__,
             "comment": "one group per task kind: xarray.open_dataset(path, group=kind)"})
         try:
-            root.to_netcdf(tmp, mode="w", engine="h5netcdf")
-            for kind, ds in res.items():
-                _writable(ds).to_netcdf(tmp, mode="a", group=kind, engine="h5netcdf")
-            with open(tmp, "rb") as fh:
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
+            with atomic_path(path) as tmp:
+                root.to_netcdf(tmp, mode="w", engine="h5netcdf")
+                for kind, ds in res.items():
+                    _writable(ds).to_netcdf(tmp, mode="a", group=kind, engine="h5netcdf")
         except OSError as e:
-            raise ValueError(f"{path}: cannot write the collected results ({_os_reason(e)})") from None
-        finally:
-            if tmp.exists():
-                tmp.unlink()
+            raise ValueError(f"{path}: cannot write the collected results ({os_reason(e)})") from None
         return path
 
     @staticmethod

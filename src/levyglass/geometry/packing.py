@@ -12,11 +12,9 @@ out) and wraps them in a ``Packing``.
 from __future__ import annotations
 
 import contextvars
-import errno
 import hashlib
 import json
 import math
-import os
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -26,6 +24,7 @@ from numba import njit
 
 from .. import __version__
 from .._cf import CONVENTIONS, LENGTH
+from .._files import atomic_path, os_reason
 from .._json import json_default as _json_default
 from .._validation import check_choice, check_real
 from .index import DiskIndex, build_index, image_shift
@@ -290,9 +289,8 @@ class Packing:
         long_names = {"x": "x of the disk centre, 0 <= x < lx",
                       "y": "y of the disk centre, 0 <= y < ly", "r": "disk radius"}
         path = check_output_path(path, "packing file")
-        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
         try:
-            with h5py.File(tmp, "w") as f:
+            with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
                 f.attrs["format"] = FORMAT_NAME
                 f.attrs["format_version"] = FORMAT_VERSION
                 f.attrs["levyglass_version"] = __version__
@@ -317,14 +315,8 @@ class Packing:
                     d.attrs["units"] = LENGTH
                     d.attrs["long_name"] = long_names[name]
                 f.flush()
-            with open(tmp, "rb") as fh:
-                os.fsync(fh.fileno())
-            os.replace(tmp, path)
         except OSError as e:
-            raise ValueError(f"{path}: cannot write the packing ({_os_reason(e)})") from None
-        finally:
-            if tmp.exists():
-                tmp.unlink()
+            raise ValueError(f"{path}: cannot write the packing ({os_reason(e)})") from None
         return path
 
 
@@ -333,19 +325,6 @@ class Packing:
 _BUILT_BY_PACK = contextvars.ContextVar("levyglass_built_by_pack", default=False)
 
 
-def _os_reason(e: OSError) -> str:
-    """A short reason for an OSError, from its errno (h5py's texts are long and raw)."""
-    code = getattr(e, "errno", None)
-    if code is None:
-        text = str(e)
-        for c, word in ((errno.ENOSPC, "No space left"), (errno.EACCES, "Permission denied"),
-                        (errno.ENOENT, "No such file"), (errno.EROFS, "Read-only")):
-            if word.lower() in text.lower():
-                code = c
-                break
-    if code is not None:
-        return os.strerror(code)
-    return str(e).splitlines()[0][:200] if str(e) else type(e).__name__
 
 #: How another tool's packing is brought in (see :mod:`levyglass.geometry.importing`).
 IMPORT_HINT = "bring it in with `levyglass import {path} -o pack.h5` (x, y, r columns in CSV, NPZ or HDF5)"

@@ -5,8 +5,11 @@ figures (saved through :func:`levyglass.plots.polish`) and file-name slugs.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
+
+from ..._files import atomic_path
 
 
 #: CF metadata of the variables the report writes: name -> (long_name, units).  Lengths are
@@ -51,7 +54,8 @@ def _fig(fig, path):
 
     polish(fig)
     fig.tight_layout()
-    fig.savefig(path, dpi=150)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=150, format=Path(path).suffix[1:])
     plt.close(fig)
 
 

@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 
+from ..._files import atomic_write
 from ..presets import Scale
 from .output import _jsonable, _slug
 
@@ -156,8 +156,4 @@ def write_report(out: Path, sections, scale: Scale, checks, seconds: float, stor
     lines += ["## Where we differ", ""]
     lines += [d if d.startswith("  - ") else f"- {d}" for d in _differences(sections, scale, checks)]
     lines.append("")
-    path = out / "report.md"
-    tmp = path.with_suffix(".md.tmp")
-    tmp.write_text("\n".join(lines) + "\n")
-    os.replace(tmp, path)
-    return path
+    return atomic_write(out / "report.md", "\n".join(lines) + "\n")

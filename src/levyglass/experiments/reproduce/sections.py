@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..._files import atomic_path
 from ..presets import Preset
 
 
@@ -33,7 +34,7 @@ class Table:
             for k in r:
                 if k not in keys:
                     keys.append(k)
-        with open(path, "w", newline="") as f:
+        with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
             w = csv.DictWriter(f, fieldnames=keys)
             w.writeheader()
             for r in self.rows:
