@@ -13,12 +13,12 @@ from __future__ import annotations
 import json
 
 import click
-import numpy as np
 import pytest
 
 from levyglass.cli import cli, main
 from levyglass.commands.options import Count, LazyChoice, cli_words
-from levyglass.geometry.packing import Packing
+
+from cli_checks import assert_one_line_error, three_disk_files
 
 
 def _commands(group=cli, prefix=()):
@@ -46,13 +46,7 @@ DASK = {"sweep", "reproduce"}
 
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
-    d = tmp_path_factory.mktemp("names")
-    x = np.array([5.0, 15.0, 10.0])
-    y = np.array([10.0, 20.0, 32.0])
-    r = np.array([3.0, 2.5, 1.5])
-    Packing.from_arrays(x, y, r, 24.0, 40.0, "slab").save(d / "slab.h5")
-    Packing.from_arrays(x, y, r, 30.0, 40.0, "periodic").save(d / "box.h5")
-    return d
+    return three_disk_files(tmp_path_factory.mktemp("names"))
 
 
 def test_the_command_list_is_known():
@@ -156,13 +150,6 @@ def test_count_1e5_accepted_and_1_5_refused_by_the_cli(files, capsys):
 
 
 # ------------------------------------------------------------------ errors in the CLI's words
-def _one_line(rc, err, *words):
-    assert rc == 2, err
-    assert err.count("\n") == 1 and err.startswith("levyglass: error: ") and "Traceback" not in err
-    for w in words:
-        assert w in err, (w, err)
-
-
 @pytest.mark.parametrize("argv, words, absent", [
     (["transmit", "{slab}", "--rays", "0"], ["--rays", "[1, inf]"], "n_rays"),
     (["transmit", "{slab}", "--rays", "1e15"], ["--rays=", "too large"], "n_rays"),
@@ -179,7 +166,7 @@ def test_errors_name_the_option(files, tmp_path, capsys, argv, words, absent):
     capsys.readouterr()
     rc = main(argv)
     err = capsys.readouterr().err
-    _one_line(rc, err, *words)
+    assert_one_line_error(rc, err, *words)
     if absent:
         assert absent not in err
 
@@ -226,7 +213,7 @@ def test_enumerations_are_choices_of_the_library_constants(capsys):
 def test_a_bad_choice_lists_the_choices(files, capsys):
     capsys.readouterr()
     rc = main(["transmit", str(files / "slab.h5"), "--injection", "up"])
-    _one_line(rc, capsys.readouterr().err, "'--injection'", "'isotropic'", "'lambertian'", "'normal'")
+    assert_one_line_error(rc, capsys.readouterr().err, "'--injection'", "'isotropic'", "'lambertian'", "'normal'")
 
 
 # ------------------------------------------------------------------ R_S and seeds

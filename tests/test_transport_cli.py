@@ -11,6 +11,7 @@ from levyglass.cli import main
 from levyglass.geometry.packing import Packing
 from levyglass.transport.observables import Transmission
 
+from cli_checks import assert_one_line_error, run_cli
 from naive import rejection_packing
 
 
@@ -84,8 +85,5 @@ def test_plot_trajectory(files, capsys):
 ])
 def test_errors_one_line_exit_2(files, capsys, args, word):
     d, slab, box = files
-    argv = [a.format(slab=slab, box=box) for a in args]
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("levyglass: error:") and len(err.splitlines()) == 1
-    assert word in err
+    rc, _, err = run_cli(capsys, *[a.format(slab=slab, box=box) for a in args])
+    assert_one_line_error(rc, err, word)
