@@ -292,6 +292,14 @@ def test_accumulators_of_a_cf_dataset_round_trip():
     assert back.to_dataset().equals(t.to_dataset())
 
 
+def test_accumulators_take_tallies_from_variables_only():
+    ds = lg.transmit(SLAB, 200, seed=12).to_dataset()
+    ds.attrs.update(n_disks=7, lx=24.0, note="x")  # numbers in attributes are not tallies
+    acc = accumulators(ds)
+    assert set(acc.data_vars) == TRANSMISSION_VARS - {"transmission", "transmission_error"}
+    assert acc.attrs == {}
+
+
 # ---------------------------------------------------------------------------- open_store, collect
 def test_open_store_finds_the_one_store_in_a_directory(tmp_path):
     d = _flat_store(tmp_path)

@@ -165,9 +165,9 @@ def run_attrs(params: dict) -> dict:
     """The run's parameters as attributes, one each: the scalars of ``params`` and of the
     dicts in it (the packing's parameters), the top level first; ``None`` left out.
 
-    Numbers are 0-d numpy arrays, which netCDF writes as plain numbers: the sweep's
-    :func:`levyglass.experiments.tasks.accumulators` turns Python ``int``/``float``
-    attributes into tallies, and parameters are not tallies.
+    Numbers are int64 or float64 (0-d numpy arrays, which netCDF writes as plain numbers),
+    so a file's attribute types do not depend on the platform.  Tallies are variables,
+    never attributes (:func:`levyglass.experiments.tasks.accumulators` drops attributes).
     """
     flat = {}
     for k, v in params.items():

@@ -485,26 +485,16 @@ _TRANSPORT_FORMATS = {"transmit": "levyglass-transmission", "spread": "levyglass
 
 def accumulators(ds):
     """Reduce a transport dataset (``Transmission.to_dataset()``, ``Spread.to_dataset()``)
-    to mergeable accumulators: numeric attributes (``n_rays``, ``transmitted``, ...) become
-    0-d int64/float64 variables, ``*_edges`` variables become coordinates, and derived
-    values (:data:`DERIVED`) and string attributes (configuration, seed, version -- the
-    store records those itself) are dropped.  Summing two results is then exact.
+    to mergeable accumulators: its tallies are its variables (counts and sums as 0-d
+    int64/float64 variables, histograms as arrays), ``*_edges`` variables become
+    coordinates, and derived values (:data:`DERIVED`) and every attribute (the run's
+    parameters, seed and version: the store records those itself) are dropped.  Summing
+    two results is then exact.
     """
-    import xarray as xr
-
     out = ds.copy()
     edges = [v for v in out.data_vars if str(v).endswith("_edges")]
     out = out.set_coords(edges)
     out = out.drop_vars([v for v in out.data_vars if v in DERIVED])
-    new = {}
-    for k, v in ds.attrs.items():
-        if k in DERIVED or isinstance(v, (bool, np.bool_)):
-            continue
-        if isinstance(v, (int, np.integer)):
-            new[k] = xr.DataArray(np.int64(v))
-        elif isinstance(v, (float, np.floating)):
-            new[k] = xr.DataArray(np.float64(v))
-    out = out.assign(new)
     out.attrs = {}
     return out
 

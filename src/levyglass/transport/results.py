@@ -154,7 +154,7 @@ def _dataset(coords, data, what, *, seed=None, mfp=None, params=None, attrs=True
                 "source": f"levyglass {__version__}", "references": _REFERENCES,
                 "levyglass_version": __version__, "seed": _json(seed)}
         if mfp is not None:
-            core["mfp"] = np.asarray(mfp, dtype=np.float64)  # a 0-d array: see _cf.run_attrs
+            core["mfp"] = np.asarray(mfp, dtype=np.float64)  # as _cf.run_attrs writes numbers
         run = {k: v for k, v in _cf.run_attrs(params).items() if k not in core}
         ds.attrs.update(core)
         ds.attrs.update(run)
