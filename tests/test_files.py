@@ -60,6 +60,9 @@ def test_no_other_rename_in_the_package():
         if f.name == "_files.py":
             continue
         text = f.read_text(encoding="utf-8")
-        if re.search(r"\bos\.replace\(|\.tmp-\{", text):
+        # a rename, a hand-made temporary name, or a netCDF written straight to its name
+        # (examples in docstrings and in-memory netCDF aside)
+        if re.search(r"^(?!\s*>>>).*(\bos\.replace\(|\.tmp-\{|\.to_netcdf\((?!tmp\b|\w+=))",
+                     text, re.M):
             offenders.append(str(f.relative_to(SRC)))
     assert offenders == []

@@ -9,7 +9,8 @@ import time
 from pathlib import Path
 
 
-from ..presets import (get_preset, get_scale, preset_ids)
+from ..._files import atomic_path
+from ..presets import get_preset, get_scale, preset_ids
 from .analyses import analyse
 from .checks import headline_checks
 from .output import _describe, _slug
@@ -100,7 +101,8 @@ def reproduce(scale="quick", *, only=None, out="results", seed=None, client=None
             ds = _describe(ds.copy())
             ds.attrs.update(preset=pid, scale=sc.name, seed=seed, config=json.dumps(sc.to_dict()),
                             Conventions="CF-1.10")
-            ds.to_netcdf(out / "data" / f"{_slug(pid)}__{_slug(name)}.nc", engine="h5netcdf")
+            with atomic_path(out / "data" / f"{_slug(pid)}__{_slug(name)}.nc") as tmp:
+                ds.to_netcdf(tmp, engine="h5netcdf")
         sections.append(sec)
     checks = headline_checks(sections)
     seconds = time.perf_counter() - t0
