@@ -201,7 +201,8 @@ class Series:
     """One size scan: the same packing rule and dynamics at every r_max of the scale.
 
     ``kind`` is ``"transmit"`` (slabs), ``"geometry"`` (packing statistics only) or
-    ``"spread"`` (a single periodic box, observed at log-spaced times).
+    ``"spread"`` (a single periodic box, observed at log-spaced times).  ``boundary``
+    overrides the kind's box (slabs for transmit and geometry, periodic for spread).
     """
 
     kind: str
@@ -214,9 +215,16 @@ class Series:
     aspect: float = 4.0
     strategy: str | None = None  # None: the scale's packing rule (the paper's, by default)
     attempts: int | None = None  # None: the scale's number of trials a disk
+    boundary: str | None = None  # None: the kind's (periodic for spread, else slab)
+
+    def box(self) -> str:
+        """The boundary of this series' packings: "slab" or "periodic"."""
+        return self.boundary or ("periodic" if self.kind == "spread" else "slab")
 
     def label(self) -> str:
         s = f"alpha={self.alpha:g}, R_S={self.rs:g}, lambda={self.mfp:g}"
+        if self.boundary is not None and self.boundary != ("periodic" if self.kind == "spread" else "slab"):
+            s += f", {self.boundary}"
         if self.fill is not None:
             s += f", f={self.fill:g}"
         if self.method != "random":
@@ -246,7 +254,7 @@ class Series:
         the same number of radii rule (coverage 1 at maximal filling, f at fixed filling)."""
         strategy, attempts = self.rule(scale)
         p = {"alpha": float(self.alpha), "r_max": float(r_max), "rs": float(self.rs),
-             "aspect": float(self.aspect), "boundary": "periodic" if self.kind == "spread" else "slab",
+             "aspect": float(self.aspect), "boundary": self.box(),
              "method": self.method, "strategy": strategy}
         if attempts is not None:
             p["attempts"] = int(attempts)
@@ -294,7 +302,9 @@ class Preset:
         out: list[Series] = []
         for kind in sp.get("kinds", ("transmit",)):
             for a in alphas:
-                for rs in sp.get("rs_by_kind", {}).get(kind, sp.get("rs", (6.0,))):
+                # (R_S, boundary) pairs: "layouts", or every R_S in the kind's box
+                rss = sp.get("rs_by_kind", {}).get(kind, sp.get("rs", (6.0,)))
+                for rs, boundary in sp.get("layouts") or [(rs, None) for rs in rss]:
                     pairs = sp.get("mfp_fill") or [(m, f) for m in sp.get("mfp", (1.0,))
                                                     for f in sp.get("fill", (None,))]
                     if kind == "geometry":
@@ -305,7 +315,8 @@ class Preset:
                                 out.append(Series(kind=kind, alpha=float(a), rs=float(rs),
                                                   mfp=float(mfp), fill=fill, method=method,
                                                   r_max=sp.get("r_max", {}).get(scale.name),
-                                                  strategy=strategy, attempts=attempts))
+                                                  strategy=strategy, attempts=attempts,
+                                                  boundary=boundary))
         return out
 
 
@@ -452,6 +463,16 @@ _EXTENSIONS = [
            spec={"alphas": (0.2, 0.6, 1.0), "kinds": ("transmit", "geometry"),
                  "rules": (("trials", 1_000), ("trials", 10_000), ("trials", 100_000), ("free", None))}),
 ]
+
+_EXTENSIONS.append(
+    Preset("ext:walls", "figure", "R_S = 2: what the walls do to the packing",
+           "Not in the paper: phi(L) and alpha_exp at alpha = 0.4, 0.8, 1.2 in slabs at R_S = 2 and "
+           "4 (hard walls at x = 0, L: a disk lies wholly inside) and in periodic boxes at "
+           "R_S = 2.5 (no walls; a period must exceed 2 r_max), beside the paper's R_S = 2 "
+           "alpha_exp.", "walls",
+           spec={"alphas": (0.4, 0.8, 1.2), "kinds": ("geometry",),
+                 "layouts": ((2.0, None), (4.0, None), (2.5, "periodic"))},
+           paper={a: v for (rs, a), v in PAPER_TABLES["tab:alpha_exp_2_4_6"].items() if rs == 2.0}))
 
 PRESETS = {p.id: p for p in _PRESETS + _EXTENSIONS}
 

@@ -40,12 +40,55 @@ def _transmit_injection() -> str:
     return inspect.signature(transmit).parameters["injection"].default
 
 
-def _far_row(tid, r, paper) -> str:
+def _walls(sections):
+    """What ext:walls measured, or None when the report has no ext:walls: ``by`` (alpha_exp
+    by layout: {layout: {alpha: [value, error]}}), ``paper`` (the paper's R_S = 2 values,
+    {alpha: value}), and the mean distance to the paper's R_S = 2 of our R_S = 2 slabs
+    (``d_slab``) and of the periodic boxes (``d_box``)."""
+    from .analyses.extensions import WALLS_KEY
+
+    for sec in sections:
+        if WALLS_KEY in sec.numbers:
+            by = sec.numbers[WALLS_KEY]
+            paper = sec.numbers.get("paper's R_S = 2 alpha_exp", {})
+
+            def dist(lays):
+                d = [abs(by[lay][a][0] - v) for lay in lays for a, v in paper.items() if a in by[lay]]
+                return float(np.mean(d)) if d else float("nan")
+
+            return {"by": by, "paper": paper, "d_slab": dist([k for k in by if k == "slab, R_S = 2"]),
+                    "d_box": dist([k for k in by if k.startswith("periodic")])}
+    return None
+
+
+def _walls_text(w) -> str:
+    """What ext:walls measured, in one sentence of numbers, and what follows from them."""
+    by, paper = w["by"], w["paper"]
+    alphas = ", ".join(f"{a:g}" for a in sorted(next(iter(by.values()))))
+    parts = "; ".join(f"{lay}: " + ", ".join(f"{v[0]:.2f}" for _, v in sorted(by[lay].items()))
+                      for lay in by)
+    pv = ", ".join(f"{paper[a]:.2f}" for a in sorted(paper))
+    text = f"alpha_exp at alpha = {alphas} is {parts}; the paper's R_S = 2 gives {pv}. "
+    if w["d_box"] < w["d_slab"]:
+        return text + (f"Without walls the packing comes closer to the paper's R_S = 2 (mean |Δα_exp| "
+                       f"{w['d_box']:.2f} against {w['d_slab']:.2f} for our R_S = 2 slabs): the paper's "
+                       "R_S = 2 slabs do not seem to confine their disks as ours do (it does not say how its "
+                       "walls meet the disks), which is the likely reason our R_S = 2 z differ from its.")
+    return text + (f"Our R_S = 2 slabs are as close to the paper's R_S = 2 as periodic boxes or closer "
+                   f"(mean |Δα_exp| {w['d_slab']:.2f} against {w['d_box']:.2f}): the walls do not explain "
+                   "a difference here.")
+
+
+def _far_row(tid, r, paper, walls=None) -> str:
     """One z-table entry more than 3 sigma from the paper's, with the reason that fits it."""
     what = ", ".join(f"{k} = {r[k]:g}" for k in ("alpha", "rs", "mfp", "fill") if r.get(k) is not None)
     L_max = r.get("L_max", float("nan"))
     L_paper = r.get("rs", 6.0) * max(paper.r_max)
     head = f"{tid} ({what}): {r['ours']:.3f} ± {r['err']:.3f} against {r['paper']:.2f} ({r['diff_sigma']:+.1f}σ). "
+    if r.get("rs") == 2.0 and walls is not None and walls["d_box"] < walls["d_slab"]:
+        return head + ("At R_S = 2 our slab is not the paper's medium: its walls confine the largest disks, "
+                       "and a packing without walls comes closer to the paper's R_S = 2 one (*R_S = 2 and "
+                       "the walls* below, ext:walls).")
     if r["ours"] < r["paper"] and L_max < L_paper:
         return head + (f"Below the paper's: our fit reaches L = {L_max:g}, the paper's {L_paper:g}, and z(L) "
                        "grows with L (the z(L) figures), so a fit over smaller sizes gives a smaller z.")
@@ -61,6 +104,7 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
     from ..presets import SCALES
 
     paper = SCALES["paper"]
+    walls = _walls(sections)
     out = []
     tabs = [t for s in sections for t in s.tables if t.id.startswith("tab:z")]
     big = []
@@ -83,7 +127,7 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
         if far:
             out.append("**Entries beyond 3σ**, each with its reason:")
             for tid, r in far:
-                out.append("  - " + _far_row(tid, r, paper))
+                out.append("  - " + _far_row(tid, r, paper, walls))
     out.append(f"**Ray counts.** {scale.rays:,} rays per size ({scale.rays_small_mfp:,} at λ = 0.1) against "
                f"the paper's {_sci(paper.rays)}; our error bars are the fits' own "
                "(binomial errors per point, scaled by √(χ²/dof) when the points scatter more than that, "
@@ -98,6 +142,23 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
         out.append(f"**alpha_exp.** At R_S = 4 and 6 our alpha_exp lie {d_paper:+.3f} from the paper's on "
                    f"average and {d_form:+.3f} from eq. VA_dlog's alpha_eff over our own sizes "
                    "(alpha_eff(L) grows with L for alpha > 1/2).")
+    ae2 = [r for s in sections for t in s.tables if t.id == "tab:alpha_exp_2_4_6" for r in t.rows
+           if r.get("rs") == 2.0 and r.get("diff_sigma") is not None]
+    if ae2 or walls is not None:
+        far2 = [r for r in ae2 if abs(r["diff_sigma"]) > 3]
+        text = "**R_S = 2 and the walls.** "
+        if ae2:
+            text += (f"At R_S = 2 our alpha_exp lie {np.mean([r['ours'] - r['paper'] for r in ae2]):+.3f} "
+                     f"from the paper's on average ({len(far2)} of {len(ae2)} beyond 3σ, between "
+                     f"{min(r['ours'] for r in ae2):.2f} and {max(r['ours'] for r in ae2):.2f} against "
+                     f"the paper's {min(r['paper'] for r in ae2):.2f} to {max(r['paper'] for r in ae2):.2f}). ")
+        text += ("A disk of a slab lies wholly between its walls, so at R_S = 2 the largest disks "
+                 "(diameter up to L) fit only in a strip around x = L/2. ")
+        if walls is not None:
+            text += f"ext:walls measures it: {_walls_text(walls)}"
+        else:
+            text += "Run ext:walls to compare with periodic boxes."
+        out.append(text)
     inj = _transmit_injection()
     out.append(f"**Injection rule.** Rays enter at x = 0 by the rule `{inj}` (uniform in angle over the "
                "inward half-plane when isotropic); the paper does not state its rule. "
@@ -115,7 +176,7 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
     return out
 
 
-def write_report(out: Path, sections, scale: Scale, checks, seconds: float, store_dir: Path, seed: int,
+def write_report(out: Path, sections, scale: Scale, checks, seconds: float, store_dirs, seed: int,
                  n_run: int | None = None, n_stored: int = 0):
     from ... import __version__
     from ..presets import SCALES
@@ -124,9 +185,10 @@ def write_report(out: Path, sections, scale: Scale, checks, seconds: float, stor
     lines = [f"# levyglass reproduction of Burioni, Ubaldi & Vezzani — scale `{scale.name}`", "",
              f"levyglass {__version__}; root seed {seed}; {len(sections)} presets; "
              f"{seconds / 60:.1f} min wall time"
-             + (f" ({n_run} tasks run, {n_stored} read from the store of an earlier run)" if n_stored else
+             + (f" ({n_run} tasks run, {n_stored} read from the stores of earlier runs)" if n_stored else
                 (f" ({n_run} tasks)" if n_run is not None else ""))
-             + f"; results store `{store_dir.relative_to(out)}`.", "",
+             + "; results " + ("stores " if len(store_dirs) > 1 else "store ")
+             + ", ".join(f"`{Path(d).relative_to(out)}`" for d in store_dirs) + ".", "",
              f"Sizes: r_max ∈ {list(scale.r_max)} (L = R_S·r_max), {scale.rays:,} rays per size, "
              f"{scale.samples} packing sample(s) per size. The paper: r_max up to {max(paper.r_max):g}, "
              f"{paper.rays:,} rays.", "",

@@ -11,16 +11,23 @@ from .plan import _series_tasks
 
 
 class Results:
-    """Read access to the stored results, by series and size (merged over batches)."""
+    """Read access to the stored results, by series and size (merged over batches).
 
-    def __init__(self, store, scale: Scale):
-        self.store = store
+    ``stores``: one store, or a list of them, each task read from the first that holds it
+    (a reproduction reads the tasks that earlier reproductions stored where they are)."""
+
+    def __init__(self, stores, scale: Scale):
+        self.stores = list(stores) if isinstance(stores, (list, tuple)) else [stores]
         self.scale = scale
         self._cache = {}
+        self._done = None
 
     def _read(self, key):
         if key not in self._cache:
-            self._cache[key] = self.store.read(key)
+            if self._done is None:
+                self._done = [st.done_keys() for st in self.stores]
+            st = next((st for st, done in zip(self.stores, self._done) if key in done), self.stores[0])
+            self._cache[key] = st.read(key)
         return self._cache[key]
 
     def transmission(self, s: Series, r_max: float, sample: int | None = None):

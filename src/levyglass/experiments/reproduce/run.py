@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 import json
 import logging
 import time
@@ -24,14 +23,32 @@ log = logging.getLogger(__name__)
 
 def _store_dir(out: Path, scale_name: str, tasks) -> Path:
     """The store of these tasks under ``out``: ``store/<scale>-<first 10 hex of the sweep's
-    task digest>`` (:func:`levyglass.experiments.sweep.tasks_digest`).  A store written
-    under the earlier name (a digest of the task keys alone) is used where it exists."""
+    task digest>`` (:func:`levyglass.experiments.sweep.tasks_digest`)."""
     from ..sweep import tasks_digest
 
-    d = out / "store" / f"{scale_name}-{tasks_digest(tasks)[:10]}"
-    legacy = out / "store" / (scale_name + "-" +
-                              hashlib.sha256("\n".join(sorted(t.key for t in tasks)).encode()).hexdigest()[:10])
-    return legacy if not d.exists() and (legacy / "config.json").is_file() else d
+    return out / "store" / f"{scale_name}-{tasks_digest(tasks)[:10]}"
+
+
+def _earlier_stores(out: Path, scale, seed: int, alpha, exclude: Path) -> list:
+    """The stores under ``out/store`` made by earlier reproductions at the same scale (every
+    field), root seed and alpha override, for other preset lists: their tasks are the same
+    tasks (a result depends only on its key and the root seed), so a reproduction reads
+    them there and runs only the ones no store holds."""
+    from ..store import Store
+
+    found = []
+    for d in sorted((out / "store").glob(f"{scale.name}-*")):
+        if d == exclude or not (d / "config.json").is_file():
+            continue
+        try:
+            st = Store.load(d)
+            rep = st.config["sweep"]["reproduce"]
+        except (ValueError, KeyError, TypeError):
+            continue
+        if (st.seed == seed and json.dumps(rep.get("scale"), sort_keys=True)
+                == json.dumps(scale.to_dict(), sort_keys=True) and rep.get("alpha") == alpha):
+            found.append(st)
+    return found
 
 
 def reproduce(scale="quick", *, only=None, out="results", seed=None, client=None, scheduler=None,
@@ -76,17 +93,29 @@ def reproduce(scale="quick", *, only=None, out="results", seed=None, client=None
     store_dir = _store_dir(out, sc.name, tasks)
     cfg = {"reproduce": {"scale": sc.to_dict(), "only": ids, "alpha": alpha}}
     log.info("%d presets, %d tasks -> %s", len(ids), len(tasks), store_dir)
-    n_stored = 0
+    keys = {t.key for t in tasks}
+    own = set()
     if (store_dir / "config.json").is_file():  # a rerun: what the store holds is not run again
         from ..store import Store
 
         try:
-            n_stored = len(Store.load(store_dir).done_keys() & {t.key for t in tasks})
+            own = Store.load(store_dir).done_keys() & keys
         except ValueError:
-            n_stored = 0
-    store = run_sweep(tasks, store_dir, cfg, seed=seed, client=client, scheduler=scheduler,
-                      n_workers=n_workers, progress=progress) if tasks else None
-    res = Results(store, sc)
+            own = set()
+    # tasks that stores of earlier reproductions (other preset lists) hold are read there
+    earlier, held = [], set()
+    for st in _earlier_stores(out, sc, seed, alpha, store_dir):
+        mine = (st.done_keys() & keys) - held
+        if mine:
+            earlier.append(st)
+            held |= mine
+    todo = [t for t in tasks if t.key not in held]
+    n_stored = len(own | held)
+    if held:
+        log.info("%d tasks read from %s", len(held), ", ".join(str(st.path) for st in earlier))
+    store = run_sweep(todo, store_dir, cfg, seed=seed, client=client, scheduler=scheduler,
+                      n_workers=n_workers, progress=progress) if todo else None
+    res = Results([st for st in (store, *earlier) if st is not None], sc)
     sections = []
     for pid in ids:
         sec = Section(get_preset(pid))
@@ -106,7 +135,8 @@ def reproduce(scale="quick", *, only=None, out="results", seed=None, client=None
         sections.append(sec)
     checks = headline_checks(sections)
     seconds = time.perf_counter() - t0
-    report = write_report(out, sections, sc, checks, seconds, store_dir, seed,
+    report = write_report(out, sections, sc, checks, seconds,
+                          [store_dir] * bool(todo) + [st.path for st in earlier], seed,
                           n_run=len(tasks) - n_stored, n_stored=n_stored)
     log.info("report: %s (%.1f min)", report, seconds / 60)
     return ReproduceResult(out=out, report=report, sections=sections, checks=checks, seconds=seconds)
