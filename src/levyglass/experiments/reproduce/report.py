@@ -73,7 +73,7 @@ def _walls_text(w) -> str:
         return text + (f"Without walls the packing comes closer to the paper's R_S = 2 (mean |Δα_exp| "
                        f"{w['d_box']:.2f} against {w['d_slab']:.2f} for our R_S = 2 slabs): the paper's "
                        "R_S = 2 slabs do not seem to confine their disks as ours do (it does not say how its "
-                       "walls meet the disks), which is the likely reason our R_S = 2 z differ from its.")
+                       "walls meet the disks), which is the likely reason our R_S = 2 z differ from the paper's.")
     return text + (f"Our R_S = 2 slabs are as close to the paper's R_S = 2 as periodic boxes or closer "
                    f"(mean |Δα_exp| {w['d_slab']:.2f} against {w['d_box']:.2f}): the walls do not explain "
                    "a difference here.")

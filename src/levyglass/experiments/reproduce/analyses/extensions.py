@@ -74,7 +74,10 @@ def _an_walls(sec, res, scale, out, alpha):
     ser = [s for s in sec.preset.series(scale, alpha) if s.kind == "geometry"]
     alphas = sorted({s.alpha for s in ser})
     layouts = sorted({(s.box(), s.rs) for s in ser}, key=lambda b: (b[0] != "slab", b[1]))
-    fig, axes = _subplots(len(alphas) + 1, len(alphas) + 1, size=(4.0, 3.4))
+    fig, axes = _subplots(len(alphas) + 1, 2, size=(4.8, 3.6))
+    for ax in axes[len(alphas) + 1:]:
+        ax.set_visible(False)  # a spare panel of the grid
+    axes = list(axes[:len(alphas) + 1])
     t = Table(sec.preset.id, sec.preset.title)
     by = {}
     for j, a in enumerate(alphas):
