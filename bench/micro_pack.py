@@ -25,6 +25,7 @@ from levyglass.geometry.placement import bnb as P_bnb
 from levyglass.geometry.placement import cells as P_cells
 from levyglass.geometry.placement import driver as P_driver
 from levyglass.geometry.placement import grid as P_grid
+from levyglass.geometry.placement import state as P_state
 from levyglass.geometry.radii import radii
 
 
@@ -47,19 +48,18 @@ def _bucket_loop(keys, rad, gt, k0):
 
 
 @njit
-def _index(x, y, r, hc, ent, nx, ny, cx, cy, tol):
+def _index(g):
     nent = 0
-    for i in range(x.shape[0]):
-        nent = P_grid._insert(i, x[i], y[i], r[i], hc, ent, nent, nx, ny, cx, cy, False, tol)
+    for i in range(g.x.shape[0]):
+        nent = P_grid._insert(i, g.x[i], g.y[i], g.r[i], g, nent)
     return nent
 
 
 @njit
-def _gather_loop(cs, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, gstamp, gc, gx, gy, gr):
+def _gather_loop(cs, reach, g, sc):
     s = 0
     for c in cs:
-        s += P_grid._gather_cell(c, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, False, gstamp, gc,
-                            gx, gy, gr)
+        s += P_grid._gather_cell(c, reach, g, sc)
     return s
 
 
@@ -91,14 +91,13 @@ def main():
     nx, ny = P_driver._grid(lx, ly, 1.0)
     hc = np.full(2 * nx * ny, -1, np.int32)
     ent = np.empty(2 * int(np.sum(16 * r + 24)), np.int32)  # the kernel's bound on entries
-    _index(x, y, r, hc, ent, nx, ny, lx / nx, ly / ny, 1e-9 * ly)
+    g = P_state.grid(x, y, r, hc, ent, nx, ny, lx, ly, False, itol=1e-9 * ly)
+    _index(g)
     cells = np.flatnonzero(hc[0::2] < 0)
     cs = np.random.default_rng(1).choice(cells, 200_000).astype(np.int64)
     for order, cc in (("random", cs), ("sorted", np.sort(cs))):
-        gstamp = np.full(x.size, -1, np.int32)
-        args = (1.3, x, y, r, hc, ent, nx, ny, lx / nx, ly / ny, lx, ly, gstamp,
-                np.zeros(1, np.int64), np.empty(4096), np.empty(4096), np.empty(4096))
-        ns, tot = _best(_gather_loop, cc, *args, n=cc.size)
+        sc = P_state._scratch(np.full(x.size, -1, np.int32), 4096)
+        ns, tot = _best(_gather_loop, cc, 1.3, g, sc, n=cc.size)
         print(json.dumps(dict(kernel="_gather_cell", cells=order, reach=1.3,
                               ns_per_gathering=round(ns, 1), disks_each=tot / cc.size)))
 

@@ -13,7 +13,6 @@ maximal filling (coverage 1), seed 1.
 """
 
 import json
-import math
 import resource
 import sys
 import threading
@@ -22,11 +21,10 @@ import time
 import numpy as np
 
 from levyglass.geometry import placement as P
-from levyglass.geometry.placement import counters as P_counters
+from levyglass.geometry.placement import counters as C
 from levyglass.geometry.placement import driver as P_driver
 from levyglass.geometry.placement import kernel as P_kernel
 from levyglass.geometry.radii import radii
-from levyglass.rng import stream_states
 
 
 def _rss_gb() -> float:
@@ -47,16 +45,10 @@ def main(argv) -> int:
     rad = radii(n, r_max, alpha)
     sampler = "pixels" if strategy == "trials-pixels" else "cover"
     strategy = "trials" if strategy == "trials-pixels" else strategy
-    free = strategy == "free"
-    cells = P_driver._uses_cells(strategy, sampler, False)
     nx, ny = P_driver._grid(lx, ly, P.default_cell(strategy, sampler))
-    none = np.empty(0)
-    ox, oy, orr = np.empty(n), np.empty(n), np.empty(n)
-    stats = np.zeros(P_counters._NSTATS, dtype=np.int64)
-    arrays = P_driver._kernel_arrays(rad, none, lx, ly, nx, ny, cells, P.HEAD_TRIALS)
-    state = stream_states(1, "placement", 1)[0].copy()
-    args = (rad, none, none, none, lx, ly, False, nx, ny, free, 0, 10_000, math.inf, state,
-            ox, oy, orr, stats, *arrays, P.HEAD_TRIALS, False, cells and not free)
+    args, stats = P_driver._kernel_args(rad, None, lx, ly, "slab", nx, ny, strategy, "random",
+                                        10_000, 1, None, P.HEAD_TRIALS, False, sampler)
+    g = args[6]  # the grid record: the placed disks come out in it
     t1 = time.perf_counter()
     print(json.dumps({"event": "start", "strategy": strategy, "sampler": sampler, "n": n,
                       "grid": [nx, ny], "setup_s": t1 - t0}), file=log, flush=True)
@@ -65,22 +57,26 @@ def main(argv) -> int:
     th.start()
     while th.is_alive():
         th.join(30)
-        print(json.dumps({"t": round(time.perf_counter() - t1, 1), "k": int(stats[14]),
-                          "frac": round(stats[14] / n, 4), "rss_gb": _rss_gb(),
-                          "whole": int(stats[16]), "boxed": int(stats[17]), "pool": int(stats[18]),
-                          "pool_cap": int(stats[19]), "bb": int(stats[4]),
-                          "builds": int(stats[5])}), file=log, flush=True)
-    r = orr[:out[0]]
+        print(json.dumps({"t": round(time.perf_counter() - t1, 1), "k": int(stats[C.S_PROGRESS]),
+                          "frac": round(stats[C.S_PROGRESS] / n, 4), "rss_gb": _rss_gb(),
+                          "whole": int(stats[C.S_LIVE_CELLS]), "boxed": int(stats[C.S_BOXED_CELLS]),
+                          "pool": int(stats[C.S_POOL_LENGTH]),
+                          "pool_cap": int(stats[C.S_POOL_SIZE]),
+                          "bb": int(stats[C.S_BB_CALLS]), "builds": int(stats[C.S_BOX_BUILDS])}),
+              file=log, flush=True)
+    r = g.r[:out[0]]
     print(json.dumps({"event": "done", "seconds": time.perf_counter() - t1,
-                      "placed": int(stats[0]), "skipped": int(stats[1]),
+                      "placed": int(stats[C.S_PLACED]), "skipped": int(stats[C.S_SKIPPED]),
                       "fill": float(np.pi * np.sum(r * r) / (lx * ly)),
                       "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6,
-                      "bb_calls": int(stats[4]), "box_builds": int(stats[5]),
-                      "room_boxes": int(stats[7]), "trials": int(stats[3]),
-                      "redos": int(stats[15]), "cells_from": int(stats[10]),
-                      "box_rebuilds": int(stats[12]), "tree_rebuilds": int(stats[22]),
-                      "cover_draws": int(stats[23]), "d_trials": int(stats[24])}), file=log,
-          flush=True)
+                      "bb_calls": int(stats[C.S_BB_CALLS]),
+                      "box_builds": int(stats[C.S_BOX_BUILDS]),
+                      "room_boxes": int(stats[C.S_ROOM_BOXES]), "trials": int(stats[C.S_TRIALS]),
+                      "redos": int(stats[C.S_REDOS]), "cells_from": int(stats[C.S_CELLS_FROM]),
+                      "box_rebuilds": int(stats[C.S_BOX_REBUILDS]),
+                      "tree_rebuilds": int(stats[C.S_TREE_REBUILDS]),
+                      "cover_draws": int(stats[C.S_COVER_DRAWS]),
+                      "d_trials": int(stats[C.S_D_TRIALS])}), file=log, flush=True)
     return 0
 
 

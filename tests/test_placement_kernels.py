@@ -13,6 +13,7 @@ from levyglass.geometry.placement import driver as P_driver
 from levyglass.geometry.placement import grid as P_grid
 from levyglass.geometry.placement import pixels as P_pixels
 from levyglass.geometry.placement import rooms as P_rooms
+from levyglass.geometry.placement import state as P_state
 from levyglass.geometry.placement import tuning as P_tuning
 from levyglass.geometry import index as P_index
 from levyglass.geometry.packing import OVERLAP_TOL
@@ -140,12 +141,12 @@ def test_overlap_test_finds_every_overlap(seed, periodic, cell):
     x, y, r, _ = P.place_radii(rad, lx, ly, "periodic" if periodic else "slab",
                                strategy="trials", attempts=200, seed=seed)
     nx, ny = P_driver._grid(lx, ly, cell)
-    cx, cy = lx / nx, ly / ny
     hc = np.full(2 * nx * ny, -1, dtype=np.int32)
     ent = np.empty(2 * 200_000, dtype=np.int32)
+    g = P_state.grid(x, y, r, hc, ent, nx, ny, lx, ly, periodic, itol=1e-9 * ly)
     nent = 0
     for i in range(x.size):
-        nent = P_grid._insert(i, x[i], y[i], r[i], hc, ent, nent, nx, ny, cx, cy, periodic, 1e-9 * ly)
+        nent = P_grid._insert(i, x[i], y[i], r[i], g, nent)
     q = 4000
     rr = rng.uniform(0.05, r.min(), q)
     px = rng.uniform(0.0, lx, q)
@@ -168,27 +169,13 @@ def test_overlap_test_finds_every_overlap(seed, periodic, cell):
     s = rr[:, None] + r[None, :] - OVERLAP_TOL
     brute = (dx * dx + dy * dy < s * s).any(axis=1)
     for ring in (False, True):
-        got = np.array([P_grid._overlap(a, b, c, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic,
-                                   OVERLAP_TOL, ring) for a, b, c in zip(px, py, rr)])
+        got = np.array([P_grid._overlap(a, b, c, g, ring) for a, b, c in zip(px, py, rr)])
         np.testing.assert_array_equal(got >= 0, brute)
         # the disk returned does overlap
         hit = got[got >= 0]
         assert brute.sum() == hit.size and np.all(
             (dx * dx + dy * dy < s * s)[np.flatnonzero(got >= 0), hit])
     assert 0 < brute.sum() < brute.size
-
-
-def empty_bitmap(nbx, nby):
-    """A blocked-pixel bitmap of nbx x nby pixels with nothing marked, as the kernel sets it
-    up: tiles, full flags, the open-tile list and positions, counts by tile column."""
-    ntile = (nbx >> 3) * (nby >> 3)
-    tiles = np.zeros(ntile, dtype=np.uint64)
-    full = np.zeros((ntile + 7) // 8, dtype=np.uint8)
-    ntl = np.arange(ntile, dtype=np.int32)
-    tpos = np.arange(ntile, dtype=np.int32)
-    colnf = np.full((nbx >> 3) + 1, nby >> 3, dtype=np.int64)
-    colnf[-1] = ntile
-    return tiles, full, ntl, tpos, colnf
 
 
 @settings(deadline=None, max_examples=40)
@@ -199,12 +186,12 @@ def test_marked_pixels_lie_wholly_within_reach(xj, yj, rj, periodic):
     nbx, nby = 8 * 12, 8 * 20
     hx, hy = lx / nbx, ly / nby
     ntile = (nbx >> 3) * (nby >> 3)
-    tiles, full, ntl, tpos, colnf = empty_bitmap(nbx, nby)
-    args = (tiles, full, nbx, nby, hx, hy, periodic, ntl, tpos, colnf)
-    P_pixels._mark_blocked(xj, yj, rj, rmin, *args)
+    pix = P_state.pixels(nbx, nby, lx, ly, rmin, periodic)  # nothing marked, as the kernel's
+    tiles, full, ntl, tpos, colnf = pix.tiles, pix.full, pix.ntl, pix.tpos, pix.colnf
+    P_pixels._mark_blocked(xj, yj, rj, pix)
     # a second disk, then the first again (which changes nothing)
-    P_pixels._mark_blocked(xj + 1.7, yj - 0.9, 0.5 * rj, rmin, *args)
-    P_pixels._mark_blocked(xj, yj, rj, rmin, *args)
+    P_pixels._mark_blocked(xj + 1.7, yj - 0.9, 0.5 * rj, pix)
+    P_pixels._mark_blocked(xj, yj, rj, pix)
     iy, ix = np.mgrid[0:nby, 0:nbx]
     t = (iy >> 3) * (nbx >> 3) + (ix >> 3)
     bit = ((tiles[t] >> ((iy & 7) * 8 + (ix & 7)).astype(np.uint64)) & np.uint64(1)).astype(bool)
@@ -248,14 +235,13 @@ def test_a_cell_is_blocked_only_where_no_disk_fits(seed, n, ncx, periodic):
     lx, ly, rmin = 32.0, 64.0, 1.0
     nbx, nby = 8 * 12, 8 * 20
     hx, hy = lx / nbx, ly / nby
-    ntile = (nbx >> 3) * (nby >> 3)
-    tiles, full, ntl, tpos, colnf = empty_bitmap(nbx, nby)
+    pix = P_state.pixels(nbx, nby, lx, ly, rmin, periodic)
+    tiles = pix.tiles
     xs = rng.uniform(0.0, lx, n)
     ys = rng.uniform(0.0, ly, n)
     rs = rng.uniform(0.5, 9.0, n)
     for xj, yj, rj in zip(xs, ys, rs):
-        P_pixels._mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic, ntl, tpos,
-                        colnf)
+        P_pixels._mark_blocked(xj, yj, rj, pix)
     nx, ny = ncx, 2 * ncx + 1  # cells that do not line up with the pixels
     cx, cy = lx / nx, ly / ny
     iy, ix = np.mgrid[0:nby, 0:nbx]
@@ -264,7 +250,7 @@ def test_a_cell_is_blocked_only_where_no_disk_fits(seed, n, ncx, periodic):
     shifts_x = [-lx, 0.0, lx] if periodic else [0.0]
     blocked = 0
     for c in range(nx * ny):
-        got = P_pixels._cell_blocked(c, nx, cx, cy, tiles, nbx, nby, hx, hy)
+        got = P_pixels._cell_blocked(c, nx, cx, cy, pix)
         x0, y0 = (c % nx) * cx, (c // nx) * cy
         # the pixels whose closed square meets the closed cell (a hair inside its edges,
         # so that a pixel touching it at an edge alone does not count)
@@ -342,12 +328,14 @@ def test_insert_lists_and_covers_as_cell_by_cell(seed, periodic, cell):
     ent = np.empty(2 * 400_000, dtype=np.int32)
     ref_cover = np.full(nx * ny, -1)
     ref_lists = [[] for _ in range(nx * ny)]
+    g = P_state.grid(np.empty(0), np.empty(0), np.empty(0), hc, ent, nx, ny, lx, ly, periodic,
+                     itol=tol)
     nent = 0
     for i in range(10):
         xi, yi = rng.uniform(0.0, lx), rng.uniform(0.0, ly)
         ri = rng.uniform(4.0, 12.0) if i == 0 else rng.choice([rng.uniform(0.05, 1.0),
                                                                rng.uniform(1.0, 12.0)])
-        nent = P_grid._insert(i, xi, yi, ri, hc, ent, nent, nx, ny, cx, cy, periodic, tol)
+        nent = P_grid._insert(i, xi, yi, ri, g, nent)
         ix0, ix1 = P_grid._xrange(xi, ri, cx, nx, periodic)
         iy0, iy1 = P_grid._yrange(yi, ri, cy, ny)
         for iy in range(iy0, iy1 + 1):
@@ -388,15 +376,13 @@ def test_free_radius_brackets_the_true_maximum(seed, n):
     rng = np.random.default_rng(seed)
     gx, gy, gr = random_disks(rng, n, 1.0)
     cap = 3.0
-    hu, hx, hy, hw, hh = (np.empty(4096) for _ in range(5))
-    hd = np.empty(4096, dtype=np.int64)
+    hp = P_state.heap(4096)
     rad = np.linspace(0.6, 0.001, 5000)
     k = int(rng.integers(0, 4000))
     rcur = rad[k]
-    hs, hn = (np.empty(4096, dtype=np.int64) for _ in range(2))
     bl = np.empty(int(rng.integers(n, 400)), dtype=np.int32)  # also when it fills up
     lo, hi = P_bnb._free_radius(0.0, 0.0, 1.0, 1.0, rcur, cap, gx, gy, gr, n, False, 1.0, 1e-9,
-                            rad, P_cells.radius_guide(rad), k, hu, hx, hy, hw, hh, hd, hs, hn, bl)
+                            rad, P_cells.radius_guide(rad), k, hp, bl)
     q = rng.uniform(0.0, 1.0, (20000, 2))
     f = phi_brute(q[:, 0], q[:, 1], gx, gy, gr, cap).max()
     assert lo <= hi + 1e-15
@@ -468,15 +454,14 @@ def test_free_radius_matches_a_refined_maximum():
     # the branch and bound (exact leaves included) brackets the maximum as sharply as
     # the radii still to come need
     rng = np.random.default_rng(3)
-    hu, hx, hy, hw, hh = (np.empty(4096) for _ in range(5))
-    hd, hs, hn = (np.empty(4096, dtype=np.int64) for _ in range(3))
+    hp = P_state.heap(4096)
     rad = np.linspace(3.0, 1e-3, 200_001)  # radii to come, 1.5e-5 apart
     for _ in range(40):
         n = int(rng.integers(3, 10))
         gx, gy, gr = random_disks(rng, n, 1.0)
         bl = np.empty(400, dtype=np.int32)
         lo, hi = P_bnb._free_radius(0.0, 0.0, 1.0, 1.0, 3.0, 3.0, gx, gy, gr, n, False, 1.0, 1e-9,
-                                rad, P_cells.radius_guide(rad), 0, hu, hx, hy, hw, hh, hd, hs, hn, bl)
+                                rad, P_cells.radius_guide(rad), 0, hp, bl)
 
         def f(X, Y):
             d = np.sqrt((X[..., None] - gx) ** 2 + (Y[..., None] - gy) ** 2) - gr
@@ -491,11 +476,9 @@ def _room_boxes_of(gx, gy, gr, rr, cap, dmax):
     ox = np.empty(1 << 16)
     oy = np.empty(1 << 16)
     od = np.empty(1 << 16, dtype=np.int64)
-    sx, sy, su = (np.empty(P_bnb._NFRAME) for _ in range(3))
-    sd, ss, sn = (np.empty(P_bnb._NFRAME, dtype=np.int64) for _ in range(3))
     lst = P_bnb._bb_lst(64)
     m = P_rooms._room_boxes(0.0, 0.0, 1.0, 1.0, rr, cap, gx, gy, gr, gx.size, False, 1.0, dmax, ox, oy,
-                      od, 0, sx, sy, sd, ss, sn, su, lst)
+                            od, 0, P_state.stack(), lst)
     assert 0 <= m <= ox.size
     return ox[:m], oy[:m], 0.5 ** od[:m], od[:m]
 

@@ -86,11 +86,13 @@ comes within ``eps`` of a second disk or a wall (paper Fig. 1).  Positions are c
 relative to the neighbour's centre so that gaps of 1e-4 survive rounding.
 
 Where each part lives (one module a step of the algorithm, the kernel state passing
-between them as plain arrays; the slots of its counter arrays are named in
-:mod:`.counters`):
+between them in the named records of :mod:`.state`; the slots of its counter arrays are
+named in :mod:`.counters`):
 
 * :mod:`.tuning` -- the algorithm's constants (tolerances, cell side, trials, slacks);
 * :mod:`.counters` -- names of the kernel's counter slots and of the reported stats;
+* :mod:`.state` -- the kernel state's records (grid, pixels, cells, boxes, scratch,
+  counters, settings) and their constructors;
 * :mod:`.grid` -- the overlap grid: boundary lists, the overlap test, gathering disks;
 * :mod:`.pixels` -- the blocked-pixel bitmap and the counted trials of ``"trials"``;
 * :mod:`.cells` -- the free-region cells: keys, radius buckets, the live list, the
@@ -99,7 +101,7 @@ between them as plain arrays; the slots of its counter arrays are named in
 * :mod:`.rooms` -- room boxes of a cell with a room proof;
 * :mod:`.closeroll` -- ``method="close"`` and ``"roll"``;
 * :mod:`.kernel` -- one disk's sampling and the disk loop (the numba kernel);
-* :mod:`.driver` -- the Python layer: work arrays, :func:`place_radii`, :func:`place`.
+* :mod:`.driver` -- the Python layer: work records, :func:`place_radii`, :func:`place`.
 """
 
 from __future__ import annotations

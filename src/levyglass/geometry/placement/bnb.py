@@ -148,42 +148,45 @@ def _bounds_with(xa, xb, ya, yb, px, py):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _heap_copy(hu, hx, hy, hw, hh, hd, hs, hn, i, j):
+def _heap_set(hp, i, u, bx, by, bw, bh, bd, bs, bn):
+    """Slot i of :class:`Heap` hp holds the box (bound u; origin, size, depth, disk list
+    bs:bs+bn)."""
+    hp.u[i] = u
+    hp.x[i] = bx
+    hp.y[i] = by
+    hp.w[i] = bw
+    hp.h[i] = bh
+    hp.d[i] = bd
+    hp.s[i] = bs
+    hp.n[i] = bn
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _heap_copy(hp, i, j):
     """Entry j of the heap's arrays to slot i."""
-    hu[i] = hu[j]
-    hx[i] = hx[j]
-    hy[i] = hy[j]
-    hw[i] = hw[j]
-    hh[i] = hh[j]
-    hd[i] = hd[j]
-    hs[i] = hs[j]
-    hn[i] = hn[j]
+    _heap_set(hp, i, hp.u[j], hp.x[j], hp.y[j], hp.w[j], hp.h[j], hp.d[j], hp.s[j], hp.n[j])
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _heap_push(hu, hx, hy, hw, hh, hd, hs, hn, size, u, bx, by, bw, bh, bd, bs, bn):
-    """Add a box (bound u; origin, size, depth, disk list bs:bs+bn) to the max-heap."""
+def _heap_push(hp, size, u, bx, by, bw, bh, bd, bs, bn):
+    """Add a box (bound u; origin, size, depth, disk list bs:bs+bn) to the max-heap hp of
+    ``size`` entries; returns the new size."""
+    hu = hp.u
     i = size
     while i > 0:
         p = (i - 1) >> 1
         if hu[p] >= u:
             break
-        _heap_copy(hu, hx, hy, hw, hh, hd, hs, hn, i, p)
+        _heap_copy(hp, i, p)
         i = p
-    hu[i] = u
-    hx[i] = bx
-    hy[i] = by
-    hw[i] = bw
-    hh[i] = bh
-    hd[i] = bd
-    hs[i] = bs
-    hn[i] = bn
+    _heap_set(hp, i, u, bx, by, bw, bh, bd, bs, bn)
     return size + 1
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _heap_pop(hu, hx, hy, hw, hh, hd, hs, hn, size):
-    """Drop the top of the max-heap (read it first); returns the new size."""
+def _heap_pop(hp, size):
+    """Drop the top of the max-heap hp (read it first); returns the new size."""
+    hu = hp.u
     size -= 1
     u = hu[size]
     i = 0
@@ -196,9 +199,9 @@ def _heap_pop(hu, hx, hy, hw, hh, hd, hs, hn, size):
             c = lft + 1
         if u >= hu[c]:
             break
-        _heap_copy(hu, hx, hy, hw, hh, hd, hs, hn, i, c)
+        _heap_copy(hp, i, c)
         i = c
-    _heap_copy(hu, hx, hy, hw, hh, hd, hs, hn, i, size)
+    _heap_copy(hp, i, size)
     return size
 
 
@@ -383,8 +386,7 @@ def _exact_max(bx, by, bw, bh, gx, gy, gr, lst, s0, n, thr):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, gt, kcur, hu, hx, hy,
-                 hw, hh, hd, hs, hn, bl):
+def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, gt, kcur, hp, bl):
     """Best-first branch and bound for f* = max over the rectangle of min(phi, cap).
 
     Returns (lo, hi): lo = phi at a point of the rectangle and hi >= f*.  The search stops
@@ -399,8 +401,9 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, gt,
 
     Every box carries the list of the disks that can be nearest somewhere in it (pruned
     from its parent's, :func:`_prune`), in ``bl`` (append-only; when it is full a child
-    shares its parent's list).  hu ... hn are the heap's work arrays; ``bl`` must hold at
+    shares its parent's list).  ``hp`` is the heap (:class:`Heap`); ``bl`` must hold at
     least ``m`` entries (both allocated once by the caller)."""
+    hu = hp.u
     maxd = 40
     hcap = hu.shape[0]
     nr = rad.shape[0]
@@ -420,7 +423,7 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, gt,
         b = _bucket_of(best, rad, gt, kcur + 1)
         thr = rad[b - 1] if b - 1 >= kcur + 1 else rcur
     deep = -_BIG
-    size = _heap_push(hu, hx, hy, hw, hh, hd, hs, hn, 0, root, x0, y0, w, h, 0, s00, n0)
+    size = _heap_push(hp, 0, root, x0, y0, w, h, 0, s00, n0)
     while size > 0:
         u = hu[0]
         if u <= best + tol or u <= thr:
@@ -429,14 +432,14 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, gt,
             break
         if size + 4 > hcap:
             break
-        bx = hx[0]
-        by = hy[0]
-        bw = hw[0]
-        bh = hh[0]
-        bd = hd[0]
-        s0 = hs[0]
-        n = hn[0]
-        size = _heap_pop(hu, hx, hy, hw, hh, hd, hs, hn, size)
+        bx = hp.x[0]
+        by = hp.y[0]
+        bw = hp.w[0]
+        bh = hp.h[0]
+        bd = hp.d[0]
+        s0 = hp.s[0]
+        n = hp.n[0]
+        size = _heap_pop(hp, size)
         if bd >= maxd:
             if u > deep:
                 deep = u
@@ -472,12 +475,10 @@ def _free_radius(x0, y0, w, h, rcur, cap, gx, gy, gr, m, slab, lx, tol, rad, gt,
                                 best = ex
                                 improved = True
                             continue
-                    size = _heap_push(hu, hx, hy, hw, hh, hd, hs, hn, size, uq, cxq, cyq, hw2, hh2,
-                                      bd + 1, ltop, k)
+                    size = _heap_push(hp, size, uq, cxq, cyq, hw2, hh2, bd + 1, ltop, k)
                     ltop += k
                 else:
-                    size = _heap_push(hu, hx, hy, hw, hh, hd, hs, hn, size, uq, cxq, cyq, hw2, hh2,
-                                      bd + 1, s0, n)
+                    size = _heap_push(hp, size, uq, cxq, cyq, hw2, hh2, bd + 1, s0, n)
         if improved:
             if best > rcur:
                 thr = -_BIG

@@ -77,14 +77,18 @@ def _bucket_of(key, rad, gt, k_from):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _alive_add(c, alive, apos, nalive):
-    apos[c] = nalive
-    alive[nalive] = c
+def _alive_add(c, cl, nalive):
+    """Cell c joins the whole live cells of ``cl`` (nalive of them); returns their count."""
+    cl.apos[c] = nalive
+    cl.alive[nalive] = c
     return nalive + 1
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _alive_remove(c, alive, apos, nalive):
+def _alive_remove(c, cl, nalive):
+    """Cell c leaves the whole live cells (apos -1); returns their count."""
+    alive = cl.alive
+    apos = cl.apos
     p = apos[c]
     last = alive[nalive - 1]
     alive[p] = last
@@ -94,14 +98,16 @@ def _alive_remove(c, alive, apos, nalive):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _bucket_put(c, key, rad, gt, k_from, bhead, bnext, inb):
-    if inb[c] or key[c] <= rad[rad.shape[0] - 1]:
+def _bucket_put(c, k_from, cl):
+    """Cell c waits in the bucket of the first radius from index k_from below its key."""
+    rad = cl.rad
+    if cl.inb[c] or cl.key[c] <= rad[rad.shape[0] - 1]:
         return  # already waiting, or no radius left can fit here
-    b = _bucket_of(key[c], rad, gt, k_from)
+    b = _bucket_of(cl.key[c], rad, cl.gt, k_from)
     if b < rad.shape[0]:
-        bnext[c] = bhead[b]
-        bhead[b] = c
-        inb[c] = 1
+        cl.bnext[c] = cl.bhead[b]
+        cl.bhead[b] = c
+        cl.inb[c] = 1
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -113,15 +119,22 @@ def _far_bound(xj, x0, cx, fy, rj):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _kill_around(xj, yj, rj, rcur, kcur, rad, gt, key, alive, apos, nalive, bhead, bnext, inb, bbst,
-                 nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst):
-    """Lower the keys of the cells disk j covers once inflated by ``rcur`` (single-disk bound
+def _kill_around(xj, yj, rj, rcur, kcur, g, cl, bx, nalive):
+    """Lower the keys of the cells (of grid g) disk j covers once inflated by ``rcur``
+    (current radius index kcur; single-disk bound
     :func:`_far_bound`), kill them and forget the room proofs of the boxed cells it reaches
     (``bbst = 0``).  The room boxes of the cells it reaches but does not kill are kept: a new
     disk only shrinks a room, so they still cover it.  (The build lowers keys alone:
-    :func:`_lower_keys`.)"""
+    :func:`_lower_keys`.)  Returns the count of whole live cells."""
+    nx = g.nx
+    ny = g.ny
+    cx = g.cx
+    cy = g.cy
+    key = cl.key
+    apos = cl.apos
+    bbst = bx.bbst
     R = rj + rcur
-    ix0, ix1 = _xrange(xj, R, cx, nx, periodic)
+    ix0, ix1 = _xrange(xj, R, cx, nx, g.periodic)
     iy0, iy1 = _yrange(yj, R, cy, ny)
     jx0 = ix0 % nx
     for iy in range(iy0, iy1 + 1):
@@ -139,8 +152,7 @@ def _kill_around(xj, yj, rj, rcur, kcur, rad, gt, key, alive, apos, nalive, bhea
                 bbst[-2 - apos[c]] = 0
             if u <= rcur and u < key[c]:
                 key[c] = u
-                nalive = _drop_cell(c, key, rad, gt, kcur, alive, apos, nalive, bhead, bnext,
-                                    inb, sw, fw, scell, fstk, fst)
+                nalive = _drop_cell(c, kcur, cl, bx, nalive)
     return nalive
 
 
@@ -195,13 +207,16 @@ def _fen_build(fw, sw):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _unbox(c, apos, sw, fw, scell, fstk, fst):
+def _unbox(c, apos, bx):
     """Take boxed cell c out of the tree (it is then neither whole nor boxed: apos = -1)."""
+    sw = bx.sw
+    fw = bx.fw
+    fst = bx.fst
     s = -2 - apos[c]
     _fen_add(fw, s, -sw[s])
     sw[s] = 0.0
-    scell[s] = -1
-    fstk[fst[0]] = s
+    bx.scell[s] = -1
+    bx.fstk[fst[0]] = s
     fst[0] += 1
     fst[1] -= 1
     fst[3] += 1
@@ -229,22 +244,27 @@ def _pool_compact(pool, plen, coff, apos):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _drop_cell(c, key, rad, gt, k, alive, apos, nalive, bhead, bnext, inb, sw, fw, scell, fstk, fst):
-    """Cell c (whole or boxed) has no room for the current radius: off to its bucket."""
+def _drop_cell(c, k, cl, bx, nalive):
+    """Cell c (whole or boxed) has no room for the current radius (index k): off to its
+    bucket.  Returns the count of whole live cells."""
+    apos = cl.apos
     if apos[c] >= 0:
-        nalive = _alive_remove(c, alive, apos, nalive)
+        nalive = _alive_remove(c, cl, nalive)
     elif apos[c] <= -2:
-        _unbox(c, apos, sw, fw, scell, fstk, fst)
-    _bucket_put(c, key, rad, gt, k + 1, bhead, bnext, inb)
+        _unbox(c, apos, bx)
+    _bucket_put(c, k + 1, cl)
     return nalive
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _rb_list(c, b, apos, rbh, rbl, ent_c, ent_n, est):
+def _rb_list(c, b, apos, bx):
     """List boxed cell c in rb bucket b (an entry from the free list; est = [free head,
     entries used]).  An entry of bucket b is current only while c is boxed and its slot's
     rbl is b: a cell listed anew (or unboxed) leaves its old entry behind, to be dropped
     when its bucket comes."""
+    rbl = bx.rbl
+    est = bx.est
+    ent_n = bx.ent_n
     sl = -2 - apos[c]
     if rbl[sl] == b:
         return
@@ -254,9 +274,9 @@ def _rb_list(c, b, apos, rbh, rbl, ent_c, ent_n, est):
     else:
         e = est[1]
         est[1] += 1
-    ent_c[e] = c
-    ent_n[e] = rbh[b]
-    rbh[b] = e
+    bx.ent_c[e] = c
+    ent_n[e] = bx.rbh[b]
+    bx.rbh[b] = e
     rbl[sl] = b
 
 
@@ -300,13 +320,25 @@ def _lower_keys(xj, yj, rj, rcur, rdead, key, nx, ny, cx, cy, periodic):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, rad, gt, nx, ny, cx, cy,
-                 lx, slab, periodic, sw, fw, scell, fstk, fst, tiles, nbx, nby, hx, hy, io):
-    """Free-region cells for disk k (radius rr) given the m disks placed so far: keys from
+def _build_cells(rr, k, m, g, cl, pix, io):
+    """Free-region cells ``cl`` for disk k (radius rr) given the m disks placed so far in
+    grid g: keys from
     the walls, lowered by every disk (:func:`_kill_around` without killing); cells whose
     pixels are all marked (:func:`_cell_blocked`) are dead for good; live cells are those
     whose key exceeds rr, the others wait in the bucket of their key.  Returns the live
     count (io[IO_PIXEL_KILLS] counts the cells the pixels killed)."""
+    nx = g.nx
+    ny = g.ny
+    cx = g.cx
+    cy = g.cy
+    lx = g.lx
+    periodic = g.periodic
+    slab = not periodic
+    x = g.x
+    y = g.y
+    r = g.r
+    key = cl.key
+    rad = cl.rad
     for iy in range(ny):
         for ix in range(nx):
             key[iy * nx + ix] = min((ix + 1) * cx, lx - ix * cx) if slab else _BIG
@@ -315,11 +347,11 @@ def _build_cells(rr, k, m, x, y, r, key, alive, apos, bhead, bnext, inb, bbst, r
         _lower_keys(x[i], y[i], r[i], rr, rdead, key, nx, ny, cx, cy, periodic)
     nalive = 0
     for c in range(nx * ny):
-        if key[c] > rdead and _cell_blocked(c, nx, cx, cy, tiles, nbx, nby, hx, hy):
+        if key[c] > rdead and _cell_blocked(c, nx, cx, cy, pix):
             key[c] = rdead
             io[IO_PIXEL_KILLS] += 1
         elif key[c] > rr:
-            nalive = _alive_add(c, alive, apos, nalive)
+            nalive = _alive_add(c, cl, nalive)
         else:
-            _bucket_put(c, key, rad, gt, k, bhead, bnext, inb)
+            _bucket_put(c, k, cl)
     return nalive

@@ -14,8 +14,21 @@ from .tuning import _BIG
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _nearest(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic):
-    """(j, gap) of the disk whose surface is nearest to the disk (px, py, rr), or (-1, inf)."""
+def _nearest(px, py, rr, g):
+    """(j, gap) of the disk of grid g whose surface is nearest to the disk (px, py, rr), or
+    (-1, inf)."""
+    x = g.x
+    y = g.y
+    r = g.r
+    hc = g.hc
+    ent = g.ent
+    nx = g.nx
+    ny = g.ny
+    cx = g.cx
+    cy = g.cy
+    lx = g.lx
+    ly = g.ly
+    periodic = g.periodic
     perx = lx if periodic else 0.0
     w = 2.0 * max(cx, cy) + rr
     lim = 2.0 * max(lx, ly) + rr
@@ -51,12 +64,24 @@ def _nearest(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _move_close(px, py, rr, eps, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
-                periodic, tol):
-    """Move toward the nearest neighbour to gap ``eps``; returns (qx, qy, nb) where nb is
-    the disk now at gap ``eps`` (or the nearest one when no move was needed), -1 if none."""
+def _move_close(px, py, rr, eps, g):
+    """Move toward the nearest neighbour (in grid g) to gap ``eps``; returns (qx, qy, nb)
+    where nb is the disk now at gap ``eps`` (or the nearest one when no move was needed),
+    -1 if none."""
+    x = g.x
+    y = g.y
+    r = g.r
+    hc = g.hc
+    ent = g.ent
+    nx = g.nx
+    ny = g.ny
+    cx = g.cx
+    cy = g.cy
+    lx = g.lx
+    ly = g.ly
+    periodic = g.periodic
     perx = lx if periodic else 0.0
-    j, gap = _nearest(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic)
+    j, gap = _nearest(px, py, rr, g)
     if j < 0:
         return px, py, -1
     if gap <= eps:
@@ -131,10 +156,21 @@ def _entry(phi_c, a, th0, sig):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _roll(qx, qy, rr, eps, nb, sig, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
-          periodic, tol):
-    """Roll the disk (qx, qy, rr) around disk ``nb`` (direction sig = +-1), keeping its
-    distance to nb's centre, until within ``eps`` of another disk or a wall."""
+def _roll(qx, qy, rr, eps, nb, sig, g):
+    """Roll the disk (qx, qy, rr) around disk ``nb`` of grid g (direction sig = +-1),
+    keeping its distance to nb's centre, until within ``eps`` of another disk or a wall."""
+    x = g.x
+    y = g.y
+    r = g.r
+    hc = g.hc
+    ent = g.ent
+    nx = g.nx
+    ny = g.ny
+    cx = g.cx
+    cy = g.cy
+    lx = g.lx
+    ly = g.ly
+    periodic = g.periodic
     perx = lx if periodic else 0.0
     bx = x[nb] + image_shift(x[nb], qx, perx)
     by = y[nb] + image_shift(y[nb], qy, ly)
@@ -145,8 +181,7 @@ def _roll(qx, qy, rr, eps, nb, sig, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
     two_pi = 2.0 * np.pi
     slack = 1e-9
     # already within eps of a second disk or a wall?
-    j2, g2 = _nearest_excluding(qx, qy, rr, nb, eps, x, y, r, hc, ent, nx, ny,
-                                cx, cy, lx, ly, periodic)
+    j2, g2 = _nearest_excluding(qx, qy, rr, nb, eps, g)
     if j2 >= 0:
         return qx, qy
     if not periodic and (qx - rr <= eps * (1 + slack) or lx - qx - rr <= eps * (1 + slack)):
@@ -214,9 +249,21 @@ def _roll(qx, qy, rr, eps, nb, sig, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _nearest_excluding(px, py, rr, nb, eps, x, y, r, hc, ent, nx, ny, cx, cy,
-                       lx, ly, periodic):
-    """A disk other than nb within gap ``eps`` (1e-9 slack) of the disk (px, py, rr), or -1."""
+def _nearest_excluding(px, py, rr, nb, eps, g):
+    """A disk of grid g other than nb within gap ``eps`` (1e-9 slack) of the disk
+    (px, py, rr), or -1."""
+    x = g.x
+    y = g.y
+    r = g.r
+    hc = g.hc
+    ent = g.ent
+    nx = g.nx
+    ny = g.ny
+    cx = g.cx
+    cy = g.cy
+    lx = g.lx
+    ly = g.ly
+    periodic = g.periodic
     perx = lx if periodic else 0.0
     reach = rr + eps * (1.0 + 1e-9) + 1e-12
     ix0, ix1 = _xrange(px, reach, cx, nx, periodic)

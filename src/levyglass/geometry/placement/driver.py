@@ -1,4 +1,4 @@
-"""The Python layer of the placement: the grid's size, the work arrays, the progress bar,
+"""The Python layer of the placement: the grid's size, the work records, the progress bar,
 :func:`place_radii` (radii in, disks and stats out) and :func:`place` (for :func:`pack`).
 """
 
@@ -15,6 +15,7 @@ from ..radii import radii
 from .cells import radius_guide
 from .counters import REPORTED, S_FILL_REACHED, S_NAMES, S_PROGRESS, S_TRIED, _NSTATS
 from .kernel import _pack_kernel
+from .state import Cells, Run, grid, pixels
 from .tuning import BYTES_PER_CELL, HEAD_TRIALS, _CELL
 
 
@@ -26,9 +27,12 @@ def _grid(lx, ly, cell):
     return grid_shape(lx, ly, capped_cell(lx, ly, cell, BYTES_PER_CELL))
 
 
-def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
-    """The kernel's big work arrays, allocated (and initialised) by numpy; ``free``: with the
-    free-region cells ("free", or "trials" with the cover sampler)."""
+def _kernel_records(rad, fr, lx, ly, nx, ny, periodic, free, head_trials):
+    """The kernel's big work arrays, allocated (and initialised) by numpy, in their records:
+    ``(g, pix, cl, rbh, gstamp)``, the overlap grid (room for every disk and the fixed ones
+    ``fr``), the pixels, the free-region cells, the rb buckets and the gathering stamps (see
+    :func:`_pack_kernel`); ``free``: with the free-region cells ("free", or "trials" with
+    the cover sampler)."""
     ncell = nx * ny
     n = rad.size
     # per cell (cover, list head): a disk containing the whole cell, the first entry of its
@@ -39,36 +43,47 @@ def _kernel_arrays(rad, fr, lx, ly, nx, ny, free, head_trials):
     span = np.floor(2.0 * np.concatenate([rad, fr]) / cmin)
     cap0 = max(1024, int(np.sum(np.minimum((span + 2.0) ** 2, 4.0 * (span + 3.0)))) + 1024)
     ent = np.empty(2 * cap0, dtype=np.int32)  # list entries (disk, next entry)
+    n_out = n + fr.size
+    g = grid(np.empty(n_out), np.empty(n_out), np.empty(n_out), hc, ent, nx, ny, lx, ly, periodic)
     m = ncell if free else 1
-    key = np.empty(m)
-    apos = np.full(m, -1, dtype=np.int32)
-    alive = np.empty(m, dtype=np.int32)
-    bnext = np.full(m, -1, dtype=np.int32)
-    inb = np.zeros(m, dtype=np.uint8)
-    rej = np.zeros(m, dtype=np.uint8)
-    bhead = np.full(n + 1 if free else 1, -1, dtype=np.int32)
-    gstamp = np.full(n + fr.size, -1, dtype=np.int32)
+    cl = Cells(np.empty(m), np.empty(m, dtype=np.int32), np.full(m, -1, dtype=np.int32),
+               np.full(n + 1 if free else 1, -1, dtype=np.int32), np.full(m, -1, dtype=np.int32),
+               np.zeros(m, dtype=np.uint8), np.zeros(m, dtype=np.uint8), rad,
+               radius_guide(rad) if free else np.zeros(5, dtype=np.int64))
+    gstamp = np.full(n_out, -1, dtype=np.int32)
+    rmin = float(rad[-1]) if n else 1.0
     if free and head_trials == 0:
         nbx = nby = 8
     else:
         # blocked-pixel bitmap: pixels of about r_min / 5 (at most ~4e9) in tiles of 8 x 8
-        rmin = float(rad[-1]) if n else 1.0
         hpix = max(rmin / 5.0, math.sqrt(lx * ly / 4.0e9))
         nbx = 8 * max(1, int(math.ceil(lx / (8.0 * hpix))))
         nby = 8 * max(1, int(math.ceil(ly / (8.0 * hpix))))
-    ntile = (nbx >> 3) * (nby >> 3)
-    tiles = np.zeros(ntile, dtype=np.uint64)
-    full = np.zeros((ntile + 7) // 8, dtype=np.uint8)
-    tdims = np.array([nbx, nby], dtype=np.int64)
-    # open (not full) tiles: a list with positions, and their count by tile column (last: all)
-    ntl = np.arange(ntile, dtype=np.int32)
-    tpos = np.arange(ntile, dtype=np.int32)
-    colnf = np.full((nbx >> 3) + 1, nby >> 3, dtype=np.int64)
-    colnf[-1] = ntile
+    pix = pixels(nbx, nby, lx, ly, rmin, periodic)
     rbh = np.full(n + 1 if free else 1, -1, dtype=np.int32)  # rb buckets of boxed cells
-    gt = radius_guide(rad) if free else np.zeros(5, dtype=np.int64)
-    return (hc, ent, key, apos, alive, bnext, inb, rej, bhead, gstamp,
-            tiles, full, tdims, ntl, tpos, colnf, rbh, gt)
+    return g, pix, cl, rbh, gstamp
+
+
+def _kernel_args(rad, fixed, lx, ly, boundary, nx, ny, strategy, method, attempts, seed,
+                 fill_area, head_trials, literal, sampler):
+    """The arguments of :func:`_pack_kernel` for :func:`place_radii`'s (validated) inputs,
+    and its stats array (the disks come out in the grid record, ``args[6]``)."""
+    periodic = boundary == "periodic"
+    free = strategy == "free"
+    cells = _uses_cells(strategy, sampler, literal)
+    cover = cells and not free
+    if fixed is None:
+        fx = fy = fr = np.empty(0)
+    else:
+        fx, fy, fr = (np.ascontiguousarray(a, dtype=np.float64) for a in fixed)
+    stats = np.zeros(_NSTATS, dtype=np.int64)
+    g, pix, cl, rbh, gstamp = _kernel_records(rad, fr, float(lx), float(ly), nx, ny, periodic,
+                                              cells, head_trials)
+    state = stream_states(int(seed), "placement", 1)[0].copy()
+    fa = math.inf if fill_area is None else float(fill_area)
+    run = Run(free, _METHOD_CODE[method], int(attempts), fa, int(head_trials), bool(literal),
+              cover)
+    return (rad, fx, fy, fr, run, state, g, pix, cl, rbh, gstamp, stats), stats
 
 
 def default_cell(strategy, sampler="cover"):
@@ -142,29 +157,14 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
         raise ValueError("too many disks for int32 ids")
     if sampler not in SAMPLERS:
         raise ValueError(f"sampler must be one of {SAMPLERS}, not {sampler!r}")
-    periodic = boundary == "periodic"
     free = strategy == "free"
-    cells = _uses_cells(strategy, sampler, literal)
-    cover = cells and not free
     if cell is None:
         cell = default_cell(strategy, "pixels" if literal else sampler)
     nx, ny = _grid(lx, ly, float(cell))
-    if fixed is None:
-        fx = fy = fr = np.empty(0)
-    else:
-        fx, fy, fr = (np.ascontiguousarray(a, dtype=np.float64) for a in fixed)
-    n_out = rad.size + fx.size
-    ox = np.empty(n_out)
-    oy = np.empty(n_out)
-    orr = np.empty(n_out)
-    stats = np.zeros(_NSTATS, dtype=np.int64)
-    arrays = _kernel_arrays(rad, fr, lx, ly, nx, ny, cells, head_trials)
-    state = stream_states(int(seed), "placement", 1)[0].copy()
-    fa = math.inf if fill_area is None else float(fill_area)
+    args, stats = _kernel_args(rad, fixed, lx, ly, boundary, nx, ny, strategy, method, attempts,
+                               seed, fill_area, head_trials, literal, sampler)
+    g = args[6]
     t0 = time.perf_counter()
-    args = (rad, fx, fy, fr, float(lx), float(ly), periodic, nx, ny, free, _METHOD_CODE[method],
-            int(attempts), fa, state, ox, oy, orr, stats, *arrays, int(head_trials), bool(literal),
-            cover)
     if progress:
         m = _with_progress(args, stats, rad.size)
     else:
@@ -174,7 +174,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     st.update(fill_reached=bool(stats[S_FILL_REACHED]), seconds=secs, strategy=strategy,
               sampler=None if free else ("literal" if literal else sampler), method=method,
               n_radii=int(rad.size), cell=float(lx / nx), grid=[nx, ny])
-    return ox[:m].copy(), oy[:m].copy(), orr[:m].copy(), st
+    return g.x[:m].copy(), g.y[:m].copy(), g.r[:m].copy(), st
 
 
 def _with_progress(args, stats, n):

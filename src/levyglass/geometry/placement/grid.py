@@ -38,21 +38,32 @@ def _yrange(yc, rr, cy, ny):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _count_cells(xi, yi, ri, nx, ny, cx, cy, periodic, tol):
-    ix0, ix1 = _xrange(xi, ri, cx, nx, periodic)
-    iy0, iy1 = _yrange(yi, ri, cy, ny)
+def _count_cells(xi, yi, ri, g):
+    """The cells of grid g that the boundary of disk (xi, yi, ri) crosses."""
+    cx = g.cx
+    cy = g.cy
+    ix0, ix1 = _xrange(xi, ri, cx, g.nx, g.periodic)
+    iy0, iy1 = _yrange(yi, ri, cy, g.ny)
     m = 0
     for iy in range(iy0, iy1 + 1):
         for ix in range(ix0, ix1 + 1):
-            if _classify(xi, yi, ri, ix, iy, cx, cy, tol) == 1:
+            if _classify(xi, yi, ri, ix, iy, cx, cy, g.itol) == 1:
                 m += 1
     return m
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _insert(i, xi, yi, ri, hc, ent, nent, nx, ny, cx, cy, periodic, tol):
-    """List disk ``i`` in the cells its boundary crosses, mark the cells it covers."""
-    ix0, ix1 = _xrange(xi, ri, cx, nx, periodic)
+def _insert(i, xi, yi, ri, g, nent):
+    """List disk ``i`` in the cells of grid g its boundary crosses (entries from ``nent``
+    on; returns the new count), mark the cells it covers."""
+    hc = g.hc
+    ent = g.ent
+    nx = g.nx
+    ny = g.ny
+    cx = g.cx
+    cy = g.cy
+    tol = g.itol
+    ix0, ix1 = _xrange(xi, ri, cx, nx, g.periodic)
     iy0, iy1 = _yrange(yi, ri, cy, ny)
     for iy in range(iy0, iy1 + 1):
         jy = iy % ny
@@ -126,8 +137,9 @@ def _row_cells(iy, jx0, jx1, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny, p
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _overlap(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic, tol, ring):
-    """Id of a disk that a disk of radius ``rr`` centred at (px, py) would overlap, or -1.
+def _overlap(px, py, rr, g, ring):
+    """Id of a disk of grid g that a disk of radius ``rr`` centred at (px, py) would
+    overlap, or -1.
 
     The centre's cell is looked at first (its cover, then its list: most rejected trials
     end there), then the cells the new disk reaches.  ``ring`` (no disk in the box is
@@ -136,6 +148,19 @@ def _overlap(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic, tol
     centre's cell is covered by j or lists it) or its circle crosses the new circle, at a
     point of a cell that the circle meets and that lists j; none lies wholly inside it.
     This visits O(rr) cells, not O(rr**2)."""
+    x = g.x
+    y = g.y
+    r = g.r
+    hc = g.hc
+    ent = g.ent
+    nx = g.nx
+    ny = g.ny
+    cx = g.cx
+    cy = g.cy
+    lx = g.lx
+    ly = g.ly
+    periodic = g.periodic
+    tol = g.tol
     perx = lx if periodic else 0.0
     hx = 0.5 * lx
     hy = 0.5 * ly
@@ -210,12 +235,24 @@ def _near_shift(d, period):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _gather(x0, y0, w, h, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
-            periodic, gstamp, gcount, gx, gy, gr):
-    """Disks whose surface comes within ``reach`` of the rectangle [x0, x0+w] x [y0, y0+h],
-    as centres in the rectangle's frame (x0, y0 as given, not wrapped) in gx, gy, gr.  Every
-    periodic image within reach is listed, so that boxes as narrow as 2 r_max stay exact.
-    Returns how many (the buffers must be long enough: see the caller)."""
+def _gather(x0, y0, w, h, reach, g, gstamp, gcount, gx, gy, gr):
+    """Disks of grid g whose surface comes within ``reach`` of the rectangle [x0, x0+w] x
+    [y0, y0+h], as centres in the rectangle's frame (x0, y0 as given, not wrapped) in gx,
+    gy, gr; ``gstamp`` marks those listed with ``gcount``.  Every periodic image within
+    reach is listed, so that boxes as narrow as 2 r_max stay exact.  Returns how many (the
+    buffers must be long enough: see the caller)."""
+    x = g.x
+    y = g.y
+    r = g.r
+    hc = g.hc
+    ent = g.ent
+    nx = g.nx
+    ny = g.ny
+    cx = g.cx
+    cy = g.cy
+    lx = g.lx
+    ly = g.ly
+    periodic = g.periodic
     xm = x0 + 0.5 * w
     ym = y0 + 0.5 * h
     ix0, ix1 = _xrange(xm, 0.5 * w + reach, cx, nx, periodic)
@@ -271,17 +308,17 @@ def _gather(x0, y0, w, h, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _gather_cell(c, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic,
-                 gstamp, gc, gx, gy, gr):
-    """:func:`_gather` for grid cell ``c`` under a new stamp (``gc[0] += 1``); returns how
-    many disks there are.  The kernel sizes the buffers from a bound before each disk
-    (:func:`_gbuffers`), so more than they hold is an internal error."""
-    gc[0] += 1
-    g = _gather((c % nx) * cx, (c // nx) * cy, cx, cy, reach, x, y, r, hc, ent,
-                nx, ny, cx, cy, lx, ly, periodic, gstamp, gc[0], gx, gy, gr)
-    if g > gx.shape[0]:
+def _gather_cell(c, reach, g, sc):
+    """:func:`_gather` for grid cell ``c`` into the buffers of :class:`Scratch` ``sc``, under
+    a new stamp (``sc.gc[0] += 1``); returns how many disks there are.  The kernel sizes the
+    buffers from a bound before each disk (:func:`_gbuffers`), so more than they hold is an
+    internal error."""
+    sc.gc[0] += 1
+    m = _gather((c % g.nx) * g.cx, (c // g.nx) * g.cy, g.cx, g.cy, reach, g, sc.gstamp,
+                sc.gc[0], sc.gx, sc.gy, sc.gr)
+    if m > sc.gx.shape[0]:
         raise RuntimeError("levyglass: the gather bound was exceeded")
-    return g
+    return m
 
 
 @njit(cache=True, nogil=True)

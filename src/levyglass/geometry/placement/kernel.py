@@ -10,24 +10,29 @@ from numba import njit
 
 from ...rng import next_double
 from ..params import OVERLAP_TOL
-from .bnb import _MAXD, _NFRAME, _bb_lst, _gbuffers
+from .bnb import _gbuffers
 from .cells import _alive_add, _bucket_of, _bucket_put, _build_cells, _fen_build, _fen_find, _kill_around, _rb_list
 from .closeroll import _move_close, _roll
-from .counters import FIO_NAMES, FIO_REVIVALS, FIO_TRIALS, IO_BB_CALLS, IO_BB_KILLS, IO_BOX_BUILDS, IO_COVER_DRAWS, IO_D_TRIALS, IO_LEAF_NEED, IO_NAMES, IO_PIXEL_KILLS, IO_POOL_NEED, IO_ROOM_BOXES, IO_TREE_REBUILDS, S_BB_CALLS, S_BB_KILLS, S_BOXED_CELLS, S_BOX_BUILDS, S_BOX_REBUILDS, S_BUFFER_GROWS, S_CELLS_FROM, S_COVER_DRAWS, S_D_TRIALS, S_FILL_REACHED, S_FULL_TESTS, S_LIVE_CELLS, S_PIXEL_KILLS, S_PIXEL_TESTS, S_PLACED, S_POOL_LENGTH, S_POOL_SIZE, S_PROGRESS, S_REDOS, S_REVIVALS, S_ROOM_BOXES, S_SKIPPED, S_TREE_REBUILDS, S_TRIALS, S_TRIED, _K, _M, _NALIVE, _NEED, _NENT, _NKS, _NREV, _PHASE_A, _PLACED, _REACHED, _REDO, _SKIPPED, _TRIALS, _TRIED, _USED
+from .counters import (FIO_NAMES, FIO_REVIVALS, FIO_TRIALS, IO_BB_CALLS, IO_BOX_BUILDS,
+                       IO_COVER_DRAWS, IO_D_TRIALS, IO_LEAF_NEED, IO_NAMES, IO_PIXEL_KILLS,
+                       IO_POOL_NEED, IO_TREE_REBUILDS, S_BB_CALLS, S_BOXED_CELLS, S_BOX_BUILDS,
+                       S_BOX_REBUILDS, S_BUFFER_GROWS, S_CELLS_FROM, S_FILL_REACHED, S_FULL_TESTS,
+                       S_LIVE_CELLS, S_PIXEL_TESTS, S_PLACED, S_POOL_LENGTH, S_POOL_SIZE,
+                       S_PROGRESS, S_REDOS, S_REVIVALS, S_SKIPPED, S_TRIALS, S_TRIED, _IO_OF_S, _K,
+                       _M, _NALIVE, _NEED, _NENT, _NKS, _NREV, _PHASE_A, _PLACED, _REACHED, _REDO,
+                       _SKIPPED, _S_OF_IO, _TRIALS, _TRIED, _USED)
 from .grid import _count_cells, _grown, _hits, _insert, _overlap, _wrap
 from .pixels import _cell_blocked, _mark_blocked, _trials
 from .rooms import _box_cell
+from .state import Boxes, Counters, Grid, Scratch, _boxes, _scratch
 from .tuning import _BB_AFTER, _BIG, _BOX_REJ, _CACHE_SLACK, _CACHE_SLACK_TRIALS, _EPS_HI, _EPS_LO, _Q_ROUND, _REACH
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
-               lx, ly, periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
-               rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
-               pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst,
-               bbst, blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio, tiles, nbx, nby,
-               pxw, pxh, ring, att):
-    """"Free", phase B: draw the position of disk k (radius rr) uniformly over where it fits.
+def _free_disk(k, rr, reach, att, ring, state, g, pix, cl, bx, sc, ct, nalive):
+    """"Free", phase B: draw the position of disk k (radius rr) uniformly over where it fits
+    (grid g, pixels pix, cells cl with nalive whole live ones, boxed cells bx, scratch sc,
+    counters ct; ``state`` the random stream).
 
     Revives the cells of its radius bucket, rebuilds the room boxes that no longer cover
     their rooms (rb bucket k), then samples: a whole live cell (weight one cell) or a boxed
@@ -51,6 +56,41 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
     no boxed cell (rounding) is a failed trial of that measure.  fio[FIO_TRIALS] counts the trials
     used, counted or drawn (when a work array must grow too: the caller goes on with
     the rest)."""
+    ox = g.x
+    oy = g.y
+    orr = g.r
+    nx = g.nx
+    ny = g.ny
+    cx = g.cx
+    cy = g.cy
+    lx = g.lx
+    ly = g.ly
+    periodic = g.periodic
+    tol = g.tol
+    rad = cl.rad
+    key = cl.key
+    alive = cl.alive
+    apos = cl.apos
+    bhead = cl.bhead
+    bnext = cl.bnext
+    inb = cl.inb
+    rej = cl.rej
+    sw = bx.sw
+    fw = bx.fw
+    fst = bx.fst
+    scell = bx.scell
+    coff = bx.coff
+    pool = bx.pool
+    rbh = bx.rbh
+    rbl = bx.rbl
+    rbs = bx.rbs
+    ent_c = bx.ent_c
+    ent_n = bx.ent_n
+    est = bx.est
+    w4 = bx.w4
+    h4 = bx.h4
+    io = ct.io
+    fio = ct.fio
     n = rad.shape[0]
     slab = not periodic
     slack = _CACHE_SLACK if att < 0 else _CACHE_SLACK_TRIALS
@@ -66,14 +106,14 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
         inb[c] = 0
         bnext[c] = -1
         if key[c] > rr:
-            if _cell_blocked(c, nx, cx, cy, tiles, nbx, nby, pxw, pxh):
+            if _cell_blocked(c, nx, cx, cy, pix):
                 key[c] = rad[n - 1] - OVERLAP_TOL
                 io[IO_PIXEL_KILLS] += 1
             else:
-                nalive = _alive_add(c, alive, apos, nalive)
+                nalive = _alive_add(c, cl, nalive)
                 rej[c] = 0
         else:
-            _bucket_put(c, key, rad, gt, k + 1, bhead, bnext, inb)
+            _bucket_put(c, k + 1, cl)
         c = cn
     if fst[3] > sw.shape[0]:
         _fen_build(fw, sw)
@@ -91,21 +131,16 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
         sl = -2 - apos[c]
         rbl[sl] = -1
         if rbs[sl] > rr:
-            stats[S_BOX_REBUILDS] += 1
-            code, nalive = _box_cell(
-                c, rr, k, False, reach, ox, oy, orr, hc, ent, nx, ny, cx, cy,
-                lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
-                rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
-                pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk,
-                fst, bbst, blo, xd, coff, rbl, rbs, w4, diag0, io, slack)
+            ct.stats[S_BOX_REBUILDS] += 1
+            code, nalive = _box_cell(c, rr, k, False, reach, slack, g, cl, bx, sc, io, nalive)
             if code >= 2:
                 # back on this list (in the entry just freed): again after the growth
-                _rb_list(c, k, apos, rbh, rbl, ent_c, ent_n, est)
+                _rb_list(c, k, apos, bx)
                 break
         else:
-            b = _bucket_of(rbs[sl], rad, gt, k + 1)
+            b = _bucket_of(rbs[sl], rad, cl.gt, k + 1)
             if b < n:
-                _rb_list(c, b, apos, rbh, rbl, ent_c, ent_n, est)
+                _rb_list(c, b, apos, bx)
     ns = sw.shape[0]
     jlast = -1
     perx = lx if periodic else 0.0
@@ -148,11 +183,11 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
             # geometric, P(g) = (1 - q)^g q (S changes only after a trial in S)
             q = tot * cxy / dsz
             if q < 1.0:
-                g = np.log(1.0 - next_double(state)) / np.log1p(-q)
-                if g >= att - used:
+                ng = np.log(1.0 - next_double(state)) / np.log1p(-q)
+                if ng >= att - used:
                     fio[FIO_TRIALS] += att
                     return 0, nalive, px, py
-                used += int(g)
+                used += int(ng)
             else:
                 ind = True  # S larger than D: a plain uniform trial over D
                 io[IO_D_TRIALS] += 1
@@ -195,9 +230,9 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
                         break
                     t += 1
                 b = pool[o + t]
-                sc = h4[b & 31]
-                px = (c % nx + (((b >> 5) & 0x1FFFFFFF) + next_double(state)) * sc) * cx
-                py = (c // nx + ((b >> 34) + next_double(state)) * sc) * cy
+                side = h4[b & 31]
+                px = (c % nx + (((b >> 5) & 0x1FFFFFFF) + next_double(state)) * side) * cx
+                py = (c // nx + ((b >> 34) + next_double(state)) * side) * cy
         if not tmode:
             fio[FIO_TRIALS] += 1
         if py >= ly:
@@ -207,8 +242,7 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
         elif jlast >= 0 and _hits(jlast, px, py, rr, ox, oy, orr, perx, hlx, ly, hly, tol):
             j = jlast  # the disk that rejected the last trial: most often it does again
         else:
-            j = _overlap(px, py, rr, ox, oy, orr, hc, ent, nx, ny, cx, cy,
-                         lx, ly, periodic, tol, ring)
+            j = _overlap(px, py, rr, g, ring)
             if j == -1:
                 if tmode:
                     fio[FIO_TRIALS] += used
@@ -220,39 +254,44 @@ def _free_disk(k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy,
             rej[c] += 1
         if rej[c] >= (_BOX_REJ if inbox else _BB_AFTER):
             rej[c] = 0
-            code, nalive = _box_cell(
-                c, rr, k, inbox, reach, ox, oy, orr, hc, ent, nx, ny, cx, cy,
-                lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
-                rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
-                pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk,
-                fst, bbst, blo, xd, coff, rbl, rbs, w4, diag0, io, slack)
+            code, nalive = _box_cell(c, rr, k, inbox, reach, slack, g, cl, bx, sc, io, nalive)
     if tmode:
         fio[FIO_TRIALS] += used  # a work array must grow: the caller goes on with the trials left
     return code, nalive, px, py
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, attempts, fill_area,
-           state, stats, hc, ent, key, apos, alive, bnext, inb, rej, bhead, gstamp, tiles, full,
-           nbx, nby, ntl, tpos, colnf, rbh, gt, head_trials, literal, rmin, rmin0, gc, gx, gy, gr,
-           lst, sx, sy, sd, ss, sn, su, hu, hx, hy, hw, hh, hd, hs, hn, sw, fw, scell, fstk, fst,
-           bbst, blo, xd, coff, rbl, rbs, w4, h4, ent_c, ent_n, est, io, pst, fio, leafx, leafy,
-           leafd, diag0, pool, tcount, cover):
-    """The disk loop of :func:`_pack_kernel`, from the state in ``ks`` and ``fa``, to the end
+def _disks(ks, fa, run, rmin0, state, g, pix, cl, bx, sc, ct):
+    """The disk loop of :func:`_pack_kernel` (settings ``run``, rmin0 the smallest radius in
+    the box, the state records), from the state in ``ks`` and ``fa``, to the end
     (returns 0) or until a work array must grow (returns its code, with the state saved and
     the disk to be sampled afresh: 2-5 as :func:`_box_cell`'s, 6 the list entries for
     ``ks[_NEED]`` more, 7 the gathering buffers for ``ks[_NEED]`` disks; "trials" goes on
     with the ``attempts - ks[_USED]`` trials the disk has left).  ``cover``: "trials" with
     the free-region cells as the cover of its trials (phase B of :func:`_free_disk`)."""
+    rad = cl.rad
+    ox = g.x
+    oy = g.y
+    orr = g.r
+    cx = g.cx
+    cy = g.cy
+    lx = g.lx
+    ly = g.ly
+    periodic = g.periodic
+    free = run.free
+    method = run.method
+    attempts = run.attempts
+    fill_area = run.fill_area
+    head_trials = run.head_trials
+    literal = run.literal
+    stats = ct.stats
+    io = ct.io
+    fio = ct.fio
+    gc = sc.gc
+    gstamp = sc.gstamp
     n = rad.shape[0]
-    cx = lx / nx
-    cy = ly / ny
-    tol = OVERLAP_TOL
-    itol = 1e-9 * max(1.0, lx, ly)
     slab = not periodic
-    pxw = lx / nbx
-    pxh = ly / nby
-    cap = ent.shape[0] // 2
+    cap = g.ent.shape[0] // 2
     k = ks[_K]
     m = ks[_M]
     nent = ks[_NENT]
@@ -267,7 +306,7 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
     redo = ks[_REDO] != 0
     used = ks[_USED]
     area = fa[0]
-    cells = free or cover
+    cells = free or run.cover
     code = 0
     while True:
         if not redo:
@@ -287,9 +326,9 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
         if (k & 1023) == 0:
             stats[S_PROGRESS] = k  # progress, read by the caller's thread
             stats[S_LIVE_CELLS] = nalive
-            stats[S_BOXED_CELLS] = fst[1]
-            stats[S_POOL_LENGTH] = pst[0]
-            stats[S_POOL_SIZE] = pool.shape[0]
+            stats[S_BOXED_CELLS] = bx.fst[1]
+            stats[S_POOL_LENGTH] = bx.pst[0]
+            stats[S_POOL_SIZE] = bx.pool.shape[0]
             stats[S_BB_CALLS] = io[IO_BB_CALLS]
             stats[S_BOX_BUILDS] = io[IO_BOX_BUILDS]
         if not redo:
@@ -308,18 +347,14 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
         if phase_a:
             # "trials": the disk's first trials (its attempts if fewer) over the open tiles
             h = head_trials if free else min(head_trials, attempts)
-            px, py, a = _trials(literal, rr, h, state, ox, oy, orr, hc, ent, nx, ny,
-                                cx, cy, lx, ly, periodic, tol, tiles, full, nbx, nby, pxw, pxh,
-                                tcount, ntl, colnf, ring)
+            px, py, a = _trials(literal, rr, h, state, g, pix, ring)
             trials += a
             used += a
             ok = px >= 0.0
             if not ok:
                 # rooms got small: build the free-region cells from the packing so far
                 phase_a = False
-                nalive = _build_cells(rr, k, m, ox, oy, orr, key, alive, apos, bhead, bnext, inb,
-                                      bbst, rad, gt, nx, ny, cx, cy, lx, slab, periodic, sw, fw,
-                                      scell, fstk, fst, tiles, nbx, nby, pxw, pxh, io)
+                nalive = _build_cells(rr, k, m, g, cl, pix, io)
                 stats[S_CELLS_FROM] = k
         if cells and not ok:
             reach = rr + _REACH * (cx + cy) + 1e-6
@@ -328,20 +363,15 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
             rho = reach + 2.0 * rmin0
             gbound = int(1.05 * (cx * cy + 2.0 * rho * (cx + cy) + np.pi * rho * rho)
                          / (np.pi * rmin0 * rmin0)) + 16
-            if gbound > gx.shape[0]:
+            if gbound > sc.gx.shape[0]:
                 ks[_NEED] = gbound
                 code = 7
                 redo = True
                 break
             # (called with no trial left too: it revives the cells of this radius's bucket)
             att = -1 if free else attempts - used
-            code, nalive, px, py = _free_disk(
-                k, rr, reach, state, ox, oy, orr, hc, ent, nx, ny, cx, cy, lx, ly,
-                periodic, tol, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn, rad, gt,
-                key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est, pool,
-                pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst, bbst,
-                blo, xd, coff, rbl, rbs, w4, h4, diag0, io, stats, fio, tiles, nbx, nby, pxw, pxh,
-                ring, att)
+            code, nalive, px, py = _free_disk(k, rr, reach, att, ring, state, g, pix, cl, bx, sc,
+                                              ct, nalive)
             trials += fio[FIO_TRIALS]
             used += fio[FIO_TRIALS]
             nrev += fio[FIO_REVIVALS]
@@ -353,9 +383,7 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
                 break
             code = 0
         elif not cells:
-            px, py, a = _trials(literal, rr, attempts, state, ox, oy, orr, hc, ent, nx, ny, cx,
-                                cy, lx, ly, periodic, tol, tiles, full, nbx, nby, pxw, pxh, tcount,
-                                ntl, colnf, ring)
+            px, py, a = _trials(literal, rr, attempts, state, g, pix, ring)
             trials += a
             ok = px >= 0.0
         if not ok:
@@ -363,20 +391,17 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
             continue
         if method > 0 and m > 0:
             eps = _EPS_LO + (_EPS_HI - _EPS_LO) * next_double(state)
-            qx, qy, nb = _move_close(px, py, rr, eps, ox, oy, orr, hc, ent, nx, ny,
-                                     cx, cy, lx, ly, periodic, tol)
+            qx, qy, nb = _move_close(px, py, rr, eps, g)
             if method == 2 and nb >= 0:
                 sig = 1.0 if next_double(state) < 0.5 else -1.0
-                qx, qy = _roll(qx, qy, rr, eps, nb, sig, ox, oy, orr, hc, ent, nx, ny,
-                               cx, cy, lx, ly, periodic, tol)
+                qx, qy = _roll(qx, qy, rr, eps, nb, sig, g)
             if periodic:
                 qx = _wrap(qx, lx)
             qy = _wrap(qy, ly)
             good = True
             if slab and (qx - rr < 0.0 or qx + rr > lx):
                 good = False
-            elif _overlap(qx, qy, rr, ox, oy, orr, hc, ent, nx, ny, cx, cy, lx, ly,
-                          periodic, tol, ring) != -1:
+            elif _overlap(qx, qy, rr, g, ring) != -1:
                 good = False
             if good:
                 px = qx
@@ -384,12 +409,11 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
         ox[m] = px
         oy[m] = py
         orr[m] = rr
-        nent = _insert(m, px, py, rr, hc, ent, nent, nx, ny, cx, cy, periodic, itol)
+        nent = _insert(m, px, py, rr, g, nent)
         if cells and not phase_a:
-            nalive = _kill_around(px, py, rr, rr, k, rad, gt, key, alive, apos, nalive, bhead, bnext,
-                                  inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell, fstk, fst)
+            nalive = _kill_around(px, py, rr, rr, k, g, cl, bx, nalive)
         # the pixels: phase A's sure rejections, phase B's cells dead for good
-        _mark_blocked(px, py, rr, rmin, tiles, full, nbx, nby, pxw, pxh, periodic, ntl, tpos, colnf)
+        _mark_blocked(px, py, rr, pix)
         area += np.pi * rr * rr
         m += 1
         placed += 1
@@ -411,16 +435,64 @@ def _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, att
 
 
 @njit(cache=True, nogil=True)
-def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attempts, fill_area,
-                 state, ox, oy, orr, stats, hc, ent, key, apos, alive, bnext, inb,
-                 rej, bhead, gstamp, tiles, full, tdims, ntl, tpos, colnf, rbh, gt,
-                 head_trials, literal, cover):
+def _regrown(code, ks, g, bx, sc, io):
+    """The records after :func:`_disks` returned ``code`` (2-7): the work array it names
+    grown, the record holding it built anew around it; returns (g, bx, sc)."""
+    if code == 2 and io[IO_LEAF_NEED] > sc.leafx.shape[0]:
+        nl = io[IO_LEAF_NEED]
+        sc = Scratch(sc.gstamp, sc.gc, sc.gx, sc.gy, sc.gr, sc.lst, sc.stack, sc.heap,
+                     np.empty(nl), np.empty(nl), np.empty(nl, dtype=np.int64))
+    elif code == 3:
+        bx = Boxes(bx.sw, bx.fw, bx.scell, bx.fstk, bx.fst, bx.bbst, bx.blo, bx.xd, bx.coff,
+                   bx.rbl, bx.rbs, bx.rbh, bx.ent_c, bx.ent_n, bx.est,
+                   _grown(bx.pool, io[IO_POOL_NEED], bx.pst[0], 0), bx.pst, bx.w4, bx.h4)
+    elif code == 4:
+        ns = bx.sw.shape[0]
+        s2 = 2 * ns
+        sw = _grown(bx.sw, s2, ns, 0.0)  # empty slots weigh nothing
+        fw = np.zeros(s2 + 1)
+        _fen_build(fw, sw)
+        bx.fst[3] = 0
+        bx = Boxes(sw, fw, _grown(bx.scell, s2, ns, -1), _grown(bx.fstk, s2, ns, 0), bx.fst,
+                   _grown(bx.bbst, s2, ns, 0), _grown(bx.blo, s2, ns, 0.0),
+                   _grown(bx.xd, s2, ns, 0), _grown(bx.coff, s2, ns, 0),
+                   _grown(bx.rbl, s2, ns, -1), _grown(bx.rbs, s2, ns, 0.0), bx.rbh, bx.ent_c,
+                   bx.ent_n, bx.est, bx.pool, bx.pst, bx.w4, bx.h4)
+    elif code == 5:
+        ne = bx.ent_c.shape[0]
+        bx = Boxes(bx.sw, bx.fw, bx.scell, bx.fstk, bx.fst, bx.bbst, bx.blo, bx.xd, bx.coff,
+                   bx.rbl, bx.rbs, bx.rbh, _grown(bx.ent_c, 2 * ne, ne, 0),
+                   _grown(bx.ent_n, 2 * ne, ne, 0), bx.est, bx.pool, bx.pst, bx.w4, bx.h4)
+    elif code == 6:
+        cap = g.ent.shape[0] // 2
+        cap = max(2 * cap, ks[_NENT] + ks[_NEED] + 1024)
+        g = _with_ent(g, _grown(g.ent, 2 * cap, 2 * ks[_NENT], 0))
+    elif code == 7:
+        gx, gy, gr, lst = _gbuffers(ks[_NEED])
+        sc = Scratch(sc.gstamp, sc.gc, gx, gy, gr, lst, sc.stack, sc.heap, sc.leafx, sc.leafy,
+                     sc.leafd)
+    return g, bx, sc
+
+
+@njit(cache=True, nogil=True)
+def _with_ent(g, ent):
+    """Grid g with the list entries ``ent`` (grown)."""
+    return Grid(g.x, g.y, g.r, g.hc, ent, g.nx, g.ny, g.cx, g.cy, g.lx, g.ly, g.periodic, g.tol,
+                g.itol)
+
+
+@njit(cache=True, nogil=True)
+def _pack_kernel(rad, fx, fy, fr, run, state, g, pix, cl, rbh, gstamp, stats):
     """Place disks of radii ``rad`` (descending) after the fixed disks (fx, fy, fr).
 
-    The big work arrays come from :func:`_kernel_arrays` (numpy allocates them, with huge
-    pages where the system allows it).
+    ``run``: the settings (:class:`Run`); ``state``: the random stream; ``g``, ``pix``,
+    ``cl``: the overlap grid, the pixels and the free-region cells (:class:`Grid`,
+    :class:`Pixels`, :class:`Cells`), and ``rbh``, ``gstamp`` the rb buckets and the
+    gathering stamps, allocated (and initialised) by numpy in :func:`_kernel_records`, with
+    huge pages where the system allows it; the kernel allocates the rest (:class:`Boxes`,
+    :class:`Scratch`, :class:`Counters`).
 
-    Writes the placed disks (fixed ones first) into ox, oy, orr and returns how many.
+    Writes the placed disks (fixed ones first) into g.x, g.y, g.r and returns how many.
     ``stats``: the counters named in :data:`S_NAMES` (slot ``S_<NAME>``):
     ``box_builds`` the times a cell's room boxes were computed, ``room_boxes`` the boxes they
     gave, ``revivals`` cells taken out of a radius bucket, ``full_tests`` the uniform trials
@@ -435,115 +507,52 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     ``tree_rebuilds`` the Fenwick rebuilds "trials" made to keep q = |S|/|D| exact,
     ``cover_draws`` the trials "trials" drew in phase B (the others were counted), ``d_trials``
     those of them drawn over D because the cover was larger.
-    ``cover``: "trials" samples its trials through the free-region cells (see
+    ``run.cover``: "trials" samples its trials through the free-region cells (see
     :func:`place_radii`'s ``sampler``).
     """
-    cells = free or cover
+    cells = run.free or run.cover
     n = rad.shape[0]
     nf = fx.shape[0]
-    cx = lx / nx
-    cy = ly / ny
-    tol = OVERLAP_TOL
-    itol = 1e-9 * max(1.0, lx, ly)
-    slab = not periodic
-    cap = ent.shape[0] // 2
+    cap = g.ent.shape[0] // 2
     nent = 0
-    nbx = tdims[0]
-    nby = tdims[1]
-    rmin = rad[n - 1] if n > 0 else 1.0
-    tcount = np.zeros(2, dtype=np.int64)
-    pxw = lx / nbx
-    pxh = ly / nby
+    rmin = pix.rmin
     nalive = 0
-    gc = np.zeros(1, dtype=np.int64)  # the stamp of the current gathering
-    gcap = 256
-    gx = np.empty(gcap)
-    gy = np.empty(gcap)
-    gr = np.empty(gcap)
-    sx = np.empty(_NFRAME)
-    sy = np.empty(_NFRAME)
-    sd = np.empty(_NFRAME, dtype=np.int64)
-    ss = np.empty(_NFRAME, dtype=np.int64)
-    sn = np.empty(_NFRAME, dtype=np.int64)
-    su = np.empty(_NFRAME)
-    lst = _bb_lst(gcap)
-    hcap = 4096
-    hu = np.empty(hcap)
-    hx = np.empty(hcap)
-    hy = np.empty(hcap)
-    hw = np.empty(hcap)
-    hh = np.empty(hcap)
-    hd = np.empty(hcap, dtype=np.int64)
-    hs = np.empty(hcap, dtype=np.int64)
-    hn = np.empty(hcap, dtype=np.int64)
+    sc = _scratch(gstamp, 256)
     r0 = rad[0] if n > 0 else 1.0
     rmin0 = rmin if nf == 0 else min(rmin, fr.min())  # the smallest radius in the box
-    # boxed cells: slot weights, their Fenwick tree (size a power of two), owners, free slots
-    scap = 1 << 6  # (small starts: every growth path is taken in small packings too)
-    sw = np.zeros(scap)
-    fw = np.zeros(scap + 1)
-    scell = np.full(scap, -1, dtype=np.int32)
-    fstk = np.empty(scap, dtype=np.int32)
-    fst = np.zeros(4, dtype=np.int64)
-    # a boxed slot's room proof (bbst 1, its phi blo), extra depth, boxes' offset in the
-    # pool, rb bucket and rb
-    bbst = np.zeros(scap, dtype=np.uint8)
-    blo = np.zeros(scap)
-    xd = np.zeros(scap, dtype=np.uint8)
-    coff = np.zeros(scap, dtype=np.int64)
-    rbl = np.full(scap, -1, dtype=np.int32)
-    rbs = np.zeros(scap)
-    w4 = np.empty(_MAXD + 1)  # area of a box of depth d, in cells
-    h4 = np.empty(_MAXD + 1)  # its side, in cell sides
-    for d in range(_MAXD + 1):
-        h4[d] = 0.5 ** d
-        w4[d] = h4[d] * h4[d]
-    # rb-bucket entries (cell, next) and [free-list head, entries used]
-    ecap = 1 << 6
-    ent_c = np.empty(ecap, dtype=np.int32)
-    ent_n = np.empty(ecap, dtype=np.int32)
-    est = np.array([-1, 0], dtype=np.int64)
+    bx = _boxes(rbh)
     # bb calls, room boxes, box builds, needs (leaf, pool), bb kills, pixel kills, tree
-    # rebuilds, "trials"' trials drawn from the cover and over D
-    io = np.zeros(len(IO_NAMES), dtype=np.int64)
-    pst = np.zeros(1, dtype=np.int64)  # pool length
-    fio = np.zeros(len(FIO_NAMES), dtype=np.int64)  # trials and revivals of _free_disk
+    # rebuilds, "trials"' trials drawn from the cover and over D; trials and revivals of
+    # _free_disk
+    ct = Counters(stats, np.zeros(len(IO_NAMES), dtype=np.int64),
+                  np.zeros(len(FIO_NAMES), dtype=np.int64))
+    io = ct.io
     # "free" (and "trials" with the cover sampler) starts with plain trials (phase A) when
     # head_trials > 0; the free-region cells are built when a disk first fails them (phase B)
-    phase_a = cells and head_trials > 0
+    phase_a = cells and run.head_trials > 0
     if cells and not phase_a:
-        nalive = _build_cells(r0, 0, 0, ox, oy, orr, key, alive, apos, bhead, bnext, inb, bbst, rad, gt,
-                              nx, ny, cx, cy, lx, slab, periodic, sw, fw, scell, fstk, fst, tiles,
-                              nbx, nby, pxw, pxh, io)
+        nalive = _build_cells(r0, 0, 0, g, cl, pix, io)
     m = 0
     area = 0.0
     for i in range(nf):
-        ox[m] = fx[i]
-        oy[m] = fy[i]
-        orr[m] = fr[i]
-        need = _count_cells(fx[i], fy[i], fr[i], nx, ny, cx, cy, periodic, itol)
+        g.x[m] = fx[i]
+        g.y[m] = fy[i]
+        g.r[m] = fr[i]
+        need = _count_cells(fx[i], fy[i], fr[i], g)
         if nent + need > cap:
             cap = max(2 * cap, nent + need + 1024)
-            ent = _grown(ent, 2 * cap, 2 * nent, 0)
-        nent = _insert(m, fx[i], fy[i], fr[i], hc, ent, nent, nx, ny, cx, cy, periodic, itol)
+            g = _with_ent(g, _grown(g.ent, 2 * cap, 2 * nent, 0))
+        nent = _insert(m, fx[i], fy[i], fr[i], g, nent)
         if cells and not phase_a:
-            nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, rad, gt, key, alive, apos, nalive,
-                                  bhead, bnext, inb, bbst, nx, ny, cx, cy, periodic, sw, fw, scell,
-                                  fstk, fst)
-        _mark_blocked(fx[i], fy[i], fr[i], rmin, tiles, full, nbx, nby, pxw, pxh, periodic,
-                      ntl, tpos, colnf)
+            nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, g, cl, bx, nalive)
+        _mark_blocked(fx[i], fy[i], fr[i], pix)
         area += np.pi * fr[i] * fr[i]
         m += 1
-    leafx = np.empty(64)
-    leafy = np.empty(64)
-    leafd = np.empty(64, dtype=np.int64)
-    diag0 = np.sqrt(cx * cx + cy * cy)
-    # pool of room boxes: per boxed cell a header (count << 32 | cell), then its boxes (one int64 each)
-    pool = np.empty(1 << 10, dtype=np.int64)
     # the disk loop runs in _disks, which allocates nothing (so numba reference-counts none of
-    # the ~80 arrays it passes on, as it would in a loop that may reassign them): when a work
-    # array must grow it returns a code, the array grows here and the loop goes on (a disk
-    # interrupted is sampled afresh: rejection sampling keeps no memory, so no law changes)
+    # the arrays of the records it passes on, as it would in a loop that may reassign them):
+    # when a work array must grow it returns a code, the array grows here (_regrown) and the
+    # loop goes on (a disk interrupted is sampled afresh: rejection sampling keeps no memory,
+    # so no law changes)
     ks = np.zeros(_NKS, dtype=np.int64)
     ks[_K] = -1
     ks[_M] = m
@@ -554,53 +563,17 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     # disk in the box smaller than the one tested)
     fa = np.array([area, fr.min() if nf > 0 else _BIG])
     while True:
-        code = _disks(ks, fa, rad, ox, oy, orr, lx, ly, periodic, nx, ny, free, method, attempts,
-                      fill_area, state, stats, hc, ent, key, apos, alive, bnext, inb, rej, bhead,
-                      gstamp, tiles, full, nbx, nby, ntl, tpos, colnf, rbh, gt, head_trials,
-                      literal, rmin, rmin0, gc, gx, gy, gr, lst, sx, sy, sd, ss, sn, su, hu, hx, hy,
-                      hw, hh, hd, hs, hn, sw, fw, scell, fstk, fst, bbst, blo, xd, coff, rbl, rbs,
-                      w4, h4, ent_c, ent_n, est, io, pst, fio, leafx, leafy, leafd, diag0, pool,
-                      tcount, cover)
+        code = _disks(ks, fa, run, rmin0, state, g, pix, cl, bx, sc, ct)
         if code == 0:
             break
-        if code == 2 and io[IO_LEAF_NEED] > leafx.shape[0]:
-            leafx = np.empty(io[IO_LEAF_NEED])
-            leafy = np.empty(io[IO_LEAF_NEED])
-            leafd = np.empty(io[IO_LEAF_NEED], dtype=np.int64)
-        elif code == 3:
-            pool = _grown(pool, io[IO_POOL_NEED], pst[0], 0)
-        elif code == 4:
-            ns = sw.shape[0]
-            s2 = 2 * ns
-            sw = _grown(sw, s2, ns, 0.0)  # empty slots weigh nothing
-            scell = _grown(scell, s2, ns, -1)
-            fstk = _grown(fstk, s2, ns, 0)
-            bbst = _grown(bbst, s2, ns, 0)
-            blo = _grown(blo, s2, ns, 0.0)
-            xd = _grown(xd, s2, ns, 0)
-            coff = _grown(coff, s2, ns, 0)
-            rbl = _grown(rbl, s2, ns, -1)
-            rbs = _grown(rbs, s2, ns, 0.0)
-            fw = np.zeros(s2 + 1)
-            _fen_build(fw, sw)
-            fst[3] = 0
-        elif code == 5:
-            ne = ent_c.shape[0]
-            ent_c = _grown(ent_c, 2 * ne, ne, 0)
-            ent_n = _grown(ent_n, 2 * ne, ne, 0)
-        elif code == 6:
-            cap = ent.shape[0] // 2
-            cap = max(2 * cap, ks[_NENT] + ks[_NEED] + 1024)
-            ent = _grown(ent, 2 * cap, 2 * ks[_NENT], 0)
-        elif code == 7:
-            gx, gy, gr, lst = _gbuffers(ks[_NEED])
+        g, bx, sc = _regrown(code, ks, g, bx, sc, io)
         if code <= 5:
             stats[S_REDOS] += 1
         else:
             stats[S_BUFFER_GROWS] += 1  # grown before the disk was drawn
     m = ks[_M]
     area = fa[0]
-    if area >= fill_area:
+    if area >= run.fill_area:
         reached = 1
     else:
         reached = ks[_REACHED]
@@ -608,18 +581,12 @@ def _pack_kernel(rad, fx, fy, fr, lx, ly, periodic, nx, ny, free, method, attemp
     stats[S_SKIPPED] = ks[_SKIPPED]
     stats[S_TRIED] = ks[_TRIED]
     stats[S_TRIALS] = ks[_TRIALS]
-    stats[S_BB_CALLS] = io[IO_BB_CALLS]
-    stats[S_BOX_BUILDS] = io[IO_BOX_BUILDS]
+    for t in range(len(_S_OF_IO)):
+        stats[_S_OF_IO[t]] = io[_IO_OF_S[t]]
     stats[S_FILL_REACHED] = reached
-    stats[S_ROOM_BOXES] = io[IO_ROOM_BOXES]
-    stats[S_BB_KILLS] = io[IO_BB_KILLS]
-    stats[S_PIXEL_KILLS] = io[IO_PIXEL_KILLS]
-    stats[S_TREE_REBUILDS] = io[IO_TREE_REBUILDS]
-    stats[S_COVER_DRAWS] = io[IO_COVER_DRAWS]
-    stats[S_D_TRIALS] = io[IO_D_TRIALS]
     stats[S_REVIVALS] = ks[_NREV]
-    stats[S_FULL_TESTS] = tcount[1]
-    stats[S_PIXEL_TESTS] = tcount[0]
+    stats[S_FULL_TESTS] = pix.tc[1]
+    stats[S_PIXEL_TESTS] = pix.tc[0]
     if not cells:
         stats[S_CELLS_FROM] = -1
     elif ks[_PHASE_A]:

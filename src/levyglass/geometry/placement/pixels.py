@@ -27,11 +27,17 @@ def _pixel_span(a0, w, h, n):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _cell_blocked(c, nx, cx, cy, tiles, nbx, nby, hx, hy):
-    """Whether every pixel meeting grid cell c is marked by :func:`_mark_blocked`: then every
+def _cell_blocked(c, nx, cx, cy, pix):
+    """Whether every pixel of ``pix`` meeting grid cell c (of nx a row, sides cx x cy) is
+    marked by :func:`_mark_blocked`: then every
     point p of the cell lies within ``r_j + r_min - OVERLAP_TOL`` of some centre, i.e.
     ``phi(p) < r_min - OVERLAP_TOL``, and no disk of the packing's radii fits in the cell.
     (Pixels closed; one too many on a side where rounding leaves it unclear.)"""
+    tiles = pix.tiles
+    nbx = pix.nbx
+    nby = pix.nby
+    hx = pix.hx
+    hy = pix.hy
     p0, p1 = _pixel_span((c % nx) * cx, cx, hx, nbx)
     q0, q1 = _pixel_span((c // nx) * cy, cy, hy, nby)
     ntx = nbx >> 3
@@ -48,15 +54,25 @@ def _cell_blocked(c, nx, cx, cy, tiles, nbx, nby, hx, hy):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic, ntl, tpos, colnf):
-    """Mark the pixels that lie wholly within ``rj + rmin`` of the centre (xj, yj) (minus a
-    safety margin): a centre anywhere in such a pixel overlaps disk j, whatever its radius
-    (>= rmin).  Pixels come in tiles of 8 x 8, one uint64 a tile (``tiles``), and a tile
-    whose 64 pixels are all marked gets its bit in ``full`` and leaves the list of open
-    tiles (``ntl[:colnf[-1]]``, positions ``tpos``; ``colnf[j]`` counts the open tiles of
-    tile column j).  Rows wrap in y, columns in x when periodic (nbx and nby are multiples
-    of 8)."""
-    R = rj + rmin - OVERLAP_TOL - 1e-7
+def _mark_blocked(xj, yj, rj, pix):
+    """Mark the pixels of ``pix`` that lie wholly within ``rj + pix.rmin`` of the centre
+    (xj, yj) (minus a safety margin): a centre anywhere in such a pixel overlaps disk j,
+    whatever its radius (>= rmin).  Pixels come in tiles of 8 x 8, one uint64 a tile
+    (``tiles``), and a tile whose 64 pixels are all marked gets its bit in ``full`` and
+    leaves the list of open tiles (``ntl[:colnf[-1]]``, positions ``tpos``; ``colnf[j]``
+    counts the open tiles of tile column j).  Rows wrap in y, columns in x when periodic
+    (nbx and nby are multiples of 8)."""
+    tiles = pix.tiles
+    full = pix.full
+    ntl = pix.ntl
+    tpos = pix.tpos
+    colnf = pix.colnf
+    nbx = pix.nbx
+    nby = pix.nby
+    hx = pix.hx
+    hy = pix.hy
+    periodic = pix.periodic
+    R = rj + pix.rmin - OVERLAP_TOL - 1e-7
     if R <= 0.0:
         return
     ntx = nbx >> 3
@@ -122,8 +138,7 @@ def _mark_blocked(xj, yj, rj, rmin, tiles, full, nbx, nby, hx, hy, periodic, ntl
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _skip_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
-                 periodic, tol, tiles, nbx, nby, hx, hy, tc, ntl, colnf, ring):
+def _skip_trials(rr, attempts, state, g, pix, ring):
     """The paper's rule for one disk, up to ``attempts`` uniform positions over the centre
     region D (the first free of overlap is kept), drawn without materialising the trials
     that land in full tiles (sure overlaps): with q the fraction of D covered by open tiles,
@@ -132,6 +147,16 @@ def _skip_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
     position kept have exactly the law of the literal rule (:func:`_uniform_trials`); only
     the random stream is spent differently.  Returns (px, py, trials used), px = -1 if none
     was free."""
+    tiles = pix.tiles
+    ntl = pix.ntl
+    colnf = pix.colnf
+    nbx = pix.nbx
+    hx = pix.hx
+    hy = pix.hy
+    tc = pix.tc
+    lx = g.lx
+    ly = g.ly
+    periodic = g.periodic
     ntx = nbx >> 3
     nopen = colnf[ntx]
     if nopen == 0:
@@ -172,11 +197,11 @@ def _skip_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
         # trials in full tiles before the next one in an open tile
         u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
         if q < 1.0:
-            g = np.log(1.0 - bits_to_double(u)) / lq
-            if g >= attempts - a:
+            ng = np.log(1.0 - bits_to_double(u)) / lq
+            if ng >= attempts - a:
                 a = attempts
                 break
-            a += int(g)
+            a += int(ng)
         a += 1
         # uniform over (open tiles) ∩ D: a uniform open tile, a uniform point in it,
         # redrawn (the same trial) while outside D
@@ -201,8 +226,7 @@ def _skip_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
                 break
             continue
         tc[1] += 1
-        if _overlap(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
-                    periodic, tol, ring) == -1:
+        if _overlap(px, py, rr, g, ring) == -1:
             store_state(state, s0, s1, s2, s3)
             return px, py, a
         if a >= attempts:
@@ -212,13 +236,22 @@ def _skip_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _uniform_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
-                    periodic, tol, tiles, full, nbx, nby, hx, hy, tc, ring):
+def _uniform_trials(rr, attempts, state, g, pix, ring):
     """The paper's rule for one disk: up to ``attempts`` uniform positions, the first free of
     overlap is kept.  Returns (px, py, trials used), px = -1 if none was free.  The bitmap
 of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the tile's).  (A separate
     function without reference counting: called from the kernel's loop, every call to
     :func:`_overlap` would otherwise incref and decref its eight arrays.)"""
+    tiles = pix.tiles
+    full = pix.full
+    nbx = pix.nbx
+    nby = pix.nby
+    hx = pix.hx
+    hy = pix.hy
+    tc = pix.tc
+    lx = g.lx
+    ly = g.ly
+    periodic = g.periodic
     span = lx if periodic else lx - 2.0 * rr
     off = 0.0 if periodic else rr
     ihx = 1.0 / hx
@@ -243,8 +276,7 @@ of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the 
         if (tiles[t] >> np.uint64(((by & 7) << 3) + (bx & 7))) & np.uint64(1):
             continue
         tc[1] += 1
-        if _overlap(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
-                    periodic, tol, ring) == -1:
+        if _overlap(px, py, rr, g, ring) == -1:
             store_state(state, s0, s1, s2, s3)
             return px, py, a + 1
     store_state(state, s0, s1, s2, s3)
@@ -252,11 +284,9 @@ of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the 
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _trials(literal, rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
-            periodic, tol, tiles, full, nbx, nby, hx, hy, tc, ntl, colnf, ring):
-    """One disk's uniform trials: every one drawn (``literal``) or the sure failures skipped."""
+def _trials(literal, rr, attempts, state, g, pix, ring):
+    """One disk's uniform trials (grid g, bitmap pix): every one drawn (``literal``) or the
+    sure failures skipped."""
     if literal:
-        return _uniform_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx,
-                               cy, lx, ly, periodic, tol, tiles, full, nbx, nby, hx, hy, tc, ring)
-    return _skip_trials(rr, attempts, state, x, y, r, hc, ent, nx, ny, cx, cy, lx,
-                        ly, periodic, tol, tiles, nbx, nby, hx, hy, tc, ntl, colnf, ring)
+        return _uniform_trials(rr, attempts, state, g, pix, ring)
+    return _skip_trials(rr, attempts, state, g, pix, ring)

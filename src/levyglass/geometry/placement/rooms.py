@@ -16,12 +16,9 @@ from .tuning import BB_TOL, _BIG
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _box_cell(c, rr, k, deeper, reach, x, y, r, hc, ent, nx, ny, cx, cy,
-              lx, ly, periodic, gstamp, gc, gx, gy, gr, lst, hu, hx, hy, hw, hh, hd, hs, hn,
-              rad, gt, key, alive, apos, nalive, bhead, bnext, inb, rej, rbh, ent_c, ent_n, est,
-              pool, pst, leafx, leafy, leafd, sx, sy, sd, ss, sn, su, sw, fw, scell, fstk, fst,
-              bbst, blo, xd, coff, rbl, rbs, w4, diag0, io, slack):
-    """(Re)build the room boxes of live cell c for the current radius rr (index k).
+def _box_cell(c, rr, k, deeper, reach, slack, g, cl, bx, sc, io, nalive):
+    """(Re)build the room boxes of live cell c for the current radius rr (index k): grid g,
+    cells cl (nalive whole live ones), boxed cells bx, scratch sc, counters io.
 
     A whole cell, or a boxed one whose room proof a disk voided (``bbst == 0``), first gets
     one from the branch and bound, or is killed with its sharp key.  Its boxes are computed
@@ -39,30 +36,53 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, hc, ent, nx, ny, cx, cy,
     # keys set to lo, at most 2 BB_TOL below): disks whose surface stays farther than that
     # from the cell are nearest nowhere in it, so the gathering, the branch and bound's cap
     # and the room boxes need reach no farther
+    nx = g.nx
+    cx = g.cx
+    cy = g.cy
+    lx = g.lx
+    key = cl.key
+    apos = cl.apos
+    rad = cl.rad
+    gt = cl.gt
+    sw = bx.sw
+    fw = bx.fw
+    fst = bx.fst
+    bbst = bx.bbst
+    blo = bx.blo
+    xd = bx.xd
+    coff = bx.coff
+    rbl = bx.rbl
+    pool = bx.pool
+    pst = bx.pst
+    gx = sc.gx
+    gy = sc.gy
+    gr = sc.gr
+    leafx = sc.leafx
+    leafy = sc.leafy
+    leafd = sc.leafd
     if key[c] + 1e-6 < reach:
         reach = key[c] + 1e-6
     boxed = apos[c] <= -2
     if not boxed and fst[0] == 0 and fst[2] >= sw.shape[0]:
         return 4, nalive
-    if est[0] < 0 and est[1] >= ent_c.shape[0]:
+    if bx.est[0] < 0 and bx.est[1] >= bx.ent_c.shape[0]:
         return 5, nalive
     sl = -2 - apos[c] if boxed else -1
     proof = boxed and bbst[sl] != 0
-    slab = not periodic
+    slab = not g.periodic
     ix = c % nx
     iy = c // nx
-    g = -1
+    m = -1
     xe = 0  # extra depth (beyond the room's size) of the boxes, kept only if they are built
     if proof and not deeper:
         lo = blo[sl]
     else:
         # a room proof; when the boxes kept failing, a fresh one too: a disk placed beyond
         # reach since the last (which keeps the proof) may still have shrunk the room
-        g = _gather_cell(c, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
-                         periodic, gstamp, gc, gx, gy, gr)
+        m = _gather_cell(c, reach, g, sc)
         io[IO_BB_CALLS] += 1
-        lo, hi = _free_radius(ix * cx, iy * cy, cx, cy, rr, reach, gx, gy, gr, g, slab, lx,
-                              BB_TOL, rad, gt, k, hu, hx, hy, hw, hh, hd, hs, hn, lst)
+        lo, hi = _free_radius(ix * cx, iy * cy, cx, cy, rr, reach, gx, gy, gr, m, slab, lx,
+                              BB_TOL, rad, gt, k, sc.heap, sc.lst)
         if hi < key[c]:
             key[c] = hi
         if lo <= rr:
@@ -72,26 +92,23 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, hc, ent, nx, ny, cx, cy,
                 # falls below lo (with radii closer than BB_TOL, as at r_max = 1500 and
                 # alpha = 2.8, key hi would revive the cell at every next radius)
                 key[c] = lo
-            return 0, _drop_cell(c, key, rad, gt, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
-                                 scell, fstk, fst)
+            return 0, _drop_cell(c, k, cl, bx, nalive)
         if deeper and proof and lo - rr > 0.5 * (blo[sl] - rr):
             xe = xd[sl] + 1  # the room is as large as thought: the boxes were too coarse
     e = lo - rr
     rb = rr - slack * e if e > 0.0 else rr
-    dd = _box_depth(lo - rb, diag0) + xe
+    dd = _box_depth(lo - rb, np.sqrt(cx * cx + cy * cy)) + xe
     if dd > _MAXD:
         # refined to the limit and still failing: a room that narrow counts as none
         if rr < key[c]:
             key[c] = rr
-        return 0, _drop_cell(c, key, rad, gt, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
-                             scell, fstk, fst)
-    if g < 0:
-        g = _gather_cell(c, reach, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly,
-                         periodic, gstamp, gc, gx, gy, gr)
+        return 0, _drop_cell(c, k, cl, bx, nalive)
+    if m < 0:
+        m = _gather_cell(c, reach, g, sc)
     x0 = ix * cx
     y0 = iy * cy
-    cnt = _room_boxes(x0, y0, cx, cy, rb, reach, gx, gy, gr, g, slab, lx, dd,
-                      leafx, leafy, leafd, 0, sx, sy, sd, ss, sn, su, lst)
+    cnt = _room_boxes(x0, y0, cx, cy, rb, reach, gx, gy, gr, m, slab, lx, dd,
+                      leafx, leafy, leafd, 0, sc.stack, sc.lst)
     if cnt > leafx.shape[0]:
         io[IO_LEAF_NEED] = 2 * cnt
         return 2, nalive
@@ -99,8 +116,7 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, hc, ent, nx, ny, cx, cy,
         # every box is bounded by rb: so is the free radius
         if rb < key[c]:
             key[c] = rb
-        return 0, _drop_cell(c, key, rad, gt, k, alive, apos, nalive, bhead, bnext, inb, sw, fw,
-                             scell, fstk, fst)
+        return 0, _drop_cell(c, k, cl, bx, nalive)
     plen = pst[0]
     if plen + 1 + cnt > pool.shape[0]:
         plen = _pool_compact(pool, plen, coff, apos)
@@ -119,39 +135,39 @@ def _box_cell(c, rr, k, deeper, reach, x, y, r, hc, ent, nx, ny, cx, cy,
     icy = 1.0 / cy
     for t in range(cnt):
         d = leafd[t]
-        sc = 2.0 ** d
-        bxi = int(np.floor((leafx[t] - x0) * icx * sc + 0.5))
-        byi = int(np.floor((leafy[t] - y0) * icy * sc + 0.5))
+        scale = 2.0 ** d
+        bxi = int(np.floor((leafx[t] - x0) * icx * scale + 0.5))
+        byi = int(np.floor((leafy[t] - y0) * icy * scale + 0.5))
         pool[o + 1 + t] = d | (bxi << 5) | (byi << 34)
-        w += w4[d]
+        w += bx.w4[d]
     pst[0] = o + 1 + cnt
     if boxed:
         _fen_add(fw, sl, w - sw[sl])
         sw[sl] = w
     else:
-        nalive = _alive_remove(c, alive, apos, nalive)
+        nalive = _alive_remove(c, cl, nalive)
         if fst[0] > 0:
             fst[0] -= 1
-            sl = fstk[fst[0]]
+            sl = bx.fstk[fst[0]]
         else:
             sl = fst[2]
             fst[2] += 1
-        scell[sl] = c
+        bx.scell[sl] = c
         sw[sl] = w
         _fen_add(fw, sl, w)
         apos[c] = -2 - sl
         fst[1] += 1
         rbl[sl] = -1
     fst[3] += 1
-    rej[c] = 0
+    cl.rej[c] = 0
     bbst[sl] = 1
     blo[sl] = lo
     xd[sl] = xe
     coff[sl] = o
-    rbs[sl] = rb
+    bx.rbs[sl] = rb
     b = _bucket_of(rb, rad, gt, k + 1)
     if b < rad.shape[0]:
-        _rb_list(c, b, apos, rbh, rbl, ent_c, ent_n, est)
+        _rb_list(c, b, apos, bx)
     else:
         rbl[sl] = -1
     return 1, nalive
@@ -272,13 +288,18 @@ def _room_close(bx, by, bw, bh, rb, gx, gy, gr, lst, s0, n, x0, y0, w, h, d, dma
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _room_boxes(x0, y0, w, h, rr, cap, gx, gy, gr, m, slab, lx, dmax, ox, oy, od, nout,
-                sx, sy, sd, ss, sn, su, lst):
+def _room_boxes(x0, y0, w, h, rr, cap, gx, gy, gr, m, slab, lx, dmax, ox, oy, od, nout, st, lst):
     """Sub-boxes of the rectangle that may hold centres with phi > rr: every box of depth
     ``dmax`` (side 2**-dmax of the rectangle's) whose upper bound exceeds rr, or a coarser box
     whose lower bound already does (all of it is room).  Their union contains the whole
     room.  Appends (x, y, depth) to ox, oy, od from index ``nout`` while there is space and
-    returns the new count (which may exceed the space: then call again with larger arrays)."""
+    returns the new count (which may exceed the space: then call again with larger arrays).
+    ``st``: the depth-first stack (:class:`Stack`); ``lst``: the disk lists."""
+    sx = st.x
+    sy = st.y
+    sd = st.d
+    ss = st.s
+    sn = st.n
     for t in range(m):
         lst[t] = t
     root = _box_upper(x0, y0, w, h, cap, gx, gy, gr, lst, 0, m, slab, lx)
