@@ -126,12 +126,8 @@ def _kill_around(xj, yj, rj, rcur, kcur, g, cl, bx, nalive):
     (``bbst = 0``).  The room boxes of the cells it reaches but does not kill are kept: a new
     disk only shrinks a room, so they still cover it.  (The build lowers keys alone:
     :func:`_lower_keys`.)  Returns the count of whole live cells."""
-    nx = g.nx
-    ny = g.ny
-    cx = g.cx
-    cy = g.cy
-    key = cl.key
-    apos = cl.apos
+    nx, ny, cx, cy = g.nx, g.ny, g.cx, g.cy
+    key, apos = cl.key, cl.apos
     bbst = bx.bbst
     R = rj + rcur
     ix0, ix1 = _xrange(xj, R, cx, nx, g.periodic)
@@ -209,9 +205,7 @@ def _fen_build(fw, sw):
 @njit(cache=True, nogil=True, _nrt=False)
 def _unbox(c, apos, bx):
     """Take boxed cell c out of the tree (it is then neither whole nor boxed: apos = -1)."""
-    sw = bx.sw
-    fw = bx.fw
-    fst = bx.fst
+    sw, fw, fst = bx.sw, bx.fw, bx.fst
     s = -2 - apos[c]
     _fen_add(fw, s, -sw[s])
     sw[s] = 0.0
@@ -262,9 +256,7 @@ def _rb_list(c, b, apos, bx):
     entries used]).  An entry of bucket b is current only while c is boxed and its slot's
     rbl is b: a cell listed anew (or unboxed) leaves its old entry behind, to be dropped
     when its bucket comes."""
-    rbl = bx.rbl
-    est = bx.est
-    ent_n = bx.ent_n
+    rbl, est, ent_n = bx.rbl, bx.est, bx.ent_n
     sl = -2 - apos[c]
     if rbl[sl] == b:
         return
@@ -327,18 +319,10 @@ def _build_cells(rr, k, m, g, cl, pix, io):
     pixels are all marked (:func:`_cell_blocked`) are dead for good; live cells are those
     whose key exceeds rr, the others wait in the bucket of their key.  Returns the live
     count (io[IO_PIXEL_KILLS] counts the cells the pixels killed)."""
-    nx = g.nx
-    ny = g.ny
-    cx = g.cx
-    cy = g.cy
-    lx = g.lx
-    periodic = g.periodic
+    nx, ny, cx, cy, lx, periodic = g.nx, g.ny, g.cx, g.cy, g.lx, g.periodic
     slab = not periodic
-    x = g.x
-    y = g.y
-    r = g.r
-    key = cl.key
-    rad = cl.rad
+    x, y, r = g.x, g.y, g.r
+    key, rad = cl.key, cl.rad
     for iy in range(ny):
         for ix in range(nx):
             key[iy * nx + ix] = min((ix + 1) * cx, lx - ix * cx) if slab else _BIG

@@ -14,24 +14,13 @@ from .tuning import _BIG
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _nearest(px, py, rr, g):
-    """(j, gap) of the disk of grid g whose surface is nearest to the disk (px, py, rr), or
-    (-1, inf)."""
-    x = g.x
-    y = g.y
-    r = g.r
-    hc = g.hc
-    ent = g.ent
-    nx = g.nx
-    ny = g.ny
-    cx = g.cx
-    cy = g.cy
-    lx = g.lx
-    ly = g.ly
-    periodic = g.periodic
+def _nearest(px, py, rr, g, skip, w, lim):
+    """(j, gap) of the disk of grid g other than ``skip`` whose surface is nearest to the
+    disk (px, py, rr), or (-1, inf): among the disks listed in the cells within ``w`` of
+    (px, py), w doubled until one lies within w of the point or w exceeds ``lim``."""
+    x, y, r, hc, ent = g.x, g.y, g.r, g.hc, g.ent
+    nx, ny, cx, cy, lx, ly, periodic = g.nx, g.ny, g.cx, g.cy, g.lx, g.ly, g.periodic
     perx = lx if periodic else 0.0
-    w = 2.0 * max(cx, cy) + rr
-    lim = 2.0 * max(lx, ly) + rr
     best = _BIG
     bj = -1
     while True:
@@ -44,7 +33,7 @@ def _nearest(px, py, rr, g):
                 j = hc[2 * c]
                 e = hc[2 * c + 1]
                 while True:
-                    if j >= 0:
+                    if j >= 0 and j != skip:
                         dx = x[j] + image_shift(x[j], px, perx) - px
                         dy = y[j] + image_shift(y[j], py, ly) - py
                         d = np.sqrt(dx * dx + dy * dy) - r[j]
@@ -68,20 +57,10 @@ def _move_close(px, py, rr, eps, g):
     """Move toward the nearest neighbour (in grid g) to gap ``eps``; returns (qx, qy, nb)
     where nb is the disk now at gap ``eps`` (or the nearest one when no move was needed),
     -1 if none."""
-    x = g.x
-    y = g.y
-    r = g.r
-    hc = g.hc
-    ent = g.ent
-    nx = g.nx
-    ny = g.ny
-    cx = g.cx
-    cy = g.cy
-    lx = g.lx
-    ly = g.ly
-    periodic = g.periodic
+    x, y, r, hc, ent = g.x, g.y, g.r, g.hc, g.ent
+    nx, ny, cx, cy, lx, ly, periodic = g.nx, g.ny, g.cx, g.cy, g.lx, g.ly, g.periodic
     perx = lx if periodic else 0.0
-    j, gap = _nearest(px, py, rr, g)
+    j, gap = _nearest(px, py, rr, g, -1, 2.0 * max(cx, cy) + rr, 2.0 * max(lx, ly) + rr)
     if j < 0:
         return px, py, -1
     if gap <= eps:
@@ -159,18 +138,8 @@ def _entry(phi_c, a, th0, sig):
 def _roll(qx, qy, rr, eps, nb, sig, g):
     """Roll the disk (qx, qy, rr) around disk ``nb`` of grid g (direction sig = +-1),
     keeping its distance to nb's centre, until within ``eps`` of another disk or a wall."""
-    x = g.x
-    y = g.y
-    r = g.r
-    hc = g.hc
-    ent = g.ent
-    nx = g.nx
-    ny = g.ny
-    cx = g.cx
-    cy = g.cy
-    lx = g.lx
-    ly = g.ly
-    periodic = g.periodic
+    x, y, r, hc, ent = g.x, g.y, g.r, g.hc, g.ent
+    nx, ny, cx, cy, lx, ly, periodic = g.nx, g.ny, g.cx, g.cy, g.lx, g.ly, g.periodic
     perx = lx if periodic else 0.0
     bx = x[nb] + image_shift(x[nb], qx, perx)
     by = y[nb] + image_shift(y[nb], qy, ly)
@@ -180,9 +149,10 @@ def _roll(qx, qy, rr, eps, nb, sig, g):
     th0 = np.arctan2(vy, vx)
     two_pi = 2.0 * np.pi
     slack = 1e-9
-    # already within eps of a second disk or a wall?
-    j2, g2 = _nearest_excluding(qx, qy, rr, nb, eps, g)
-    if j2 >= 0:
+    # already within eps (1e-9 slack) of a second disk or a wall?
+    ge = eps * (1.0 + 1e-9)
+    j2, g2 = _nearest(qx, qy, rr, g, nb, rr + ge + 1e-12, 0.0)
+    if j2 >= 0 and g2 <= ge:
         return qx, qy
     if not periodic and (qx - rr <= eps * (1 + slack) or lx - qx - rr <= eps * (1 + slack)):
         return qx, qy
@@ -246,43 +216,3 @@ def _roll(qx, qy, rr, eps, nb, sig, g):
     nqx = bx + rho * np.cos(th)
     nqy = by + rho * np.sin(th)
     return nqx, nqy
-
-
-@njit(cache=True, nogil=True, _nrt=False)
-def _nearest_excluding(px, py, rr, nb, eps, g):
-    """A disk of grid g other than nb within gap ``eps`` (1e-9 slack) of the disk
-    (px, py, rr), or -1."""
-    x = g.x
-    y = g.y
-    r = g.r
-    hc = g.hc
-    ent = g.ent
-    nx = g.nx
-    ny = g.ny
-    cx = g.cx
-    cy = g.cy
-    lx = g.lx
-    ly = g.ly
-    periodic = g.periodic
-    perx = lx if periodic else 0.0
-    reach = rr + eps * (1.0 + 1e-9) + 1e-12
-    ix0, ix1 = _xrange(px, reach, cx, nx, periodic)
-    iy0, iy1 = _yrange(py, reach, cy, ny)
-    for iy in range(iy0, iy1 + 1):
-        wy = iy % ny
-        for ix in range(ix0, ix1 + 1):
-            c = wy * nx + (ix % nx)
-            k = hc[2 * c]
-            e = hc[2 * c + 1]
-            while True:
-                if k >= 0 and k != nb:
-                    dx = x[k] + image_shift(x[k], px, perx) - px
-                    dy = y[k] + image_shift(y[k], py, ly) - py
-                    d = np.sqrt(dx * dx + dy * dy) - r[k] - rr
-                    if d <= eps * (1.0 + 1e-9):
-                        return k, d
-                if e < 0:
-                    break
-                k = ent[2 * e]
-                e = ent[2 * e + 1]
-    return -1, _BIG

@@ -56,13 +56,7 @@ def _count_cells(xi, yi, ri, g):
 def _insert(i, xi, yi, ri, g, nent):
     """List disk ``i`` in the cells of grid g its boundary crosses (entries from ``nent``
     on; returns the new count), mark the cells it covers."""
-    hc = g.hc
-    ent = g.ent
-    nx = g.nx
-    ny = g.ny
-    cx = g.cx
-    cy = g.cy
-    tol = g.itol
+    hc, ent, nx, ny, cx, cy, tol = g.hc, g.ent, g.nx, g.ny, g.cx, g.cy, g.itol
     ix0, ix1 = _xrange(xi, ri, cx, nx, g.periodic)
     iy0, iy1 = _yrange(yi, ri, cy, ny)
     for iy in range(iy0, iy1 + 1):
@@ -148,19 +142,8 @@ def _overlap(px, py, rr, g, ring):
     centre's cell is covered by j or lists it) or its circle crosses the new circle, at a
     point of a cell that the circle meets and that lists j; none lies wholly inside it.
     This visits O(rr) cells, not O(rr**2)."""
-    x = g.x
-    y = g.y
-    r = g.r
-    hc = g.hc
-    ent = g.ent
-    nx = g.nx
-    ny = g.ny
-    cx = g.cx
-    cy = g.cy
-    lx = g.lx
-    ly = g.ly
-    periodic = g.periodic
-    tol = g.tol
+    x, y, r, hc, ent, nx, ny, cx, cy = g.x, g.y, g.r, g.hc, g.ent, g.nx, g.ny, g.cx, g.cy
+    lx, ly, periodic, tol = g.lx, g.ly, g.periodic, g.tol
     perx = lx if periodic else 0.0
     hx = 0.5 * lx
     hy = 0.5 * ly
@@ -241,18 +224,8 @@ def _gather(x0, y0, w, h, reach, g, gstamp, gcount, gx, gy, gr):
     gy, gr; ``gstamp`` marks those listed with ``gcount``.  Every periodic image within
     reach is listed, so that boxes as narrow as 2 r_max stay exact.  Returns how many (the
     buffers must be long enough: see the caller)."""
-    x = g.x
-    y = g.y
-    r = g.r
-    hc = g.hc
-    ent = g.ent
-    nx = g.nx
-    ny = g.ny
-    cx = g.cx
-    cy = g.cy
-    lx = g.lx
-    ly = g.ly
-    periodic = g.periodic
+    x, y, r, hc, ent, nx, ny, cx, cy = g.x, g.y, g.r, g.hc, g.ent, g.nx, g.ny, g.cx, g.cy
+    lx, ly, periodic = g.lx, g.ly, g.periodic
     xm = x0 + 0.5 * w
     ym = y0 + 0.5 * h
     ix0, ix1 = _xrange(xm, 0.5 * w + reach, cx, nx, periodic)

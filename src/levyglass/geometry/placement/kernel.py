@@ -56,41 +56,14 @@ def _free_disk(k, rr, reach, att, ring, state, g, pix, cl, bx, sc, ct, nalive):
     no boxed cell (rounding) is a failed trial of that measure.  fio[FIO_TRIALS] counts the trials
     used, counted or drawn (when a work array must grow too: the caller goes on with
     the rest)."""
-    ox = g.x
-    oy = g.y
-    orr = g.r
-    nx = g.nx
-    ny = g.ny
-    cx = g.cx
-    cy = g.cy
-    lx = g.lx
-    ly = g.ly
-    periodic = g.periodic
-    tol = g.tol
-    rad = cl.rad
-    key = cl.key
-    alive = cl.alive
-    apos = cl.apos
-    bhead = cl.bhead
-    bnext = cl.bnext
-    inb = cl.inb
-    rej = cl.rej
-    sw = bx.sw
-    fw = bx.fw
-    fst = bx.fst
-    scell = bx.scell
-    coff = bx.coff
-    pool = bx.pool
-    rbh = bx.rbh
-    rbl = bx.rbl
-    rbs = bx.rbs
-    ent_c = bx.ent_c
-    ent_n = bx.ent_n
-    est = bx.est
-    w4 = bx.w4
-    h4 = bx.h4
-    io = ct.io
-    fio = ct.fio
+    ox, oy, orr, nx, ny, cx, cy, lx, ly = g.x, g.y, g.r, g.nx, g.ny, g.cx, g.cy, g.lx, g.ly
+    periodic, tol = g.periodic, g.tol
+    rad, key, alive, apos, bhead, bnext = cl.rad, cl.key, cl.alive, cl.apos, cl.bhead, cl.bnext
+    inb, rej = cl.inb, cl.rej
+    sw, fw, fst, scell, coff, pool = bx.sw, bx.fw, bx.fst, bx.scell, bx.coff, bx.pool
+    rbh, rbl, rbs, ent_c, ent_n, est = bx.rbh, bx.rbl, bx.rbs, bx.ent_c, bx.ent_n, bx.est
+    w4, h4 = bx.w4, bx.h4
+    io, fio = ct.io, ct.fio
     n = rad.shape[0]
     slab = not periodic
     slack = _CACHE_SLACK if att < 0 else _CACHE_SLACK_TRIALS
@@ -270,25 +243,11 @@ def _disks(ks, fa, run, rmin0, state, g, pix, cl, bx, sc, ct):
     with the ``attempts - ks[_USED]`` trials the disk has left).  ``cover``: "trials" with
     the free-region cells as the cover of its trials (phase B of :func:`_free_disk`)."""
     rad = cl.rad
-    ox = g.x
-    oy = g.y
-    orr = g.r
-    cx = g.cx
-    cy = g.cy
-    lx = g.lx
-    ly = g.ly
-    periodic = g.periodic
-    free = run.free
-    method = run.method
-    attempts = run.attempts
-    fill_area = run.fill_area
-    head_trials = run.head_trials
-    literal = run.literal
-    stats = ct.stats
-    io = ct.io
-    fio = ct.fio
-    gc = sc.gc
-    gstamp = sc.gstamp
+    ox, oy, orr, cx, cy, lx, ly, periodic = g.x, g.y, g.r, g.cx, g.cy, g.lx, g.ly, g.periodic
+    free, method, attempts, fill_area = run.free, run.method, run.attempts, run.fill_area
+    head_trials, literal = run.head_trials, run.literal
+    stats, io, fio = ct.stats, ct.io, ct.fio
+    gc, gstamp = sc.gc, sc.gstamp
     n = rad.shape[0]
     slab = not periodic
     cap = g.ent.shape[0] // 2
@@ -344,14 +303,16 @@ def _disks(ks, fa, run, rmin0, state, g, pix, cl, bx, sc, ct):
         ok = False
         px = 0.0
         py = 0.0
-        if phase_a:
-            # "trials": the disk's first trials (its attempts if fewer) over the open tiles
-            h = head_trials if free else min(head_trials, attempts)
+        if phase_a or not cells:
+            # uniform trials over the open tiles: all the disk's attempts ("trials" without
+            # the free-region cells), or its first trials (phase A; "trials": its attempts if
+            # fewer)
+            h = attempts if not cells else (head_trials if free else min(head_trials, attempts))
             px, py, a = _trials(literal, rr, h, state, g, pix, ring)
             trials += a
             used += a
             ok = px >= 0.0
-            if not ok:
+            if phase_a and not ok:
                 # rooms got small: build the free-region cells from the packing so far
                 phase_a = False
                 nalive = _build_cells(rr, k, m, g, cl, pix, io)
@@ -382,10 +343,6 @@ def _disks(ks, fa, run, rmin0, state, g, pix, cl, bx, sc, ct):
                 redo = True  # a buffer was too small: grown by the caller, then afresh
                 break
             code = 0
-        elif not cells:
-            px, py, a = _trials(literal, rr, attempts, state, g, pix, ring)
-            trials += a
-            ok = px >= 0.0
         if not ok:
             skipped += 1
             continue

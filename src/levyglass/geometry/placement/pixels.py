@@ -33,11 +33,7 @@ def _cell_blocked(c, nx, cx, cy, pix):
     point p of the cell lies within ``r_j + r_min - OVERLAP_TOL`` of some centre, i.e.
     ``phi(p) < r_min - OVERLAP_TOL``, and no disk of the packing's radii fits in the cell.
     (Pixels closed; one too many on a side where rounding leaves it unclear.)"""
-    tiles = pix.tiles
-    nbx = pix.nbx
-    nby = pix.nby
-    hx = pix.hx
-    hy = pix.hy
+    tiles, nbx, nby, hx, hy = pix.tiles, pix.nbx, pix.nby, pix.hx, pix.hy
     p0, p1 = _pixel_span((c % nx) * cx, cx, hx, nbx)
     q0, q1 = _pixel_span((c // nx) * cy, cy, hy, nby)
     ntx = nbx >> 3
@@ -62,16 +58,8 @@ def _mark_blocked(xj, yj, rj, pix):
     leaves the list of open tiles (``ntl[:colnf[-1]]``, positions ``tpos``; ``colnf[j]``
     counts the open tiles of tile column j).  Rows wrap in y, columns in x when periodic
     (nbx and nby are multiples of 8)."""
-    tiles = pix.tiles
-    full = pix.full
-    ntl = pix.ntl
-    tpos = pix.tpos
-    colnf = pix.colnf
-    nbx = pix.nbx
-    nby = pix.nby
-    hx = pix.hx
-    hy = pix.hy
-    periodic = pix.periodic
+    tiles, full, ntl, tpos, colnf = pix.tiles, pix.full, pix.ntl, pix.tpos, pix.colnf
+    nbx, nby, hx, hy, periodic = pix.nbx, pix.nby, pix.hx, pix.hy, pix.periodic
     R = rj + pix.rmin - OVERLAP_TOL - 1e-7
     if R <= 0.0:
         return
@@ -147,16 +135,9 @@ def _skip_trials(rr, attempts, state, g, pix, ring):
     position kept have exactly the law of the literal rule (:func:`_uniform_trials`); only
     the random stream is spent differently.  Returns (px, py, trials used), px = -1 if none
     was free."""
-    tiles = pix.tiles
-    ntl = pix.ntl
-    colnf = pix.colnf
-    nbx = pix.nbx
-    hx = pix.hx
-    hy = pix.hy
+    tiles, ntl, colnf, nbx, hx, hy = pix.tiles, pix.ntl, pix.colnf, pix.nbx, pix.hx, pix.hy
     tc = pix.tc
-    lx = g.lx
-    ly = g.ly
-    periodic = g.periodic
+    lx, ly, periodic = g.lx, g.ly, g.periodic
     ntx = nbx >> 3
     nopen = colnf[ntx]
     if nopen == 0:
@@ -242,16 +223,9 @@ def _uniform_trials(rr, attempts, state, g, pix, ring):
 of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the tile's).  (A separate
     function without reference counting: called from the kernel's loop, every call to
     :func:`_overlap` would otherwise incref and decref its eight arrays.)"""
-    tiles = pix.tiles
-    full = pix.full
-    nbx = pix.nbx
-    nby = pix.nby
-    hx = pix.hx
-    hy = pix.hy
+    tiles, full, nbx, nby, hx, hy = pix.tiles, pix.full, pix.nbx, pix.nby, pix.hx, pix.hy
     tc = pix.tc
-    lx = g.lx
-    ly = g.ly
-    periodic = g.periodic
+    lx, ly, periodic = g.lx, g.ly, g.periodic
     span = lx if periodic else lx - 2.0 * rr
     off = 0.0 if periodic else rr
     ihx = 1.0 / hx

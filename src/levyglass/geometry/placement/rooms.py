@@ -36,30 +36,11 @@ def _box_cell(c, rr, k, deeper, reach, slack, g, cl, bx, sc, io, nalive):
     # keys set to lo, at most 2 BB_TOL below): disks whose surface stays farther than that
     # from the cell are nearest nowhere in it, so the gathering, the branch and bound's cap
     # and the room boxes need reach no farther
-    nx = g.nx
-    cx = g.cx
-    cy = g.cy
-    lx = g.lx
-    key = cl.key
-    apos = cl.apos
-    rad = cl.rad
-    gt = cl.gt
-    sw = bx.sw
-    fw = bx.fw
-    fst = bx.fst
-    bbst = bx.bbst
-    blo = bx.blo
-    xd = bx.xd
-    coff = bx.coff
-    rbl = bx.rbl
-    pool = bx.pool
-    pst = bx.pst
-    gx = sc.gx
-    gy = sc.gy
-    gr = sc.gr
-    leafx = sc.leafx
-    leafy = sc.leafy
-    leafd = sc.leafd
+    nx, cx, cy, lx = g.nx, g.cx, g.cy, g.lx
+    key, apos, rad, gt = cl.key, cl.apos, cl.rad, cl.gt
+    sw, fw, fst, bbst, blo, xd, coff = bx.sw, bx.fw, bx.fst, bx.bbst, bx.blo, bx.xd, bx.coff
+    rbl, pool, pst = bx.rbl, bx.pool, bx.pst
+    gx, gy, gr, leafx, leafy, leafd = sc.gx, sc.gy, sc.gr, sc.leafx, sc.leafy, sc.leafd
     if key[c] + 1e-6 < reach:
         reach = key[c] + 1e-6
     boxed = apos[c] <= -2
