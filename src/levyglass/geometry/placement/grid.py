@@ -130,8 +130,15 @@ def _row_cells(iy, jx0, jx1, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny, p
     return -1
 
 
-@njit(cache=True, nogil=True, _nrt=False)
+@njit(cache=True, nogil=True, inline="always")
 def _overlap(px, py, rr, g, ring):
+    """:func:`_overlap_f` on the fields of grid g."""
+    return _overlap_f(px, py, rr, g.x, g.y, g.r, g.hc, g.ent, g.nx, g.ny, g.cx, g.cy, g.lx, g.ly,
+                      g.periodic, g.tol, ring)
+
+
+@njit(cache=True, nogil=True, _nrt=False)
+def _overlap_f(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic, tol, ring):
     """Id of a disk of grid g that a disk of radius ``rr`` centred at (px, py) would
     overlap, or -1.
 
@@ -142,8 +149,6 @@ def _overlap(px, py, rr, g, ring):
     centre's cell is covered by j or lists it) or its circle crosses the new circle, at a
     point of a cell that the circle meets and that lists j; none lies wholly inside it.
     This visits O(rr) cells, not O(rr**2)."""
-    x, y, r, hc, ent, nx, ny, cx, cy = g.x, g.y, g.r, g.hc, g.ent, g.nx, g.ny, g.cx, g.cy
-    lx, ly, periodic, tol = g.lx, g.ly, g.periodic, g.tol
     perx = lx if periodic else 0.0
     hx = 0.5 * lx
     hy = 0.5 * ly
