@@ -34,14 +34,11 @@ IO_NAMES = (
  IO_PIXEL_KILLS, IO_TREE_REBUILDS, IO_COVER_DRAWS, IO_D_TRIALS) = range(len(IO_NAMES))
 
 
-#: The stats slots that report an ``io`` counter (slots :data:`_IO_OF_S`, in the same
-#: order), copied at the end of a packing.
-_S_OF_IO = (S_BB_CALLS, S_BOX_BUILDS, S_ROOM_BOXES, S_BB_KILLS, S_PIXEL_KILLS, S_TREE_REBUILDS,
-            S_COVER_DRAWS, S_D_TRIALS)
-
-
-_IO_OF_S = (IO_BB_CALLS, IO_BOX_BUILDS, IO_ROOM_BOXES, IO_BB_KILLS, IO_PIXEL_KILLS,
-            IO_TREE_REBUILDS, IO_COVER_DRAWS, IO_D_TRIALS)
+#: The ``io`` counters that stats report (the names in both), and their slots in each:
+#: copied from ``io[_IO_OF_S[t]]`` to ``stats[_S_OF_IO[t]]`` at the end of a packing.
+_IO_REPORTED = tuple(name for name in IO_NAMES if name in S_NAMES)
+_S_OF_IO = tuple(S_NAMES.index(name) for name in _IO_REPORTED)
+_IO_OF_S = tuple(IO_NAMES.index(name) for name in _IO_REPORTED)
 
 
 #: Slots of ``fio``: the trials and revivals of one :func:`_free_disk` call.

@@ -219,28 +219,26 @@ _HCAP = 4096
 
 
 @njit(cache=True, nogil=True)
-def _scratch(gstamp, gcap):
-    """A :class:`Scratch` around ``gstamp`` for ``gcap`` gathered disks (64 room boxes)."""
-    stack = Stack(np.empty(_NFRAME), np.empty(_NFRAME), np.empty(_NFRAME, dtype=np.int64),
-                  np.empty(_NFRAME, dtype=np.int64), np.empty(_NFRAME, dtype=np.int64))
-    heap = Heap(np.empty(_HCAP), np.empty(_HCAP), np.empty(_HCAP), np.empty(_HCAP),
-                np.empty(_HCAP), np.empty(_HCAP, dtype=np.int64), np.empty(_HCAP, dtype=np.int64),
-                np.empty(_HCAP, dtype=np.int64))
-    return Scratch(gstamp, np.zeros(1, dtype=np.int64), np.empty(gcap), np.empty(gcap),
-                   np.empty(gcap), _bb_lst(gcap), stack, heap, np.empty(64), np.empty(64),
-                   np.empty(64, dtype=np.int64))
-
-
 def heap(cap=_HCAP):
-    """An empty :class:`Heap` of ``cap`` entries (for tests and benchmarks)."""
-    return Heap(*(np.empty(cap) for _ in range(5)),
-                *(np.empty(cap, dtype=np.int64) for _ in range(3)))
+    """An empty :class:`Heap` of ``cap`` entries."""
+    return Heap(np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap),
+                np.empty(cap, dtype=np.int64), np.empty(cap, dtype=np.int64),
+                np.empty(cap, dtype=np.int64))
 
 
+@njit(cache=True, nogil=True)
 def stack():
-    """An empty :class:`Stack` (for tests and benchmarks)."""
+    """An empty :class:`Stack` of :data:`_NFRAME` frames."""
     return Stack(np.empty(_NFRAME), np.empty(_NFRAME), np.empty(_NFRAME, dtype=np.int64),
                  np.empty(_NFRAME, dtype=np.int64), np.empty(_NFRAME, dtype=np.int64))
+
+
+@njit(cache=True, nogil=True)
+def _scratch(gstamp, gcap):
+    """A :class:`Scratch` around ``gstamp`` for ``gcap`` gathered disks (64 room boxes)."""
+    return Scratch(gstamp, np.zeros(1, dtype=np.int64), np.empty(gcap), np.empty(gcap),
+                   np.empty(gcap), _bb_lst(gcap), stack(), heap(_HCAP), np.empty(64),
+                   np.empty(64), np.empty(64, dtype=np.int64))
 
 
 def grid(x, y, r, hc, ent, nx, ny, lx, ly, periodic, itol=None):
