@@ -44,13 +44,18 @@ def _kernel_records(rad, fr, lx, ly, nx, ny, periodic, free, head_trials):
     cap0 = max(1024, int(np.sum(np.minimum((span + 2.0) ** 2, 4.0 * (span + 3.0)))) + 1024)
     ent = np.empty(2 * cap0, dtype=np.int32)  # list entries (disk, next entry)
     n_out = n + fr.size
-    g = grid(np.empty(n_out), np.empty(n_out), np.empty(n_out), hc, ent, nx, ny, lx, ly, periodic)
+    # the disks' x, y, r and gathering stamp side by side (strided views of one table of 4
+    # a disk): the overlap test and the gathering read all of a disk, and at r_max = 1500
+    # each read of a disk placed far away in time is a cache miss: one line, not four
+    xyr = np.empty((n_out, 4))
+    xyr[:, 3] = -1.0
+    g = grid(xyr[:, 0], xyr[:, 1], xyr[:, 2], hc, ent, nx, ny, lx, ly, periodic)
     m = ncell if free else 1
     cl = Cells(np.empty(m), np.empty(m, dtype=np.int32), np.full(m, -1, dtype=np.int32),
                np.full(n + 1 if free else 1, -1, dtype=np.int32), np.full(m, -1, dtype=np.int32),
                np.zeros(m, dtype=np.uint8), np.zeros(m, dtype=np.uint8), rad,
                radius_guide(rad) if free else np.zeros(5, dtype=np.int64))
-    gstamp = np.full(n_out, -1, dtype=np.int32)
+    gstamp = xyr[:, 3]
     rmin = float(rad[-1]) if n else 1.0
     if free and head_trials == 0:
         nbx = nby = 8
