@@ -25,7 +25,7 @@ from .grid import _count_cells, _grown, _hits, _insert, _overlap, _wrap
 from .pixels import _cell_blocked, _mark_blocked, _trials
 from .rooms import _box_cell
 from .state import Boxes, Counters, Grid, Scratch, _boxes, _scratch
-from .tuning import _BB_AFTER, _BIG, _BOX_REJ, _CACHE_SLACK, _CACHE_SLACK_TRIALS, _EPS_HI, _EPS_LO, _Q_ROUND, _REACH
+from .tuning import _BB_AFTER, _BIG, _BOX_REJ, _CACHE_FLOOR_TRIALS, _CACHE_SLACK, _CACHE_SLACK_TRIALS, _EPS_HI, _EPS_LO, _Q_ROUND, _REACH
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -67,6 +67,7 @@ def _free_disk(k, rr, reach, att, ring, state, g, pix, cl, bx, sc, ct, nalive):
     n = rad.shape[0]
     slab = not periodic
     slack = _CACHE_SLACK if att < 0 else _CACHE_SLACK_TRIALS
+    floor = 0.0 if att < 0 else _CACHE_FLOOR_TRIALS
     px = 0.0
     py = 0.0
     # revive the cells whose key exceeds this radius (those whose pixels are all marked
@@ -105,7 +106,7 @@ def _free_disk(k, rr, reach, att, ring, state, g, pix, cl, bx, sc, ct, nalive):
         rbl[sl] = -1
         if rbs[sl] > rr:
             ct.stats[S_BOX_REBUILDS] += 1
-            code, nalive = _box_cell(c, rr, k, False, reach, slack, g, cl, bx, sc, io, nalive)
+            code, nalive = _box_cell(c, rr, k, False, reach, slack, floor, g, cl, bx, sc, io, nalive)
             if code >= 2:
                 # back on this list (in the entry just freed): again after the growth
                 _rb_list(c, k, apos, bx)
@@ -227,7 +228,7 @@ def _free_disk(k, rr, reach, att, ring, state, g, pix, cl, bx, sc, ct, nalive):
             rej[c] += 1
         if rej[c] >= (_BOX_REJ if inbox else _BB_AFTER):
             rej[c] = 0
-            code, nalive = _box_cell(c, rr, k, inbox, reach, slack, g, cl, bx, sc, io, nalive)
+            code, nalive = _box_cell(c, rr, k, inbox, reach, slack, floor, g, cl, bx, sc, io, nalive)
     if tmode:
         fio[FIO_TRIALS] += used  # a work array must grow: the caller goes on with the trials left
     return code, nalive, px, py

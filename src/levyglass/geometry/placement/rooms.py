@@ -16,7 +16,7 @@ from .tuning import BB_TOL, _BIG
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _box_cell(c, rr, k, deeper, reach, slack, g, cl, bx, sc, io, nalive):
+def _box_cell(c, rr, k, deeper, reach, slack, floor, g, cl, bx, sc, io, nalive):
     """(Re)build the room boxes of live cell c for the current radius rr (index k): grid g,
     cells cl (nalive whole live ones), boxed cells bx, scratch sc, counters io.
 
@@ -77,7 +77,7 @@ def _box_cell(c, rr, k, deeper, reach, slack, g, cl, bx, sc, io, nalive):
         if deeper and proof and lo - rr > 0.5 * (blo[sl] - rr):
             xe = xd[sl] + 1  # the room is as large as thought: the boxes were too coarse
     e = lo - rr
-    rb = rr - slack * e if e > 0.0 else rr
+    rb = rr - max(slack * e, floor) if e > 0.0 else rr
     dd = _box_depth(lo - rb, np.sqrt(cx * cx + cy * cy)) + xe
     if dd > _MAXD:
         # refined to the limit and still failing: a room that narrow counts as none
