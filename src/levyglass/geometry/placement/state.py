@@ -24,7 +24,9 @@ from .bnb import _MAXD, _NFRAME, _bb_lst
 class Grid(NamedTuple):
     """The overlap grid and the disks placed in it (fixed disks first).
 
-    ``x``, ``y``, ``r`` (``ox``, ``oy``, ``orr``): the placed disks' centres and radii;
+    ``x``, ``y``, ``r`` (``ox``, ``oy``, ``orr``): the placed disks' centres and radii
+    (strided columns of one table of four float64 a disk, the fourth the gathering stamp of
+    :class:`Scratch`: a disk's reads touch one cache line);
     ``hc``: per grid cell c, ``hc[2c]`` a disk containing the whole cell (or -1) and
     ``hc[2c + 1]`` the first entry of the list of disks whose boundary crosses it;
     ``ent``: list entries, ``ent[2e]`` the disk, ``ent[2e + 1]`` the next entry (grows);
@@ -168,7 +170,8 @@ class Stack(NamedTuple):
 class Scratch(NamedTuple):
     """Work buffers of the gathering, the branch and bound and the room boxes.
 
-    ``gstamp``: per disk the stamp of the last gathering that listed it; ``gc``: [the
+    ``gstamp``: per disk the stamp of the last gathering that listed it (float64, the
+    fourth column of the disks' table behind :class:`Grid`'s ``x``, ``y``, ``r``); ``gc``: [the
     current stamp]; ``gx``, ``gy``, ``gr``: the gathered disks (grow); ``lst``: the disk
     lists of the branch and bound and the room boxes (grows with them); ``stack``: the
     :class:`Stack`; ``heap``: the :class:`Heap`; ``leafx``, ``leafy``, ``leafd``: the room
