@@ -46,9 +46,9 @@ def main(argv) -> int:
     sampler = "pixels" if strategy == "trials-pixels" else "cover"
     strategy = "trials" if strategy == "trials-pixels" else strategy
     nx, ny = P_driver._grid(lx, ly, P.default_cell(strategy, sampler))
-    args, stats = P_driver._kernel_args(rad, None, lx, ly, "slab", nx, ny, strategy, "random",
-                                        10_000, 1, None, P.HEAD_TRIALS, False, sampler)
-    g = args[6]  # the grid record: the placed disks come out in it
+    # g: the grid record, the placed disks come out in it
+    args, g, stats = P_driver._kernel_args(rad, None, lx, ly, "slab", nx, ny, strategy, "random",
+                                           10_000, 1, None, P.HEAD_TRIALS, False, sampler)
     t1 = time.perf_counter()
     print(json.dumps({"event": "start", "strategy": strategy, "sampler": sampler, "n": n,
                       "grid": [nx, ny], "setup_s": t1 - t0}), file=log, flush=True)

@@ -54,8 +54,8 @@ is bit-identical whatever the number of threads):
     (disk lists pruned box by box), computed for a radius ``rb = r - (lo - r)`` so that
     they cover its room for the next disks too (``"trials"``, whose rooms outlive more radii:
     ``rb = r - max(3 (lo - r), 0.05)``, :data:`~.tuning._CACHE_FLOOR_TRIALS`); below a box
-    where at most three disks can be nearest, the finest boxes over the room's bounding box (from its vertices, in closed
-    form) are taken at once instead of descending further.  Sampling is uniform over the union of the
+    where at most three disks can be nearest, the finest boxes over the room's bounding box
+    (from its vertices, in closed form) are taken at once instead of descending further.  Sampling is uniform over the union of the
     whole live cells and the boxed cells' boxes (a cell drawn by its boxes' area through a
     Fenwick tree, then a box, then a point), followed by the exact overlap test, i.e.
     rejection sampling from a superset of the valid region, which is exact.  A placed disk

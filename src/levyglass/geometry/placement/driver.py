@@ -49,13 +49,13 @@ def _kernel_records(rad, fr, lx, ly, nx, ny, periodic, free, head_trials):
     # each read of a disk placed far away in time is a cache miss: one line, not four
     xyr = np.empty((n_out, 4))
     xyr[:, 3] = -1.0
+    gstamp = xyr[:, 3]
     g = grid(xyr[:, 0], xyr[:, 1], xyr[:, 2], hc, ent, nx, ny, lx, ly, periodic)
     m = ncell if free else 1
     cl = Cells(np.empty(m), np.empty(m, dtype=np.int32), np.full(m, -1, dtype=np.int32),
                np.full(n + 1 if free else 1, -1, dtype=np.int32), np.full(m, -1, dtype=np.int32),
                np.zeros(m, dtype=np.uint8), np.zeros(m, dtype=np.uint8), rad,
                radius_guide(rad) if free else np.zeros(5, dtype=np.int64))
-    gstamp = xyr[:, 3]
     rmin = float(rad[-1]) if n else 1.0
     if free and head_trials == 0:
         nbx = nby = 8
@@ -71,8 +71,9 @@ def _kernel_records(rad, fr, lx, ly, nx, ny, periodic, free, head_trials):
 
 def _kernel_args(rad, fixed, lx, ly, boundary, nx, ny, strategy, method, attempts, seed,
                  fill_area, head_trials, literal, sampler):
-    """The arguments of :func:`_pack_kernel` for :func:`place_radii`'s (validated) inputs,
-    and its stats array (the disks come out in the grid record, ``args[6]``)."""
+    """``(args, g, stats)``: the arguments of :func:`_pack_kernel` for :func:`place_radii`'s
+    (validated) inputs, the grid record among them (the disks come out in it) and the
+    stats array."""
     periodic = boundary == "periodic"
     free = strategy == "free"
     cells = _uses_cells(strategy, sampler, literal)
@@ -88,7 +89,7 @@ def _kernel_args(rad, fixed, lx, ly, boundary, nx, ny, strategy, method, attempt
     fa = math.inf if fill_area is None else float(fill_area)
     run = Run(free, _METHOD_CODE[method], int(attempts), fa, int(head_trials), bool(literal),
               cover)
-    return (rad, fx, fy, fr, run, state, g, pix, cl, rbh, gstamp, stats), stats
+    return (rad, fx, fy, fr, run, state, g, pix, cl, rbh, gstamp, stats), g, stats
 
 
 def default_cell(strategy, sampler="cover"):
@@ -166,9 +167,8 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     if cell is None:
         cell = default_cell(strategy, "pixels" if literal else sampler)
     nx, ny = _grid(lx, ly, float(cell))
-    args, stats = _kernel_args(rad, fixed, lx, ly, boundary, nx, ny, strategy, method, attempts,
-                               seed, fill_area, head_trials, literal, sampler)
-    g = args[6]
+    args, g, stats = _kernel_args(rad, fixed, lx, ly, boundary, nx, ny, strategy, method,
+                                  attempts, seed, fill_area, head_trials, literal, sampler)
     t0 = time.perf_counter()
     if progress:
         m = _with_progress(args, stats, rad.size)

@@ -59,8 +59,8 @@ _CACHE_SLACK_TRIALS = 3.0
 #: by a few e, which at alpha = 2.8 (1.8e8 radii a unit of r at r_max = 1500) is every few
 #: thousand disks.  Boxes for rb = r - floor are looser (they cover phi > r - floor) but
 #: still a superset of where a disk fits, so the law is unchanged.  At alpha = 2.8,
-#: r_max = 200 (single runs of place_radii, one per core, BENCHMARKS.md): floor 0, 1e-3, 1e-2, 0.05, 0.15
-#: took 23.1, 21.8, 20.1, 18.0, 24.0 s (rebuilds 4.5e5 down to 6e4 at 0.05; at 0.15 the
+#: r_max = 200 (single runs of place_radii, one per core, BENCHMARKS.md): floor 0, 1e-3,
+#: 1e-2, 0.05, 0.15 took 23.1, 21.8, 20.1, 18.0, 24.0 s (rebuilds 4.5e5 down to 6e4 at 0.05; at 0.15 the
 #: looser cover doubles the trials drawn from it); at alpha = 1, r_max = 300 0 and 0.05 are
 #: equal (14.2, 14.5 s).
 _CACHE_FLOOR_TRIALS = 0.05
