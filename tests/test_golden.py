@@ -2,6 +2,9 @@
 
 A refactor must keep them; a change that alters results on purpose regenerates
 ``tests/golden/digests.json`` with ``python tests/golden/make.py`` and says why in its commit.
+They hold on any x86-64 machine: nothing on the way goes through numpy's CPU-specific
+SIMD paths for powers and logarithms (radii, histogram edges and sampling times use the C
+library element by element, as the numba kernels do).
 """
 
 import json

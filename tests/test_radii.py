@@ -27,6 +27,18 @@ def test_radii_match_eq1(n, r_max, alpha):
     assert np.all(np.diff(r) <= 0)
 
 
+def test_radii_are_the_c_librarys_pow_bit_for_bit():
+    """A seed fixes a packing on any machine: the radii come from the C library's pow
+    element by element (Python's float ``**``), not from numpy's array power, whose SIMD
+    paths (AVX-512 or not) differ in the last bits between CPUs."""
+    n, r_max, alpha = 50_001, 1500.0, 1.0
+    r = radii(n, r_max, alpha)
+    beta = alpha + 1.0
+    span = math.expm1(beta * math.log(r_max))
+    for k in range(1, n - 1, 997):
+        assert r[k] == r_max * (1.0 + (k / (n - 1)) * span) ** (-1.0 / beta), k
+
+
 def test_radii_single():
     assert radii(1, 7.0, 1.0).tolist() == [7.0]
 

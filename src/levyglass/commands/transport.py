@@ -14,6 +14,7 @@ import logging
 import click
 import numpy as np
 
+from .._spacing import geomspace
 from . import emit_json
 from .options import Count, LazyChoice, out_option, threads_option
 
@@ -36,7 +37,7 @@ def parse_times(values) -> np.ndarray:
                     raise ValueError(f"times: cannot parse {part!r} (expected log:T0:T1:N)") from None
                 if n < 1 or (kind == "log" and (a <= 0 or b <= 0)):
                     raise ValueError(f"times: bad range {part!r} (N >= 1; log needs T0, T1 > 0)")
-                out.extend(np.geomspace(a, b, n) if kind == "log" else np.linspace(a, b, n))
+                out.extend(geomspace(a, b, n) if kind == "log" else np.linspace(a, b, n))
             else:
                 try:
                     out.append(float(part))

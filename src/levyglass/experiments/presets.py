@@ -29,8 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, fields, replace
 
-import numpy as np
-
+from .._spacing import geomspace
 from .._validation import check_choice
 
 __all__ = ["Scale", "SCALES", "get_scale", "Preset", "PRESETS", "preset_ids", "get_preset",
@@ -491,4 +490,4 @@ def get_preset(pid: str) -> Preset:
 
 def log_times(t_max: float, n: int = 12, t_min: float = 10.0) -> list[float]:
     """Log-spaced observation times for P(r, t) and the mean square displacement."""
-    return [float(v) for v in np.geomspace(t_min, t_max, n)]
+    return [float(v) for v in geomspace(t_min, t_max, n)]

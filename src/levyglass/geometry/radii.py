@@ -24,19 +24,31 @@ def beta_of(alpha: float, d: int = 2) -> float:
 
 def eq1_span(beta: float, r_max: float) -> float:
     """r_max^beta - 1 of eq. (1), with expm1 (precise when r_max is close to 1)."""
-    return np.expm1(beta * np.log(r_max))
+    return math.expm1(beta * math.log(r_max))
 
 
 def eq1(k, kmax, r_max, span, beta):
     """Eq. (1): r_k = r_max [1 + (k / kmax)(r_max^beta - 1)]^(-1/beta), ``span`` =
-    :func:`eq1_span`.  The one place the formula is written: :func:`radii` evaluates it on
-    arrays, the numba kernels through :data:`_eq1_nb`, the closed-form sums on their head."""
+    :func:`eq1_span`.  The one place the formula is written: :func:`radii` and the
+    closed-form sums evaluate it through :func:`_eq1_fill`, the other numba kernels through
+    :data:`_eq1_nb`."""
     return r_max * (1.0 + (k / kmax) * span) ** (-1.0 / beta)
 
 
 #: :func:`eq1` and :func:`eq1_span` compiled for the kernels (inlined).
 _eq1_nb = njit(cache=True, nogil=True, inline="always")(eq1)
 _eq1_span_nb = njit(cache=True, nogil=True, inline="always")(eq1_span)
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def _eq1_fill(k0, kmax, r_max, beta, out):
+    """``out[i] = r_{k0 + i}`` of eq. (1).  Element by element through the C library's
+    ``pow`` (as every numba kernel here): numpy's array power takes CPU-specific SIMD
+    paths whose last bits differ between machines, and a seed must fix a packing on any
+    machine."""
+    span = _eq1_span_nb(beta, r_max)
+    for i in prange(out.shape[0]):
+        out[i] = _eq1_nb(float(k0 + i), kmax, r_max, span, beta)
 
 
 def check_beta_span(alpha: float, r_max: float, d: int = 2) -> None:
@@ -81,8 +93,8 @@ def radii(n: int, r_max: float, alpha: float, d: int = 2) -> np.ndarray:
     beta = beta_of(alpha, d)
     if n == 1:
         return np.array([r_max])
-    k = np.arange(n, dtype=np.float64)
-    r = eq1(k, float(n - 1), r_max, eq1_span(beta, r_max), beta)
+    r = np.empty(n)
+    _eq1_fill(0, float(n - 1), r_max, beta, r)
     r[0] = r_max
     r[-1] = 1.0
     return r
@@ -150,8 +162,8 @@ def sum_r2_closed(n: int, r_max: float, alpha: float) -> float:
     span = eq1_span(beta, r_max)
     kmax = float(n - 1)
     K = _EXACT_TERMS
-    k = np.arange(K, dtype=np.float64)
-    head = eq1(k, kmax, r_max, span, beta)
+    head = np.empty(K)
+    _eq1_fill(0, kmax, r_max, beta, head)
     head[0] = r_max
     s_head = float(np.sum(head * head))
     a = span / kmax

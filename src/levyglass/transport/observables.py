@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._spacing import logspace
 from .._validation import check_choice, check_int, check_real
 from ..rng import resolve_seed, stream_states
 from . import kernels as K
@@ -77,7 +78,7 @@ def _log_edges(name, bins, default_range):
         lo, hi = default_range
         n = int(round((hi - lo) * per))
         _check_memory(name, bins, 8.0 * (n + 1) * 4, f"{n} histogram bins")
-        return np.logspace(lo, hi, n + 1)
+        return logspace(lo, hi, n + 1)
     try:
         e = np.asarray(bins, dtype=np.float64)
     except (TypeError, ValueError):
@@ -85,7 +86,7 @@ def _log_edges(name, bins, default_range):
     if e.ndim != 1 or e.size < 2 or not np.all(np.isfinite(e)) or e[0] <= 0 or np.any(np.diff(e) <= 0):
         raise ValueError(f"{name} must be an int (bins per decade) or >= 2 positive, strictly "
                          "increasing, log-spaced edges")
-    le = np.log(e)
+    le = np.array([math.log(v) for v in e])
     d = np.diff(le)
     if not np.allclose(d, d[0], rtol=1e-6, atol=0):
         raise ValueError(f"{name} edges must be log-spaced (equal ratios)")
@@ -120,9 +121,9 @@ def check_run_size(n, *, walkers=False, n_times=1, name=None):
 
 
 def _bin_params(edges):
-    lo = float(np.log(edges[0]))
+    lo = math.log(float(edges[0]))
     nb = edges.size - 1
-    inv = nb / (float(np.log(edges[-1])) - lo)
+    inv = nb / (math.log(float(edges[-1])) - lo)
     return lo, inv, nb
 
 
@@ -208,24 +209,27 @@ _NOINT = np.empty(0, dtype=np.int32)
 
 
 def _grid(packing) -> _Grid:
-    """The ray kernels' grid for ``packing`` (built once per packing index): the packing's
-    own index, or one with cells of :data:`TRANSPORT_CELL` when that is coarser and the
-    periods allow it (see :func:`_check_periods`)."""
-    from ..geometry.index import build_index, default_cell
+    """The ray kernels' grid for ``packing`` (built once per packing): the packing's own
+    index, or one with cells of :data:`TRANSPORT_CELL` when that is coarser and the
+    periods allow it (see :func:`_check_periods`; the packing's own index is then not
+    built for a slab)."""
+    from ..geometry.index import build_index, default_cell, grid_shape
 
-    base = packing.index
-    g = _GRIDS.get(base)
+    g = _GRIDS.get(packing)
     if g is not None:
         return g
-    ix = base
+    ix = None
     used = None
     cell = max(TRANSPORT_CELL, default_cell(packing.lx, packing.ly))
-    if packing.n and cell > 1.0001 * max(base.cx, base.cy):
+    nx0, ny0 = grid_shape(packing.lx, packing.ly, default_cell(packing.lx, packing.ly))
+    if packing.n and cell > 1.0001 * max(packing.lx / nx0, packing.ly / ny0):
         need = 2.0 * float(packing.r.max()) + 2.0 * math.sqrt(2.0) * cell * 1.01
         if packing.ly > need and (not packing.periodic_x or packing.lx > need):
             ix = build_index(packing.x, packing.y, packing.r, packing.lx, packing.ly,
                              packing.periodic_x, cell=cell)
             used = cell
+    if ix is None:
+        ix = packing.index
     E = K.cell_table(K.disk_table(packing), ix.start, ix.items, ix.nx, ix.ny, ix.cx, ix.cy,
                      ix.lx, ix.ly, ix.periodic_x)
     start = ix.start
@@ -234,7 +238,7 @@ def _grid(packing) -> _Grid:
     items, cover = (ix.items, ix.cover) if ix.periodic_x else (_NOINT, _NOINT)
     g = _Grid(nx=ix.nx, ny=ix.ny, cx=ix.cx, cy=ix.cy, lx=ix.lx, ly=ix.ly, cell=used, E=E,
               start=start, items=items, cover=cover)
-    _GRIDS[base] = g
+    _GRIDS[packing] = g
     return g
 
 
@@ -266,10 +270,13 @@ def _check_packing(packing, boundary, what):
 def _check_periods(packing):
     """The kernels take, for a listed disk, the periodic image nearest to the cell; that is
     the right one when every period exceeds 2 r_max plus two cell diagonals."""
+    from ..geometry.index import default_cell, grid_shape
+
     if packing.n == 0:
         return
-    ix = packing.index
-    need = 2.0 * float(packing.r.max()) + 2.0 * math.hypot(ix.cx, ix.cy)
+    # the cells of the packing's own index (not built here: a slab's rays do not need it)
+    nx, ny = grid_shape(packing.lx, packing.ly, default_cell(packing.lx, packing.ly))
+    need = 2.0 * float(packing.r.max()) + 2.0 * math.hypot(packing.lx / nx, packing.ly / ny)
     periods = [("ly", packing.ly)] + ([("lx", packing.lx)] if packing.periodic_x else [])
     for name, per in periods:
         if per <= need:
@@ -433,7 +440,7 @@ def _r_edges(r_bins, tmax):
         n = check_int("r_bins", r_bins, lo=1)
         _check_memory("r_bins", r_bins, 8.0 * (n + 1) * 4, f"{n} radial bins")
         hi = max(tmax, 1e-3) * (1 + 1e-12)
-        return np.concatenate([[0.0], np.logspace(-3, np.log10(hi), n)])
+        return np.concatenate([[0.0], logspace(-3, math.log10(hi), n)])
     try:
         e = np.asarray(r_bins, dtype=np.float64)
     except (TypeError, ValueError):
