@@ -209,3 +209,22 @@ def test_merging_refuses_different_bins(tmp_path):
     assert four.sizes["task"] == 1 and four["count"].item() == 2 * 1000 and four["n_tasks"].item() == 2
     with pytest.raises(ValueError, match="cannot be concatenated"):
         st.results("toy")  # bins 4 and 5 side by side
+
+
+def test_merge_takes_edges_equal_to_the_last_bits_and_refuses_other_bins():
+    """Task files written on another machine may hold bin edges that differ in the last
+    bit (numpy's SIMD powers): the same bins, so they merge; different bins do not."""
+    from levyglass.experiments.store import _add
+
+    edges = np.logspace(-2, 10, 13)
+
+    def ds(e, h):
+        return xr.Dataset({"hist": ("t", np.asarray(h))}, coords={"t_edges": ("t_bin", e)})
+
+    a = ds(edges, [1] * 13)
+    b = ds(edges * (1 + 2.2e-16), [2] * 13)
+    s = _add(a, b, "two tasks")
+    assert s["hist"].values.tolist() == [3] * 13
+    assert np.array_equal(s["t_edges"].values, edges)
+    with pytest.raises(ValueError, match="different coordinate 't_edges'"):
+        _add(a, ds(edges * 1.001, [2] * 13), "two tasks")

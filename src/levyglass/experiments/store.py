@@ -600,6 +600,7 @@ class Store:
             coords["key"] = key if not merge else "+".join(m[0] for m in members)
             coords["n_tasks"] = len(members)
             out.append(ds.expand_dims("task").assign_coords({n: ("task", [v]) for n, v in coords.items()}))
+        out = [_snapped(ds, out[0]) for ds in out]
         try:
             res = xr.concat(out, dim="task", join="exact", combine_attrs="drop_conflicts")
         except ValueError as e:
@@ -612,13 +613,34 @@ class Store:
         return describe(res, KIND_VARIABLES.get(kind))
 
 
+def _same_coord(a, b) -> bool:
+    """Coordinates equal, or float ones equal to 1e-12 (bin edges and times computed on
+    another machine, or by an earlier version, may differ in the last bits: same bins)."""
+    if a.equals(b):
+        return True
+    if a.dims != b.dims or a.shape != b.shape or a.dtype.kind != "f" or b.dtype.kind != "f":
+        return False
+    return bool(np.allclose(a.values, b.values, rtol=1e-12, atol=0.0, equal_nan=True))
+
+
+def _snapped(ds, ref):
+    """``ds`` with the float coordinates it shares with ``ref`` that equal them to 1e-12
+    (:func:`_same_coord`) replaced by ``ref``'s, so that an exact join aligns them."""
+    fix = {c: ref[c].variable for c in ds.coords
+           if c in ref.coords and c not in ("task",) and "task" not in ds[c].dims
+           and not ds[c].equals(ref[c]) and _same_coord(ds[c], ref[c])}
+    return ds.assign_coords(fix) if fix else ds
+
+
 def _add(a, b, what):
-    """``a + b`` for accumulator datasets whose coordinates and variables agree exactly."""
+    """``a + b`` for accumulator datasets whose coordinates and variables agree (float
+    coordinates to 1e-12: :func:`_same_coord`; the sum takes ``a``'s)."""
     if set(a.data_vars) != set(b.data_vars) or set(a.coords) != set(b.coords):
         raise ValueError(f"{what} hold different variables and cannot be merged")
     for c in a.coords:
-        if not a[c].equals(b[c]):
+        if not _same_coord(a[c], b[c]):
             raise ValueError(f"{what} have different coordinate {c!r} and cannot be merged")
+    b = _snapped(b, a)
     out = a.copy()
     for v in a.data_vars:
         out[v] = (a[v] + b[v]).assign_attrs(a[v].attrs)
