@@ -48,7 +48,7 @@ def test_memory_limit_names_estimate_and_limit(monkeypatch):
     # a packing that fits the kernels' ids but not a 1 GB limit: the message gives both
     monkeypatch.setenv("LEVYGLASS_MEMORY_LIMIT", "1e9")
     with pytest.raises(ValueError, match=r"r_max=1500\.0 is too large: a packing of 6\.97e\+06 radii.*"
-                                         r"needs about 3\.\d+ GB, more than the limit of 1 GB"):
+                                         r"needs about \d\.\d+ GB, more than the limit of 1 GB"):
         lg.pack(alpha=1.0, r_max=1500)
 
 

@@ -11,12 +11,13 @@ The estimates are peaks of resident memory, not exact byte counts.  For the pack
 kernels they are calibrated against measured peaks (one core, this 24 GB machine):
 
 * ``strategy="trials"``, alpha = 1, r_max = 1500 (7.0e6 radii, 3.55e6 placed): 3.9 GB;
-* ``strategy="free"``, alpha = 2.8, r_max = 1500 (4.8e7 radii): 7.3 GB.
+* ``strategy="trials"``, alpha = 2.8, r_max = 1500 (4.8e7 radii, 2.47e7 placed): 7.8 GB.
 
-Both are reproduced to about 10 % (3.5 and 7.6 GB) by the grid cells (30 bytes a cell:
-``trials`` builds the free-region cells as the cover of its trials; at most 6e7 cells), the
-blocked-pixel tiles (~16 bytes a tile of 64 pixels, at most ~4e9 pixels) and
-:data:`BYTES_PER_RADIUS` per radius of eq. (1).
+The estimate is the grid cells (``placement.BYTES_PER_CELL`` a cell: "trials" builds the
+free-region cells as the cover of its trials; at most 9e7 cells), the blocked-pixel tiles
+(~16 bytes a tile of 64 pixels, at most ``placement.MAX_PIXELS`` pixels) and
+:data:`BYTES_PER_RADIUS` per radius of eq. (1): 4.1 and 8.1 GB for the two, within 10 %
+above the measured peaks.
 
 The limit is this machine's physical memory (``psutil``), or ``LEVYGLASS_MEMORY_LIMIT``
 (bytes, e.g. ``8e9``) when set.
@@ -85,7 +86,7 @@ def pack_bytes(n_radii: float, lx: float, ly: float, strategy: str) -> float:
     nx, ny = _grid(lx, ly, placement.default_cell(strategy))
     cells = float(nx) * float(ny)
     per_cell = placement.BYTES_PER_CELL  # "trials" builds the free-region cells too, as its cover
-    hpix = max(0.2, math.sqrt(lx * ly / 4.0e9))
+    hpix = max(0.2, math.sqrt(lx * ly / placement.MAX_PIXELS))
     tiles = math.ceil(lx / (8.0 * hpix)) * math.ceil(ly / (8.0 * hpix))
     return BYTES_PER_RADIUS * float(n_radii) + per_cell * cells + 16.2 * tiles
 

@@ -34,8 +34,9 @@ __all__ = ["DiskIndex", "build_index", "default_cell", "capped_cell", "grid_shap
 
 #: Cells narrower than this (units of r_min) only add entries; wider ones add tests.
 DEFAULT_CELL = 2.0
-#: Memory a grid of cells may take (bytes).  The one cell cap of levyglass: each grid's
-#: largest number of cells is this over its bytes a cell (:func:`capped_cell`).
+#: Memory a grid of cells may take (bytes): the cell cap of this index and the rays' grid,
+#: whose largest number of cells is this over their bytes a cell (:func:`capped_cell`; the
+#: placement grid has its own budget, ``placement.tuning.GRID_BYTES``).
 GRID_BYTES = 2_000_000_000
 #: Bytes a cell of this index and of the ray kernels' cell table (start, cover, table).
 INDEX_BYTES_PER_CELL = 16
@@ -43,10 +44,11 @@ INDEX_BYTES_PER_CELL = 16
 MAX_CELLS = GRID_BYTES // INDEX_BYTES_PER_CELL
 
 
-def capped_cell(lx: float, ly: float, cell: float, bytes_per_cell: float) -> float:
+def capped_cell(lx: float, ly: float, cell: float, bytes_per_cell: float,
+                budget: float = GRID_BYTES) -> float:
     """``cell``, widened if needed so that an ``lx`` x ``ly`` grid of cells of
-    ``bytes_per_cell`` bytes stays within :data:`GRID_BYTES`."""
-    max_cells = GRID_BYTES // bytes_per_cell
+    ``bytes_per_cell`` bytes stays within ``budget`` bytes (:data:`GRID_BYTES`)."""
+    max_cells = budget // bytes_per_cell
     area = lx * ly
     if area / (cell * cell) > max_cells:
         cell = math.sqrt(area / max_cells) * 1.0001

@@ -109,7 +109,8 @@ from __future__ import annotations
 
 from ..radii import n_for_coverage, sum_r2
 from .driver import SAMPLERS, default_cell, place, place_radii
-from .tuning import BB_TOL, BYTES_PER_CELL, HEAD_TRIALS
+from .tuning import BB_TOL, BYTES_PER_CELL, GRID_BYTES, HEAD_TRIALS, MAX_PIXELS
 
-__all__ = ["place", "place_radii", "n_for_coverage", "sum_r2", "BB_TOL", "BYTES_PER_CELL", "HEAD_TRIALS",
+__all__ = ["place", "place_radii", "n_for_coverage", "sum_r2", "BB_TOL", "BYTES_PER_CELL", "GRID_BYTES",
+           "HEAD_TRIALS", "MAX_PIXELS",
            "SAMPLERS", "default_cell"]

@@ -16,15 +16,16 @@ from .cells import radius_guide
 from .counters import REPORTED, S_FILL_REACHED, S_NAMES, S_PROGRESS, S_TRIED, _NSTATS
 from .kernel import _pack_kernel
 from .state import Cells, Run, grid, pixels
-from .tuning import BYTES_PER_CELL, HEAD_TRIALS, _CELL
+from .tuning import BYTES_PER_CELL, GRID_BYTES, HEAD_TRIALS, MAX_PIXELS, _CELL
 
 
 _METHOD_CODE = {"random": 0, "close": 1, "roll": 2}
 
 
 def _grid(lx, ly, cell):
-    """The placement grid's (nx, ny) for target ``cell``, within the one cell cap."""
-    return grid_shape(lx, ly, capped_cell(lx, ly, cell, BYTES_PER_CELL))
+    """The placement grid's (nx, ny) for target ``cell``, within its cell cap
+    (:data:`GRID_BYTES` over :data:`BYTES_PER_CELL`)."""
+    return grid_shape(lx, ly, capped_cell(lx, ly, cell, BYTES_PER_CELL, GRID_BYTES))
 
 
 def _kernel_records(rad, fr, lx, ly, nx, ny, periodic, free, head_trials):
@@ -46,9 +47,10 @@ def _kernel_records(rad, fr, lx, ly, nx, ny, periodic, free, head_trials):
     n_out = n + fr.size
     # the disks' x, y, r and gathering stamp side by side (strided views of one table of 4
     # a disk): the overlap test and the gathering read all of a disk, and at r_max = 1500
-    # each read of a disk placed far away in time is a cache miss: one line, not four
-    xyr = np.empty((n_out, 4))
-    xyr[:, 3] = -1.0
+    # each read of a disk placed far away in time is a cache miss: one line, not four.
+    # Zeroed by the system (calloc), so rows of disks never placed take no memory: the
+    # gathering stamps start at 0, and the kernel's stamps at 1
+    xyr = np.zeros((n_out, 4))
     gstamp = xyr[:, 3]
     g = grid(xyr[:, 0], xyr[:, 1], xyr[:, 2], hc, ent, nx, ny, lx, ly, periodic)
     m = ncell if free else 1
@@ -60,8 +62,8 @@ def _kernel_records(rad, fr, lx, ly, nx, ny, periodic, free, head_trials):
     if free and head_trials == 0:
         nbx = nby = 8
     else:
-        # blocked-pixel bitmap: pixels of about r_min / 5 (at most ~4e9) in tiles of 8 x 8
-        hpix = max(rmin / 5.0, math.sqrt(lx * ly / 4.0e9))
+        # blocked-pixel bitmap: pixels of about r_min / 5 (at most MAX_PIXELS) in tiles of 8 x 8
+        hpix = max(rmin / 5.0, math.sqrt(lx * ly / MAX_PIXELS))
         nbx = 8 * max(1, int(math.ceil(lx / (8.0 * hpix))))
         nby = 8 * max(1, int(math.ceil(ly / (8.0 * hpix))))
     pix = pixels(nbx, nby, lx, ly, rmin, periodic)
@@ -127,7 +129,7 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     cell : float, optional
         Grid cell (units of r_min); by default 1.5 (:data:`_CELL`), 2 for "trials" with the
         pixel sampler or ``literal``, wider where the grid would pass the cell cap
-        (:data:`levyglass.geometry.index.GRID_BYTES` over :data:`BYTES_PER_CELL`).
+        (:data:`tuning.GRID_BYTES` over :data:`BYTES_PER_CELL`).
     fixed : tuple of arrays (x, y, r), optional
         Disks already in the box (they come first in the result; for tests).
     head_trials : int

@@ -275,8 +275,8 @@ def _disks(ks, fa, run, rmin0, state, g, pix, cl, bx, sc, ct):
         if k >= n:
             break
         if gc[0] > 2_000_000_000:
-            for t in range(gstamp.shape[0]):
-                gstamp[t] = -1
+            for t in range(m):  # the rows of disks placed (the others were never stamped)
+                gstamp[t] = 0
             gc[0] = 0
         if area >= fill_area:
             reached = 1

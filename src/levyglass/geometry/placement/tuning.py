@@ -38,9 +38,25 @@ _BOX_REJ = 32
 _CELL = 1.5
 
 
-#: Bytes a cell of the placement grid and its free-region cells (the grid's cell cap is
-#: :data:`levyglass.geometry.index.GRID_BYTES` over this: :func:`_grid`).
-BYTES_PER_CELL = 33
+#: Bytes a cell of the placement grid and its free-region cells hold in memory (cover and
+#: list head 8, key 8, position and bucket link 8, two flags; measured: 26 bytes a cell
+#: between cells of 1.5 and 2.3 at alpha = 2.8, r_max = 750).
+BYTES_PER_CELL = 26
+
+
+#: Memory the placement grid and its free-region cells may take (bytes): 9e7 cells, so
+#: cells of 1.9 r_min at r_max = 1500 (slab 9000 x 36000).  Narrower cells are faster
+#: where the cap binds (alpha = 2.8, r_max = 750: cells of 1.5 took 253 s, of 2.3 346 s;
+#: at r_max = 1500 cells of 1.8 took 1204 s, at a peak of 8.07 GB); 9e7 cells keep the
+#: alpha = 2.8, r_max = 1500 packing under 8 GB (BENCHMARKS.md).
+GRID_BYTES = 2_340_000_000
+
+
+#: Most pixels of the blocked-pixel bitmap (1 bit each, in tiles of 8 x 8 with an
+#: open-tile list: ~16 bytes a tile); pixels are r_min / 5 wide where this allows.  Its
+#: sure rejections carry the first phase of a large packing: at alpha = 2.8,
+#: r_max = 1500, 3e9 pixels instead of 4e9 took that phase from 150 to 240 s.
+MAX_PIXELS = 4.0e9
 
 
 #: Room boxes are computed for rb = r - _CACHE_SLACK * (excess radius of the room).
