@@ -10,6 +10,7 @@ maximal filling (coverage 1), seed 1.
     python bench/run_big.py 2.8 1500 free results/big28.log
     python bench/run_big.py 1.0 1500 trials results/big10t.log         # the cover sampler
     python bench/run_big.py 1.0 1500 trials-pixels results/big10p.log  # the pixel sampler
+    python bench/run_big.py 2.8 750 trials results/c23.log 2.3  # placement cells of 2.3 r_min
 """
 
 import json
@@ -45,7 +46,10 @@ def main(argv) -> int:
     rad = radii(n, r_max, alpha)
     sampler = "pixels" if strategy == "trials-pixels" else "cover"
     strategy = "trials" if strategy == "trials-pixels" else strategy
-    nx, ny = P_driver._grid(lx, ly, P.default_cell(strategy, sampler))
+    if len(argv) > 4:  # a forced cell side (no cap)
+        nx, ny = P_driver.grid_shape(lx, ly, float(argv[4]))
+    else:
+        nx, ny = P_driver._grid(lx, ly, P.default_cell(strategy, sampler))
     # g: the grid record, the placed disks come out in it
     args, g, stats = P_driver._kernel_args(rad, None, lx, ly, "slab", nx, ny, strategy, "random",
                                            10_000, 1, None, P.HEAD_TRIALS, False, sampler)

@@ -10,14 +10,16 @@ tasks of a sweep) asks here first.
 The estimates are peaks of resident memory, not exact byte counts.  For the packing
 kernels they are calibrated against measured peaks (one core, this 24 GB machine):
 
-* ``strategy="trials"``, alpha = 1, r_max = 1500 (7.0e6 radii, 3.55e6 placed): 3.9 GB;
-* ``strategy="trials"``, alpha = 2.8, r_max = 1500 (4.8e7 radii, 2.47e7 placed): 7.8 GB.
+* ``strategy="trials"``, alpha = 1, r_max = 1500 (7.0e6 radii, 3.55e6 placed): 4.35 GB
+  (``levyglass.pack``, the process's peak);
+* ``strategy="trials"``, alpha = 2.8, r_max = 1500 (4.8e7 radii, 2.47e7 placed): 7.79 GB
+  (the kernel alone, ``bench/run_big.py``).
 
 The estimate is the grid cells (``placement.BYTES_PER_CELL`` a cell: "trials" builds the
 free-region cells as the cover of its trials; at most 9e7 cells), the blocked-pixel tiles
 (~16 bytes a tile of 64 pixels, at most ``placement.MAX_PIXELS`` pixels) and
-:data:`BYTES_PER_RADIUS` per radius of eq. (1): 4.1 and 8.1 GB for the two, within 10 %
-above the measured peaks.
+:data:`BYTES_PER_RADIUS` per radius of eq. (1): 4.1 and 8.1 GB for the two, within 7 % of
+the measured peaks.
 
 The limit is this machine's physical memory (``psutil``), or ``LEVYGLASS_MEMORY_LIMIT``
 (bytes, e.g. ``8e9``) when set.
