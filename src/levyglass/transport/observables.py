@@ -208,12 +208,20 @@ class _Grid:
 _NOINT = np.empty(0, dtype=np.int32)
 
 
+def _own_cells(packing):
+    """``(cx, cy)`` of the packing's own index (from its shape, without building it)."""
+    from ..geometry.index import default_cell, grid_shape
+
+    nx, ny = grid_shape(packing.lx, packing.ly, default_cell(packing.lx, packing.ly))
+    return packing.lx / nx, packing.ly / ny
+
+
 def _grid(packing) -> _Grid:
     """The ray kernels' grid for ``packing`` (built once per packing): the packing's own
     index, or one with cells of :data:`TRANSPORT_CELL` when that is coarser and the
     periods allow it (see :func:`_check_periods`; the packing's own index is then not
-    built for a slab)."""
-    from ..geometry.index import build_index, default_cell, grid_shape
+    built)."""
+    from ..geometry.index import build_index, default_cell
 
     g = _GRIDS.get(packing)
     if g is not None:
@@ -221,8 +229,7 @@ def _grid(packing) -> _Grid:
     ix = None
     used = None
     cell = max(TRANSPORT_CELL, default_cell(packing.lx, packing.ly))
-    nx0, ny0 = grid_shape(packing.lx, packing.ly, default_cell(packing.lx, packing.ly))
-    if packing.n and cell > 1.0001 * max(packing.lx / nx0, packing.ly / ny0):
+    if packing.n and cell > 1.0001 * max(_own_cells(packing)):
         need = 2.0 * float(packing.r.max()) + 2.0 * math.sqrt(2.0) * cell * 1.01
         if packing.ly > need and (not packing.periodic_x or packing.lx > need):
             ix = build_index(packing.x, packing.y, packing.r, packing.lx, packing.ly,
@@ -270,13 +277,10 @@ def _check_packing(packing, boundary, what):
 def _check_periods(packing):
     """The kernels take, for a listed disk, the periodic image nearest to the cell; that is
     the right one when every period exceeds 2 r_max plus two cell diagonals."""
-    from ..geometry.index import default_cell, grid_shape
-
     if packing.n == 0:
         return
-    # the cells of the packing's own index (not built here: a slab's rays do not need it)
-    nx, ny = grid_shape(packing.lx, packing.ly, default_cell(packing.lx, packing.ly))
-    need = 2.0 * float(packing.r.max()) + 2.0 * math.hypot(packing.lx / nx, packing.ly / ny)
+    # the cells of the packing's own index (not built here: the rays may not need it)
+    need = 2.0 * float(packing.r.max()) + 2.0 * math.hypot(*_own_cells(packing))
     periods = [("ly", packing.ly)] + ([("lx", packing.lx)] if packing.periodic_x else [])
     for name, per in periods:
         if per <= need:
