@@ -1,5 +1,10 @@
 """The placement algorithm's constants: tolerances, the grid's cell side and bytes a
 cell, trials before the free-region cells, slacks and rejection counts (units of r_min).
+
+The kernels read these as compile-time constants, and numba's on-disk cache is keyed on the
+source file of each kernel only, not on this one (numba/numba#8396 is still open): after
+editing a constant that a kernel uses, remove the cache
+(``find src -name '*.nb[ic]' -delete``) or the kernels keep the old value.
 """
 
 from __future__ import annotations
