@@ -25,6 +25,7 @@ from levyglass.geometry import placement as P
 from levyglass.geometry.placement import counters as C
 from levyglass.geometry.placement import driver as P_driver
 from levyglass.geometry.placement import kernel as P_kernel
+from levyglass.geometry.index import grid_shape
 from levyglass.geometry.radii import radii
 
 
@@ -47,7 +48,7 @@ def main(argv) -> int:
     sampler = "pixels" if strategy == "trials-pixels" else "cover"
     strategy = "trials" if strategy == "trials-pixels" else strategy
     if len(argv) > 4:  # a forced cell side (no cap)
-        nx, ny = P_driver.grid_shape(lx, ly, float(argv[4]))
+        nx, ny = grid_shape(lx, ly, float(argv[4]))
     else:
         nx, ny = P_driver._grid(lx, ly, P.default_cell(strategy, sampler))
     # g: the grid record, the placed disks come out in it

@@ -46,9 +46,15 @@ def test_huge_pack_is_refused_at_once():
 
 def test_memory_limit_names_estimate_and_limit(monkeypatch):
     # a packing that fits the kernels' ids but not a 1 GB limit: the message gives both
+    from levyglass.geometry.budget import _fmt, pack_bytes
+    from levyglass.geometry.placement import n_for_coverage
+
     monkeypatch.setenv("LEVYGLASS_MEMORY_LIMIT", "1e9")
+    lx = 6.0 * 1500
+    est = _fmt(pack_bytes(n_for_coverage(1500.0, 1.0, lx * 4 * lx), lx, 4 * lx, "trials"))
+    assert est.endswith(" GB") and 3.5 < float(est.split()[0]) < 4.8  # the measured peak: 4.35 GB
     with pytest.raises(ValueError, match=r"r_max=1500\.0 is too large: a packing of 6\.97e\+06 radii.*"
-                                         r"needs about \d\.\d+ GB, more than the limit of 1 GB"):
+                                         rf"needs about {est}, more than the limit of 1 GB"):
         lg.pack(alpha=1.0, r_max=1500)
 
 

@@ -21,8 +21,8 @@ def logspace(lo: float, hi: float, num: int) -> np.ndarray:
     included), as :func:`numpy.logspace`."""
     lo = float(lo)
     hi = float(hi)
-    if num == 1:
-        return np.array([10.0 ** lo])
+    if num <= 1:
+        return np.array([10.0 ** lo][:num])
     step = (hi - lo) / (num - 1)
     out = np.array([10.0 ** (lo + i * step) for i in range(num)])
     out[-1] = 10.0 ** hi
@@ -31,14 +31,14 @@ def logspace(lo: float, hi: float, num: int) -> np.ndarray:
 
 def geomspace(start: float, stop: float, num: int) -> np.ndarray:
     """``num`` points in geometric progression from ``start`` to ``stop`` (both exactly),
-    as :func:`numpy.geomspace` for positive ends."""
+    as :func:`numpy.geomspace` for positive ends (the same construction: :func:`logspace`
+    between the decimal logarithms, so equal to numpy's wherever numpy uses the C library;
+    task keys hash these times, so stores written before keep their keys)."""
     start = float(start)
     stop = float(stop)
-    if num == 1:
-        return np.array([start])
-    la = math.log(start)
-    step = (math.log(stop) - la) / (num - 1)
-    out = np.array([math.exp(la + i * step) for i in range(num)])
+    if num <= 1:
+        return np.array([start][:num])
+    out = logspace(math.log10(start), math.log10(stop), num)
     out[0] = start
     out[-1] = stop
     return out

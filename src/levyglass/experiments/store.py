@@ -627,7 +627,7 @@ def _snapped(ds, ref):
     """``ds`` with the float coordinates it shares with ``ref`` that equal them to 1e-12
     (:func:`_same_coord`) replaced by ``ref``'s, so that an exact join aligns them."""
     fix = {c: ref[c].variable for c in ds.coords
-           if c in ref.coords and c not in ("task",) and "task" not in ds[c].dims
+           if c in ref.coords and "task" not in ds[c].dims
            and not ds[c].equals(ref[c]) and _same_coord(ds[c], ref[c])}
     return ds.assign_coords(fix) if fix else ds
 

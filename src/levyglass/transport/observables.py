@@ -86,7 +86,7 @@ def _log_edges(name, bins, default_range):
     if e.ndim != 1 or e.size < 2 or not np.all(np.isfinite(e)) or e[0] <= 0 or np.any(np.diff(e) <= 0):
         raise ValueError(f"{name} must be an int (bins per decade) or >= 2 positive, strictly "
                          "increasing, log-spaced edges")
-    le = np.array([math.log(v) for v in e])
+    le = np.log(e)  # only checked to 1e-6
     d = np.diff(le)
     if not np.allclose(d, d[0], rtol=1e-6, atol=0):
         raise ValueError(f"{name} edges must be log-spaced (equal ratios)")

@@ -43,9 +43,10 @@ _BOX_REJ = 32
 _CELL = 1.5
 
 
-#: Bytes a cell of the placement grid and its free-region cells hold in memory (cover and
-#: list head 8, key 8, position and bucket link 8, two flags; measured: 26 bytes a cell
-#: between cells of 1.5 and 2.3 at alpha = 2.8, r_max = 750).
+#: Bytes a cell of the placement grid and its free-region cells hold in memory: cover and
+#: list head 8, key 8, position and bucket link 8, two flags.  The peaks agree: at
+#: alpha = 2.8, r_max = 750, cells of 1.5 (2.07e7 cells more than of 2.3) peaked 0.40 GB
+#: higher with a room-box pool 0.14 GB smaller, about 26 bytes a cell.
 BYTES_PER_CELL = 26
 
 
