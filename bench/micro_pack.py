@@ -89,11 +89,11 @@ def main():
     ly = 4 * lx
     x, y, r, _ = P.place_radii(rad, lx, ly, "slab", seed=1)
     nx, ny = P_driver._grid(lx, ly, 1.0)
-    hc = np.full(2 * nx * ny, -1, np.int32)
-    ent = np.empty(2 * int(np.sum(16 * r + 24)), np.int32)  # the kernel's bound on entries
+    hc = P_grid.empty_cells(nx * ny)
+    ent = np.empty(2 * int(np.sum(32 * r + 48)), np.int32)  # the kernel's bound on entries
     g = P_state.grid(x, y, r, hc, ent, nx, ny, lx, ly, False, itol=1e-9 * ly)
     _index(g)
-    cells = np.flatnonzero(hc[0::2] < 0)
+    cells = np.flatnonzero(hc[0::4] < 0)
     cs = np.random.default_rng(1).choice(cells, 200_000).astype(np.int64)
     for order, cc in (("random", cs), ("sorted", np.sort(cs))):
         sc = P_state._scratch(np.full(x.size, -1, np.int32), 4096)

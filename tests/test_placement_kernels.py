@@ -141,7 +141,7 @@ def test_overlap_test_finds_every_overlap(seed, periodic, cell):
     x, y, r, _ = P.place_radii(rad, lx, ly, "periodic" if periodic else "slab",
                                strategy="trials", attempts=200, seed=seed)
     nx, ny = P_driver._grid(lx, ly, cell)
-    hc = np.full(2 * nx * ny, -1, dtype=np.int32)
+    hc = P_grid.empty_cells(nx * ny)
     ent = np.empty(2 * 200_000, dtype=np.int32)
     g = P_state.grid(x, y, r, hc, ent, nx, ny, lx, ly, periodic, itol=1e-9 * ly)
     nent = 0
@@ -318,13 +318,15 @@ def test_build_keys_are_the_single_disk_bounds(seed, periodic, cell):
 @given(seed=st.integers(0, 10**6), periodic=st.booleans(), cell=st.sampled_from([0.31, 1.0, 2.2]))
 def test_insert_lists_and_covers_as_cell_by_cell(seed, periodic, cell):
     """_insert (covered runs found from their ends) against _classify applied to every
-    cell of the disk's box in row order: the same covers, lists and entry numbers."""
+    cell of the disk's box in row order: the same covers, the same lists in the same order
+    (newest first, through the slots and the chain), and as many chain entries as lists of
+    four disks or more need."""
     rng = np.random.default_rng(seed)
     lx, ly = 30.0, 44.0
     nx, ny = P_driver._grid(lx, ly, cell)
     cx, cy = lx / nx, ly / ny
     tol = 1e-9 * ly
-    hc = np.full(2 * nx * ny, -1, dtype=np.int32)
+    hc = P_grid.empty_cells(nx * ny)
     ent = np.empty(2 * 400_000, dtype=np.int32)
     ref_cover = np.full(nx * ny, -1)
     ref_lists = [[] for _ in range(nx * ny)]
@@ -332,9 +334,13 @@ def test_insert_lists_and_covers_as_cell_by_cell(seed, periodic, cell):
                      itol=tol)
     nent = 0
     for i in range(10):
-        xi, yi = rng.uniform(0.0, lx), rng.uniform(0.0, ly)
-        ri = rng.uniform(4.0, 12.0) if i == 0 else rng.choice([rng.uniform(0.05, 1.0),
-                                                               rng.uniform(1.0, 12.0)])
+        if i < 6:
+            xi, yi = rng.uniform(0.0, lx), rng.uniform(0.0, ly)
+            ri = rng.uniform(4.0, 12.0) if i == 0 else rng.choice([rng.uniform(0.05, 1.0),
+                                                                   rng.uniform(1.0, 12.0)])
+        else:
+            # rings around disk 5: lists of five and six disks, chained from the third
+            ri += 0.01
         nent = P_grid._insert(i, xi, yi, ri, g, nent)
         ix0, ix1 = P_grid._xrange(xi, ri, cx, nx, periodic)
         iy0, iy1 = P_grid._yrange(yi, ri, cy, ny)
@@ -346,16 +352,14 @@ def test_insert_lists_and_covers_as_cell_by_cell(seed, periodic, cell):
                     ref_lists[c].insert(0, i)
                 elif k == 2:
                     ref_cover[c] = i
-    np.testing.assert_array_equal(hc[0::2], ref_cover)
-    assert nent == sum(len(v) for v in ref_lists)
+    np.testing.assert_array_equal(hc[0::4], ref_cover)
+    # a list of L >= 4 disks chains L - 2 entries (from the third disk on); shorter ones none
+    assert nent == sum(len(v) - 2 for v in ref_lists if len(v) >= 4)
     for c in range(nx * ny):
-        got = []
-        e = hc[2 * c + 1]
-        while e >= 0:
-            got.append(ent[2 * e])
-            e = ent[2 * e + 1]
-        assert got == ref_lists[c], c
+        assert P_grid.cell_list(hc, ent, c) == ref_lists[c], c
     assert (ref_cover >= 0).any()
+    lens = [len(v) for v in ref_lists]
+    assert max(lens) >= 5  # the rings: lists long enough to chain
 
 
 def random_disks(rng, n, box):

@@ -10,16 +10,17 @@ tasks of a sweep) asks here first.
 The estimates are peaks of resident memory, not exact byte counts.  For the packing
 kernels they are calibrated against measured peaks (one core, this 24 GB machine):
 
-* ``strategy="trials"``, alpha = 1, r_max = 1500 (7.0e6 radii, 3.55e6 placed): 4.35 GB
-  (``levyglass.pack``, the process's peak);
-* ``strategy="trials"``, alpha = 2.8, r_max = 1500 (4.8e7 radii, 2.47e7 placed): 7.79 GB
+* ``strategy="trials"``, alpha = 1, r_max = 1500 (7.0e6 radii, 3.55e6 placed): 4.73 GB
+  (``levyglass.pack``, the process's peak, with the checks after the kernel);
+* ``strategy="trials"``, alpha = 2.8, r_max = 1500 (4.8e7 radii, 2.47e7 placed): 7.48 GB
   (the kernel alone, ``bench/run_big.py``).
 
 The estimate is the grid cells (``placement.BYTES_PER_CELL`` a cell: "trials" builds the
 free-region cells as the cover of its trials; at most 9e7 cells), the blocked-pixel tiles
 (~16 bytes a tile of 64 pixels, at most ``placement.MAX_PIXELS`` pixels) and
-:data:`BYTES_PER_RADIUS` per radius of eq. (1): 4.1 and 8.1 GB for the two, within 7 % of
-the measured peaks.
+:data:`BYTES_PER_RADIUS` per radius of eq. (1): 4.73 and 8.6 GB for the two, the first
+as measured, the second 15 % above the kernel's own peak (on the safe side: ``pack()``
+adds its checks).
 
 The limit is this machine's physical memory (``psutil``), or ``LEVYGLASS_MEMORY_LIMIT``
 (bytes, e.g. ``8e9``) when set.
@@ -35,9 +36,10 @@ import numpy as np
 __all__ = ["memory_limit", "check_budget", "pack_bytes", "index_bytes", "MAX_DISKS",
            "BYTES_PER_RADIUS"]
 
-#: Peak bytes per radius of eq. (1) in the packing kernels (radii, output, ids, boundary
-#: lists, buckets), fitted to the two measured peaks of the module docstring (89 and 94).
-BYTES_PER_RADIUS = 100.0
+#: Peak bytes per radius of eq. (1) in the packing kernels (radii, output, ids, chained
+#: boundary lists, buckets): the alpha = 1 peak of the module docstring (94 there, 71 for
+#: the alpha = 2.8 kernel alone).
+BYTES_PER_RADIUS = 95.0
 #: The packing kernels number disks with int32 ids.
 MAX_DISKS = 2**31 - 2
 

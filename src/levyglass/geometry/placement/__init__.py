@@ -72,9 +72,10 @@ is bit-identical whatever the number of threads):
 
 The overlap test uses a dynamic boundary-cell grid like :mod:`levyglass.geometry.index`:
 per cell a ``cover`` id of a disk containing the whole cell (an instant reject for most
-trials at high filling) and the head of a linked list of disks whose boundary crosses the
-cell, side by side in ``hc`` (``hc[2c]``, ``hc[2c + 1]``; list entries ``ent[2e]`` the disk,
-``ent[2e + 1]`` the next entry), so that a lookup touches one cache line, not two.  Two
+trials at high filling) and the list of disks whose boundary crosses the cell, its first
+three in the cell's record (``hc[4c]`` the cover, ``hc[4c + 1 : 4c + 4]`` the list) and
+the rest, rare, chained in ``ent``, so that a lookup touches one cache line and the reads
+of a cell's disks do not wait for each other (:mod:`.grid`).  Two
 disks overlap when their centres are closer than ``r_i + r_j - OVERLAP_TOL``; touching is
 allowed.  Placing largest first, a disk that overlaps a new one covers its centre or crosses
 its circle, so the test of a circle several cells wide visits only the cells the circle

@@ -9,7 +9,7 @@ import numpy as np
 from numba import njit
 
 from ..index import image_shift
-from .grid import _xrange, _yrange
+from .grid import _HC, _list_head, _list_next, _xrange, _yrange
 from .tuning import _BIG
 
 
@@ -30,8 +30,9 @@ def _nearest(px, py, rr, g, skip, w, lim):
             wy = iy % ny
             for ix in range(ix0, ix1 + 1):
                 c = wy * nx + (ix % nx)
-                j = hc[2 * c]
-                e = hc[2 * c + 1]
+                j = hc[_HC * c]  # the cover, then the list
+                e = -1
+                ls = -1
                 while True:
                     if j >= 0 and j != skip:
                         dx = x[j] + image_shift(x[j], px, perx) - px
@@ -40,10 +41,12 @@ def _nearest(px, py, rr, g, skip, w, lim):
                         if d < best:
                             best = d
                             bj = j
-                    if e < 0:
+                    if ls < 0:
+                        j, e, ls = _list_head(hc, ent, c)
+                    else:
+                        j, e, ls = _list_next(hc, ent, c, e, ls)
+                    if j < 0:
                         break
-                    j = ent[2 * e]
-                    e = ent[2 * e + 1]
         if bj >= 0 and best <= w:
             break
         if w > lim:
@@ -84,8 +87,9 @@ def _move_close(px, py, rr, eps, g):
         wy = iy % ny
         for ix in range(ix0, ix1 + 1):
             c = wy * nx + (ix % nx)
-            k = hc[2 * c]
-            e = hc[2 * c + 1]
+            k = hc[_HC * c]  # the cover, then the list
+            e = -1
+            ls = -1
             while True:
                 if k >= 0 and k != j:
                     dx = x[k] + image_shift(x[k], mx, perx) - px
@@ -104,10 +108,12 @@ def _move_close(px, py, rr, eps, g):
                     if t < tbest:
                         tbest = t
                         blk = k
-                if e < 0:
+                if ls < 0:
+                    k, e, ls = _list_head(hc, ent, c)
+                else:
+                    k, e, ls = _list_next(hc, ent, c, e, ls)
+                if k < 0:
                     break
-                k = ent[2 * e]
-                e = ent[2 * e + 1]
     if tbest <= 0.0:
         return px, py, blk
     qx = px + tbest * ux
@@ -190,8 +196,9 @@ def _roll(qx, qy, rr, eps, nb, sig, g):
             wy = iy % ny
             for ix in range(ix0, ix1 + 1):
                 c = wy * nx + (ix % nx)
-                k = hc[2 * c]
-                e = hc[2 * c + 1]
+                k = hc[_HC * c]  # the cover, then the list
+                e = -1
+                ls = -1
                 while True:
                     if k >= 0 and k != nb:
                         dx = x[k] + image_shift(x[k], mx, perx) - bx
@@ -205,10 +212,12 @@ def _roll(qx, qy, rr, eps, nb, sig, g):
                                 d = _entry(np.arctan2(dy, dx), a, th0, sig)
                                 if d < best:
                                     best = d
-                    if e < 0:
+                    if ls < 0:
+                        k, e, ls = _list_head(hc, ent, c)
+                    else:
+                        k, e, ls = _list_next(hc, ent, c, e, ls)
+                    if k < 0:
                         break
-                    k = ent[2 * e]
-                    e = ent[2 * e + 1]
         done += dth
     if best >= two_pi:
         return qx, qy

@@ -13,6 +13,7 @@ from ...rng import stream_states
 from ..index import capped_cell, grid_shape
 from ..radii import radii
 from .cells import radius_guide
+from .grid import empty_cells
 from .counters import REPORTED, S_FILL_REACHED, S_NAMES, S_PROGRESS, S_TRIED, _NSTATS
 from .kernel import _pack_kernel
 from .state import Cells, Run, grid, pixels
@@ -36,10 +37,12 @@ def _kernel_records(rad, fr, lx, ly, nx, ny, periodic, free, head_trials):
     the cover sampler)."""
     ncell = nx * ny
     n = rad.size
-    # per cell (cover, list head): a disk containing the whole cell, the first entry of its
-    # boundary list (side by side: a lookup touches one cache line)
-    hc = np.full(2 * ncell, -1, dtype=np.int32)
-    # entries of the boundary lists if every disk were placed (a bound; the kernel grows it)
+    # per cell a disk containing the whole cell and its first three boundary-list disks,
+    # side by side (a lookup touches one cache line; grid module docstring)
+    hc = empty_cells(ncell)
+    # chain entries of the boundary lists: room for every crossing of every disk, of which
+    # only the cells with four disks or more use any (pages never touched take no memory;
+    # the kernel grows it if need be)
     cmin = min(lx / nx, ly / ny)
     span = np.floor(2.0 * np.concatenate([rad, fr]) / cmin)
     cap0 = max(1024, int(np.sum(np.minimum((span + 2.0) ** 2, 4.0 * (span + 3.0)))) + 1024)

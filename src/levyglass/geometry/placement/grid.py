@@ -1,5 +1,16 @@
 """The overlap grid: per cell a covering disk and a boundary list; inserting a disk, the
 exact overlap test, and gathering the disks near a region.
+
+A cell's record is four int32 in ``hc`` (16 bytes: four cells a cache line), ``hc[4c]``
+the cover and ``hc[4c + 1 : 4c + 4]`` the first three disks of its boundary list in the
+order they came; from a fourth on, the third slot holds ``-2 - e`` for the entry ``e`` of
+a linked list in ``ent`` (``ent[2e]`` the disk, ``ent[2e + 1]`` the next entry) that holds
+the third disk and those after it, newest first.  Nearly every cell of a packing lists at
+most three disks (alpha = 2.8, r_max = 300, cells of 1.9 r_min: 99.2 % of the entries),
+so reading a cell's list is one load, and the reads of its disks are independent of each
+other: not a chain of cache misses, as with a linked list alone (BENCHMARKS.md: the
+alpha = 2.8, r_max = 1500 packing 13 % faster).  Every reader visits a cell's disks newest
+first (the chain, then the slots backwards), the order of a plain linked list.
 """
 
 from __future__ import annotations
@@ -54,8 +65,8 @@ def _count_cells(xi, yi, ri, g):
 
 @njit(cache=True, nogil=True, _nrt=False)
 def _insert(i, xi, yi, ri, g, nent):
-    """List disk ``i`` in the cells of grid g its boundary crosses (entries from ``nent``
-    on; returns the new count), mark the cells it covers."""
+    """List disk ``i`` in the cells of grid g its boundary crosses (list entries from
+    ``nent`` on, at most two a cell: returns the new count), mark the cells it covers."""
     hc, ent, nx, ny, cx, cy, tol = g.hc, g.ent, g.nx, g.ny, g.cx, g.cy, g.itol
     ix0, ix1 = _xrange(xi, ri, cx, nx, g.periodic)
     iy0, iy1 = _yrange(yi, ri, cy, ny)
@@ -67,12 +78,9 @@ def _insert(i, xi, yi, ri, g, nent):
                 continue
             c = jy * nx + (ix % nx)
             if k == 1:
-                ent[2 * nent] = i
-                ent[2 * nent + 1] = hc[2 * c + 1]
-                hc[2 * c + 1] = nent
-                nent += 1
+                nent = _list_add(hc, ent, c, i, nent)
             else:
-                hc[2 * c] = i
+                hc[_HC * c] = i
     return nent
 
 
@@ -88,6 +96,81 @@ def _near(d, period, half):
     return d
 
 
+#: int32 a cell in the grid's ``hc``: the cover and three list slots (module docstring).
+_HC = 4
+
+
+def empty_cells(ncell):
+    """The ``hc`` of a grid of ``ncell`` cells with no disk: no cover, empty lists."""
+    return np.full(_HC * ncell, -1, dtype=np.int32)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _list_add(hc, ent, c, i, nent):
+    """Add disk i to cell c's boundary list (module docstring): a free slot, or an entry
+    of the chain (two when the third slot's disk moves into it); returns the entries used."""
+    b = _HC * c
+    if hc[b + 1] < 0:
+        hc[b + 1] = i
+    elif hc[b + 2] < 0:
+        hc[b + 2] = i
+    elif hc[b + 3] == -1:
+        hc[b + 3] = i
+    else:
+        s = hc[b + 3]
+        if s >= 0:
+            # the fourth disk: the third moves into the chain, at its end
+            ent[2 * nent] = s
+            ent[2 * nent + 1] = -1
+            nxt = nent
+            nent += 1
+        else:
+            nxt = -2 - s
+        ent[2 * nent] = i
+        ent[2 * nent + 1] = nxt
+        hc[b + 3] = -2 - nent
+        nent += 1
+    return nent
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _list_head(hc, ent, c):
+    """The first of cell c's listed disks (newest first) as a cursor ``(j, e, s)``: j the
+    disk (-1: the list is empty), e the chain entry after it, s the slot after the chain
+    (read by :func:`_list_next`)."""
+    b = _HC * c
+    t = hc[b + 3]
+    if t < -1:
+        e = -2 - t
+        return ent[2 * e], ent[2 * e + 1], 2
+    if t >= 0:
+        return t, -1, 2
+    j = hc[b + 2]
+    if j >= 0:
+        return j, -1, 1
+    return hc[b + 1], -1, 0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _list_next(hc, ent, c, e, s):
+    """The cursor after ``(j, e, s)`` of :func:`_list_head` (j = -1 past the end)."""
+    if e >= 0:
+        return ent[2 * e], ent[2 * e + 1], s
+    if s > 0:
+        return hc[_HC * c + s], -1, s - 1
+    return -1, -1, 0
+
+
+def cell_list(hc, ent, c):
+    """Cell c's listed disks, newest first (for tests and checks)."""
+    out = []
+    j, e, s = _list_head.py_func(hc, ent, c)
+    while j >= 0:
+        out.append(int(j))
+        j, e, s = _list_next.py_func(hc, ent, c, e, s)
+    return out
+
+
 @njit(cache=True, nogil=True, inline="always")
 def _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
     dx = _near(x[j] - px, perx, hx)
@@ -97,13 +180,13 @@ def _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _list_hit(e, px, py, rr, x, y, r, ent, perx, hx, ly, hy, tol):
-    """The first disk of the cell list starting at entry e that :func:`_hits`, or -1."""
-    while e >= 0:
-        j = ent[2 * e]
+def _list_hit(c, px, py, rr, x, y, r, hc, ent, perx, hx, ly, hy, tol):
+    """The first disk of cell c's list that :func:`_hits`, or -1."""
+    j, e, ls = _list_head(hc, ent, c)
+    while j >= 0:
         if _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
             return j
-        e = ent[2 * e + 1]
+        j, e, ls = _list_next(hc, ent, c, e, ls)
     return -1
 
 
@@ -121,10 +204,10 @@ def _row_cells(iy, jx0, jx1, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny, p
         c = row + jx
         if c == c0:
             continue
-        j = hc[2 * c]
+        j = hc[_HC * c]
         if j >= 0 and _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
             return j
-        j = _list_hit(hc[2 * c + 1], px, py, rr, x, y, r, ent, perx, hx, ly, hy, tol)
+        j = _list_hit(c, px, py, rr, x, y, r, hc, ent, perx, hx, ly, hy, tol)
         if j >= 0:
             return j
     return -1
@@ -159,9 +242,9 @@ def _overlap_f(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic, t
         jx = min(max(jx, 0), nx - 1)
     jy = int(np.floor(py / cy)) % ny
     c0 = jy * nx + jx
-    if hc[2 * c0] >= 0:
-        return hc[2 * c0]
-    j = _list_hit(hc[2 * c0 + 1], px, py, rr, x, y, r, ent, perx, hx, ly, hy, tol)
+    if hc[_HC * c0] >= 0:
+        return hc[_HC * c0]
+    j = _list_hit(c0, px, py, rr, x, y, r, hc, ent, perx, hx, ly, hy, tol)
     if j >= 0:
         return j
     ix0, ix1 = _xrange(px, rr, cx, nx, periodic)
@@ -254,8 +337,9 @@ def _gather(x0, y0, w, h, reach, g, gstamp, gcount, gx, gy, gr):
                 continue  # a corner grid cell beyond reach: a surface within reach of the
                 # rectangle crosses a grid cell within reach, whose list holds its disk
             c = row + jx
-            j = hc[2 * c]
-            e = hc[2 * c + 1]
+            j = hc[_HC * c]  # the cover, then the list
+            e = -1
+            ls = -1
             while True:
                 if j >= 0 and gstamp[j] != gcount:
                     gstamp[j] = gcount
@@ -278,10 +362,12 @@ def _gather(x0, y0, w, h, reach, g, gstamp, gcount, gx, gy, gr):
                                     gy[m] = yj
                                     gr[m] = r[j]
                                 m += 1
-                if e < 0:
+                if ls < 0:
+                    j, e, ls = _list_head(hc, ent, c)
+                else:
+                    j, e, ls = _list_next(hc, ent, c, e, ls)
+                if j < 0:
                     break
-                j = ent[2 * e]
-                e = ent[2 * e + 1]
     return m
 
 

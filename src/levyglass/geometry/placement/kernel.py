@@ -294,8 +294,9 @@ def _disks(ks, fa, run, rmin0, state, g, pix, cl, bx, sc, ct):
         if not redo:
             tried += 1
         redo = False
-        # list entries for the disk, if placed (a bound on the cells its boundary crosses)
-        need = 4 * (int(2 * rr / cx) + int(2 * rr / cy) + 6)
+        # list entries for the disk, if placed (a bound on twice the cells its boundary
+        # crosses: a cell's fourth disk moves its third into the chain too)
+        need = 8 * (int(2 * rr / cx) + int(2 * rr / cy) + 6)
         if nent + need > cap:
             ks[_NEED] = need
             code = 6
@@ -496,7 +497,7 @@ def _pack_kernel(rad, fx, fy, fr, run, state, g, pix, cl, rbh, gstamp, stats):
         g.x[m] = fx[i]
         g.y[m] = fy[i]
         g.r[m] = fr[i]
-        need = _count_cells(fx[i], fy[i], fr[i], g)
+        need = 2 * _count_cells(fx[i], fy[i], fr[i], g)
         if nent + need > cap:
             cap = max(2 * cap, nent + need + 1024)
             g = _with_ent(g, _grown(g.ent, 2 * cap, 2 * nent, 0))

@@ -27,9 +27,10 @@ class Grid(NamedTuple):
     ``x``, ``y``, ``r`` (``ox``, ``oy``, ``orr``): the placed disks' centres and radii
     (strided columns of one table of four float64 a disk, the fourth the gathering stamp of
     :class:`Scratch`: a disk's reads touch one cache line);
-    ``hc``: per grid cell c, ``hc[2c]`` a disk containing the whole cell (or -1) and
-    ``hc[2c + 1]`` the first entry of the list of disks whose boundary crosses it;
-    ``ent``: list entries, ``ent[2e]`` the disk, ``ent[2e + 1]`` the next entry (grows);
+    ``hc``: per grid cell c, ``hc[4c]`` a disk containing the whole cell (or -1) and
+    ``hc[4c + 1 : 4c + 4]`` the list of disks whose boundary crosses it, its first three
+    in place and the rest (from the third) chained in ``ent``: ``ent[2e]`` the disk,
+    ``ent[2e + 1]`` the next entry (grows; :mod:`.grid` for the layout);
     ``nx``, ``ny``: cells a row and a column; ``cx``, ``cy``: a cell's sides (lx / nx,
     ly / ny); ``lx``, ``ly``: the box (y periodic, x too when ``periodic``); ``tol``: the
     overlap tolerance (:data:`OVERLAP_TOL`); ``itol``: the margin of the cells' classification

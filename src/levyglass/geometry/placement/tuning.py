@@ -44,18 +44,16 @@ _CELL = 1.5
 
 
 #: Bytes a cell of the placement grid and its free-region cells hold in memory: cover and
-#: list head 8, key 8, position and bucket link 8, two flags.  The peaks agree: at
-#: alpha = 2.8, r_max = 750, cells of 1.5 (2.07e7 cells more than of 2.3) peaked 0.40 GB
-#: higher with a room-box pool 0.14 GB smaller, about 26 bytes a cell.
-BYTES_PER_CELL = 26
+#: three list slots 16 (:mod:`.grid`), key 8, position and bucket link 8, two flags.
+BYTES_PER_CELL = 34
 
 
 #: Memory the placement grid and its free-region cells may take (bytes): 9e7 cells, so
 #: cells of 1.9 r_min at r_max = 1500 (slab 9000 x 36000).  Narrower cells are faster
-#: where the cap binds (alpha = 2.8, r_max = 750: cells of 1.5 took 253 s, of 2.3 346 s;
-#: at r_max = 1500 cells of 1.8 took 1204 s, at a peak of 8.07 GB); 9e7 cells keep the
-#: alpha = 2.8, r_max = 1500 packing under 8 GB (BENCHMARKS.md).
-GRID_BYTES = 2_340_000_000
+#: where the cap binds (alpha = 2.8, r_max = 750: cells of 1.5 took 253 s, of 2.3 346 s,
+#: with the lists chained from their first disk), and 9e7 cells keep the alpha = 2.8,
+#: r_max = 1500 packing under 8 GB (BENCHMARKS.md).
+GRID_BYTES = 3_060_000_000
 
 
 #: Most pixels of the blocked-pixel bitmap (1 bit each, in tiles of 8 x 8 with an
