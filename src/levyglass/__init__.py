@@ -9,6 +9,13 @@ from __future__ import annotations
 
 import importlib
 
+from . import _jitcache
+
+try:
+    _jitcache.refresh()  # before any kernel is loaded: no stale machine code (numba#8396)
+except Exception:  # pragma: no cover - the cache is an optimisation, never a failure
+    pass
+
 try:
     from importlib.metadata import version as _v
 

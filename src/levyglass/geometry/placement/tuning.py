@@ -1,10 +1,10 @@
 """The placement algorithm's constants: tolerances, the grid's cell side and bytes a
 cell, trials before the free-region cells, slacks and rejection counts (units of r_min).
 
-The kernels read these as compile-time constants, and numba's on-disk cache is keyed on the
-source file of each kernel only, not on this one (numba/numba#8396 is still open): after
-editing a constant that a kernel uses, remove the cache
-(``find src -name '*.nb[ic]' -delete``) or the kernels keep the old value.
+The kernels read these as compile-time constants.  numba's on-disk cache is keyed on the
+source file of each kernel only, not on this one (numba/numba#8396 is still open), so
+``import levyglass`` removes the package's cached kernels whenever any of its sources
+changed (:mod:`levyglass._jitcache`): an edited constant takes effect in the next process.
 """
 
 from __future__ import annotations
