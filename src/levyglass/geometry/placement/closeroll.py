@@ -9,7 +9,7 @@ import numpy as np
 from numba import njit
 
 from ..index import image_shift
-from .grid import _HC, _list_head, _list_next, _xrange, _yrange
+from .grid import _HC, _walk_next, _xrange, _yrange
 from .tuning import _BIG
 
 
@@ -30,9 +30,7 @@ def _nearest(px, py, rr, g, skip, w, lim):
             wy = iy % ny
             for ix in range(ix0, ix1 + 1):
                 c = wy * nx + (ix % nx)
-                j = hc[_HC * c]  # the cover, then the list
-                e = -1
-                ls = -1
+                j, e, ls = hc[_HC * c], -1, -1  # the cover, then the list
                 while True:
                     if j >= 0 and j != skip:
                         dx = x[j] + image_shift(x[j], px, perx) - px
@@ -41,10 +39,7 @@ def _nearest(px, py, rr, g, skip, w, lim):
                         if d < best:
                             best = d
                             bj = j
-                    if ls < 0:
-                        j, e, ls = _list_head(hc, ent, c)
-                    else:
-                        j, e, ls = _list_next(hc, ent, c, e, ls)
+                    j, e, ls = _walk_next(hc, ent, c, e, ls)
                     if j < 0:
                         break
         if bj >= 0 and best <= w:
@@ -87,9 +82,7 @@ def _move_close(px, py, rr, eps, g):
         wy = iy % ny
         for ix in range(ix0, ix1 + 1):
             c = wy * nx + (ix % nx)
-            k = hc[_HC * c]  # the cover, then the list
-            e = -1
-            ls = -1
+            k, e, ls = hc[_HC * c], -1, -1  # the cover, then the list
             while True:
                 if k >= 0 and k != j:
                     dx = x[k] + image_shift(x[k], mx, perx) - px
@@ -108,10 +101,7 @@ def _move_close(px, py, rr, eps, g):
                     if t < tbest:
                         tbest = t
                         blk = k
-                if ls < 0:
-                    k, e, ls = _list_head(hc, ent, c)
-                else:
-                    k, e, ls = _list_next(hc, ent, c, e, ls)
+                k, e, ls = _walk_next(hc, ent, c, e, ls)
                 if k < 0:
                     break
     if tbest <= 0.0:
@@ -196,9 +186,7 @@ def _roll(qx, qy, rr, eps, nb, sig, g):
             wy = iy % ny
             for ix in range(ix0, ix1 + 1):
                 c = wy * nx + (ix % nx)
-                k = hc[_HC * c]  # the cover, then the list
-                e = -1
-                ls = -1
+                k, e, ls = hc[_HC * c], -1, -1  # the cover, then the list
                 while True:
                     if k >= 0 and k != nb:
                         dx = x[k] + image_shift(x[k], mx, perx) - bx
@@ -212,10 +200,7 @@ def _roll(qx, qy, rr, eps, nb, sig, g):
                                 d = _entry(np.arctan2(dy, dx), a, th0, sig)
                                 if d < best:
                                     best = d
-                    if ls < 0:
-                        k, e, ls = _list_head(hc, ent, c)
-                    else:
-                        k, e, ls = _list_next(hc, ent, c, e, ls)
+                    k, e, ls = _walk_next(hc, ent, c, e, ls)
                     if k < 0:
                         break
         done += dth

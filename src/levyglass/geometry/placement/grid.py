@@ -108,7 +108,8 @@ def empty_cells(ncell):
 @njit(cache=True, nogil=True, inline="always")
 def _list_add(hc, ent, c, i, nent):
     """Add disk i to cell c's boundary list (module docstring): a free slot, or an entry
-    of the chain (two when the third slot's disk moves into it); returns the entries used."""
+    of the chain (two when the third slot's disk moves into it); returns the new count of
+    entries (``nent`` those used before)."""
     b = _HC * c
     if hc[b + 1] < 0:
         hc[b + 1] = i
@@ -159,6 +160,15 @@ def _list_next(hc, ent, c, e, s):
     if s > 0:
         return hc[_HC * c + s], -1, s - 1
     return -1, -1, 0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _walk_next(hc, ent, c, e, ls):
+    """A walk of cell c that starts at its cover, ``(hc[_HC * c], -1, -1)``: the next disk
+    as :func:`_list_next`'s cursor (the list's head after the cover; j = -1 past the end)."""
+    if ls < 0:
+        return _list_head(hc, ent, c)
+    return _list_next(hc, ent, c, e, ls)
 
 
 def cell_list(hc, ent, c):
@@ -337,9 +347,7 @@ def _gather(x0, y0, w, h, reach, g, gstamp, gcount, gx, gy, gr):
                 continue  # a corner grid cell beyond reach: a surface within reach of the
                 # rectangle crosses a grid cell within reach, whose list holds its disk
             c = row + jx
-            j = hc[_HC * c]  # the cover, then the list
-            e = -1
-            ls = -1
+            j, e, ls = hc[_HC * c], -1, -1  # the cover, then the list
             while True:
                 if j >= 0 and gstamp[j] != gcount:
                     gstamp[j] = gcount
@@ -362,10 +370,7 @@ def _gather(x0, y0, w, h, reach, g, gstamp, gcount, gx, gy, gr):
                                     gy[m] = yj
                                     gr[m] = r[j]
                                 m += 1
-                if ls < 0:
-                    j, e, ls = _list_head(hc, ent, c)
-                else:
-                    j, e, ls = _list_next(hc, ent, c, e, ls)
+                j, e, ls = _walk_next(hc, ent, c, e, ls)
                 if j < 0:
                     break
     return m
