@@ -21,9 +21,14 @@ from hypothesis import strategies as st
 
 import levyglass as lg
 from levyglass.cli import main
+from levyglass.experiments.presets import preset_ids
 from levyglass.geometry.packing import Packing, load_packing
 
 from cli_checks import assert_one_line_error, run_cli, three_disk_files
+
+# hypothesis also draws string constants of the code under test, the preset ids among them:
+# a text made of valid ids is no bad input
+_PRESET_IDS = set(preset_ids())
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +57,8 @@ def test_memory_limit_names_estimate_and_limit(monkeypatch):
     monkeypatch.setenv("LEVYGLASS_MEMORY_LIMIT", "1e9")
     lx = 6.0 * 1500
     est = _fmt(pack_bytes(n_for_coverage(1500.0, 1.0, lx * 4 * lx), lx, 4 * lx, "trials"))
-    assert est.endswith(" GB") and 3.5 < float(est.split()[0]) < 4.8  # the measured peak: 4.35 GB
+    # the estimate against the peak measured for this call (BENCHMARKS.md): 4.73 GB
+    assert est.endswith(" GB") and 4.3 < float(est.split()[0]) < 5.2
     with pytest.raises(ValueError, match=r"r_max=1500\.0 is too large: a packing of 6\.97e\+06 radii.*"
                                          rf"needs about {est}, more than the limit of 1 GB"):
         lg.pack(alpha=1.0, r_max=1500)
@@ -348,7 +354,7 @@ _CASES = [
                                 "attempts", "strategy", "nokey"]),
                _BAD_COUNT)),
     (["reproduce", "--show-config"], "--only", st.text(min_size=1, max_size=10).filter(
-        lambda s: s.strip(", ") != "")),
+        lambda s: s.strip(", ") != "" and not set(s.replace(",", " ").split()) <= _PRESET_IDS)),
     (["status"], "", st.just("{out}/nostore")),
     (["sweep", "{slab}", "--out", "{out}/store"], "--seed", st.sampled_from(["-1", "abc"])),
     (["plot", "packing", "{slab}", "-o", "{out}/p.png"], "", st.just("")),
