@@ -234,6 +234,12 @@ def _free_disk(k, rr, reach, att, ring, state, g, pix, cl, bx, sc, ct, nalive):
     return code, nalive, px, py
 
 
+#: "free": the uniform trials a disk as wide as the slab makes on its centre line (the
+#: saturated rule's law there, unless less than ~1e-6 of the line is free; only the first
+#: disk of an R_S = 2 slab meets it, in an empty box)
+_LINE_TRIALS = 10**7
+
+
 @njit(cache=True, nogil=True, _nrt=False)
 def _disks(ks, fa, run, rmin0, state, g, pix, cl, bx, sc, ct):
     """The disk loop of :func:`_pack_kernel` (settings ``run``, rmin0 the smallest radius in
@@ -305,12 +311,19 @@ def _disks(ks, fa, run, rmin0, state, g, pix, cl, bx, sc, ct):
         ok = False
         px = 0.0
         py = 0.0
-        if phase_a or not cells:
+        # a disk as wide as the slab (R_S = 2: lx = 2 r): its centre range is the single
+        # line x = lx / 2, of zero area, which no sampler of areas can draw from; the
+        # literal rule's trials land on it (x = r + u * 0), so this disk takes them: all
+        # its attempts; "free" (uniform over the line's free part), _LINE_TRIALS of them
+        line = slab and lx - 2.0 * rr == 0.0
+        if phase_a or not cells or line:
             # uniform trials over the open tiles: all the disk's attempts ("trials" without
             # the free-region cells), or its first trials (phase A; "trials": its attempts if
             # fewer)
             h = attempts if not cells else (head_trials if free else min(head_trials, attempts))
-            px, py, a = _trials(literal, rr, h, state, g, pix, ring)
+            if line:
+                h = _LINE_TRIALS if free else attempts - used
+            px, py, a = _trials(literal or line, rr, h, state, g, pix, ring)
             trials += a
             used += a
             ok = px >= 0.0
