@@ -225,32 +225,38 @@ def test_tiny_reproduction_writes_report(tmp_path):
 
 def test_a_new_preset_reads_the_tasks_earlier_stores_hold(tmp_path):
     """Adding a preset runs only its new tasks: the others are read from the store of the
-    earlier run (same scale and seed); here ext:walls adds the periodic boxes to the slabs
-    of tab:alpha_exp_2_4_6."""
+    earlier run (same root seed); here ext:pinning adds its readings (trials, coverage) to
+    the R_S = 6 slabs of tab:alpha_exp_2_4_6, whose default reading it shares.  A longer
+    r_max series (another scale configuration) then runs only its new size."""
     from levyglass.experiments.reproduce import reproduce
 
     out = tmp_path / "rep"
-    kw = dict(out=out, n_workers=1, progress=False, alpha=[0.8], r_max=(8, 11, 16))
-    reproduce("quick", only=["tab:alpha_exp_2_4_6"], **kw)
+    kw = dict(out=out, n_workers=1, progress=False, alpha=[0.8])
+    reproduce("quick", only=["tab:alpha_exp_2_4_6"], r_max=(8, 11, 16), **kw)
     first = list(csv.DictReader(open(out / "tables" / "tab_alpha_exp_2_4_6.csv")))
     (old,) = list((out / "store").iterdir())
-    res = reproduce("quick", only=["tab:alpha_exp_2_4_6", "ext:walls"], **kw)
+    res = reproduce("quick", only=["tab:alpha_exp_2_4_6", "ext:pinning"], r_max=(8, 11, 16), **kw)
     new = [d for d in (out / "store").iterdir() if d != old]
     assert len(new) == 1
     done = [r for r in Store.load(new[0]).runlog() if r["event"] == "done"]
-    assert len(done) == 3  # the periodic boxes at three sizes; the slabs were stored already
-    assert [t.params["pack"]["boundary"] for t in Store.load(new[0]).tasks()] == ["periodic"] * 3
+    assert len(done) == 15  # 6 readings x 3 sizes, less the default one tab:alpha_exp stored
     assert list(csv.DictReader(open(out / "tables" / "tab_alpha_exp_2_4_6.csv"))) == first
     text = res.report.read_text()
-    assert "3 tasks run, 9 read from the stores of earlier runs" in text and old.name in text and new[0].name in text
-    assert "**R_S = 2 and the walls.**" in text and "ext:walls measures it" in text
-    rows = {r["layout"]: r for r in csv.DictReader(open(out / "tables" / "ext_walls.csv"))}
-    assert set(rows) == {"slab, R_S = 2", "slab, R_S = 4", "periodic, R_S = 2.5"}
-    # the walls at R_S = 2 leave more turbid space than no walls at all
-    assert float(rows["slab, R_S = 2"]["phi_L_max"]) > float(rows["periodic, R_S = 2.5"]["phi_L_max"])
+    assert "15 tasks run, 9 read from the stores of earlier runs" in text and old.name in text
+    assert "**Unstated geometric choices, pinned on φ(L).**" in text
+    rows = list(csv.DictReader(open(out / "tables" / "ext_pinning.csv")))
+    assert len(rows) == 6 and {r["reading"] for r in rows} == {
+        f"{n:,} trials, coverage {c}" for n in (1_000, 10_000, 100_000) for c in (1, 2)}
+    # twice the radii fill more of the box: a smaller turbid fraction at every reading
+    phi = {r["reading"]: float(r["phi_L_max"]) for r in rows}
+    for n in (1_000, 10_000, 100_000):
+        assert phi[f"{n:,} trials, coverage 2"] < phi[f"{n:,} trials, coverage 1"]
+    # a longer series in parts: the sizes stored already are read, the new one runs
+    res = reproduce("quick", only=["tab:alpha_exp_2_4_6"], r_max=(8, 11, 16, 22), **kw)
+    assert "3 tasks run, 9 read" in res.report.read_text()
     # a third run holds everything: nothing runs
-    res = reproduce("quick", only=["tab:alpha_exp_2_4_6", "ext:walls"], **kw)
-    assert "0 tasks run, 12 read" in res.report.read_text()
+    res = reproduce("quick", only=["tab:alpha_exp_2_4_6", "ext:pinning"], r_max=(8, 11, 16), **kw)
+    assert "0 tasks run, 24 read" in res.report.read_text()
 
 
 def test_every_preset_has_its_analysis_and_every_analysis_a_preset():

@@ -61,7 +61,8 @@ def _ids(only):
 def register(cli, plot):
     @cli.command()
     @click.option("--scale", type=LazyChoice("levyglass.experiments.presets:SCALES"), default="quick",
-                  show_default=True, help="quick: ~13 min on 2 cores; standard: ~2 h; paper: the paper's sizes (a cluster).")
+                  show_default=True, help="quick: ~13 min on 2 cores; standard: ~2 h; headline: z(alpha) at the paper's "
+                  "sizes, 10^6 rays (hours, resumable); paper: the paper's sizes and rays (a cluster).")
     @click.option("--only", multiple=True, metavar="ID", help="Preset id(s) to run (repeat or comma-separate); "
                   "see `levyglass presets`.")
     @out_option(directory=True, help="Output directory [default: results/SCALE].")
@@ -82,8 +83,9 @@ def register(cli, plot):
         overrides = _parse_set(sets)
         sc = get_scale(scale, **overrides)
         if show_config:
-            tasks = rp.build_tasks(ids or preset_ids(), sc, alpha=list(alphas) or None)
-            emit_json({"scale": sc.to_dict(), "presets": ids or preset_ids(), "alpha": list(alphas) or None,
+            ids = ids or list(sc.presets) or preset_ids()
+            tasks = rp.build_tasks(ids, sc, alpha=list(alphas) or None)
+            emit_json({"scale": sc.to_dict(), "presets": ids, "alpha": list(alphas) or None,
                        "n_tasks": len(tasks), "tasks_by_kind": {k: sum(t.kind == k for t in tasks)
                                                                 for k in sorted({t.kind for t in tasks})}})
             return

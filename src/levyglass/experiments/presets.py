@@ -17,6 +17,11 @@ Scales
     2,529 tasks, about two hours on a 2-core machine (BENCHMARKS.md).
 ``paper``
     The paper's own sizes (r_max = 10 ... 1500) and counts (5 10^6 rays): meant for a cluster.
+``headline``
+    The paper's headline column at the paper's sizes: z(alpha), z(L) and phi(L) at maximal
+    filling, R_S = 6, lambda = 1, alpha = 0.4 ... 1.8, r_max = 10 ... 1500 (L = 60 ... 9000,
+    the paper's eleven sizes), 10^6 rays a size in batches of 10^5.  It runs only its own
+    presets (:attr:`Scale.presets`); its store resumes, so it can run in parts.
 
 Overrides
 ---------
@@ -33,7 +38,7 @@ from .._spacing import geomspace
 from .._validation import check_choice
 
 __all__ = ["Scale", "SCALES", "get_scale", "Preset", "PRESETS", "preset_ids", "get_preset",
-           "Series", "PAPER_TABLES"]
+           "Series", "PAPER_TABLES", "PINNED_ATTEMPTS"]
 
 
 #: Most tasks one series of a reproduction may have (samples x batches x sizes).
@@ -84,6 +89,9 @@ class Scale:
     large_fit_points : int
         Sizes used by the "large L" fits of tab:z_mfp_max and tab:z_tutti_casi (the largest
         ones); 0 means all sizes, which quick scale needs to keep every error under 0.05.
+    presets : tuple of str
+        The preset ids a reproduction at this scale runs when none are named (``--only``);
+        empty: every preset.
     """
 
     name: str
@@ -103,6 +111,7 @@ class Scale:
     strategy: str = "trials"
     attempts: int = 10_000
     large_fit_points: int = 0
+    presets: tuple = ()
 
     def __post_init__(self):
         # every field is checked on construction, so a bad override (API keyword, CLI
@@ -140,11 +149,21 @@ class Scale:
         check_real("spread_r_max", self.spread_r_max, lo=1.0)
         check_real("spread_t_max", self.spread_t_max, lo=0.0, lo_open=True)
         check_choice("strategy", self.strategy, ("trials", "free"))
+        if isinstance(self.presets, (str, bytes)) or not isinstance(self.presets, (tuple, list)):
+            raise ValueError(f"presets must be a list of preset ids, got {self.presets!r}")
+        for pid in self.presets:
+            if not isinstance(pid, str):
+                raise ValueError(f"presets must be a list of preset ids, got {self.presets!r}")
+        if isinstance(self.presets, list):
+            object.__setattr__(self, "presets", tuple(self.presets))
 
     def to_dict(self) -> dict:
         return {f.name: (list(getattr(self, f.name)) if isinstance(getattr(self, f.name), tuple)
                          else getattr(self, f.name)) for f in fields(self)}
 
+
+#: The paper's r_max series (§II: "from r_max = 10 to r_max = 1500"), L = 6 r_max.
+_PAPER_R_MAX = (10, 20, 40, 60, 100, 150, 250, 400, 600, 1000, 1500)
 
 SCALES = {
     "quick": Scale(
@@ -168,13 +187,22 @@ SCALES = {
     ),
     "paper": Scale(
         name="paper",
-        r_max=(10, 20, 40, 60, 100, 150, 250, 400, 600, 1000, 1500),
-        r_max_small_mfp=(10, 20, 40, 60, 100, 150, 250, 400, 600, 1000, 1500),
+        r_max=_PAPER_R_MAX, r_max_small_mfp=_PAPER_R_MAX,
         rays=5_000_000, rays_small_mfp=5_000_000, samples=1, batches=20, walkers=100_000,
         spread_r_max=1000, spread_t_max=1e6,
         geometry_alphas=(0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3,
                          1.4, 1.5, 1.6, 1.7, 1.8, 1.9),
         large_fit_points=6,
+    ),
+    "headline": Scale(
+        name="headline",
+        r_max=_PAPER_R_MAX, r_max_small_mfp=_PAPER_R_MAX,
+        rays=1_000_000, rays_small_mfp=1_000_000, samples=1, batches=10, walkers=100_000,
+        spread_r_max=1000, spread_t_max=1e6,
+        geometry_alphas=(0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8),
+        large_fit_points=6,
+        presets=("fig:T_L_scale", "fig:z_L_fmax", "fig:z_alpha_eff", "fig:alpha_eff_exp",
+                 "ext:pinned"),
     ),
 }
 
@@ -215,6 +243,7 @@ class Series:
     strategy: str | None = None  # None: the scale's packing rule (the paper's, by default)
     attempts: int | None = None  # None: the scale's number of trials a disk
     boundary: str | None = None  # None: the kind's (periodic for spread, else slab)
+    coverage: float | None = None  # None: pack's (1: the radii's area equals the box's)
 
     def box(self) -> str:
         """The boundary of this series' packings: "slab" or "periodic"."""
@@ -232,6 +261,8 @@ class Series:
             s += ", free"
         elif self.attempts is not None:
             s += f", {self.attempts:.0e} trials".replace("e+0", "e")
+        if self.coverage is not None:
+            s += f", coverage {self.coverage:g}"
         return s
 
     def rule(self, scale: Scale) -> tuple:
@@ -259,6 +290,8 @@ class Series:
             p["attempts"] = int(attempts)
         if self.fill is not None:
             p["fill"] = float(self.fill)
+        if self.coverage is not None:
+            p["coverage"] = float(self.coverage)
         return p
 
 
@@ -311,11 +344,12 @@ class Preset:
                     for mfp, fill in pairs:
                         for strategy, attempts in sp.get("rules", ((None, None),)):
                             for method in sp.get("methods", ("random",)):
-                                out.append(Series(kind=kind, alpha=float(a), rs=float(rs),
-                                                  mfp=float(mfp), fill=fill, method=method,
-                                                  r_max=sp.get("r_max", {}).get(scale.name),
-                                                  strategy=strategy, attempts=attempts,
-                                                  boundary=boundary))
+                                for coverage in sp.get("coverages", (None,)):
+                                    out.append(Series(kind=kind, alpha=float(a), rs=float(rs),
+                                                      mfp=float(mfp), fill=fill, method=method,
+                                                      r_max=sp.get("r_max", {}).get(scale.name),
+                                                      strategy=strategy, attempts=attempts,
+                                                      boundary=boundary, coverage=coverage))
         return out
 
 
@@ -463,15 +497,30 @@ _EXTENSIONS = [
                  "rules": (("trials", 1_000), ("trials", 10_000), ("trials", 100_000), ("free", None))}),
 ]
 
-_EXTENSIONS.append(
-    Preset("ext:walls", "figure", "R_S = 2: what the walls do to the packing",
-           "Not in the paper: phi(L) and alpha_exp at alpha = 0.4, 0.8, 1.2 in slabs at R_S = 2 and "
-           "4 (hard walls at x = 0, L: a disk lies wholly inside) and in periodic boxes at "
-           "R_S = 2.5 (no walls; a period must exceed 2 r_max), beside the paper's R_S = 2 "
-           "alpha_exp.", "walls",
-           spec={"alphas": (0.4, 0.8, 1.2), "kinds": ("geometry",),
-                 "layouts": ((2.0, None), (4.0, None), (2.5, "periodic"))},
-           paper={a: v for (rs, a), v in PAPER_TABLES["tab:alpha_exp_2_4_6"].items() if rs == 2.0}))
+#: The trials a disk of the pinned reading makes: of 10^3, 10^4 and 10^5 (coverage 1 and 2),
+#: the number whose alpha_exp(alpha) lies nearest the paper's R_S = 6 column of
+#: tab:alpha_exp_2_4_6 (``ext:pinning`` measures it at every scale and says when its
+#: measurement picks another).
+PINNED_ATTEMPTS = 1_000
+
+_EXTENSIONS += [
+    Preset("ext:pinning", "table", "The paper's unstated geometric choices, pinned on phi(L)",
+           "Not in the paper: alpha_exp from phi(L) at R_S = 6, 0.4 <= alpha <= 1.8, for 10^3, 10^4 "
+           "and 10^5 trials a disk and for 1 and 2 times the box's area in radii (coverage), beside "
+           "the paper's alpha_exp (tab:alpha_exp_2_4_6, R_S = 6): the reading nearest the paper's is "
+           "the pinned one.", "pinning",
+           spec={"kinds": ("geometry",), "alpha_series": True,
+                 "rules": (("trials", 1_000), ("trials", 10_000), ("trials", 100_000)),
+                 "coverages": (None, 2.0)},
+           paper={a: v for (rs, a), v in PAPER_TABLES["tab:alpha_exp_2_4_6"].items() if rs == 6.0}),
+    Preset("ext:pinned", "figure", "z(alpha) with the pinned geometric choices",
+           "Not in the paper: T(L) and z(alpha) at maximal filling, R_S = 6, lambda = 1 with the "
+           f"trials a disk pinned on phi(L) ({PINNED_ATTEMPTS:,}; ext:pinning), beside the default "
+           "reading (fig:T_L_scale) and the paper's R_S = 6 column of tab:z_d2r.", "pinned",
+           spec={"alpha_series": True, "kinds": ("transmit", "geometry"),
+                 "rules": (("trials", PINNED_ATTEMPTS),)},
+           paper={a: v for (a, rs), v in PAPER_TABLES["tab:z_d2r"].items() if rs == 6.0}),
+]
 
 PRESETS = {p.id: p for p in _PRESETS + _EXTENSIONS}
 

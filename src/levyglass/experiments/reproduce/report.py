@@ -12,6 +12,7 @@ import numpy as np
 
 from ..._files import atomic_write
 from ..presets import Scale
+from .analyses.extensions import PINNING_KEY
 from .output import _jsonable, _slug
 
 
@@ -40,62 +41,27 @@ def _transmit_injection() -> str:
     return inspect.signature(transmit).parameters["injection"].default
 
 
-def _walls(sections):
-    """What ext:walls measured, or None when the report has no ext:walls: ``by`` (alpha_exp
-    by layout: {layout: {alpha: [value, error]}}), ``paper`` (the paper's R_S = 2 values,
-    {alpha: value}), and the mean distance to the paper's R_S = 2 of our R_S = 2 slabs
-    (``d_slab``) and of the periodic boxes (``d_box``)."""
-    from .analyses.extensions import WALLS_KEY
-
-    for sec in sections:
-        if WALLS_KEY in sec.numbers:
-            by = sec.numbers[WALLS_KEY]
-            paper = sec.numbers.get("paper's R_S = 2 alpha_exp", {})
-
-            def dist(lays):
-                d = [abs(by[lay][a][0] - v) for lay in lays for a, v in paper.items() if a in by[lay]]
-                return float(np.mean(d)) if d else float("nan")
-
-            return {"by": by, "paper": paper, "d_slab": dist([k for k in by if k == "slab, R_S = 2"]),
-                    "d_box": dist([k for k in by if k.startswith("periodic")])}
-    return None
-
-
-def _walls_text(w) -> str:
-    """What ext:walls measured, in one sentence of numbers, and what follows from them."""
-    by, paper = w["by"], w["paper"]
-    alphas = ", ".join(f"{a:g}" for a in sorted(next(iter(by.values()))))
-    parts = "; ".join(f"{lay}: " + ", ".join(f"{v[0]:.2f}" for _, v in sorted(by[lay].items()))
-                      for lay in by)
-    pv = ", ".join(f"{paper[a]:.2f}" for a in sorted(paper))
-    text = f"alpha_exp at alpha = {alphas} is {parts}; the paper's R_S = 2 gives {pv}. "
-    if w["d_box"] < w["d_slab"]:
-        return text + (f"Without walls the packing comes closer to the paper's R_S = 2 (mean |Δα_exp| "
-                       f"{w['d_box']:.2f} against {w['d_slab']:.2f} for our R_S = 2 slabs): the paper's "
-                       "R_S = 2 slabs do not seem to confine their disks as ours do (it does not say how its "
-                       "walls meet the disks), which is the likely reason our R_S = 2 z differ from the paper's.")
-    return text + (f"Our R_S = 2 slabs are as close to the paper's R_S = 2 as periodic boxes or closer "
-                   f"(mean |Δα_exp| {w['d_slab']:.2f} against {w['d_box']:.2f}): the walls do not explain "
-                   "a difference here.")
-
-
-def _far_row(tid, r, paper, walls=None) -> str:
+def _far_row(tid, r, paper) -> str:
     """One z-table entry more than 3 sigma from the paper's, with the reason that fits it."""
     what = ", ".join(f"{k} = {r[k]:g}" for k in ("alpha", "rs", "mfp", "fill") if r.get(k) is not None)
     L_max = r.get("L_max", float("nan"))
     L_paper = r.get("rs", 6.0) * max(paper.r_max)
     head = f"{tid} ({what}): {r['ours']:.3f} ± {r['err']:.3f} against {r['paper']:.2f} ({r['diff_sigma']:+.1f}σ). "
-    if r.get("rs") == 2.0 and walls is not None and walls["d_box"] < walls["d_slab"]:
-        return head + ("At R_S = 2 our slab is not the paper's medium: its walls confine the largest disks, "
-                       "and a packing without walls comes closer to the paper's R_S = 2 one (*R_S = 2 and "
-                       "the walls* below, ext:walls).")
     if r["ours"] < r["paper"] and L_max < L_paper:
-        return head + (f"Below the paper's: our fit reaches L = {L_max:g}, the paper's {L_paper:g}, and z(L) "
-                       "grows with L (the z(L) figures), so a fit over smaller sizes gives a smaller z.")
+        return head + (f"Below the paper's; our fit reaches L = {L_max:g}, the paper's {L_paper:g}: the "
+                       "headline scale (docs/paper) measures what the larger sizes change.")
     if r["ours"] > r["paper"] and L_max < L_paper:
         return head + (f"Above the paper's although our sizes are smaller (L ≤ {L_max:g}): not explained "
                        "by size; compare the z(L) figures and the packing rule (ext:attempts).")
     return head + "At the paper's sizes: not explained by size."
+
+
+def _paper_rs_pairs(alphas):
+    """(paper z at R_S = 2, paper z at R_S = 6) for each alpha (tab:z_d2r)."""
+    from ..presets import PAPER_TABLES
+
+    tab = PAPER_TABLES["tab:z_d2r"]
+    return [(tab[(a, 2.0)], tab[(a, 6.0)]) for a in alphas if (a, 2.0) in tab and (a, 6.0) in tab]
 
 
 def _differences(sections, scale: Scale, checks) -> list[str]:
@@ -104,7 +70,6 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
     from ..presets import SCALES
 
     paper = SCALES["paper"]
-    walls = _walls(sections)
     out = []
     tabs = [t for s in sections for t in s.tables if t.id.startswith("tab:z")]
     big = []
@@ -120,14 +85,14 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
                    f"is {d.mean():+.3f} on average (median |Δ|/σ = {np.median(sig):.1f}; "
                    f"{int(np.sum(sig > 3))} entries beyond 3σ). Our slabs reach L = R_S·{max(scale.r_max):g} "
                    f"against the paper's R_S·{max(paper.r_max):g}"
-                   + ("; z(L) grows with L (see the z(L) figures), so at smaller sizes z comes out smaller. "
-                      "This is the main reason for the differences; it is not a statistical fluctuation."
+                   + ("; whether the sizes explain the difference is measured at the paper's sizes by "
+                      "`levyglass reproduce --scale headline` (docs/paper), not assumed here."
                       if smaller else "."))
         far = [(tid, r) for tid, r in big if abs(r["diff_sigma"]) > 3]
         if far:
             out.append("**Entries beyond 3σ**, each with its reason:")
             for tid, r in far:
-                out.append("  - " + _far_row(tid, r, paper, walls))
+                out.append("  - " + _far_row(tid, r, paper))
     out.append(f"**Ray counts.** {scale.rays:,} rays per size ({scale.rays_small_mfp:,} at λ = 0.1) against "
                f"the paper's {_sci(paper.rays)}; our error bars are the fits' own "
                "(binomial errors per point, scaled by √(χ²/dof) when the points scatter more than that, "
@@ -144,21 +109,37 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
                    "(alpha_eff(L) grows with L for alpha > 1/2).")
     ae2 = [r for s in sections for t in s.tables if t.id == "tab:alpha_exp_2_4_6" for r in t.rows
            if r.get("rs") == 2.0 and r.get("diff_sigma") is not None]
-    if ae2 or walls is not None:
+    if ae2:
         far2 = [r for r in ae2 if abs(r["diff_sigma"]) > 3]
-        text = "**R_S = 2 and the walls.** "
-        if ae2:
-            text += (f"At R_S = 2 our alpha_exp lie {np.mean([r['ours'] - r['paper'] for r in ae2]):+.3f} "
-                     f"from the paper's on average ({len(far2)} of {len(ae2)} beyond 3σ, between "
-                     f"{min(r['ours'] for r in ae2):.2f} and {max(r['ours'] for r in ae2):.2f} against "
-                     f"the paper's {min(r['paper'] for r in ae2):.2f} to {max(r['paper'] for r in ae2):.2f}). ")
-        text += ("A disk of a slab lies wholly between its walls, so at R_S = 2 the largest disks "
-                 "(diameter up to L) fit only in a strip around x = L/2. ")
-        if walls is not None:
-            text += f"ext:walls measures it: {_walls_text(walls)}"
-        else:
-            text += "Run ext:walls to compare with periodic boxes."
+        z2 = {r["alpha"]: r["ours"] for s in sections for t in s.tables if t.id == "tab:z_d2r"
+              for r in t.rows if r.get("rs") == 2.0}
+        z6 = {r["alpha"]: r["ours"] for s in sections for t in s.tables if t.id == "tab:z_d2r"
+              for r in t.rows if r.get("rs") == 6.0}
+        both = sorted(set(z2) & set(z6))
+        text = (f"**R_S = 2.** The largest disk is as wide as the slab (its centre range is the line "
+                f"x = L/2, where it is placed as the paper's rule does). Our R_S = 2 alpha_exp lie "
+                f"{np.mean([r['ours'] - r['paper'] for r in ae2]):+.3f} from the paper's on average "
+                f"({len(far2)} of {len(ae2)} beyond 3σ).")
+        if both:
+            text += (f" Our z at R_S = 2 minus z at R_S = 6: "
+                     f"{np.mean([z2[a] - z6[a] for a in both]):+.3f} on average over α = "
+                     f"{', '.join(f'{a:g}' for a in both)} (the paper: "
+                     f"{np.mean([paper_z2 - paper_z6 for paper_z2, paper_z6 in _paper_rs_pairs(both)]):+.3f}).")
         out.append(text)
+    pin = next((s.numbers[PINNING_KEY] for s in sections if PINNING_KEY in s.numbers), None)
+    if pin is not None:
+        parts = "; ".join(f"{k}: {v:.3f}" for k, v in pin["by"].items())
+        out.append(f"**Unstated geometric choices, pinned on φ(L).** The paper states neither its trials a "
+                   f"disk nor how many radii it offers; its α_exp (tab:alpha_exp_2_4_6, R_S = 6) do not "
+                   f"depend on the rays, so ext:pinning measures them for each reading (fits up to "
+                   f"L = {pin['L_max']:g}; mean |α_exp − paper's|: {parts}). Nearest: {pin['best']}; "
+                   f"the pinned reading (ext:pinned) is {pin['pinned']}.")
+    dz = next((s.numbers["z pinned - z default"] for s in sections if "z pinned - z default" in s.numbers), None)
+    if dz:
+        m = np.mean([v[0] for v in dz.values()])
+        out.append(f"**z with the pinned choices.** z(pinned) − z(default) is {m:+.3f} on average over "
+                   f"α = {', '.join(f'{a:g}' for a in sorted(dz))} ("
+                   + ", ".join(f"{a:g}: {v[0]:+.3f} ± {v[1]:.3f}" for a, v in sorted(dz.items())) + ").")
     inj = _transmit_injection()
     out.append(f"**Injection rule.** Rays enter at x = 0 by the rule `{inj}` (uniform in angle over the "
                "inward half-plane when isotropic); the paper does not state its rule. "

@@ -30,6 +30,13 @@ class Results:
             self._cache[key] = st.read(key)
         return self._cache[key]
 
+    def has(self, s: Series) -> bool:
+        """Whether every task of series ``s`` is in one of the stores (a series that another
+        preset runs may be absent when this one runs alone)."""
+        if self._done is None:
+            self._done = [st.done_keys() for st in self.stores]
+        return all(any(t.key in done for done in self._done) for t in _series_tasks(s, self.scale))
+
     def transmission(self, s: Series, r_max: float, sample: int | None = None):
         """Merged Transmission at one size (all samples, or one)."""
         from ..tasks import as_transport

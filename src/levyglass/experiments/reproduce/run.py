@@ -29,24 +29,24 @@ def _store_dir(out: Path, scale_name: str, tasks) -> Path:
     return out / "store" / f"{scale_name}-{tasks_digest(tasks)[:10]}"
 
 
-def _earlier_stores(out: Path, scale, seed: int, alpha, exclude: Path) -> list:
-    """The stores under ``out/store`` made by earlier reproductions at the same scale (every
-    field), root seed and alpha override, for other preset lists: their tasks are the same
-    tasks (a result depends only on its key and the root seed), so a reproduction reads
-    them there and runs only the ones no store holds."""
+def _earlier_stores(out: Path, seed: int, exclude: Path) -> list:
+    """The stores under ``out/store`` made by earlier reproductions with the same root seed
+    (any scale, preset list or override): a task's result depends only on its key (every
+    parameter of the task) and the root seed, so a reproduction reads the tasks they hold
+    there and runs only the ones no store holds.  A run can so go in parts (a shorter
+    r_max series first, then the whole one)."""
     from ..store import Store
 
     found = []
-    for d in sorted((out / "store").glob(f"{scale.name}-*")):
+    for d in sorted((out / "store").glob("*-*")):
         if d == exclude or not (d / "config.json").is_file():
             continue
         try:
             st = Store.load(d)
-            rep = st.config["sweep"]["reproduce"]
+            st.config["sweep"]["reproduce"]
         except (ValueError, KeyError, TypeError):
             continue
-        if (st.seed == seed and json.dumps(rep.get("scale"), sort_keys=True)
-                == json.dumps(scale.to_dict(), sort_keys=True) and rep.get("alpha") == alpha):
+        if st.seed == seed:
             found.append(st)
     return found
 
@@ -75,7 +75,7 @@ def reproduce(scale="quick", *, only=None, out="results", seed=None, client=None
 
     t0 = time.perf_counter()
     sc = get_scale(scale, **overrides)
-    ids = list(only) if only else preset_ids()
+    ids = list(only) if only else (list(sc.presets) or preset_ids())
     for pid in ids:
         get_preset(pid)
     seed = sc.seed if seed is None else int(seed)
@@ -104,7 +104,7 @@ def reproduce(scale="quick", *, only=None, out="results", seed=None, client=None
             own = set()
     # tasks that stores of earlier reproductions (other preset lists) hold are read there
     earlier, held = [], set()
-    for st in _earlier_stores(out, sc, seed, alpha, store_dir):
+    for st in _earlier_stores(out, seed, store_dir):
         mine = (st.done_keys() & keys) - held
         if mine:
             earlier.append(st)

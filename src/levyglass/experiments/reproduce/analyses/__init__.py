@@ -15,7 +15,7 @@ map from those names to the functions (a test checks it against the presets).
 
 from __future__ import annotations
 
-from .extensions import _an_attempts, _an_walls
+from .extensions import _an_attempts, _an_pinned, _an_pinning
 from .fixed_filling import _an_z_fix_table, _an_z_L_fix, _an_z_rs_fix_table
 from .geometry import (_an_alpha_eff_curves, _an_alpha_exp, _an_alpha_exp_table, _an_epsilon, _an_phi,
                        _an_va)
@@ -58,7 +58,8 @@ ANALYSES = {
     "z_rs_fix_table": _an_z_rs_fix_table,
     # beyond the paper
     "attempts": _an_attempts,
-    "walls": _an_walls,
+    "pinning": _an_pinning,
+    "pinned": _an_pinned,
 }
 
 

@@ -1,6 +1,6 @@
 """Beyond the paper: how phi(L), epsilon(L) and z depend on the unstated number of
-tries of the placement rule (``ext:attempts``), and what the walls of an R_S = 2 slab do to
-its packing (``ext:walls``).
+tries of the placement rule (``ext:attempts``); the paper's unstated geometric choices pinned
+on its alpha_exp (``ext:pinning``), and z(alpha) with them (``ext:pinned``).
 """
 
 from __future__ import annotations
@@ -58,59 +58,106 @@ def _an_attempts(sec, res, scale, out, alpha):
                      "anywhere (the limit of infinitely many trials).")
 
 
-#: The key of ext:walls' numbers that the report quotes for R_S = 2 (see report._walls_text).
-WALLS_KEY = "alpha_exp by layout"
+#: The key of ext:pinning's result that the report quotes (see report._differences).
+PINNING_KEY = "pinned reading"
 
 
-def _layout(s) -> str:
-    return f"{s.box()}, R_S = {s.rs:g}"
+def _reading(s, scale) -> str:
+    strategy, attempts = s.rule(scale)
+    rule = "free" if strategy == "free" else f"{attempts:,} trials"
+    return f"{rule}, coverage {1.0 if s.coverage is None else s.coverage:g}"
 
 
-def _an_walls(sec, res, scale, out, alpha):
-    """ext:walls: phi(L) and alpha_exp in slabs at R_S = 2 and 4 and in periodic boxes at
-    R_S = 2.5, beside the paper's R_S = 2 alpha_exp."""
+def _an_pinning(sec, res, scale, out, alpha):
+    """ext:pinning: alpha_exp(alpha) at R_S = 6 for each reading of the paper's unstated
+    geometric choices (trials a disk, coverage), against the paper's R_S = 6 alpha_exp; the
+    reading with the smallest mean |alpha_exp - paper| is the pinned one."""
     from ....geometry.analysis import fit_alpha_exp
 
     ser = [s for s in sec.preset.series(scale, alpha) if s.kind == "geometry"]
-    alphas = sorted({s.alpha for s in ser})
-    layouts = sorted({(s.box(), s.rs) for s in ser}, key=lambda b: (b[0] != "slab", b[1]))
-    fig, axes = _subplots(len(alphas) + 1, 2, size=(4.8, 3.6))
-    for ax in axes[len(alphas) + 1:]:
-        ax.set_visible(False)  # a spare panel of the grid
-    axes = list(axes[:len(alphas) + 1])
+    readings = []
+    for s in ser:
+        if _reading(s, scale) not in readings:
+            readings.append(_reading(s, scale))
+    fig, axes = _subplots(2, 2, size=(4.8, 3.6))
     t = Table(sec.preset.id, sec.preset.title)
     by = {}
-    for j, a in enumerate(alphas):
-        for i, (box, rs) in enumerate(layouts):
-            s = next(x for x in ser if x.alpha == a and x.box() == box and x.rs == rs)
+    for i, rd in enumerate(readings):
+        A, AX, AXE = [], [], []
+        for s in sorted((x for x in ser if _reading(x, scale) == rd), key=lambda x: x.alpha):
             g = an_geometry_series(res, s, scale)
             fr = fit_alpha_exp(g.L.values, g.phi.values)
-            lay = _layout(s)
-            by.setdefault(lay, {})[a] = [fr.alpha_exp, fr.alpha_exp_err]
-            style = dict(color=f"C{i}", marker="os^"[i % 3], ms=3, ls="--" if box == "periodic" else "-")
-            axes[j].plot(g.L, g.phi, label=f"{lay}: α_exp = {fr.alpha_exp:.2f}", **style)
-            axes[-1].errorbar([a], [fr.alpha_exp], [fr.alpha_exp_err], fmt="os^"[i % 3], color=f"C{i}",
-                              label=lay if j == 0 else None)
-            t.add({"alpha": a, "layout": lay}, sec.preset.paper.get(a) if (box, rs) == ("slab", 2.0) else None,
-                  fr.alpha_exp, fr.alpha_exp_err, phi_L_min=float(g.phi[0]), phi_L_max=float(g.phi[-1]),
-                  L_min=float(g.L[0]), L_max=float(g.L[-1]))
-            g.attrs.update(boundary=box)
+            A.append(s.alpha), AX.append(fr.alpha_exp), AXE.append(fr.alpha_exp_err)
+            t.add({"alpha": s.alpha, "reading": rd}, sec.preset.paper.get(s.alpha), fr.alpha_exp,
+                  fr.alpha_exp_err, phi_L_max=float(g.phi[-1]), L_max=float(g.L[-1]))
             sec.data[f"phi_{_slug(s.label())}"] = g
-        axes[j].set(xscale="log", yscale="log", xlabel="L = R_S · r_max", ylabel="φ(L) = 1 − f",
-                    title=f"α = {a:g}")
-        axes[j].legend(fontsize=6)
-    pa = [(a, v) for a, v in sorted(sec.preset.paper.items()) if a in alphas]
-    if pa:
-        axes[-1].plot([a for a, _ in pa], [v for _, v in pa], "k*", ms=8, label="paper, R_S = 2")
-    axes[-1].set(xlabel="α", ylabel="α_exp from φ ∝ L^(α_exp − 1)", title="α_exp by layout")
-    axes[-1].legend(fontsize=6)
+        pa = [(a, x) for a, x in zip(A, AX) if a in sec.preset.paper]
+        d = float(np.mean([abs(x - sec.preset.paper[a]) for a, x in pa])) if pa else float("nan")
+        by[rd] = {"mean |alpha_exp - paper|": d, "alpha": A, "alpha_exp": AX, "alpha_exp_err": AXE}
+        style = dict(color=f"C{i}", marker="os^v<>"[i % 6], ms=4, ls="-" if "coverage 1," in rd + "," else "--")
+        axes[0].errorbar(A, AX, AXE, label=f"{rd}: mean |Δ| = {d:.3f}", **style)
+        axes[1].plot(A, np.array(AX) - np.array([sec.preset.paper.get(a, np.nan) for a in A]), **style)
+    pa = sorted(sec.preset.paper.items())
+    axes[0].plot([a for a, _ in pa], [v for _, v in pa], "k*", ms=9, ls="none", label="paper, R_S = 6")
+    axes[0].set(xlabel="α", ylabel="α_exp from φ(L) ∝ L^(α_exp − 1)", title="α_exp by reading")
+    axes[0].legend(fontsize=6)
+    axes[1].axhline(0.0, color="k", lw=0.7)
+    axes[1].set(xlabel="α", ylabel="α_exp − paper's", title="distance to the paper's α_exp")
     fn = f"{_slug(sec.preset.id)}.png"
     _fig(fig, out / fn)
     sec.figures.append((fn, sec.preset.what))
     sec.tables.append(t)
-    sec.numbers[WALLS_KEY] = by
-    sec.numbers["paper's R_S = 2 alpha_exp"] = {a: v for a, v in pa}
-    sec.notes.append("In a slab a disk lies wholly between the walls, so at R_S = 2 the largest disks "
-                     "(diameter up to L) fit only in a strip around x = L/2; a periodic box has no walls "
-                     "(its period must exceed 2 r_max, hence R_S = 2.5). 'paper' is the paper's R_S = 2 "
-                     "alpha_exp (tab:alpha_exp_2_4_6).")
+    best = min(by, key=lambda k: by[k]["mean |alpha_exp - paper|"])
+    from ...presets import PINNED_ATTEMPTS
+
+    sec.numbers[PINNING_KEY] = {"best": best, "by": {k: v["mean |alpha_exp - paper|"] for k, v in by.items()},
+                                "pinned": f"{PINNED_ATTEMPTS:,} trials, coverage 1",
+                                "L_max": float(max(s.sizes(scale)) * 6.0)}
+    sec.notes.append(f"Nearest the paper's α_exp at this scale: {best} (mean |Δ| "
+                     f"{by[best]['mean |alpha_exp - paper|']:.3f}); the pinned reading of ext:pinned is "
+                     f"{PINNED_ATTEMPTS:,} trials, coverage 1"
+                     + ("." if best == f"{PINNED_ATTEMPTS:,} trials, coverage 1" else
+                        " — this scale's measurement picks another reading."))
+
+
+def _an_pinned(sec, res, scale, out, alpha):
+    """ext:pinned: z(alpha) at the pinned reading beside the default one (fig:T_L_scale's
+    series) and the paper's R_S = 6 z."""
+    from ...presets import PINNED_ATTEMPTS
+
+    fig, axes = _subplots(2, 2, size=(4.8, 3.6))
+    t = Table(sec.preset.id, sec.preset.title)
+    rows = {}
+    for s in _transmit_series_of(sec.preset, scale, alpha):
+        default = Series(**{**s.__dict__, "strategy": None, "attempts": None})
+        for name, ss in (("pinned", s), ("default", default)):
+            if name == "default" and not res.has(ss):
+                continue  # the default reading is fig:T_L_scale's: not run with this preset
+            ser = res.T_series(ss)
+            fr = _fit_z(ser)
+            rows.setdefault(name, []).append((s.alpha, fr.z, fr.z_err))
+            if name == "pinned":
+                t.add({"alpha": s.alpha, "reading": f"{PINNED_ATTEMPTS:,} trials"},
+                      sec.preset.paper.get(s.alpha), fr.z, fr.z_err, L_max=float(ser["L"][-1]))
+                axes[0].errorbar(ser["L"], ser["T"], ser["T_err"], fmt="o", ms=3, label=f"α = {s.alpha:g}")
+                sec.data[f"T_{_slug(s.label())}"] = _T_dataset(ser, s)
+    for name, st in (("pinned", dict(fmt="o", color="C0")), ("default", dict(fmt="s", color="C1", mfc="none"))):
+        if name in rows:
+            a, z, e = map(np.array, zip(*rows[name]))
+            lab = f"{PINNED_ATTEMPTS:,} trials (pinned)" if name == "pinned" else f"{scale.attempts:,} trials (default)"
+            axes[1].errorbar(a, z, e, label=lab, **st)
+    pa = sorted(sec.preset.paper.items())
+    axes[1].plot([a for a, _ in pa], [v for _, v in pa], "k*", ms=9, ls="none", label="paper, R_S = 6")
+    axes[0].set(xscale="log", yscale="log", xlabel="L = 6 r_max (units of r_min)", ylabel="T(L)",
+                title=f"T(L), {PINNED_ATTEMPTS:,} trials a disk")
+    axes[0].legend(fontsize=6)
+    axes[1].set(xlabel="α", ylabel="z from T(L) ∝ L^−(z−1)", title="z(α): pinned and default readings")
+    axes[1].legend(fontsize=6)
+    fn = f"{_slug(sec.preset.id)}.png"
+    _fig(fig, out / fn)
+    sec.figures.append((fn, sec.preset.what))
+    sec.tables.append(t)
+    if "pinned" in rows and "default" in rows:
+        dz = {a: (zp - zd, float(np.hypot(ep, ed))) for (a, zp, ep), (_, zd, ed) in
+              zip(sorted(rows["pinned"]), sorted(rows["default"]))}
+        sec.numbers["z pinned - z default"] = {a: [v[0], v[1]] for a, v in dz.items()}
