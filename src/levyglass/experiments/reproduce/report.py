@@ -12,6 +12,7 @@ import numpy as np
 
 from ..._files import atomic_write
 from ..presets import Scale
+from ..._provenance import provenance_line
 from .analyses.extensions import PINNING_KEY
 from .output import _jsonable, _slug
 
@@ -45,7 +46,9 @@ def _far_row(tid, r, paper) -> str:
     """One z-table entry more than 3 sigma from the paper's, with the reason that fits it."""
     what = ", ".join(f"{k} = {r[k]:g}" for k in ("alpha", "rs", "mfp", "fill") if r.get(k) is not None)
     L_max = r.get("L_max", float("nan"))
-    L_paper = r.get("rs", 6.0) * max(paper.r_max)
+    # the paper's largest slab: R_S r_max = 6 * 1500 at maximal filling, L = 1.2 10^4 at
+    # fixed filling (Sec. V: "the maximum size L = 1.2 10^4")
+    L_paper = 1.2e4 if r.get("fill") is not None else r.get("rs", 6.0) * max(paper.r_max)
     head = f"{tid} ({what}): {r['ours']:.3f} ± {r['err']:.3f} against {r['paper']:.2f} ({r['diff_sigma']:+.1f}σ). "
     if r["ours"] < r["paper"] and L_max < L_paper:
         return head + (f"Below the paper's; our fit reaches L = {L_max:g}, the paper's {L_paper:g}: the "
@@ -170,13 +173,14 @@ def write_report(out: Path, sections, scale: Scale, checks, seconds: float, stor
                 (f" ({n_run} tasks)" if n_run is not None else ""))
              + "; results " + ("stores " if len(store_dirs) > 1 else "store ")
              + ", ".join(f"`{Path(d).relative_to(out)}`" for d in store_dirs) + ".", "",
+             provenance_line(), "",
              f"Sizes: r_max ∈ {list(scale.r_max)} (L = R_S·r_max), {scale.rays:,} rays per size, "
              f"{scale.samples} packing sample(s) per size. The paper: r_max up to {max(paper.r_max):g}, "
              f"{paper.rays:,} rays.", "",
              f"Packing: {_rule_text(scale)} (`strategy={scale.strategy!r}`"
              + (f", `attempts={scale.attempts}`" if scale.strategy == "trials" else "") + ").", "",
-             *(["**At this scale the sizes are smaller than the paper's; since z(L) grows with L, our z "
-                "come out smaller than the paper's** (see *Where we differ*).", ""]
+             *([f"**At this scale the slabs are smaller than the paper's** (r_max ≤ {max(scale.r_max):g} "
+                f"against {max(paper.r_max):g}); *Where we differ* says what that does and does not explain.", ""]
                if max(scale.r_max) < max(paper.r_max) else []),
              "## Headline checks", "", "| statement | value | holds |", "|---|---|---|"]
     for k, (v, ok) in checks.items():

@@ -83,7 +83,7 @@ def _an_alpha_eff_curves(sec, res, scale, out, alpha):
     _fig(fig, out / fn)
     sec.figures.append((fn, sec.preset.what))
     for a in (0.3, 0.5, 0.8, 1.2):
-        sec.numbers[f"alpha_eff(alpha={a}, L=6000)"] = float(alpha_eff(a, 1000.0))
+        sec.numbers[f"alpha_eff(alpha={a}) at r_max = 1000 (L = 6 r_max = 6000)"] = float(alpha_eff(a, 1000.0))
 
 
 def _an_epsilon(sec, res, scale, out, alpha):

@@ -7,6 +7,13 @@ from __future__ import annotations
 import numpy as np
 
 from ._common import _fit_z, _transmit_series_of, _zdict
+
+
+def _ours(scale, boxes) -> str:
+    """Our periodic boxes, for a caption that repeats the paper's sizes."""
+    return ("Ours: " + "; ".join(f"{ss.label()}, L = R_S·r_max = {ss.rs * scale.spread_r_max:g} "
+                                f"(r_max = {scale.spread_r_max:g})" for ss in boxes)
+            + f", {scale.walkers:,} walkers.")
 from ..output import _fig, _slug, _subplots
 
 
@@ -15,7 +22,7 @@ def _an_collapse(sec, res, scale, out, alpha):
     from ....plots import draw_curves
 
     sp = sec.preset.spec
-    fig, axes = _subplots(2, 2)
+    fig, axes = _subplots(3, 3)
     # (a) T(L, t), alpha = 1.2
     s = [x for x in _transmit_series_of(sec.preset, scale) if x.alpha == sp["t_alpha"]][0]
     ser = res.T_series(s)
@@ -39,10 +46,10 @@ def _an_collapse(sec, res, scale, out, alpha):
         sec.notes.append(f"collapse fit of T(L,t) failed: {e}")
     # (b) P(r, t), alpha = 0.8
     ss = [x for x in sec.preset.series(scale) if x.kind == "spread" and x.alpha == sp["prt_alpha"]][0]
-    _prt_panel(sec, res, scale, ss, axes[1])
+    _prt_panel(sec, res, scale, ss, axes[1], ax_best=axes[2])
     fn = f"{_slug(sec.preset.id)}.png"
     _fig(fig, out / fn)
-    sec.figures.append((fn, sec.preset.what))
+    sec.figures.append((fn, f"{sec.preset.what} {_ours(scale, [ss])}"))
 
 
 def _prt_z_series(sec, scale, ss, alpha=None):
@@ -53,12 +60,15 @@ def _prt_z_series(sec, scale, ss, alpha=None):
     return min(ts, key=lambda x: abs(x.rs - ss.rs)) if ts else None
 
 
-def _prt_panel(sec, res, scale, ss, ax, alpha=None, tag=""):
+def _prt_panel(sec, res, scale, ss, ax, alpha=None, tag="", ax_best=None):
     """P(r, t) of ``ss`` rescaled with l(t) = t^(1/z), z from the T(L) fit of the matching
-    slab series (paper Figs. prt_T_t b, prt_lambda, res_d2r_fig); the z minimising the
-    collapse is a secondary number."""
+    slab series (paper Figs. prt_T_t b, prt_lambda, res_d2r_fig), fitted over the same
+    large-L sizes as the z tables (tab:z_mfp_max); on ``ax_best`` the same curves at the z
+    that minimises the collapse, each with its quality number (lower is better).  The
+    late-time MSD slope gives a third z (MSD ~ t^(2/z))."""
     from ....analysis.scaling import collapse_prt, fit_z_collapse
     from ....plots import draw_curves
+    from ._common import _large_lo
 
     spr = res.spread(ss)
     times = np.asarray(spr.times)
@@ -70,18 +80,15 @@ def _prt_panel(sec, res, scale, ss, ax, alpha=None, tag=""):
     if ts is None:
         sec.notes.append(f"P(r,t) {ss.label()}: no slab series at maximal filling to take z from")
     else:
-        try:
-            fr = _fit_z(res.T_series(ts))
-            z, z_err = fr.z, fr.z_err
-            sec.numbers[f"{tag}z from T(L) for P(r,t) ({ss.label()})"] = {
-                **_zdict(fr), "series": ts.label()}
-        except Exception as e:  # noqa: BLE001
-            sec.notes.append(f"P(r,t) {ss.label()}: T(L) fit of {ts.label()} failed: {e}")
+        ser = res.T_series(ts)
+        fr = _fit_z(ser, _large_lo(len(ser["L"]), scale))
+        z, z_err = fr.z, fr.z_err
+        sec.numbers[f"{tag}z from T(L) for P(r,t) ({ss.label()})"] = {**_zdict(fr), "series": ts.label()}
     try:
         cf = fit_z_collapse(collapse_prt, spr.r_edges, p_rt, times, counts=True, n_boot=20)
         sec.numbers[f"{tag}z minimising the P(r,t) collapse ({ss.label()})"] = [cf.z, cf.z_err]
         sec.numbers[f"{tag}P(r,t) collapse quality at its minimum ({ss.label()})"] = cf.quality
-    except Exception as e:  # noqa: BLE001
+    except (ValueError, RuntimeError, FloatingPointError) as e:
         cf = None
         sec.notes.append(f"collapse fit of P(r,t) failed: {e}")
     if z is None:  # no T(L): fall back on the collapse's own z, and say so in the title
@@ -90,11 +97,17 @@ def _prt_panel(sec, res, scale, ss, ax, alpha=None, tag=""):
         src = "from T(L)"
     c = collapse_prt(spr.r_edges, p_rt, times, z, counts=True)
     sec.numbers[f"{tag}P(r,t) collapse quality at z {src} ({ss.label()})"] = c.quality
-    draw_curves(ax, c.xs, c.ys, c.yerrs, c.labels, fmt="-", lw=0.7)
-    ax.set(xscale="log", yscale="log", xlabel="r / t^(1/z)", ylabel="t^(1/z) P(r, t)",
-           title=f"P(r,t) {ss.label()}\nz = {z:.2f} ± {z_err:.2f} {src}, collapse {c.quality:.3g}")
-    ax.title.set_fontsize(7)
-    ax.legend(fontsize=5, ncol=2)
+    panels = [(ax, c, z, z_err, src)]
+    if ax_best is not None and cf is not None:
+        panels.append((ax_best, collapse_prt(spr.r_edges, p_rt, times, cf.z, counts=True), cf.z, cf.z_err,
+                       "minimising the collapse"))
+    for a, cc, zz, ee, how in panels:
+        draw_curves(a, cc.xs, cc.ys, cc.yerrs, cc.labels, fmt="-", lw=0.7)
+        a.set(xscale="log", yscale="log", xlabel="r / t^(1/z)  (r, t in units of r_min)",
+              ylabel="t^(1/z) P(r, t)",
+              title=f"P(r,t) {ss.label()}\nz = {zz:.2f} ± {ee:.2f} {how}; collapse quality {cc.quality:.3g}")
+        a.title.set_fontsize(7)
+        a.legend(fontsize=5, ncol=2, title="t")
     # mean square displacement exponent at late times: msd ~ t^(2/z)
     msd = np.asarray(spr.msd)
     tt = np.asarray(spr.times)
@@ -104,6 +117,17 @@ def _prt_panel(sec, res, scale, ss, ax, alpha=None, tag=""):
 
         f = fit_power_law(tt[m], msd[m], np.asarray(spr.msd_error)[m])
         sec.numbers[f"{tag}MSD exponent 2/z at late times ({ss.label()})"] = [f.exponent, f.exponent_err]
+        z_msd = 2.0 / f.exponent
+        sec.numbers[f"{tag}z from the late-time MSD, 2/slope ({ss.label()})"] = [
+            z_msd, 2.0 * f.exponent_err / f.exponent ** 2]
+        sec.notes.append(
+            f"{ss.label()}: z = {z:.2f} ({src}), {cf.z:.2f} (best collapse), " if cf is not None else
+            f"{ss.label()}: z = {z:.2f} ({src}), ")
+        sec.notes[-1] += (f"{z_msd:.2f} from the MSD slope over t ≥ {tt.max() / 30:.3g} "
+                          f"(t_max = {tt.max():.3g}, r_max = {scale.spread_r_max:g}). The MSD is the second "
+                          "moment of P(r, t); if P = l⁻¹ f(r/l) with l = t^(1/z) it grows as t^(2/z) only "
+                          "while f's second moment is finite, and the flights across the largest disks "
+                          "(up to 2 r_max) weigh on it far more than on the bulk of P that the collapse fits.")
     import xarray as xr
 
     sec.data[f"spread_{_slug(ss.label())}"] = xr.Dataset(
@@ -112,21 +136,22 @@ def _prt_panel(sec, res, scale, ss, ax, alpha=None, tag=""):
 
 
 def _an_prt_lambda(sec, res, scale, out, alpha):
-    fig, axes = _subplots(2)
-    for ax, ss in zip(axes, [x for x in sec.preset.series(scale, alpha) if x.kind == "spread"]):
-        _prt_panel(sec, res, scale, ss, ax, alpha)
+    fig, axes = _subplots(4, 2)
+    boxes = [x for x in sec.preset.series(scale, alpha) if x.kind == "spread"]
+    for i, ss in enumerate(boxes[:2]):
+        _prt_panel(sec, res, scale, ss, axes[2 * i], alpha, ax_best=axes[2 * i + 1])
     fn = f"{_slug(sec.preset.id)}.png"
     _fig(fig, out / fn)
-    sec.figures.append((fn, sec.preset.what))
+    sec.figures.append((fn, f"{sec.preset.what} {_ours(scale, boxes)}"))
 
 
 def _an_prt_rs2(sec, res, scale, out, alpha):
-    fig, (ax,) = _subplots()
+    fig, (ax, ax_best) = _subplots(2, 2)
     ss = [x for x in sec.preset.series(scale, alpha) if x.kind == "spread"][0]
-    _prt_panel(sec, res, scale, ss, ax, alpha)
+    _prt_panel(sec, res, scale, ss, ax, alpha, ax_best=ax_best)
     fn = f"{_slug(sec.preset.id)}.png"
     _fig(fig, out / fn)
-    sec.figures.append((fn, sec.preset.what))
+    sec.figures.append((fn, f"{sec.preset.what} {_ours(scale, [ss])}"))
     ts = _prt_z_series(sec, scale, ss, alpha)
     sec.notes.append("A periodic box cannot have R_S = 2 exactly (the largest disk would touch its own "
                      "image, and transport needs each period to exceed 2 r_max plus two index cells); "

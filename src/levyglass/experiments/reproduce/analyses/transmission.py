@@ -35,6 +35,9 @@ def _an_t_and_phi(sec, res, scale, out, alpha):
             xx = ser["L"][sl]
             axes[0].plot(xx, fr.predict(xx), "-", label=f"{side}: z={fr.z:.2f}±{fr.z_err:.2f}")
         sec.numbers["L_D (break of the two-segment power law of phi(L); the paper: ~650)"] = float(ser["L"][k])
+        sec.notes.append(f"L_D: the break of the best two-segment power law of φ(L) lies at L = {ser['L'][k]:g} "
+                         f"here against the paper's ~650 (our sizes are L = {', '.join(f'{v:g}' for v in ser['L'])}: "
+                         "the break can only fall on one of them).")
         sec.numbers["z below L_D"] = _zdict(fr1)
         sec.numbers["z above L_D"] = _zdict(fr2)
         axes[1].axvline(ser["L"][k], ls="--", color="k", label=f"L_D = {ser['L'][k]:g}")
@@ -78,10 +81,14 @@ def _an_z_L(sec, res, scale, out, alpha, fill=False):
     from ....analysis.scaling import z_ansatz
 
     fig, (ax,) = _subplots(size=(6, 4.2))
-    for s in _transmit_series_of(sec.preset, scale, alpha):
+    series = _transmit_series_of(sec.preset, scale, alpha)
+    fills = {s.fill for s in series}
+    for s in series:
         ser = res.T_series(s)
         w = z_windows(ser["L"], ser["T"], ser["T_err"], width=min(4, len(ser["L"])), step=1)
-        ax.errorbar(w.L_mid, w.z, w.z_err, fmt="o-", ms=3, label=s.label())
+        # a filling common to every line is in the title already
+        lab = s.label().replace(f", f={s.fill:g}", "") if len(fills) == 1 and s.fill is not None else s.label()
+        ax.errorbar(w.L_mid, w.z, w.z_err, fmt="o-", ms=3, label=lab)
         sec.numbers[f"z(L) {s.label()}"] = {f"{lm:g}": [float(z), float(e)] for lm, z, e in zip(w.L_mid, w.z, w.z_err)}
         if not fill:
             ax.axhline(z_ansatz(s.alpha), ls=":", lw=0.6)
@@ -178,4 +185,5 @@ def _an_ps_3lambda(sec, res, scale, out, alpha):
     axes[1].legend(fontsize=6)
     fn = f"{_slug(sec.preset.id)}.png"
     _fig(fig, out / fn)
-    sec.figures.append((fn, sec.preset.what))
+    L_ours = ", ".join(sorted({f"{s.rs * s.sizes(scale)[-1]:g}" for s in _transmit_series_of(sec.preset, scale, alpha)}))
+    sec.figures.append((fn, f"{sec.preset.what} Ours: p_s at our largest slab, L = {L_ours}."))
