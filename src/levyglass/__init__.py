@@ -45,6 +45,8 @@ _LAZY = {
     "steps": "levyglass.transport.observables",
     "StepLengths": "levyglass.transport.results",
     "trajectories": "levyglass.transport.observables",
+    "annealed": "levyglass.transport.annealed",
+    "StepLaw": "levyglass.transport.annealed",
     # analysis
     "fit_power_law": "levyglass.analysis.fits",
     "fit_z": "levyglass.analysis.fits",

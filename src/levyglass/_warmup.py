@@ -62,6 +62,7 @@ def warm_up() -> float:
     lg.spread(box, 50, times=[5.0, 20.0], seed=1)
     lg.steps(slab, 50, seed=1)
     lg.trajectories(slab, 2, seed=1)
+    lg.annealed(24.0, 50, lg.StepLaw.pareto(1.0), seed=1)
     return time.perf_counter() - t0
 
 

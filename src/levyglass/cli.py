@@ -27,6 +27,7 @@ _COMMAND_MODULES = (
     "levyglass.commands.sweep",
     "levyglass.commands.reproduce",
     "levyglass.commands.collect",
+    "levyglass.commands.annealed",
 )
 
 
