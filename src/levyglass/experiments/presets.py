@@ -20,7 +20,8 @@ Scales
 ``headline``
     The paper's headline column at the paper's sizes: z(alpha), z(L) and phi(L) at maximal
     filling, R_S = 6, lambda = 1, alpha = 0.4 ... 1.8, r_max = 10 ... 1500 (L = 60 ... 9000,
-    the paper's eleven sizes), 10^6 rays a size in batches of 10^5.  It runs only its own
+    the paper's eleven sizes), 10^6 rays a size in batches of 10^5, with the pinned reading
+    (ext:pinned) and the annealed walk (ext:annealed) beside it.  It runs only its own
     presets (:attr:`Scale.presets`); its store resumes, so it can run in parts.
 
 Overrides
@@ -202,7 +203,7 @@ SCALES = {
         geometry_alphas=(0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8),
         large_fit_points=6,
         presets=("fig:T_L_scale", "fig:z_L_fmax", "fig:z_alpha_eff", "fig:alpha_eff_exp",
-                 "ext:pinned"),
+                 "ext:pinned", "ext:annealed"),
     ),
 }
 
@@ -520,6 +521,12 @@ _EXTENSIONS += [
            spec={"alpha_series": True, "kinds": ("transmit", "geometry"),
                  "rules": (("trials", PINNED_ATTEMPTS),)},
            paper={a: v for (a, rs), v in PAPER_TABLES["tab:z_d2r"].items() if rs == 6.0}),
+    Preset("ext:annealed", "table", "Quenched against annealed: the glass beside a Lévy walk",
+           "Not in the paper: T(L) of the glass (maximal filling, R_S = 6, lambda = 1) and of an "
+           "annealed walk whose steps are drawn independently from the glass's own measured step "
+           "law, for 0.4 <= alpha <= 1.8; z_quenched and z_annealed against alpha beside 1 + alpha/2 "
+           "and 2/(2 - alpha_exp); the time-resolved transmission of both.", "annealed",
+           spec={"alpha_series": True, "kinds": ("transmit", "annealed", "geometry")}),
 ]
 
 PRESETS = {p.id: p for p in _PRESETS + _EXTENSIONS}

@@ -277,6 +277,32 @@ def spread_task(pack: dict, *, mfp: float, n_walkers: int, times, sample: int, b
     return Task("spread", key, params)
 
 
+def annealed_task(pack: dict, *, mfp: float, n_rays: int, law_rays: int, sample: int,
+                  batch: int = 0) -> Task:
+    """The annealed walk beside packing sample ``sample``: ``law_rays`` rays through the
+    glass measure its step law (:meth:`StepLaw.measured`), then ``n_rays`` walkers with
+    independent steps from it cross a slab of the same thickness
+    (:func:`levyglass.annealed`)."""
+    from .._validation import check_int, check_real
+
+    pack = check_pack(pack)
+    if pack.get("boundary", "slab") != "slab":
+        raise ValueError("annealed tasks need a slab (boundary 'slab'): the glass's steps and "
+                         "its thickness come from it")
+    mfp = check_real("mfp", mfp, lo=0.0, lo_open=True)
+    n_rays = check_int("n_rays", n_rays, lo=1)
+    law_rays = check_int("law_rays", law_rays, lo=1)
+    from ..transport.observables import check_run_size
+
+    check_run_size(n_rays)
+    check_run_size(law_rays)
+    params = {"pack": pack, "mfp": mfp, "n_rays": n_rays, "law_rays": law_rays,
+              "sample": _check_index("sample", sample), "batch": _check_index("batch", batch)}
+    key = make_key("annealed", {**pack, "mfp": mfp, "n_rays": n_rays, "law_rays": law_rays,
+                                "sample": sample, "batch": batch})
+    return Task("annealed", key, params)
+
+
 def _check_options(fname: str, options: dict, fixed: set) -> None:
     """Refuse keywords that ``levyglass.<fname>`` does not take (when it is importable)."""
     try:
@@ -553,8 +579,28 @@ def run_spread(params: dict, seed: int, key: str):
     return _run_transport(params, seed, key, "spread", "n_walkers")
 
 
+def run_annealed(params: dict, seed: int, key: str):
+    """The ``annealed`` kind: the glass's step law from ``law_rays`` rays through the
+    (cached) packing, then :func:`levyglass.annealed` in a slab of its thickness, with the
+    same seed and another stream key: ``Transmission.to_dataset()`` as accumulators."""
+    from ..transport.annealed import StepLaw, annealed
+    from ..transport.observables import transmit
+
+    t0 = time.perf_counter()
+    packing, built = cached_packing(params["pack"], params["packing_seed"])
+    t1 = time.perf_counter()
+    glass = transmit(packing, params["law_rays"], mfp=params["mfp"], seed=seed, workers=1,
+                     key=(key, "law"))
+    res = annealed(packing.lx, params["n_rays"], StepLaw.measured(glass), seed=seed, workers=1,
+                   key=key)
+    t2 = time.perf_counter()
+    return accumulators(res.to_dataset()), {"packing_built": built, "pack_seconds": t1 - t0,
+                                            "run_seconds": t2 - t1}
+
+
 #: kind -> fn(params, seed, key) -> Dataset or (Dataset, info)
-KINDS = {"toy": run_toy, "geometry": run_geometry, "transmit": run_transmit, "spread": run_spread}
+KINDS = {"toy": run_toy, "geometry": run_geometry, "transmit": run_transmit, "spread": run_spread,
+         "annealed": run_annealed}
 
 
 def register_kind(name: str, fn) -> None:

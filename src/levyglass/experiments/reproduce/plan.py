@@ -6,7 +6,7 @@ from ..presets import (Scale, Series, get_preset, log_times)
 
 
 def _series_tasks(s: Series, scale: Scale):
-    from ..tasks import geometry_task, spread_task, transmit_task
+    from ..tasks import annealed_task, geometry_task, spread_task, transmit_task
 
     out = []
     for r_max in (s.sizes(scale) if s.kind != "spread" else ()):
@@ -19,6 +19,12 @@ def _series_tasks(s: Series, scale: Scale):
                 per = max(1, rays // scale.batches)
                 for b in range(scale.batches):
                     out.append(transmit_task(pk, mfp=s.mfp, n_rays=per, sample=sample, batch=b))
+            elif s.kind == "annealed":
+                # as many walkers as the glass has rays; its law from a tenth of them a batch
+                per = max(1, scale.rays // scale.batches)
+                for b in range(scale.batches):
+                    out.append(annealed_task(pk, mfp=s.mfp, n_rays=per, law_rays=max(1000, per // 10),
+                                             sample=sample, batch=b))
     if s.kind == "spread":
         pk = s.pack_params(scale.spread_r_max, scale)
         per = max(1, scale.walkers // scale.batches)
@@ -43,6 +49,8 @@ def build_tasks(ids, scale: Scale, alpha=None):
         L = p["pack"]["rs"] * p["pack"]["r_max"]
         if t.kind == "transmit":
             return p["n_rays"] * L / p["mfp"] ** 0.5
+        if t.kind == "annealed":
+            return p["law_rays"] * L / p["mfp"] ** 0.5
         if t.kind == "spread":
             return p["n_walkers"] * max(p["times"]) / p["mfp"] ** 0.5
         return L * L * p["pack"]["aspect"] * 0.3

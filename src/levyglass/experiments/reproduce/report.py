@@ -13,7 +13,7 @@ import numpy as np
 from ..._files import atomic_write
 from ..presets import Scale
 from ..._provenance import provenance_line
-from .analyses.extensions import PINNING_KEY
+from .analyses.extensions import ANNEALED_KEY, PINNING_KEY
 from .output import _jsonable, _slug
 
 
@@ -143,6 +143,16 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
         out.append(f"**z with the pinned choices.** z(pinned) − z(default) is {m:+.3f} on average over "
                    f"α = {', '.join(f'{a:g}' for a in sorted(dz))} ("
                    + ", ".join(f"{a:g}: {v[0]:+.3f} ± {v[1]:.3f}" for a, v in sorted(dz.items())) + ").")
+    ann = next((s.numbers[ANNEALED_KEY] for s in sections if ANNEALED_KEY in s.numbers), None)
+    if ann:
+        far = {a: v for a, v in ann.items() if v[1] > 0 and abs(v[0]) > 3 * v[1]}
+        out.append("**Quenched against annealed (ext:annealed).** z_annealed − z_quenched: "
+                   + ", ".join(f"α = {a}: {v[0]:+.3f} ± {v[1]:.3f}" for a, v in ann.items())
+                   + f"; {len(far)} of {len(ann)} beyond 3σ"
+                   + (f" (α = {', '.join(far)}): there the glass's correlated steps and independent "
+                      "steps from the same law cross the slab differently." if far else
+                      ": within the errors, independent steps from the glass's law cross the slab "
+                      "as the glass does."))
     inj = _transmit_injection()
     out.append(f"**Injection rule.** Rays enter at x = 0 by the rule `{inj}` (uniform in angle over the "
                "inward half-plane when isotropic); the paper does not state its rule. "

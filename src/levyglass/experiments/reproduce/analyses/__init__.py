@@ -15,7 +15,7 @@ map from those names to the functions (a test checks it against the presets).
 
 from __future__ import annotations
 
-from .extensions import _an_attempts, _an_pinned, _an_pinning
+from .extensions import _an_annealed, _an_attempts, _an_pinned, _an_pinning
 from .fixed_filling import _an_z_fix_table, _an_z_L_fix, _an_z_rs_fix_table
 from .geometry import (_an_alpha_eff_curves, _an_alpha_exp, _an_alpha_exp_table, _an_epsilon, _an_phi,
                        _an_va)
@@ -60,6 +60,7 @@ ANALYSES = {
     "attempts": _an_attempts,
     "pinning": _an_pinning,
     "pinned": _an_pinned,
+    "annealed": _an_annealed,
 }
 
 

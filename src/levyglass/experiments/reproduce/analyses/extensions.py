@@ -161,3 +161,72 @@ def _an_pinned(sec, res, scale, out, alpha):
         dz = {a: (zp - zd, float(np.hypot(ep, ed))) for (a, zp, ep), (_, zd, ed) in
               zip(sorted(rows["pinned"]), sorted(rows["default"]))}
         sec.numbers["z pinned - z default"] = {a: [v[0], v[1]] for a, v in dz.items()}
+
+
+def _an_annealed(sec, res, scale, out, alpha):
+    """ext:annealed: T(L) of the glass and of its annealed walk (independent steps from the
+    glass's own measured step law, the same slab and injection), z_quenched and z_annealed
+    against alpha beside 1 + alpha/2 (independent Pareto steps) and 2/(2 - alpha_exp) (the
+    paper's ansatz on the measured alpha_exp), and the time-resolved transmission of both
+    at the largest slab."""
+    from ....analysis.scaling import z_ansatz
+    from ....geometry.analysis import fit_alpha_exp
+
+    ser_all = sec.preset.series(scale, alpha)
+    glass = sorted((s for s in ser_all if s.kind == "transmit"), key=lambda s: s.alpha)
+    fig, axes = _subplots(3, 3, size=(4.6, 3.6))
+    t = Table(sec.preset.id, sec.preset.title)
+    A, ZQ, ZQE, ZA, ZAE, AX = [], [], [], [], [], []
+    for j, s in enumerate(glass):
+        sa = Series(**{**s.__dict__, "kind": "annealed"})
+        sq, sn = res.T_series(s), res.T_series(sa)
+        fq, fa = _fit_z(sq), _fit_z(sn)
+        g = an_geometry_series(res, Series(**{**s.__dict__, "kind": "geometry"}), scale)
+        ax_fit = fit_alpha_exp(g.L.values, g.phi.values)
+        col = f"C{j % 10}"
+        axes[0].errorbar(sq["L"], sq["T"], sq["T_err"], fmt="o", ms=3, color=col, label=f"α = {s.alpha:g}")
+        axes[0].errorbar(sn["L"], sn["T"], sn["T_err"], fmt="s", ms=3, mfc="none", color=col)
+        d, de = fa.z - fq.z, float(np.hypot(fa.z_err, fq.z_err))
+        t.add({"alpha": s.alpha}, None, fa.z - fq.z, de, z_quenched=fq.z, z_quenched_err=fq.z_err,
+              z_annealed=fa.z, z_annealed_err=fa.z_err, one_plus_half_alpha=1 + s.alpha / 2,
+              ansatz_alpha_exp=float(z_ansatz(ax_fit.alpha_exp)), alpha_exp=ax_fit.alpha_exp)
+        A.append(s.alpha), ZQ.append(fq.z), ZQE.append(fq.z_err), ZA.append(fa.z), ZAE.append(fa.z_err)
+        AX.append(ax_fit.alpha_exp)
+        sec.data[f"T_{_slug(s.label())}"] = _T_dataset(sq, s)
+        sec.data[f"T_annealed_{_slug(s.label())}"] = _T_dataset(sn, sa)
+        # time-resolved transmission at the largest slab, per unit time
+        L_max = s.sizes(scale)[-1]
+        for tr, style in ((res.transmission(s, L_max), "-"), (res.transmission(sa, L_max), "--")):
+            e = np.asarray(tr.time_edges)
+            h = np.asarray(tr.time_hist_transmitted, dtype=float) / tr.n_rays / np.diff(e)
+            m = h > 0
+            c = np.sqrt(e[:-1] * e[1:])
+            axes[2].plot(c[m], h[m], style, color=col, lw=0.8)
+    A, ZQ, ZQE, ZA, ZAE, AX = map(np.array, (A, ZQ, ZQE, ZA, ZAE, AX))
+    axes[0].set(xscale="log", yscale="log", xlabel="L = R_S r_max (units of r_min)", ylabel="T(L)",
+                title="T(L): glass (filled) and annealed walk (open)")
+    axes[0].legend(fontsize=6, ncol=2)
+    axes[1].errorbar(A, ZQ, ZQE, fmt="o", label="z quenched (the glass)")
+    axes[1].errorbar(A, ZA, ZAE, fmt="s", mfc="none", label="z annealed (its steps, independent)")
+    aa = np.linspace(0.0, 2.0, 100)
+    axes[1].plot(aa, 1 + aa / 2, "k:", lw=0.8, label="1 + α/2 (Lévy walk)")
+    axes[1].plot(A, z_ansatz(np.minimum(AX, 1.0)), "k^", ms=4, mfc="none", label="2/(2 − α_exp), ansatz")
+    axes[1].axhline(2.0, color="gray", lw=0.5)
+    axes[1].set(xlabel="α", ylabel="z from T(L) ∝ L^−(z−1)", title="quenched against annealed")
+    axes[1].legend(fontsize=6)
+    axes[2].set(xscale="log", yscale="log", xlabel="exit time t (units of r_min; speed 1)",
+                ylabel="T(L, t) per unit time", title="time-resolved T at the largest L (dashed: annealed)")
+    fn = f"{_slug(sec.preset.id)}.png"
+    _fig(fig, out / fn)
+    sec.figures.append((fn, sec.preset.what))
+    sec.tables.append(t)
+    sec.numbers[ANNEALED_KEY] = {f"{a:g}": [float(za - zq), float(np.hypot(ea, eq))]
+                                 for a, zq, eq, za, ea in zip(A, ZQ, ZQE, ZA, ZAE)}
+    sec.notes.append("'ours' is z_annealed − z_quenched ± the two fits' errors combined; the annealed "
+                     "walk draws every step afresh from the step-length law its glass measured at the "
+                     "same size (law from a tenth of the glass's rays a batch, cut-off included), so any "
+                     "difference is the correlation of the glass's steps.")
+
+
+#: The key of ext:annealed's result that the report quotes.
+ANNEALED_KEY = "z annealed - z quenched"
