@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 from scipy.special import gammainc
 
-from levyglass.analysis.scaling import (collapse_prt, collapse_quality, collapse_quality_binned,
+from levyglass.fitting.scaling import (collapse_prt, collapse_quality, collapse_quality_binned,
                                         fit_z_collapse)
 from levyglass.experiments import presets as ps
 from levyglass.transport.observables import _r_edges
@@ -204,7 +204,7 @@ def test_prt_panels_use_z_from_T(tmp_path, monkeypatch):
 
 
 def test_prt_lambda_panels_take_z_from_their_own_lambda(tmp_path, monkeypatch):
-    import levyglass.analysis.scaling as scaling
+    import levyglass.fitting.scaling as scaling
     from levyglass.experiments.reproduce.analyses import spread
     from levyglass.experiments.reproduce.sections import Section
 

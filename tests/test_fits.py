@@ -1,4 +1,4 @@
-"""Tests of levyglass.analysis.fits and levyglass.analysis.scaling on synthetic data."""
+"""Tests of levyglass.fitting.fits and levyglass.fitting.scaling on synthetic data."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import stats
 
-from levyglass.analysis.fits import (
+from levyglass.fitting.fits import (
     FitResult,
     ZFit,
     binomial_T,
@@ -19,7 +19,7 @@ from levyglass.analysis.fits import (
     fit_z_samples,
     z_windows,
 )
-from levyglass.analysis.scaling import (
+from levyglass.fitting.scaling import (
     collapse_prt,
     collapse_quality,
     collapse_time_transmission,
@@ -364,7 +364,7 @@ def test_collapse_curvature_error_without_errors():
 def test_reprs_show_the_physics():
     import numpy as np
 
-    from levyglass.analysis.fits import fit_z
+    from levyglass.fitting.fits import fit_z
     from levyglass.geometry.analysis import fit_alpha_exp
 
     L = np.array([60.0, 120.0, 240.0, 480.0])
@@ -376,7 +376,7 @@ def test_reprs_show_the_physics():
 
 def test_fit_z_samples_floor_bounds_the_error_bars():
     """Two samples that happen to agree give no scatter: the counting error is the floor."""
-    from levyglass.analysis.fits import fit_z_samples
+    from levyglass.fitting.fits import fit_z_samples
 
     L = np.array([10.0, 20.0, 40.0, 80.0])
     T = 0.5 * L ** -0.8

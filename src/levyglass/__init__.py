@@ -45,10 +45,10 @@ _LAZY = {
     "steps": "levyglass.transport.observables",
     "StepLengths": "levyglass.transport.results",
     "trajectories": "levyglass.transport.observables",
-    # analysis
-    "fit_power_law": "levyglass.analysis.fits",
-    "fit_z": "levyglass.analysis.fits",
-    "z_windows": "levyglass.analysis.fits",
+    # fitting
+    "fit_power_law": "levyglass.fitting.fits",
+    "fit_z": "levyglass.fitting.fits",
+    "z_windows": "levyglass.fitting.fits",
     # experiments
     "run_sweep": "levyglass.experiments.sweep",
     "open_store": "levyglass.experiments.store",

@@ -425,7 +425,7 @@ def plot_z_L(L_mid, z, z_err=None, ax=None, label=None, alpha=None, marker="o"):
 
     With ``alpha`` given, the ansatz z = 2/(2 - alpha) (alpha < 1) or 2 is drawn dashed.
     """
-    from .analysis.scaling import z_ansatz
+    from .fitting.scaling import z_ansatz
 
     ax = new_axes(ax)
     line = ax.errorbar(L_mid, z, yerr=z_err, marker=marker, linestyle="-", label=label, capsize=2)
@@ -455,7 +455,7 @@ def plot_z_alpha(alpha, z, z_err=None, ax=None, alpha_eff=None, label=None, theo
     theory : bool
         Draw z = 2/(2 - alpha) (dashed) and z = 1 + alpha (solid), both capped at 2.
     """
-    from .analysis.scaling import z_ansatz, z_levy_lorentz
+    from .fitting.scaling import z_ansatz, z_levy_lorentz
 
     ax = new_axes(ax)
     ax.errorbar(alpha, z, yerr=z_err, marker="^", linestyle="none", capsize=2,
@@ -500,7 +500,7 @@ def plot_collapse(curves, ax=None, xlabel="x", ylabel="y", title=None, loglog=Tr
     Parameters
     ----------
     curves : Collapse or sequence of (x, y, label)
-        A :class:`levyglass.analysis.scaling.Collapse` (its ``xs``, ``ys``, ``yerrs``,
+        A :class:`levyglass.fitting.scaling.Collapse` (its ``xs``, ``ys``, ``yerrs``,
         ``labels``, ``quality`` and ``z`` are used), or a list of triples.
     """
     ax = new_axes(ax)

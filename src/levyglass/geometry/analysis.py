@@ -39,7 +39,7 @@ import math
 import numpy as np
 
 from .._validation import check_int
-from ..analysis.fits import FitResult, fit_power_law
+from ..fitting.fits import FitResult, fit_power_law
 
 __all__ = [
     "va_analytic",
@@ -386,7 +386,7 @@ def fit_alpha_exp(L, phi, phi_err=None, *, scale_errors=True):
     Returns
     -------
     AlphaExpFit
-        A :class:`~levyglass.analysis.fits.FitResult` with ``alpha_exp`` and ``alpha_exp_err``.
+        A :class:`~levyglass.fitting.fits.FitResult` with ``alpha_exp`` and ``alpha_exp_err``.
     """
     cls = AlphaExpFit
     if phi_err is not None:

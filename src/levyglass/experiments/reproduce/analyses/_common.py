@@ -20,7 +20,7 @@ log = logging.getLogger(__name__)
 
 def _fit_z(ser, lo=0):
     """z over sizes ser['L'][lo:], over samples when there are several, else binomial."""
-    from ....analysis.fits import fit_z, fit_z_samples
+    from ....fitting.fits import fit_z, fit_z_samples
 
     sl = slice(lo, None)
     if ser["samples"] is not None:

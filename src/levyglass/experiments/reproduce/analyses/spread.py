@@ -11,7 +11,7 @@ from ..output import _fig, _slug, _subplots
 
 
 def _an_collapse(sec, res, scale, out, alpha):
-    from ....analysis.scaling import collapse_time_transmission, fit_z_collapse
+    from ....fitting.scaling import collapse_time_transmission, fit_z_collapse
     from ....plots import draw_curves
 
     sp = sec.preset.spec
@@ -57,7 +57,7 @@ def _prt_panel(sec, res, scale, ss, ax, alpha=None, tag=""):
     """P(r, t) of ``ss`` rescaled with l(t) = t^(1/z), z from the T(L) fit of the matching
     slab series (paper Figs. prt_T_t b, prt_lambda, res_d2r_fig); the z minimising the
     collapse is a secondary number."""
-    from ....analysis.scaling import collapse_prt, fit_z_collapse
+    from ....fitting.scaling import collapse_prt, fit_z_collapse
     from ....plots import draw_curves
 
     spr = res.spread(ss)
@@ -100,7 +100,7 @@ def _prt_panel(sec, res, scale, ss, ax, alpha=None, tag=""):
     tt = np.asarray(spr.times)
     m = tt >= tt.max() / 30
     if m.sum() >= 3:
-        from ....analysis.fits import fit_power_law
+        from ....fitting.fits import fit_power_law
 
         f = fit_power_law(tt[m], msd[m], np.asarray(spr.msd_error)[m])
         sec.numbers[f"{tag}MSD exponent 2/z at late times ({ss.label()})"] = [f.exponent, f.exponent_err]

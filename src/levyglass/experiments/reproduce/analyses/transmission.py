@@ -17,7 +17,7 @@ from ..output import _fig, _slug, _subplots
 
 
 def _an_t_and_phi(sec, res, scale, out, alpha):
-    from ....analysis.fits import fit_z
+    from ....fitting.fits import fit_z
 
     s = _transmit_series_of(sec.preset, scale, alpha)[0]
     ser = res.T_series(s)
@@ -74,8 +74,8 @@ def _an_T_L_scale(sec, res, scale, out, alpha):
 
 
 def _an_z_L(sec, res, scale, out, alpha, fill=False):
-    from ....analysis.fits import z_windows
-    from ....analysis.scaling import z_ansatz
+    from ....fitting.fits import z_windows
+    from ....fitting.scaling import z_ansatz
 
     fig, (ax,) = _subplots(size=(6, 4.2))
     for s in _transmit_series_of(sec.preset, scale, alpha):
@@ -90,7 +90,7 @@ def _an_z_L(sec, res, scale, out, alpha, fill=False):
         sec.data[f"zL_{_slug(s.label())}"] = ds
         n = len(ser["L"])
         if n >= 5:  # z on the lower and the upper half of the sizes (sharing the middle one)
-            from ....analysis.fits import fit_z
+            from ....fitting.fits import fit_z
 
             h = n // 2
             lo = fit_z(ser["L"][: h + 1], ser["transmitted"][: h + 1], ser["n_rays"][: h + 1])
@@ -106,7 +106,7 @@ def _an_z_L(sec, res, scale, out, alpha, fill=False):
 
 
 def _an_z_alpha_eff(sec, res, scale, out, alpha):
-    from ....analysis.scaling import z_ansatz, z_levy_lorentz
+    from ....fitting.scaling import z_ansatz, z_levy_lorentz
 
     A, Z, ZE, AX, AXE = [], [], [], [], []
     for s in _transmit_series_of(sec.preset, scale, alpha):

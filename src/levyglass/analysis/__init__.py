@@ -1,1 +1,0 @@
-"""Analysis: power-law fits with honest errors and scaling collapses (paper §IV-V)."""
