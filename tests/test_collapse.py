@@ -171,9 +171,9 @@ class _FakeResults:
 
 
 def test_prt_panels_use_z_from_T(tmp_path, monkeypatch):
-    from levyglass.experiments.reproduce.analyses import spread
+    from levyglass.experiments.reproduce.sections import spread
     from levyglass.experiments.reproduce.output import _slug
-    from levyglass.experiments.reproduce.sections import Section
+    from levyglass.experiments.reproduce.contents import Section
 
     titles = []
     save = spread._fig
@@ -186,7 +186,7 @@ def test_prt_panels_use_z_from_T(tmp_path, monkeypatch):
     sc = ps.get_scale("quick")
     sec = Section(ps.get_preset("fig:res_d2r_fig"))
     res = _FakeResults(z_T=1.9, z_P=1.6)
-    spread._an_prt_rs2(sec, res, sc, tmp_path, None)
+    spread.analyse_prt_rs2(sec, res, sc, tmp_path, None)
     assert len(titles) == 1 and "z = 1.90 ± " in titles[0] and "from T(L)" in titles[0]
     # the R_S = 2.2 box is rescaled with z from the R_S = 2 slabs
     assert [(s.kind, s.rs, s.alpha, s.mfp, s.fill) for s in res.asked] == [("transmit", 2.0, 1.0, 1.0, None)]
@@ -205,15 +205,15 @@ def test_prt_panels_use_z_from_T(tmp_path, monkeypatch):
 
 def test_prt_lambda_panels_take_z_from_their_own_lambda(tmp_path, monkeypatch):
     import levyglass.fitting.scaling as scaling
-    from levyglass.experiments.reproduce.analyses import spread
-    from levyglass.experiments.reproduce.sections import Section
+    from levyglass.experiments.reproduce.sections import spread
+    from levyglass.experiments.reproduce.contents import Section
 
     fit = scaling.fit_z_collapse
     monkeypatch.setattr(scaling, "fit_z_collapse",
                         lambda *a, **k: fit(*a, **{**k, "error": "curvature"}))  # no bootstrap
     sec = Section(ps.get_preset("fig:prt_lambda"))
     res = _FakeResults(z_T=1.93, z_P=1.93)
-    spread._an_prt_lambda(sec, res, ps.get_scale("quick"), tmp_path, None)
+    spread.analyse_prt_lambda(sec, res, ps.get_scale("quick"), tmp_path, None)
     assert sorted((s.kind, s.rs, s.alpha, s.mfp) for s in res.asked) == [
         ("transmit", 6.0, 1.2, 0.1), ("transmit", 6.0, 1.2, 10.0)]
     zs = {k: v for k, v in sec.numbers.items() if k.startswith("z from T(L)")}

@@ -130,7 +130,7 @@ def test_report_prose_comes_from_the_configuration():
 
 
 def _section(pid, numbers=None):
-    from levyglass.experiments.reproduce.sections import Section
+    from levyglass.experiments.reproduce.contents import Section
 
     sec = Section(ps.get_preset(pid))
     sec.numbers.update(numbers or {})
@@ -255,7 +255,7 @@ def test_a_new_preset_reads_the_tasks_earlier_stores_hold(tmp_path):
 
 def test_every_preset_has_its_analysis_and_every_analysis_a_preset():
     """The explicit registry of analyses is the presets' (no name dispatched by string lookup)."""
-    from levyglass.experiments.reproduce.analyses import ANALYSES
+    from levyglass.experiments.reproduce.sections import ANALYSES
 
     named = {ps.get_preset(i).analysis for i in ps.preset_ids()}
     assert named == set(ANALYSES)

@@ -10,9 +10,9 @@ The analysis reads only stored results; it never calls a kernel.  Rerunning the 
 command reuses the store (nothing is recomputed).  One module a step:
 
 * :mod:`.plan` -- presets x scale -> tasks;
-* :mod:`.results` -- the stored results, by series;
-* :mod:`.analyses` -- one analysis a preset, by paper section, and their registry;
-* :mod:`.sections` -- what an analysis produces (numbers, tables, figures, notes);
+* :mod:`.stored` -- the stored results, read back by series;
+* :mod:`.sections` -- the paper's section analyses, one a preset, and their registry;
+* :mod:`.contents` -- what an analysis produces (numbers, tables, figures, notes);
 * :mod:`.checks` -- the paper's headline statements and their named thresholds;
 * :mod:`.report` -- ``report.md``, its prose written from the configuration;
 * :mod:`.output` -- figure and dataset helpers (CF attributes, talk-ready figures);
@@ -23,6 +23,6 @@ from __future__ import annotations
 
 from .plan import build_tasks
 from .run import reproduce
-from .sections import ReproduceResult
+from .contents import ReproduceResult
 
 __all__ = ["reproduce", "build_tasks", "ReproduceResult"]

@@ -45,7 +45,7 @@ def _walls(sections):
     by layout: {layout: {alpha: [value, error]}}), ``paper`` (the paper's R_S = 2 values,
     {alpha: value}), and the mean distance to the paper's R_S = 2 of our R_S = 2 slabs
     (``d_slab``) and of the periodic boxes (``d_box``)."""
-    from .analyses.extensions import WALLS_KEY
+    from .sections.extensions import WALLS_KEY
 
     for sec in sections:
         if WALLS_KEY in sec.numbers:

@@ -10,13 +10,13 @@ from pathlib import Path
 
 from ..._files import atomic_path
 from ..presets import get_preset, get_scale, preset_ids
-from .analyses import analyse
+from .sections import analyse
 from .checks import headline_checks
 from .output import _describe, _slug
 from .plan import build_tasks
 from .report import write_report
-from .results import Results
-from .sections import ReproduceResult, Section
+from .stored import Results
+from .contents import ReproduceResult, Section
 
 log = logging.getLogger(__name__)
 

@@ -6,17 +6,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._common import _geo_series, _log_slope, _va_all_radii, an_geometry_series
+from ._common import _geometry_series_of, _log_slope, _va_all_radii, geometry_series_dataset
 from ..output import _fig, _slug, _subplots
-from ..sections import Table
+from ..contents import Table
 
 
-def _an_phi(sec, res, scale, out, alpha):
+def analyse_phi(sec, res, scale, out, alpha):
     from ....geometry.analysis import fit_alpha_exp
 
     fig, (ax,) = _subplots()
-    for s in _geo_series(sec.preset, scale, alpha):
-        ds = an_geometry_series(res, s, scale)
+    for s in _geometry_series_of(sec.preset, scale, alpha):
+        ds = geometry_series_dataset(res, s, scale)
         ax.plot(ds.L, ds.phi, "o-", ms=4, label=f"alpha={s.alpha:g}")
         sec.data[f"phi_a{s.alpha:g}"] = ds
         fr = fit_alpha_exp(ds.L.values, ds.phi.values)
@@ -29,14 +29,14 @@ def _an_phi(sec, res, scale, out, alpha):
     sec.figures.append((fn, sec.preset.what))
 
 
-def _an_va(sec, res, scale, out, alpha):
+def analyse_va(sec, res, scale, out, alpha):
     from ....geometry.analysis import va_analytic, va_asymptotic
 
     fig, (ax,) = _subplots(size=(6, 4.5))
     worst = 0.0
     placed_over = 0.0
-    for i, s in enumerate(_geo_series(sec.preset, scale, alpha)):
-        ds = an_geometry_series(res, s, scale)
+    for i, s in enumerate(_geometry_series_of(sec.preset, scale, alpha)):
+        ds = geometry_series_dataset(res, s, scale)
         sec.data[f"va_a{s.alpha:g}"] = ds
         r = ds.r_max.values
         h = ax.plot(r, ds.va, "s", ms=3, mfc="none")
@@ -65,7 +65,7 @@ def _an_va(sec, res, scale, out, alpha):
                      "since the disks that find no room are the small ones. Dashed: the L -> inf limit.")
 
 
-def _an_alpha_eff_curves(sec, res, scale, out, alpha):
+def analyse_alpha_eff_curves(sec, res, scale, out, alpha):
     from ....geometry.analysis import alpha_eff
 
     fig, axes = _subplots(2)
@@ -86,10 +86,10 @@ def _an_alpha_eff_curves(sec, res, scale, out, alpha):
         sec.numbers[f"alpha_eff(alpha={a}, L=6000)"] = float(alpha_eff(a, 1000.0))
 
 
-def _an_epsilon(sec, res, scale, out, alpha):
+def analyse_epsilon(sec, res, scale, out, alpha):
     fig, (ax,) = _subplots()
-    for s in _geo_series(sec.preset, scale, alpha):
-        ds = an_geometry_series(res, s, scale)
+    for s in _geometry_series_of(sec.preset, scale, alpha):
+        ds = geometry_series_dataset(res, s, scale)
         sec.data[f"eps_a{s.alpha:g}"] = ds
         ax.plot(ds.L, ds.eps, "o-", ms=3, label=f"{s.alpha:g}")
         sec.numbers[f"alpha={s.alpha:g}: eps(L_min), eps(L_max)"] = [float(ds.eps[0]), float(ds.eps[-1])]
@@ -109,17 +109,17 @@ def _an_epsilon(sec, res, scale, out, alpha):
 def _alpha_exp_and_eff(res, s, scale):
     from ....geometry.analysis import alpha_eff_window, fit_alpha_exp
 
-    ds = an_geometry_series(res, s, scale)
+    ds = geometry_series_dataset(res, s, scale)
     fr = fit_alpha_exp(ds.L.values, ds.phi.values)
     sizes = s.sizes(scale)
     ae = float(alpha_eff_window(s.alpha, min(sizes), max(sizes)))
     return fr, ae, ds
 
 
-def _an_alpha_exp(sec, res, scale, out, alpha):
+def analyse_alpha_exp(sec, res, scale, out, alpha):
     fig, axes = _subplots(2, 2)
     A, AX, AXE, AE = [], [], [], []
-    for s in _geo_series(sec.preset, scale, alpha):
+    for s in _geometry_series_of(sec.preset, scale, alpha):
         fr, ae, ds = _alpha_exp_and_eff(res, s, scale)
         axes[0].plot(ds.L, ds.phi, "o", ms=3)
         axes[0].plot(ds.L, fr.predict(ds.L.values), "-", lw=0.7)
@@ -143,9 +143,9 @@ def _an_alpha_exp(sec, res, scale, out, alpha):
         sec.numbers["corr(alpha_exp, alpha_eff) for alpha >= 0.5"] = float(np.corrcoef(AX[ok], AE[ok])[0, 1])
 
 
-def _an_alpha_exp_table(sec, res, scale, out, alpha):
+def analyse_alpha_exp_table(sec, res, scale, out, alpha):
     t = Table(sec.preset.id, sec.preset.title)
-    for s in _geo_series(sec.preset, scale, alpha):
+    for s in _geometry_series_of(sec.preset, scale, alpha):
         fr, ae, _ = _alpha_exp_and_eff(res, s, scale)
         t.add({"rs": s.rs, "alpha": s.alpha}, sec.preset.paper.get((s.rs, s.alpha)),
               fr.alpha_exp, fr.alpha_exp_err, alpha_eff_formula=ae)

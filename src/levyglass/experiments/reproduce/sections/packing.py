@@ -4,14 +4,14 @@ steps, and a Lévy glass with its rays.
 
 from __future__ import annotations
 
-from ._common import _geo_series, an_geometry_series
+from ._common import _geometry_series_of, geometry_series_dataset
 from ..output import _fig, _slug, _subplots
 
 
-def _an_phi_methods(sec, res, scale, out, alpha):
+def analyse_phi_methods(sec, res, scale, out, alpha):
     fig, (ax,) = _subplots()
-    for s in _geo_series(sec.preset, scale, alpha):
-        ds = an_geometry_series(res, s, scale)
+    for s in _geometry_series_of(sec.preset, scale, alpha):
+        ds = geometry_series_dataset(res, s, scale)
         ax.plot(ds.L, ds.phi, "o-", ms=4, label=s.method)
         sec.numbers[f"phi(L_max), {s.method}"] = float(ds.phi[-1])
         sec.data[f"phi_{s.method}"] = ds
@@ -26,7 +26,7 @@ def _an_phi_methods(sec, res, scale, out, alpha):
                          f"{m['roll']:.4f} (drop and roll): the prescriptions differ little, as in the paper.")
 
 
-def _an_single_step(sec, res, scale, out, alpha):
+def analyse_single_step(sec, res, scale, out, alpha):
     from .... import trajectories
     from ....geometry.packing import pack
 
@@ -44,7 +44,8 @@ def _an_single_step(sec, res, scale, out, alpha):
     sec.figures.append((fn, "A ray (black) through a small packing, lambda = 3: it flies straight through disks."))
 
 
-def _an_sistema(sec, res, scale, out, alpha):
+def analyse_glass(sec, res, scale, out, alpha):
+    """Fig. sistema: a Lévy glass (alpha = 0.4) and three rays on it, with periodic copies."""
     from .... import trajectories
     from ....geometry.packing import pack
     from ....plots import plot_packing

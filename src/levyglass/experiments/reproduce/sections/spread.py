@@ -10,7 +10,7 @@ from ._common import _fit_z, _transmit_series_of, _zdict
 from ..output import _fig, _slug, _subplots
 
 
-def _an_collapse(sec, res, scale, out, alpha):
+def analyse_collapse(sec, res, scale, out, alpha):
     from ....fitting.scaling import collapse_time_transmission, fit_z_collapse
     from ....plots import draw_curves
 
@@ -111,7 +111,7 @@ def _prt_panel(sec, res, scale, ss, ax, alpha=None, tag=""):
     return z
 
 
-def _an_prt_lambda(sec, res, scale, out, alpha):
+def analyse_prt_lambda(sec, res, scale, out, alpha):
     fig, axes = _subplots(2)
     for ax, ss in zip(axes, [x for x in sec.preset.series(scale, alpha) if x.kind == "spread"]):
         _prt_panel(sec, res, scale, ss, ax, alpha)
@@ -120,7 +120,7 @@ def _an_prt_lambda(sec, res, scale, out, alpha):
     sec.figures.append((fn, sec.preset.what))
 
 
-def _an_prt_rs2(sec, res, scale, out, alpha):
+def analyse_prt_rs2(sec, res, scale, out, alpha):
     fig, (ax,) = _subplots()
     ss = [x for x in sec.preset.series(scale, alpha) if x.kind == "spread"][0]
     _prt_panel(sec, res, scale, ss, ax, alpha)

@@ -8,12 +8,12 @@ from __future__ import annotations
 import numpy as np
 
 from ...presets import Series
-from ._common import _T_dataset, _fit_z, _log_slope, _transmit_series_of, an_geometry_series
+from ._common import _T_dataset, _fit_z, _log_slope, _transmit_series_of, geometry_series_dataset
 from ..output import _fig, _slug, _subplots
-from ..sections import Table
+from ..contents import Table
 
 
-def _an_attempts(sec, res, scale, out, alpha):
+def analyse_attempts(sec, res, scale, out, alpha):
     """ext:attempts: phi(L), epsilon(L) and z against the number of trials a disk."""
     fig, axes = _subplots(3, 3, size=(4.2, 3.4))
     t = Table(sec.preset.id, sec.preset.title)
@@ -22,7 +22,7 @@ def _an_attempts(sec, res, scale, out, alpha):
         for s in [x for x in _transmit_series_of(sec.preset, scale, alpha) if x.alpha == a]:
             strategy, attempts = s.rule(scale)
             rule = "free (saturated)" if strategy == "free" else f"{attempts:,} trials"
-            g = an_geometry_series(res, Series(**{**s.__dict__, "kind": "geometry"}), scale)
+            g = geometry_series_dataset(res, Series(**{**s.__dict__, "kind": "geometry"}), scale)
             ser = res.T_series(s)
             fr = _fit_z(ser)
             # colour: the rule (black dashed: free); marker: alpha
@@ -66,7 +66,7 @@ def _layout(s) -> str:
     return f"{s.box()}, R_S = {s.rs:g}"
 
 
-def _an_walls(sec, res, scale, out, alpha):
+def analyse_walls(sec, res, scale, out, alpha):
     """ext:walls: phi(L) and alpha_exp in slabs at R_S = 2 and 4 and in periodic boxes at
     R_S = 2.5, beside the paper's R_S = 2 alpha_exp."""
     from ....geometry.analysis import fit_alpha_exp
@@ -83,7 +83,7 @@ def _an_walls(sec, res, scale, out, alpha):
     for j, a in enumerate(alphas):
         for i, (box, rs) in enumerate(layouts):
             s = next(x for x in ser if x.alpha == a and x.box() == box and x.rs == rs)
-            g = an_geometry_series(res, s, scale)
+            g = geometry_series_dataset(res, s, scale)
             fr = fit_alpha_exp(g.L.values, g.phi.values)
             lay = _layout(s)
             by.setdefault(lay, {})[a] = [fr.alpha_exp, fr.alpha_exp_err]

@@ -12,8 +12,8 @@ import numpy as np
 
 from ...presets import (Preset, Scale, Series)
 from ..output import _fig, _slug, _subplots
-from ..results import Results
-from ..sections import Section, Table
+from ..stored import Results
+from ..contents import Section, Table
 
 log = logging.getLogger(__name__)
 
@@ -46,7 +46,7 @@ def _transmit_series_of(p: Preset, scale, alpha=None):
     return [s for s in p.series(scale, alpha) if s.kind == "transmit"]
 
 
-def an_T_series(sec: Section, res: Results, scale, alpha, out: Path, large=False, title=None):
+def transmission_series_panel(sec: Section, res: Results, scale, alpha, out: Path, large=False, title=None):
     """T(L) panel + z fits for every transmit series of the preset."""
     fig, (ax,) = _subplots()
     zs = {}
@@ -67,7 +67,7 @@ def an_T_series(sec: Section, res: Results, scale, alpha, out: Path, large=False
     return zs
 
 
-def an_geometry_series(res: Results, s: Series, scale):
+def geometry_series_dataset(res: Results, s: Series, scale):
     sizes = s.sizes(scale)
     g = [res.geometry(s, r) for r in sizes]
     L = np.array([s.rs * r for r in sizes])
@@ -83,7 +83,7 @@ def an_geometry_series(res: Results, s: Series, scale):
 def _va_all_radii(s: Series, r_max: float) -> float:
     """V/A of every radius of eq. (1) that maximal filling of this size would try."""
     from ....geometry.analysis import va_sampled
-    from ....geometry.placement import n_for_coverage
+    from ....geometry.radii import n_for_coverage
     from ....geometry.radii import radii
 
     lx = s.rs * r_max
@@ -91,7 +91,7 @@ def _va_all_radii(s: Series, r_max: float) -> float:
     return float(va_sampled(radii(n, r_max, s.alpha)))
 
 
-def _geo_series(p, scale, alpha=None):
+def _geometry_series_of(p, scale, alpha=None):
     return [s for s in p.series(scale, alpha) if s.kind == "geometry"]
 
 
@@ -126,9 +126,6 @@ def _large_note(scale, why):
         return (f"Fits over all sizes ({why}; at {scale.name} scale the largest sizes alone would "
                 "leave errors above 0.05).")
     return f"Fits over the {scale.large_fit_points} largest sizes ({why})."
-
-
-_COLNAME = {"rs": "R_S", "mfp": "lambda", "fill": "f"}
 
 
 def _table_z(sec, res, scale, out, alpha, rowkey, colkey, large, group):

@@ -11,17 +11,17 @@ import numpy as np
 
 from ...presets import Series
 from ._common import (_T_dataset, _break_point, _fit_z, _large_lo, _large_note, _table_z,
-                      _transmit_series_of, _zdict, an_geometry_series, an_T_series)
+                      _transmit_series_of, _zdict, geometry_series_dataset, transmission_series_panel)
 from .geometry import _alpha_exp_and_eff
 from ..output import _fig, _slug, _subplots
 
 
-def _an_t_and_phi(sec, res, scale, out, alpha):
+def analyse_t_and_phi(sec, res, scale, out, alpha):
     from ....fitting.fits import fit_z
 
     s = _transmit_series_of(sec.preset, scale, alpha)[0]
     ser = res.T_series(s)
-    g = an_geometry_series(res, Series(**{**s.__dict__, "kind": "geometry"}), scale)
+    g = geometry_series_dataset(res, Series(**{**s.__dict__, "kind": "geometry"}), scale)
     fig, axes = _subplots(2)
     axes[0].errorbar(ser["L"], ser["T"], ser["T_err"], fmt="s", ms=4)
     n = len(ser["L"])
@@ -55,8 +55,8 @@ def _an_t_and_phi(sec, res, scale, out, alpha):
     sec.data["geometry"] = g
 
 
-def _an_T_L_scale(sec, res, scale, out, alpha):
-    zs = an_T_series(sec, res, scale, alpha, out)
+def analyse_T_L_scale(sec, res, scale, out, alpha):
+    zs = transmission_series_panel(sec, res, scale, alpha, out)
     a = np.array([s.alpha for s in zs])
     z = np.array([fr.z for fr, _ in zs.values()])
     ze = np.array([fr.z_err for fr, _ in zs.values()])
@@ -73,7 +73,7 @@ def _an_T_L_scale(sec, res, scale, out, alpha):
     sec.numbers["z(alpha)"] = {f"{x:g}": [float(y), float(e)] for x, y, e in zip(a, z, ze)}
 
 
-def _an_z_L(sec, res, scale, out, alpha, fill=False):
+def analyse_z_L(sec, res, scale, out, alpha, fill=False):
     from ....fitting.fits import z_windows
     from ....fitting.scaling import z_ansatz
 
@@ -105,7 +105,7 @@ def _an_z_L(sec, res, scale, out, alpha, fill=False):
     sec.figures.append((fn, sec.preset.what))
 
 
-def _an_z_alpha_eff(sec, res, scale, out, alpha):
+def analyse_z_alpha_eff(sec, res, scale, out, alpha):
     from ....fitting.scaling import z_ansatz, z_levy_lorentz
 
     A, Z, ZE, AX, AXE = [], [], [], [], []
@@ -137,24 +137,24 @@ def _an_z_alpha_eff(sec, res, scale, out, alpha):
                                          coords={"alpha": A})
 
 
-def _an_crossing(sec, res, scale, out, alpha):
-    _an_z_L(sec, res, scale, out, alpha, fill=True)
+def analyse_crossing(sec, res, scale, out, alpha):
+    analyse_z_L(sec, res, scale, out, alpha, fill=True)
     sec.notes.append("The paper's Fig. crossing_lengths is a sketch; we draw it from measured z(L) at "
                      "f = 0.7, alpha = 1, for three lambda.")
 
 
-def _an_z_mfp_table(sec, res, scale, out, alpha):
+def analyse_z_mfp_table(sec, res, scale, out, alpha):
     _table_z(sec, res, scale, out, alpha, lambda s: s.alpha, lambda s: s.mfp, large=True,
              group=lambda s: f"lambda={s.mfp:g}")
     sec.notes.append(_large_note(scale, "'fits at large L', as the paper"))
 
 
-def _an_z_rs_table(sec, res, scale, out, alpha):
+def analyse_z_rs_table(sec, res, scale, out, alpha):
     _table_z(sec, res, scale, out, alpha, lambda s: s.alpha, lambda s: s.rs, large=False,
              group=lambda s: f"R_S={s.rs:g}")
 
 
-def _an_ps_3lambda(sec, res, scale, out, alpha):
+def analyse_ps_3lambda(sec, res, scale, out, alpha):
     fig, axes = _subplots(2)
     for s in _transmit_series_of(sec.preset, scale, alpha):
         ser = res.T_series(s)
