@@ -330,7 +330,7 @@ def test_bad_input_raises_value_error(call):
 @pytest.mark.parametrize("alpha", [0.8, 1.2])
 def test_alpha_exp_tracks_alpha_eff_on_real_packings(alpha):
     """Paper §III: where epsilon(L) is constant, alpha_exp from phi(L) ~ alpha_eff over the range."""
-    from levyglass.commands.analysis import geometry_series
+    from levyglass.commands.geometry import geometry_series
 
     ds, packs = geometry_series(alpha, [5, 10, 20, 40], seed=1, strategy="trials")
     for p in packs:

@@ -252,7 +252,8 @@ def test_transmit_sweep_matches_the_direct_api(client, tmp_path):
     here with the same seeds; batches of one sample share one packing, built on the worker."""
     pytest.importorskip("levyglass.geometry.placement")
     import levyglass
-    from levyglass.experiments.tasks import as_transport, derive_seed, geometry_task, resolve_params, transmit_task
+    from levyglass.experiments.tasks import as_transport, geometry_task, resolve_params, transmit_task
+    from levyglass.rng import derive_seed
 
     tasks = [transmit_task(PACK, mfp=1.0, n_rays=400, sample=s, batch=b) for s in range(2) for b in range(2)]
     tasks += [geometry_task(PACK, sample=s) for s in range(2)]
@@ -318,7 +319,7 @@ def test_geometry_series_packs_what_a_sweep_packs():
     """One seed derivation: ``levyglass geometry`` (geometry_series) and a sweep's geometry
     task with the same root seed, parameters and sample build the same packing."""
     import levyglass
-    from levyglass.commands.analysis import geometry_series
+    from levyglass.commands.geometry import geometry_series
     from levyglass.experiments.tasks import geometry_task, packing_key, resolve_params
 
     ds, packs = geometry_series(1.0, [6.0, 8.0], samples=2, seed=11, rs=4.0, fill=None)

@@ -4,8 +4,8 @@ Why this module exists: it is the thin shell around the API.  It owns logging, t
 ``-q/-v`` flags and error reporting: a bad argument or a refused file prints one line
 ``levyglass: error: ...`` on stderr and exits with status 2, never a traceback, in the
 CLI's words (``--rays``, not the API's ``n_rays``: :mod:`levyglass.commands.options`).
-The commands themselves live in :mod:`levyglass.commands`, one module per part of the
-package, each with a ``register(cli, plot)`` function.
+The commands themselves live in :mod:`levyglass.commands`, one module per command (named
+after it), each with a ``register(cli, plot)`` function.
 """
 
 from __future__ import annotations
@@ -21,19 +21,16 @@ from .commands.options import Group
 __all__ = ["cli", "main"]
 
 _COMMAND_MODULES = (
+    "levyglass.commands.pack",
     "levyglass.commands.geometry",
-    "levyglass.commands.analysis",
-    "levyglass.commands.transport",
+    "levyglass.commands.transmit",
+    "levyglass.commands.spread",
+    "levyglass.commands.steps",
+    "levyglass.commands.trajectory",
     "levyglass.commands.sweep",
     "levyglass.commands.reproduce",
     "levyglass.commands.collect",
 )
-
-
-class CliError(click.ClickException):
-    """An error to show as one line, exit status 2."""
-
-    exit_code = 2
 
 
 @click.group(cls=Group, context_settings={"help_option_names": ["-h", "--help"]})
@@ -59,13 +56,7 @@ def plot():
 
 
 for _m in _COMMAND_MODULES:
-    try:
-        _mod = importlib.import_module(_m)
-    except ModuleNotFoundError as _e:  # a part not built yet
-        if _e.name != _m:
-            raise
-        continue
-    _mod.register(cli, plot)
+    importlib.import_module(_m).register(cli, plot)
 
 
 def main(argv=None) -> int:

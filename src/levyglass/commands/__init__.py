@@ -1,7 +1,11 @@
-"""CLI commands, one module per part of levyglass; each has ``register(cli, plot)``."""
+"""CLI commands, one module per command, named after it (with its `plot` subcommand and its
+siblings: `sweep` and `status`, `reproduce` and `presets`); each has ``register(cli, plot)``."""
 
 import json as _json
+import logging as _logging
 import sys as _sys
+
+_log = _logging.getLogger(__name__)
 
 
 def emit_json(obj) -> None:
@@ -33,3 +37,24 @@ def output_dir(ctx, param, value):
     if value is not None:
         check_output_path(value, _flag(param), directory=True)
     return value
+
+
+def load_packing_argument(path):
+    """The packing file a transport command is given (``PACKING``)."""
+    from ..geometry.packing import load_packing
+
+    return load_packing(path)
+
+
+def write_result(ds, output):
+    """Write ``ds`` as netCDF atomically (temporary file, fsync, rename); a failed write
+    (full disk, ...) is one line naming the file and leaves nothing behind."""
+    if output:
+        from .._files import atomic_path, os_reason
+
+        try:
+            with atomic_path(output) as tmp:
+                ds.to_netcdf(tmp, engine="h5netcdf")
+        except OSError as e:
+            raise ValueError(f"{output}: cannot write the result ({os_reason(e)})") from None
+        _log.info("wrote %s", output)

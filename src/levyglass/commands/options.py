@@ -25,7 +25,7 @@ from decimal import Decimal, InvalidOperation
 import click
 
 __all__ = ["API_NAMES", "MAX_PARALLEL", "Command", "Count", "Group", "LazyChoice", "RS_HELP", "cli_words",
-           "out_option", "threads_option"]
+           "out_option", "threads_option", "transport_options"]
 
 #: The paper's R_S (one definition for ``pack``, ``geometry`` and the sweeps).
 RS_HELP = "R_S: the slab thickness is Lx = R_S · r_max (the paper's definition)."
@@ -232,3 +232,15 @@ class Group(click.Group):
 
     command_class = Command
     group_class = type
+
+
+def transport_options(f):
+    """``--mfp``, ``--seed``, ``--threads``, ``--json`` and ``-o/--out`` of ``transmit``,
+    ``spread`` and ``steps``."""
+    f = click.option("--mfp", type=float, default=1.0, show_default=True,
+                     help="Scattering mean free path lambda (> 0, units of r_min).")(f)
+    f = click.option("--seed", type=int, default=None, help="Root seed (default: fresh, recorded).")(f)
+    f = threads_option(f)
+    f = click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")(f)
+    f = out_option(old_output=True, help="Write the result as netCDF.")(f)
+    return f
