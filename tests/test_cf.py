@@ -1,12 +1,11 @@
-"""Self-describing files: the CF metadata of everything levyglass writes, the flat layout
-still read, ``levyglass.open_store``, ``levyglass collect``, packings in xarray and
-packings given as paths."""
+"""Self-describing files: the CF metadata of everything levyglass writes,
+``levyglass.open_store``, ``levyglass collect``, packings in xarray and packings given as
+paths."""
 
 from __future__ import annotations
 
 import json
 import shutil
-from pathlib import Path
 
 import h5py
 import numpy as np
@@ -17,14 +16,12 @@ import levyglass as lg
 from levyglass.cli import main
 from levyglass.experiments.store import Store
 from levyglass.experiments.tasks import (
-    accumulators, as_transport, derive_seed, execute, resolve_params, transmit_task,
+    accumulators, as_transport, execute, resolve_params, transmit_task,
 )
+from levyglass.rng import derive_seed
 from levyglass.geometry.packing import FORMAT_NAME, FORMAT_VERSION
 
 
-HERE = Path(__file__).parent
-#: a results store written by the flat layout (two transmit tasks, a spread, a geometry)
-FLAT_STORE = HERE / "data" / "flat_store"
 UNITS = {"1", "r_min", "r_min^2", "r_min^4"}
 
 TRANSMISSION_VARS = {"time_hist", "time_underflow", "time_overflow", "time_sum", "step_hist",
@@ -149,140 +146,6 @@ def test_steps_merge():
         a.merge(lg.steps(SLAB, 10, seed=1, mfp=3.0))
 
 
-# ---------------------------------------------------------------------------- the flat layout
-def _flat_transmission(t):
-    """A transmission dataset in the flat layout: loose edges, two time histograms,
-    counts as attributes."""
-    ds = xr.Dataset(
-        {"time_edges": ("t_edge", t.time_edges),
-         "time_hist_transmitted": ("t_bin", t.time_hist_transmitted),
-         "time_hist_reflected": ("t_bin", t.time_hist_reflected),
-         "time_underflow": ("side", t.time_underflow), "time_overflow": ("side", t.time_overflow),
-         "step_edges": ("l_edge", t.step_edges), "step_hist": ("l_bin", t.step_hist)},
-        coords={"t_bin": np.sqrt(t.time_edges[1:] * t.time_edges[:-1]),
-                "l_bin": np.sqrt(t.step_edges[1:] * t.step_edges[:-1]),
-                "side": ["transmitted", "reflected"]})
-    for k in ("n_rays", "transmitted", "reflected", "lost", "scatterings", "crossings",
-              "step_underflow", "step_overflow", "step_count"):
-        ds.attrs[k] = int(getattr(t, k))
-    for k in ("time_sum_transmitted", "time_sum_reflected", "step_sum", "step_sum2", "mfp"):
-        ds.attrs[k] = float(getattr(t, k))
-    ds.attrs.update(transmission=t.transmission, seed=json.dumps(t.seed), params=json.dumps(t.params),
-                    kind="levyglass-transmission", levyglass_version="0.1.0")
-    return ds
-
-
-def _flat_spread(s):
-    ds = xr.Dataset({"samples": ("time", s.samples), "sum_r2": ("time", s.sum_r2),
-                     "sum_r4": ("time", s.sum_r4), "msd": ("time", s.msd),
-                     "r_edges": ("r_edge", s.r_edges), "p_rt": (("time", "r_bin"), s.p_rt)},
-                    coords={"time": s.times, "r_bin": 0.5 * (s.r_edges[1:] + s.r_edges[:-1])})
-    for k in ("n_walkers", "lost", "scatterings", "r_dropped"):
-        ds.attrs[k] = int(getattr(s, k))
-    ds.attrs.update(mfp=s.mfp, seed=json.dumps(s.seed), params=json.dumps(s.params),
-                    kind="levyglass-spread")
-    return ds
-
-
-def _flat_steps(st, mfp):
-    return xr.Dataset({"edges": ("l_edge", st.edges), "counts": ("l_bin", st.counts),
-                       "density": ("l_bin", st.density)}, coords={"l_bin": st.centers},
-                      attrs=dict(n=st.n, underflow=st.underflow, overflow=st.overflow,
-                                 total=st.total, total2=st.total2, mfp=mfp, seed=st.seed,
-                                 kind="levyglass-steps"))
-
-
-def test_flat_layout_still_loads(tmp_path):
-    t = lg.transmit(SLAB, 1500, seed=8)
-    b = lg.Transmission.from_dataset(_written(_flat_transmission(t), tmp_path, "flat-t.nc"))
-    assert b.to_dataset().equals(t.to_dataset())
-    assert b.seed == 8 and b.params == json.loads(json.dumps(t.params))
-    s = lg.spread(BOX, 200, [2.0, 8.0], seed=9)
-    s2 = lg.Spread.from_dataset(_written(_flat_spread(s), tmp_path, "flat-s.nc"))
-    assert s2.to_dataset().equals(s.to_dataset()) and s2.seed == 9
-    st = lg.steps(BOX, 50, seed=10, duration=50.0)
-    st2 = lg.StepLengths.from_dataset(_written(_flat_steps(st, 1.0), tmp_path, "flat-st.nc"))
-    assert np.array_equal(st2.counts, st.counts) and np.array_equal(st2.edges, st.edges)
-    assert (st2.n, st2.total, st2.total2, st2.seed, st2.mfp) == (st.n, st.total, st.total2, 10, 1.0)
-    with pytest.raises(ValueError, match="not a levyglass transmission"):
-        lg.Transmission.from_dataset(s.to_dataset())
-    with pytest.raises(ValueError, match="not a levyglass steps"):
-        lg.StepLengths.from_dataset(t.to_dataset())
-
-
-def _flat_store(tmp_path):
-    d = tmp_path / "flat"
-    shutil.copytree(FLAT_STORE, d)
-    return d
-
-
-def test_flat_store_loads_in_the_cf_layout(tmp_path):
-    d = _flat_store(tmp_path)
-    st = lg.open_store(d)
-    assert isinstance(st, Store)
-    res = st.results()
-    assert set(res) == {"geometry", "spread", "transmit"}
-    for kind, ds in res.items():
-        assert_cf(ds, kind)
-        assert ds.attrs["Conventions"] == "CF-1.10" and ds.attrs["kind"] == kind
-    tr = st.results("transmit")
-    assert tr.sizes["task"] == 2
-    assert set(tr.data_vars) == TRANSMISSION_VARS - {"transmission", "transmission_error"}
-    assert TRANSMISSION_COORDS <= set(tr.coords)
-    for i, key in enumerate(tr["key"].values):
-        with xr.open_dataset(st.task_path(str(key)), engine="h5netcdf") as raw:
-            assert np.array_equal(tr["time_hist"].isel(task=i).sel(side="reflected").values,
-                                  raw["time_hist_reflected"].values)
-            assert np.array_equal(_edges(tr, "time"), raw["time_edges"].values)
-            assert tr["time_sum"].isel(task=i).sel(side="transmitted").item() == \
-                raw["time_sum_transmitted"].item()
-            old = as_transport(_raw_read(st, str(key)), "transmit", mfp=1.0)
-            new = as_transport(st.read(str(key)), "transmit", mfp=1.0)
-            assert new.to_dataset().equals(old.to_dataset())
-    sp = st.results("spread")
-    assert set(sp.data_vars) == SPREAD_VARS - {"msd", "msd_error"}
-    assert sp["r_hist"].dims == ("task", "time", "r")
-    geo = st.results("geometry")
-    assert geo["filling_fraction"].attrs["units"] == "1" and geo["sum_r2"].attrs["units"] == "r_min^2"
-    assert geo["alpha"].attrs["long_name"].startswith("Levy exponent")
-
-
-def _raw_read(st, key):
-    """A task file as the flat layout has it (no upgrade), for comparison."""
-    with xr.open_dataset(st.task_path(key), engine="h5netcdf") as ds:
-        out = ds.load()
-    out.attrs["params"] = json.loads(out.attrs["params"])
-    return out
-
-
-def test_store_mixing_flat_and_cf_tasks_merges(tmp_path):
-    d = _flat_store(tmp_path)
-    st = Store.open(d, Store.load(d).config)
-    old_key = [k for k in st.done_keys() if k.startswith("transmit/") and "/rs=4/" in k][0]
-    pack = st.read(old_key).attrs["params"]["pack"]
-    task = transmit_task(pack, mfp=1.0, n_rays=10000, sample=0, batch=1)
-    seed = derive_seed(st.seed, task.key)
-    ds, _ = execute(task.kind, task.key, resolve_params(task, st.seed), seed)
-    st.write(task, ds, seed=seed)
-    # the new task file itself is CF
-    with xr.open_dataset(st.task_path(task.key), engine="h5netcdf") as f:
-        f = f.load()
-    assert_cf(f, "task file")
-    assert f.attrs["Conventions"] == "CF-1.10" and f["time"].attrs["bounds"] == "time_bounds"
-    assert set(f.data_vars) == TRANSMISSION_VARS - {"transmission", "transmission_error"}
-    cat = st.results("transmit")
-    assert cat.sizes["task"] == 3
-    merged = st.results("transmit", merge="batch")
-    assert merged.sizes["task"] == 2
-    assert_cf(merged, "merged")
-    i = [j for j, k in enumerate(merged["key"].values) if old_key in str(k)][0]
-    assert int(merged["n_rays"][i]) == 10000 + 10000
-    old = st.read(old_key)
-    new = st.read(task.key)
-    assert np.array_equal(merged["time_hist"][i].values, old["time_hist"].values + new["time_hist"].values)
-    assert int(merged["n_tasks"][i]) == 2
-
-
 def test_accumulators_of_a_cf_dataset_round_trip():
     t = lg.transmit(SLAB, 800, seed=11)
     acc = accumulators(t.to_dataset())
@@ -301,20 +164,65 @@ def test_accumulators_take_tallies_from_variables_only():
 
 
 # ---------------------------------------------------------------------------- open_store, collect
+def _small_store(tmp_path, name="small"):
+    """A results store of four small tasks (two transmit, a spread, a geometry), each run
+    where it is (no Dask) and written as a sweep writes it."""
+    from levyglass.experiments.sweep import resolved_config
+    from levyglass.experiments.tasks import geometry_task, spread_task
+
+    slab = {"alpha": 1.0, "r_max": 10, "rs": 4}
+    tasks = [geometry_task(slab, sample=0),
+             transmit_task(slab, mfp=1.0, n_rays=2000, sample=0),
+             transmit_task({"alpha": 1.0, "r_max": 10, "rs": 6, "fill": 0.7}, mfp=1.0, n_rays=2000, sample=0),
+             spread_task({"alpha": 1.2, "r_max": 10, "rs": 6}, mfp=0.5, n_walkers=300, times=[2.0, 8.0, 32.0],
+                         sample=0)]
+    root = 3
+    st = Store.open(tmp_path / name, resolved_config(tasks, {"test": name}, root), tasks=tasks)
+    for t in tasks:
+        seed = derive_seed(root, t.key)
+        ds, _ = execute(t.kind, t.key, resolve_params(t, root), seed)
+        st.write(t, ds, seed=seed)
+    return st.path
+
+
+def test_a_store_reads_back_in_the_cf_layout(tmp_path):
+    st = lg.open_store(_small_store(tmp_path))
+    res = st.results()
+    assert set(res) == {"geometry", "spread", "transmit"}
+    for kind, ds in res.items():
+        assert_cf(ds, kind)
+        assert ds.attrs["Conventions"] == "CF-1.10" and ds.attrs["kind"] == kind
+    tr = st.results("transmit")
+    assert tr.sizes["task"] == 2
+    assert set(tr.data_vars) == TRANSMISSION_VARS - {"transmission", "transmission_error"}
+    assert TRANSMISSION_COORDS <= set(tr.coords)
+    for key in tr["key"].values:
+        with xr.open_dataset(st.task_path(str(key)), engine="h5netcdf") as f:
+            f = f.load()
+        assert_cf(f, "task file")
+        assert f.attrs["Conventions"] == "CF-1.10" and f["time"].attrs["bounds"] == "time_bounds"
+    sp = st.results("spread")
+    assert set(sp.data_vars) == SPREAD_VARS - {"msd", "msd_error"}
+    assert sp["r_hist"].dims == ("task", "time", "r")
+    geo = st.results("geometry")
+    assert geo["filling_fraction"].attrs["units"] == "1" and geo["sum_r2"].attrs["units"] == "r_min^2"
+    assert geo["alpha"].attrs["long_name"].startswith("Levy exponent")
+
+
 def test_open_store_finds_the_one_store_in_a_directory(tmp_path):
-    d = _flat_store(tmp_path)
+    d = _small_store(tmp_path)
     assert "open_store" in lg.__all__
     assert lg.open_store(tmp_path).path == d
     assert isinstance(lg.open_store(d).results("transmit"), xr.Dataset)
-    shutil.copytree(FLAT_STORE, tmp_path / "other")
+    shutil.copytree(d, tmp_path / "other")
     with pytest.raises(ValueError, match="holds 2 stores"):
         lg.open_store(tmp_path)
     with pytest.raises(ValueError, match="not a levyglass store"):
-        lg.open_store(tmp_path / "flat" / "tasks")
+        lg.open_store(d / "tasks")
 
 
 def test_collect_writes_one_group_per_kind(tmp_path, capsys):
-    d = _flat_store(tmp_path)
+    d = _small_store(tmp_path)
     out = tmp_path / "results.nc"
     assert main(["collect", str(d), "-o", str(out)]) == 0
     assert "one group per kind" in capsys.readouterr().out

@@ -396,12 +396,9 @@ class Store:
         return path
 
     def read(self, key: str):
-        """The result of task ``key`` as an in-memory ``xarray.Dataset`` (with attrs).
-
-        Transport results of the flat layout (``time_edges``, ``time_hist_transmitted``,
-        ...; ``r_edges``, ``p_rt``) come in the CF layout of
-        :mod:`levyglass.transport.results`, and every variable has ``units`` and
-        ``long_name``, whichever levyglass wrote the file."""
+        """The result of task ``key`` as an in-memory ``xarray.Dataset`` (with attrs):
+        transport results in the CF layout of :mod:`levyglass.transport.results`, every
+        variable with ``units`` and ``long_name``."""
         import xarray as xr
 
         f = self.task_path(key)
@@ -649,17 +646,14 @@ def _add(a, b, what):
 
 def _layout(ds):
     """A task file's dataset as :meth:`Store.read` gives it: ``params`` parsed, bounds
-    variables as coordinates, transport results in the CF layout
-    (:func:`levyglass.transport.results.upgrade_dataset`), CF attributes on every variable."""
+    variables as coordinates, CF attributes on every variable."""
     from .._cf import KIND_VARIABLES, describe
-    from ..transport.results import upgrade_dataset
 
     ds.attrs.pop("_NCProperties", None)
     ds.attrs["params"] = json.loads(ds.attrs["params"])
     kind = _str(ds.attrs.get("kind"))
     bnds = [str(v.attrs["bounds"]) for v in ds.variables.values() if "bounds" in v.attrs]
     ds = ds.set_coords([b for b in bnds if b in ds.data_vars])
-    ds = upgrade_dataset(ds, kind)
     return describe(ds, KIND_VARIABLES.get(kind))
 
 

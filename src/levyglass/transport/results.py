@@ -29,11 +29,6 @@ seed, version and parameters are global attributes:
     the step-length histogram alone.
 The step-length histogram, the same in all three: ``step_hist(step_length)``,
 ``step_underflow``, ``step_overflow``, ``step_count``, ``step_sum``, ``step_sum2``.
-
-``from_dataset`` also reads the flat layout (``time_edges``, ``time_hist_transmitted``,
-``time_hist_reflected``, ``step_edges``; ``r_edges``, ``p_rt``; ``edges``, ``counts``) with
-the counts as attributes, and :func:`upgrade_dataset` turns a stored task result of that
-layout into this one.
 """
 
 from __future__ import annotations
@@ -48,7 +43,7 @@ from .. import __version__
 from .. import _cf
 from .._cf import LENGTH
 
-__all__ = ["Transmission", "Spread", "StepLengths", "SIDES", "upgrade_dataset"]
+__all__ = ["Transmission", "Spread", "StepLengths", "SIDES"]
 
 #: The sides of a slab a ray leaves by, in the order of the ``side`` dimension.
 SIDES = ("transmitted", "reflected")
@@ -144,21 +139,20 @@ def _step_part(edges, hist, underflow, overflow, count, total, total2):
     return coords, data
 
 
-def _dataset(coords, data, what, *, seed=None, mfp=None, params=None, attrs=True):
+def _dataset(coords, data, what, *, seed=None, mfp=None, params=None):
     import xarray as xr
 
     ds = xr.Dataset(data, coords=coords)
-    if attrs:
-        params = params or {}
-        core = {"Conventions": _cf.CONVENTIONS, "title": _TITLE[what], "kind": _KIND[what],
-                "source": f"levyglass {__version__}", "references": _REFERENCES,
-                "levyglass_version": __version__, "seed": _json(seed)}
-        if mfp is not None:
-            core["mfp"] = np.asarray(mfp, dtype=np.float64)  # as _cf.run_attrs writes numbers
-        run = {k: v for k, v in _cf.run_attrs(params).items() if k not in core}
-        ds.attrs.update(core)
-        ds.attrs.update(run)
-        ds.attrs["params"] = _json(params)
+    params = params or {}
+    core = {"Conventions": _cf.CONVENTIONS, "title": _TITLE[what], "kind": _KIND[what],
+            "source": f"levyglass {__version__}", "references": _REFERENCES,
+            "levyglass_version": __version__, "seed": _json(seed)}
+    if mfp is not None:
+        core["mfp"] = np.asarray(mfp, dtype=np.float64)  # as _cf.run_attrs writes numbers
+    run = {k: v for k, v in _cf.run_attrs(params).items() if k not in core}
+    ds.attrs.update(core)
+    ds.attrs.update(run)
+    ds.attrs["params"] = _json(params)
     return ds
 
 
@@ -169,8 +163,8 @@ def _check_kind(ds, what):
 
 
 def _get(ds, name, *, default=None):
-    """A scalar tally: a 0-d variable, or an attribute (the flat layout, and datasets
-    rebuilt by :func:`levyglass.experiments.tasks.as_transport`)."""
+    """A scalar tally: a 0-d variable, or an attribute (datasets rebuilt by
+    :func:`levyglass.experiments.tasks.as_transport`)."""
     if name in ds.variables and ds[name].ndim == 0:
         return ds[name].values.item()
     if name in ds.attrs:
@@ -217,33 +211,24 @@ def _side(ds, name, dtype):
 
 
 def _transmission_fields(ds) -> dict:
-    """The tallies of a transmission dataset, either layout, as :class:`Transmission`
-    keywords (without ``mfp``, ``seed``, ``params``)."""
+    """The tallies of a transmission dataset as :class:`Transmission` keywords (without
+    ``mfp``, ``seed``, ``params``)."""
     f = {k: int(_get(ds, k)) for k in _T_COUNTS + _STEP_COUNTS}
     f.update({k: float(_get(ds, k)) for k in _STEP_SUMS})
-    if "time_hist_transmitted" in ds.variables:  # flat layout
-        f.update(time_edges=_arr(ds, "time_edges", np.float64),
-                 time_hist_transmitted=_arr(ds, "time_hist_transmitted", np.int64),
-                 time_hist_reflected=_arr(ds, "time_hist_reflected", np.int64),
-                 time_sum_transmitted=float(_get(ds, "time_sum_transmitted")),
-                 time_sum_reflected=float(_get(ds, "time_sum_reflected")),
-                 step_edges=_arr(ds, "step_edges", np.float64),
-                 step_hist=_arr(ds, "step_hist", np.int64))
-    else:
-        if "time_hist" not in ds.variables:
-            raise ValueError("dataset lacks 'time_hist' (or 'time_hist_transmitted')")
-        th = _side(ds, "time_hist", np.int64)
-        ts = _side(ds, "time_sum", np.float64)
-        f.update(time_edges=_cf.edges_of(ds, "time"), time_hist_transmitted=th[0].copy(),
-                 time_hist_reflected=th[1].copy(), time_sum_transmitted=float(ts[0]),
-                 time_sum_reflected=float(ts[1]), step_edges=_cf.edges_of(ds, "step_length"),
-                 step_hist=_arr(ds, "step_hist", np.int64))
+    if "time_hist" not in ds.variables:
+        raise ValueError("dataset lacks 'time_hist'")
+    th = _side(ds, "time_hist", np.int64)
+    ts = _side(ds, "time_sum", np.float64)
+    f.update(time_edges=_cf.edges_of(ds, "time"), time_hist_transmitted=th[0].copy(),
+             time_hist_reflected=th[1].copy(), time_sum_transmitted=float(ts[0]),
+             time_sum_reflected=float(ts[1]), step_edges=_cf.edges_of(ds, "step_length"),
+             step_hist=_arr(ds, "step_hist", np.int64))
     f["time_underflow"] = _side(ds, "time_underflow", np.int64)
     f["time_overflow"] = _side(ds, "time_overflow", np.int64)
     return f
 
 
-def _transmission_dataset(f, *, derived=True, **attrs):
+def _transmission_dataset(f, **attrs):
     """The CF dataset of transmission tallies ``f`` (:class:`Transmission` fields)."""
     coords = dict(_SIDE)
     coords.update(_cf.bounds("time", f["time_edges"], "exit time t (path length travelled)"))
@@ -261,29 +246,25 @@ def _transmission_dataset(f, *, derived=True, **attrs):
     }
     for k in _T_COUNTS:
         data[k] = _v(k, (), f[k], np.int64)
-    if derived:
-        n = max(int(f["n_rays"]), 1)
-        t = f["transmitted"] / n
-        data["transmission"] = _v("transmission", (), t, np.float64)
-        data["transmission_error"] = _v("transmission_error", (), math.sqrt(max(t * (1 - t), 0.0) / n),
-                                        np.float64)
+    n = max(int(f["n_rays"]), 1)
+    t = f["transmitted"] / n
+    data["transmission"] = _v("transmission", (), t, np.float64)
+    data["transmission_error"] = _v("transmission_error", (), math.sqrt(max(t * (1 - t), 0.0) / n),
+                                    np.float64)
     return _dataset(coords, data, "transmission", **attrs)
 
 
 def _spread_fields(ds) -> dict:
-    """The tallies of a spread dataset, either layout, as :class:`Spread` keywords
-    (without ``mfp``, ``seed``, ``params``)."""
+    """The tallies of a spread dataset as :class:`Spread` keywords (without ``mfp``,
+    ``seed``, ``params``)."""
     f = {k: int(_get(ds, k)) for k in _S_COUNTS}
     f.update(times=_arr(ds, "time", np.float64), samples=_arr(ds, "samples", np.int64),
-             sum_r2=_arr(ds, "sum_r2", np.float64), sum_r4=_arr(ds, "sum_r4", np.float64))
-    if "p_rt" in ds.variables:  # flat layout
-        f.update(r_edges=_arr(ds, "r_edges", np.float64), p_rt=_arr(ds, "p_rt", np.int64))
-    else:
-        f.update(r_edges=_cf.edges_of(ds, "r"), p_rt=_arr(ds, "r_hist", np.int64, "time", "r"))
+             sum_r2=_arr(ds, "sum_r2", np.float64), sum_r4=_arr(ds, "sum_r4", np.float64),
+             r_edges=_cf.edges_of(ds, "r"), p_rt=_arr(ds, "r_hist", np.int64, "time", "r"))
     return f
 
 
-def _spread_dataset(f, *, derived=True, **attrs):
+def _spread_dataset(f, **attrs):
     """The CF dataset of spread tallies ``f`` (:class:`Spread` fields)."""
     coords = {"time": ("time", np.asarray(f["times"], dtype=np.float64),
                        _cf.attrs(LENGTH, "time t (path length walked)"))}
@@ -295,28 +276,10 @@ def _spread_dataset(f, *, derived=True, **attrs):
             "r_hist": _v("r_hist", ("time", "r"), f["p_rt"], np.int64)}
     for k in _S_COUNTS:
         data[k] = _v(k, (), f[k], np.int64)
-    if derived:
-        s = Spread(mfp=float("nan"), seed=None, **f)
-        data["msd"] = _v("msd", "time", s.msd, np.float64)
-        data["msd_error"] = _v("msd_error", "time", s.msd_error, np.float64)
+    s = Spread(mfp=float("nan"), seed=None, **f)
+    data["msd"] = _v("msd", "time", s.msd, np.float64)
+    data["msd_error"] = _v("msd_error", "time", s.msd_error, np.float64)
     return _dataset(coords, data, "spread", **attrs)
-
-
-def upgrade_dataset(ds, kind: str):
-    """A stored task result (``kind`` "transmit" or "spread") of the flat layout in the CF
-    layout of this module; other kinds and CF datasets are returned as they are.
-
-    The result has the accumulators only (no derived values) and keeps ``ds``'s
-    attributes, as :meth:`levyglass.experiments.store.Store.read` gives them.
-    """
-    if kind == "transmit" and "time_hist_transmitted" in ds.variables:
-        new = _transmission_dataset(_transmission_fields(ds), derived=False, attrs=False)
-    elif kind == "spread" and "p_rt" in ds.variables:
-        new = _spread_dataset(_spread_fields(ds), derived=False, attrs=False)
-    else:
-        return ds
-    new.attrs = dict(ds.attrs)
-    return new
 
 
 # ============================================================================ step lengths
@@ -419,19 +382,12 @@ class StepLengths:
 
     @classmethod
     def from_dataset(cls, ds) -> "StepLengths":
-        """Inverse of :meth:`to_dataset`; also reads the flat layout (``edges``, ``counts``,
-        counts as attributes ``n``, ``underflow``, ``overflow``, ``total``, ``total2``)."""
+        """Inverse of :meth:`to_dataset`."""
         _check_kind(ds, "steps")
-        if "counts" in ds.variables:  # flat layout
-            kw = dict(edges=_arr(ds, "edges", np.float64), counts=_arr(ds, "counts", np.int64),
-                      underflow=int(_get(ds, "underflow")), overflow=int(_get(ds, "overflow")),
-                      n=int(_get(ds, "n")), total=float(_get(ds, "total")),
-                      total2=float(_get(ds, "total2")))
-        else:
-            kw = dict(edges=_cf.edges_of(ds, "step_length"), counts=_arr(ds, "step_hist", np.int64),
-                      underflow=int(_get(ds, "step_underflow")),
-                      overflow=int(_get(ds, "step_overflow")), n=int(_get(ds, "step_count")),
-                      total=float(_get(ds, "step_sum")), total2=float(_get(ds, "step_sum2")))
+        kw = dict(edges=_cf.edges_of(ds, "step_length"), counts=_arr(ds, "step_hist", np.int64),
+                  underflow=int(_get(ds, "step_underflow")),
+                  overflow=int(_get(ds, "step_overflow")), n=int(_get(ds, "step_count")),
+                  total=float(_get(ds, "step_sum")), total2=float(_get(ds, "step_sum2")))
         mfp = _get(ds, "mfp", default=float("nan"))
         seed = _seed(ds.attrs.get("seed"))
         return cls(**kw, seed=seed if not isinstance(seed, tuple) else None,
@@ -588,9 +544,7 @@ class Transmission:
 
     @classmethod
     def from_dataset(cls, ds) -> "Transmission":
-        """Inverse of :meth:`to_dataset`; also reads the flat layout (``time_edges``,
-        ``time_hist_transmitted``, ``time_hist_reflected``, ``step_edges``, counts as
-        attributes)."""
+        """Inverse of :meth:`to_dataset`."""
         _check_kind(ds, "transmission")
         return cls(**_transmission_fields(ds), mfp=float(_get(ds, "mfp")),
                    seed=_seed(ds.attrs.get("seed")), params=_params(ds))
@@ -680,8 +634,7 @@ class Spread:
 
     @classmethod
     def from_dataset(cls, ds) -> "Spread":
-        """Inverse of :meth:`to_dataset`; also reads the flat layout (``r_edges``,
-        ``p_rt``, counts as attributes)."""
+        """Inverse of :meth:`to_dataset`."""
         _check_kind(ds, "spread")
         return cls(**_spread_fields(ds), mfp=float(_get(ds, "mfp")),
                    seed=_seed(ds.attrs.get("seed")), params=_params(ds))
