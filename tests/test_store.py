@@ -15,9 +15,10 @@ import xarray as xr
 
 from levyglass.experiments.store import Store, config_hash, safe_name
 from levyglass.experiments.tasks import (
-    Task, derive_seed, execute, packing_key, resolve_params, tasks_from_config, toy_task,
+    Task, execute, packing_key, resolve_params, tasks_from_config, toy_task,
     transmit_task,
 )
+from levyglass.rng import derive_seed
 
 
 def _sha(path) -> str:
@@ -171,7 +172,7 @@ def test_files_are_bit_identical_across_processes_and_time(tmp_path, tasks):
     _fill(a, tasks[:1])
     time.sleep(1.1)  # HDF5 object timestamps have one-second resolution
     code = ("import sys; from levyglass.experiments.store import Store; "
-            "from levyglass.experiments.tasks import *; "
+            "from levyglass.experiments.tasks import *; from levyglass.rng import derive_seed; "
             "ts=[toy_task(sample=s, batch=b) for s in range(3) for b in range(2)]; "
             "st=Store.open(sys.argv[1], {'seed': 7}, tasks=ts); t=ts[0]; s=derive_seed(7, t.key); "
             "st.write(t, execute(t.kind, t.key, t.params, s)[0], seed=s)")

@@ -29,9 +29,9 @@ import logging
 import os
 import time
 
-from ..rng import resolve_seed
+from ..rng import derive_seed, resolve_seed
 from .store import Store, _canonical, encode_result
-from .tasks import Task, derive_seed, execute, resolve_params
+from .tasks import Task, execute, resolve_params
 
 __all__ = ["run_sweep", "connect", "local_cluster", "resolved_config", "SweepError", "CONNECT_TIMEOUT",
            "LOCAL_CLUSTER_CONFIG"]

@@ -9,7 +9,8 @@ Seeds
 -----
 Nothing in a task depends on which worker runs it or when:
 
-* the task seed is ``SeedSequence(root_seed, spawn_key=key_to_ints(task.key))``;
+* the task seed is ``SeedSequence(root_seed, spawn_key=key_to_ints(task.key))``
+  (:func:`levyglass.rng.derive_seed`);
 * a task that needs a packing gets a *packing seed* from a key that leaves out the batch
   index and the transport parameters (``"packing/alpha=1/r_max=50/sample=3"``), so that all
   batches of one sample -- and a ``geometry`` task with the same packing parameters and
@@ -53,7 +54,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..rng import derive_seed, key_to_ints  # noqa: F401  (re-exported: tests, callers)
+from ..rng import derive_seed
 
 __all__ = [
     "Task",
@@ -61,7 +62,6 @@ __all__ = [
     "register_kind",
     "format_value",
     "make_key",
-    "derive_seed",
     "packing_key",
     "resolve_params",
     "toy_task",
