@@ -1,7 +1,7 @@
 """Golden digests: SHA-256 of packings and transport results for a fixed matrix of cases.
 
 Why this file exists: refactors of the packing and transport kernels must leave every
-result bit for bit the same.  ``tests/test_golden.py`` recomputes these digests and compares
+result bit for bit the same.  ``tests/golden/test_golden.py`` recomputes these digests and compares
 them with ``digests.json``; a change that alters a result on purpose regenerates the file
 with ``python tests/golden/make.py`` and says why in its commit.
 """

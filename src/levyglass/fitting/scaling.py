@@ -49,7 +49,7 @@ in z, so that no alignment can give it a kink: bins enter the overlap with a C^1
 their depth inside the other curve's support (instead of one by one), and a tiny P-spline
 difference penalty ties a B-spline that the overlap has only begun to reach to its
 neighbours (instead of letting it absorb one bin the moment it appears).  On the package's
-own grids (tests/test_collapse.py) the relative dip of the measure at tau/(2 delta) is at most
+own grids (tests/fitting/test_collapse.py) the relative dip of the measure at tau/(2 delta) is at most
 3e-4 where the point measure dips by 1.4-2 %, and fits recover z at and away from that ratio.
 """
 

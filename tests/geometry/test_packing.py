@@ -450,7 +450,6 @@ def test_cli_exit_status_in_a_subprocess(tmp_path):
 
 
 def test_cli_plot_packing(tmp_path):
-    pytest.importorskip("levyglass.plots")
     out = tmp_path / "p.h5"
     assert main(["pack", "--alpha", "1.0", "--r-max", "5", "--seed", "1", "-o", str(out)]) == 0
     png = tmp_path / "p.png"

@@ -250,7 +250,6 @@ PACK = {"alpha": 1.0, "r_max": 5.0, "strategy": "trials", "attempts": 1000}
 def test_transmit_sweep_matches_the_direct_api(client, tmp_path):
     """Transmit tasks on workers give exactly what levyglass.pack + levyglass.transmit give
     here with the same seeds; batches of one sample share one packing, built on the worker."""
-    pytest.importorskip("levyglass.geometry.placement")
     import levyglass
     from levyglass.experiments.tasks import as_transport, geometry_task, resolve_params, transmit_task
     from levyglass.rng import derive_seed

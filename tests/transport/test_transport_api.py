@@ -16,25 +16,10 @@ import levyglass as lg
 from levyglass.geometry.packing import Packing
 from levyglass.transport.observables import RAY_CHUNK
 
-from naive import rejection_packing
+from helpers.naive import rejection_packing
+from helpers.packings import BOX, SLAB
 
-HERE = Path(__file__).parent
-
-
-def _slab():
-    radii = [8.0, 6.0] + [3.0] * 8 + [1.0] * 100
-    x, y, r = rejection_packing(300, radii, 30.0, 40.0, "slab", seed=3)
-    return Packing.from_arrays(x, y, r, 30.0, 40.0, "slab")
-
-
-def _box():
-    radii = [8.0, 6.0] + [3.0] * 8 + [1.0] * 100
-    x, y, r = rejection_packing(300, radii, 40.0, 40.0, "periodic", seed=4)
-    return Packing.from_arrays(x, y, r, 40.0, 40.0, "periodic")
-
-
-SLAB = _slab()
-BOX = _box()
+TESTS = Path(__file__).resolve().parents[1]
 
 
 def _same_transmission(a, b):
@@ -76,7 +61,7 @@ _SUB = r"""
 import json, sys
 sys.path.insert(0, {here!r})
 import numpy as np, levyglass as lg
-from test_transport_api import SLAB, BOX
+from helpers.packings import SLAB, BOX
 t = lg.transmit(SLAB, 9000, seed=77)
 s = lg.spread(BOX, 1500, [2.0, 20.0], seed=77)
 print(json.dumps([t.transmitted, t.scatterings, t.step_sum, t.time_hist_reflected.tolist(),
@@ -88,7 +73,7 @@ def test_same_result_with_one_or_two_numba_threads():
     outs = []
     for nt in ("1", "2"):
         env = dict(os.environ, NUMBA_NUM_THREADS=nt)
-        r = subprocess.run([sys.executable, "-c", _SUB.format(here=str(HERE))], env=env,
+        r = subprocess.run([sys.executable, "-c", _SUB.format(here=str(TESTS))], env=env,
                            capture_output=True, text=True, timeout=300)
         assert r.returncode == 0, r.stderr
         outs.append(json.loads(r.stdout.strip().splitlines()[-1]))

@@ -14,7 +14,7 @@ from levyglass.experiments import presets as ps
 from levyglass.experiments.store import Store
 
 HERE = Path(__file__).parent
-PAPER = HERE.parent.parent / "shared" / "paper" / "levy-glass-2d.tex"
+PAPER = HERE.parents[2] / "shared" / "paper" / "levy-glass-2d.tex"
 
 
 def _paper_labels():

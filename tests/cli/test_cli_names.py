@@ -18,7 +18,7 @@ import pytest
 from levyglass.cli import cli, main
 from levyglass.commands.options import Count, LazyChoice, cli_words
 
-from cli_checks import assert_one_line_error, three_disk_files
+from helpers.cli_checks import assert_one_line_error
 
 
 def _commands(group=cli, prefix=()):
@@ -45,8 +45,8 @@ DASK = {"sweep", "reproduce"}
 
 
 @pytest.fixture(scope="module")
-def files(tmp_path_factory):
-    return three_disk_files(tmp_path_factory.mktemp("names"))
+def files(three_disk_files):
+    return three_disk_files
 
 
 def test_the_command_list_is_known():

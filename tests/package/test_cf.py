@@ -36,7 +36,7 @@ STEP_VARS = {"step_hist", "step_underflow", "step_overflow", "step_count", "step
 STEP_COORDS = {"step_length", "step_length_bounds"}
 
 
-from test_transport_api import BOX, SLAB  # noqa: E402  (the same two small packings)
+from helpers.packings import BOX, SLAB  # noqa: E402  (the same two small packings)
 
 
 def assert_cf(ds, where=""):

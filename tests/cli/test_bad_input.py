@@ -24,7 +24,7 @@ from levyglass.cli import main
 from levyglass.experiments.presets import preset_ids
 from levyglass.geometry.packing import Packing, load_packing
 
-from cli_checks import assert_one_line_error, run_cli, three_disk_files
+from helpers.cli_checks import assert_one_line_error, run_cli
 
 # hypothesis also draws string constants of the code under test, the preset ids among them:
 # a text made of valid ids is no bad input
@@ -34,7 +34,9 @@ _PRESET_IDS = set(preset_ids())
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     """A small slab and a small periodic box saved as levyglass packings."""
-    return three_disk_files(tmp_path_factory.mktemp("bad"))
+    from helpers.cli_checks import write_three_disk_files
+
+    return write_three_disk_files(tmp_path_factory.mktemp("bad"))
 
 
 # ------------------------------------------------------------------ sizes

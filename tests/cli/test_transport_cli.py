@@ -11,8 +11,8 @@ from levyglass.cli import main
 from levyglass.geometry.packing import Packing
 from levyglass.transport.observables import Transmission
 
-from cli_checks import assert_one_line_error, run_cli
-from naive import rejection_packing
+from helpers.cli_checks import assert_one_line_error, run_cli
+from helpers.naive import rejection_packing
 
 
 @pytest.fixture(scope="module")

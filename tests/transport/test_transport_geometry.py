@@ -1,4 +1,4 @@
-"""The ray/disk machinery of the transport kernels against brute force (tests/naive.py):
+"""The ray/disk machinery of the transport kernels against brute force (tests/helpers/naive.py):
 which disks a straight segment crosses and with which chords, including tangent and
 near-tangent rays, the periodic wraps, close gaps and large coordinates."""
 
@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from levyglass.geometry.packing import Packing
 from levyglass.transport import kernels as K
 
-from naive import rejection_packing, segment_disks
+from helpers.naive import rejection_packing, segment_disks
 
 SETTINGS = settings(deadline=None, max_examples=150, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow])

@@ -1,5 +1,6 @@
 """What the CLI tests share: running the CLI in this process, the one-line error check
-(``levyglass: error: ...`` on stderr, exit status 2, no traceback) and two tiny packing files."""
+(``levyglass: error: ...`` on stderr, exit status 2, no traceback) and two tiny packing
+files (written once a session by the ``three_disk_files`` fixture of conftest.py)."""
 
 from __future__ import annotations
 
@@ -28,7 +29,7 @@ def assert_one_line_error(rc, err, *words):
         assert w in lines[0], (w, err)
 
 
-def three_disk_files(d):
+def write_three_disk_files(d):
     """``d/slab.h5`` (24 x 40, hard walls) and ``d/box.h5`` (30 x 40, periodic): three disks
     each, for commands that only need a valid packing file."""
     x = np.array([5.0, 15.0, 10.0])

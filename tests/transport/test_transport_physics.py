@@ -1,5 +1,5 @@
 """Physics checks of transmit/spread/steps against exact results and an independent
-simulation (tests/naive.py).  Tolerances are 4 standard errors of the samples themselves."""
+simulation (tests/helpers/naive.py).  Tolerances are 4 standard errors of the samples themselves."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 import levyglass as lg
 from levyglass.geometry.packing import Packing
 
-from naive import empty_slab_transmission, rejection_packing
+from helpers.naive import empty_slab_transmission, rejection_packing
 
 
 def _slab(seed=1, lx=40.0, ly=60.0):

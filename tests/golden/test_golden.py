@@ -23,7 +23,7 @@ def digests():
 
 
 def _recorded():
-    return json.loads((HERE / "golden" / "digests.json").read_text())
+    return json.loads((HERE / "digests.json").read_text())
 
 
 @pytest.mark.parametrize("part", ["packings", "transport"])
