@@ -1,8 +1,10 @@
 """levyglass: light transport in two-dimensional Lévy glasses.
 
-Data flows one way: parameters -> radii -> packing -> spatial index -> transport kernels
--> tallies -> analysis -> report.  The public API is re-exported here; heavy modules are
-imported on first use so that ``import levyglass`` stays fast.
+Imports go one way, through the layers of docs/layout.md (foundation -> fitting -> geometry
+-> transport -> plots -> experiments -> commands and CLI), and so do the data: parameters ->
+radii -> packing -> spatial index -> transport kernels -> tallies -> fits -> report.  The
+public API is re-exported here; heavy modules are imported on first use so that
+``import levyglass`` stays fast.
 """
 
 from __future__ import annotations
