@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import click
 
-from . import emit_json
+from . import emit_json, write_result
 from .options import Count, LazyChoice, out_option, threads_option
-from .transport import _write
 
 
 def _law(law, alpha, l_min, mean, steps_file):
@@ -64,7 +63,7 @@ def register(cli, plot):
         sl = _law(law, alpha, l_min, mean, steps_file)
         t = annealed(lx, rays, sl, dim=dim, injection=injection, seed=seed, workers=threads,
                      progress=not (ctx.obj or {}).get("quiet"))
-        _write(t.to_dataset(), out)
+        write_result(t.to_dataset(), out)
         if as_json:
             emit_json(dict(t.summary(), lx=lx, law=sl.kind))
         else:

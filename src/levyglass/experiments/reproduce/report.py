@@ -13,7 +13,7 @@ import numpy as np
 from ..._files import atomic_write
 from ..presets import Scale
 from ..._provenance import provenance_line
-from .analyses.extensions import ANNEALED_KEY, PINNING_KEY
+from .sections.extensions import ANNEALED_KEY, PINNING_KEY
 from .output import _jsonable, _slug
 
 

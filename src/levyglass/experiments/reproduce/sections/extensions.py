@@ -1,0 +1,232 @@
+"""Beyond the paper: how phi(L), epsilon(L) and z depend on the unstated number of
+tries of the placement rule (``ext:attempts``); the paper's unstated geometric choices pinned
+on its alpha_exp (``ext:pinning``), and z(alpha) with them (``ext:pinned``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...presets import Series
+from ._common import _T_dataset, _fit_z, _log_slope, _transmit_series_of, geometry_series_dataset
+from ..output import _fig, _slug, _subplots
+from ..contents import Table
+
+
+def analyse_attempts(sec, res, scale, out, alpha):
+    """ext:attempts: phi(L), epsilon(L) and z against the number of trials a disk."""
+    fig, axes = _subplots(3, 3, size=(4.2, 3.4))
+    t = Table(sec.preset.id, sec.preset.title)
+    alphas = sorted({s.alpha for s in _transmit_series_of(sec.preset, scale, alpha)})
+    for j, a in enumerate(alphas):
+        for s in [x for x in _transmit_series_of(sec.preset, scale, alpha) if x.alpha == a]:
+            strategy, attempts = s.rule(scale)
+            rule = "free (saturated)" if strategy == "free" else f"{attempts:,} trials"
+            g = geometry_series_dataset(res, Series(**{**s.__dict__, "kind": "geometry"}), scale)
+            ser = res.T_series(s)
+            fr = _fit_z(ser)
+            # colour: the rule (black dashed: free); marker: alpha
+            col = "k" if strategy == "free" else f"C{int(round(np.log10(attempts))) - 3}"
+            style = dict(color=col, marker="os^"[j], ms=3, ls="--" if strategy == "free" else "-")
+            axes[0].plot(g.L, g.phi, label=rule if j == 0 else None, **style)
+            axes[1].plot(g.L, g.eps, label=f"α = {a:g}" if rule.startswith("1,000 ") else None, **style)
+            x = np.log10(attempts) if attempts else 6.0
+            axes[2].errorbar([x], [fr.z], [fr.z_err], fmt="os^"[j], color=col,
+                             label=f"α = {a:g}" if rule.startswith("1,000 ") else None)
+            t.add({"alpha": a, "rule": rule}, None, fr.z, fr.z_err,
+                  phi_L_max=float(g.phi[-1]), eps_L_max=float(g.eps[-1]),
+                  phi_slope_upper=_log_slope(g.L.values[-3:], g.phi.values[-3:]),
+                  skipped_L_max=float(g.skipped[-1]))
+            g.attrs.update(strategy=strategy, attempts=-1 if attempts is None else attempts)
+            sec.data[f"geometry_{_slug(s.label())}"] = g
+            sec.data[f"T_{_slug(s.label())}"] = _T_dataset(ser, s)
+    axes[0].set(xscale="log", yscale="log", xlabel="L", ylabel="φ(L) = 1 − f",
+                title="turbid fraction (colour: trials a disk)")
+    axes[0].legend(fontsize=6)
+    axes[1].set(xscale="log", yscale="log", xlabel="L", ylabel="ε(L)",
+                title="mean turbid thickness (marker: α)")
+    axes[1].legend(fontsize=6)
+    axes[2].set(xlabel="log10(trials per disk)  (6: free, the saturated limit)", ylabel="z from T(L)",
+                title="z against the number of trials")
+    axes[2].legend(fontsize=6)
+    fn = f"{_slug(sec.preset.id)}.png"
+    _fig(fig, out / fn)
+    sec.figures.append((fn, sec.preset.what))
+    sec.tables.append(t)
+    sec.notes.append("The paper does not state how many uniform trials a disk makes before it is skipped; "
+                     f"levyglass uses {scale.attempts:,} by default. 'free' places every disk that fits "
+                     "anywhere (the limit of infinitely many trials).")
+
+
+#: The key of ext:pinning's result that the report quotes (see report._differences).
+PINNING_KEY = "pinned reading"
+
+
+def _reading(s, scale) -> str:
+    strategy, attempts = s.rule(scale)
+    rule = "free" if strategy == "free" else f"{attempts:,} trials"
+    return f"{rule}, coverage {1.0 if s.coverage is None else s.coverage:g}"
+
+
+def analyse_pinning(sec, res, scale, out, alpha):
+    """ext:pinning: alpha_exp(alpha) at R_S = 6 for each reading of the paper's unstated
+    geometric choices (trials a disk, coverage), against the paper's R_S = 6 alpha_exp; the
+    reading with the smallest mean |alpha_exp - paper| is the pinned one."""
+    from ....geometry.analysis import fit_alpha_exp
+
+    ser = [s for s in sec.preset.series(scale, alpha) if s.kind == "geometry"]
+    readings = []
+    for s in ser:
+        if _reading(s, scale) not in readings:
+            readings.append(_reading(s, scale))
+    fig, axes = _subplots(2, 2, size=(4.8, 3.6))
+    t = Table(sec.preset.id, sec.preset.title)
+    by = {}
+    for i, rd in enumerate(readings):
+        A, AX, AXE = [], [], []
+        for s in sorted((x for x in ser if _reading(x, scale) == rd), key=lambda x: x.alpha):
+            g = geometry_series_dataset(res, s, scale)
+            fr = fit_alpha_exp(g.L.values, g.phi.values)
+            A.append(s.alpha), AX.append(fr.alpha_exp), AXE.append(fr.alpha_exp_err)
+            t.add({"alpha": s.alpha, "reading": rd}, sec.preset.paper.get(s.alpha), fr.alpha_exp,
+                  fr.alpha_exp_err, phi_L_max=float(g.phi[-1]), L_max=float(g.L[-1]))
+            sec.data[f"phi_{_slug(s.label())}"] = g
+        pa = [(a, x) for a, x in zip(A, AX) if a in sec.preset.paper]
+        d = float(np.mean([abs(x - sec.preset.paper[a]) for a, x in pa])) if pa else float("nan")
+        by[rd] = {"mean |alpha_exp - paper|": d, "alpha": A, "alpha_exp": AX, "alpha_exp_err": AXE}
+        style = dict(color=f"C{i}", marker="os^v<>"[i % 6], ms=4, ls="-" if "coverage 1," in rd + "," else "--")
+        axes[0].errorbar(A, AX, AXE, label=f"{rd}: mean |Δ| = {d:.3f}", **style)
+        axes[1].plot(A, np.array(AX) - np.array([sec.preset.paper.get(a, np.nan) for a in A]), **style)
+    pa = sorted(sec.preset.paper.items())
+    axes[0].plot([a for a, _ in pa], [v for _, v in pa], "k*", ms=9, ls="none", label="paper, R_S = 6")
+    axes[0].set(xlabel="α", ylabel="α_exp from φ(L) ∝ L^(α_exp − 1)", title="α_exp by reading")
+    axes[0].legend(fontsize=6)
+    axes[1].axhline(0.0, color="k", lw=0.7)
+    axes[1].set(xlabel="α", ylabel="α_exp − paper's", title="distance to the paper's α_exp")
+    fn = f"{_slug(sec.preset.id)}.png"
+    _fig(fig, out / fn)
+    sec.figures.append((fn, sec.preset.what))
+    sec.tables.append(t)
+    best = min(by, key=lambda k: by[k]["mean |alpha_exp - paper|"])
+    from ...presets import PINNED_ATTEMPTS
+
+    sec.numbers[PINNING_KEY] = {"best": best, "by": {k: v["mean |alpha_exp - paper|"] for k, v in by.items()},
+                                "pinned": f"{PINNED_ATTEMPTS:,} trials, coverage 1",
+                                "L_max": float(max(s.sizes(scale)) * 6.0)}
+    sec.notes.append(f"Nearest the paper's α_exp at this scale: {best} (mean |Δ| "
+                     f"{by[best]['mean |alpha_exp - paper|']:.3f}); the pinned reading of ext:pinned is "
+                     f"{PINNED_ATTEMPTS:,} trials, coverage 1"
+                     + ("." if best == f"{PINNED_ATTEMPTS:,} trials, coverage 1" else
+                        " — this scale's measurement picks another reading."))
+
+
+def analyse_pinned(sec, res, scale, out, alpha):
+    """ext:pinned: z(alpha) at the pinned reading beside the default one (fig:T_L_scale's
+    series) and the paper's R_S = 6 z."""
+    from ...presets import PINNED_ATTEMPTS
+
+    fig, axes = _subplots(2, 2, size=(4.8, 3.6))
+    t = Table(sec.preset.id, sec.preset.title)
+    rows = {}
+    for s in _transmit_series_of(sec.preset, scale, alpha):
+        default = Series(**{**s.__dict__, "strategy": None, "attempts": None})
+        for name, ss in (("pinned", s), ("default", default)):
+            if name == "default" and not res.has(ss):
+                continue  # the default reading is fig:T_L_scale's: not run with this preset
+            ser = res.T_series(ss)
+            fr = _fit_z(ser)
+            rows.setdefault(name, []).append((s.alpha, fr.z, fr.z_err))
+            if name == "pinned":
+                t.add({"alpha": s.alpha, "reading": f"{PINNED_ATTEMPTS:,} trials"},
+                      sec.preset.paper.get(s.alpha), fr.z, fr.z_err, L_max=float(ser["L"][-1]))
+                axes[0].errorbar(ser["L"], ser["T"], ser["T_err"], fmt="o", ms=3, label=f"α = {s.alpha:g}")
+                sec.data[f"T_{_slug(s.label())}"] = _T_dataset(ser, s)
+    for name, st in (("pinned", dict(fmt="o", color="C0")), ("default", dict(fmt="s", color="C1", mfc="none"))):
+        if name in rows:
+            a, z, e = map(np.array, zip(*rows[name]))
+            lab = f"{PINNED_ATTEMPTS:,} trials (pinned)" if name == "pinned" else f"{scale.attempts:,} trials (default)"
+            axes[1].errorbar(a, z, e, label=lab, **st)
+    pa = sorted(sec.preset.paper.items())
+    axes[1].plot([a for a, _ in pa], [v for _, v in pa], "k*", ms=9, ls="none", label="paper, R_S = 6")
+    axes[0].set(xscale="log", yscale="log", xlabel="L = 6 r_max (units of r_min)", ylabel="T(L)",
+                title=f"T(L), {PINNED_ATTEMPTS:,} trials a disk")
+    axes[0].legend(fontsize=6)
+    axes[1].set(xlabel="α", ylabel="z from T(L) ∝ L^−(z−1)", title="z(α): pinned and default readings")
+    axes[1].legend(fontsize=6)
+    fn = f"{_slug(sec.preset.id)}.png"
+    _fig(fig, out / fn)
+    sec.figures.append((fn, sec.preset.what))
+    sec.tables.append(t)
+    if "pinned" in rows and "default" in rows:
+        dz = {a: (zp - zd, float(np.hypot(ep, ed))) for (a, zp, ep), (_, zd, ed) in
+              zip(sorted(rows["pinned"]), sorted(rows["default"]))}
+        sec.numbers["z pinned - z default"] = {a: [v[0], v[1]] for a, v in dz.items()}
+
+
+def analyse_annealed(sec, res, scale, out, alpha):
+    """ext:annealed: T(L) of the glass and of its annealed walk (independent steps from the
+    glass's own measured step law, the same slab and injection), z_quenched and z_annealed
+    against alpha beside 1 + alpha/2 (independent Pareto steps) and 2/(2 - alpha_exp) (the
+    paper's ansatz on the measured alpha_exp), and the time-resolved transmission of both
+    at the largest slab."""
+    from ....fitting.scaling import z_ansatz
+    from ....geometry.analysis import fit_alpha_exp
+
+    ser_all = sec.preset.series(scale, alpha)
+    glass = sorted((s for s in ser_all if s.kind == "transmit"), key=lambda s: s.alpha)
+    fig, axes = _subplots(3, 3, size=(4.6, 3.6))
+    t = Table(sec.preset.id, sec.preset.title)
+    A, ZQ, ZQE, ZA, ZAE, AX = [], [], [], [], [], []
+    for j, s in enumerate(glass):
+        sa = Series(**{**s.__dict__, "kind": "annealed"})
+        sq, sn = res.T_series(s), res.T_series(sa)
+        fq, fa = _fit_z(sq), _fit_z(sn)
+        g = geometry_series_dataset(res, Series(**{**s.__dict__, "kind": "geometry"}), scale)
+        ax_fit = fit_alpha_exp(g.L.values, g.phi.values)
+        col = f"C{j % 10}"
+        axes[0].errorbar(sq["L"], sq["T"], sq["T_err"], fmt="o", ms=3, color=col, label=f"α = {s.alpha:g}")
+        axes[0].errorbar(sn["L"], sn["T"], sn["T_err"], fmt="s", ms=3, mfc="none", color=col)
+        d, de = fa.z - fq.z, float(np.hypot(fa.z_err, fq.z_err))
+        t.add({"alpha": s.alpha}, None, fa.z - fq.z, de, z_quenched=fq.z, z_quenched_err=fq.z_err,
+              z_annealed=fa.z, z_annealed_err=fa.z_err, one_plus_half_alpha=1 + s.alpha / 2,
+              ansatz_alpha_exp=float(z_ansatz(ax_fit.alpha_exp)), alpha_exp=ax_fit.alpha_exp)
+        A.append(s.alpha), ZQ.append(fq.z), ZQE.append(fq.z_err), ZA.append(fa.z), ZAE.append(fa.z_err)
+        AX.append(ax_fit.alpha_exp)
+        sec.data[f"T_{_slug(s.label())}"] = _T_dataset(sq, s)
+        sec.data[f"T_annealed_{_slug(s.label())}"] = _T_dataset(sn, sa)
+        # time-resolved transmission at the largest slab, per unit time
+        L_max = s.sizes(scale)[-1]
+        for tr, style in ((res.transmission(s, L_max), "-"), (res.transmission(sa, L_max), "--")):
+            e = np.asarray(tr.time_edges)
+            h = np.asarray(tr.time_hist_transmitted, dtype=float) / tr.n_rays / np.diff(e)
+            m = h > 0
+            c = np.sqrt(e[:-1] * e[1:])
+            axes[2].plot(c[m], h[m], style, color=col, lw=0.8)
+    A, ZQ, ZQE, ZA, ZAE, AX = map(np.array, (A, ZQ, ZQE, ZA, ZAE, AX))
+    axes[0].set(xscale="log", yscale="log", xlabel="L = R_S r_max (units of r_min)", ylabel="T(L)",
+                title="T(L): glass (filled) and annealed walk (open)")
+    axes[0].legend(fontsize=6, ncol=2)
+    axes[1].errorbar(A, ZQ, ZQE, fmt="o", label="z quenched (the glass)")
+    axes[1].errorbar(A, ZA, ZAE, fmt="s", mfc="none", label="z annealed (its steps, independent)")
+    aa = np.linspace(0.0, 2.0, 100)
+    axes[1].plot(aa, 1 + aa / 2, "k:", lw=0.8, label="1 + α/2 (Lévy walk)")
+    axes[1].plot(A, z_ansatz(np.minimum(AX, 1.0)), "k^", ms=4, mfc="none", label="2/(2 − α_exp), ansatz")
+    axes[1].axhline(2.0, color="gray", lw=0.5)
+    axes[1].set(xlabel="α", ylabel="z from T(L) ∝ L^−(z−1)", title="quenched against annealed")
+    axes[1].legend(fontsize=6)
+    axes[2].set(xscale="log", yscale="log", xlabel="exit time t (units of r_min; speed 1)",
+                ylabel="T(L, t) per unit time", title="time-resolved T at the largest L (dashed: annealed)")
+    fn = f"{_slug(sec.preset.id)}.png"
+    _fig(fig, out / fn)
+    sec.figures.append((fn, sec.preset.what))
+    sec.tables.append(t)
+    sec.numbers[ANNEALED_KEY] = {f"{a:g}": [float(za - zq), float(np.hypot(ea, eq))]
+                                 for a, zq, eq, za, ea in zip(A, ZQ, ZQE, ZA, ZAE)}
+    sec.notes.append("'ours' is z_annealed − z_quenched ± the two fits' errors combined; the annealed "
+                     "walk draws every step afresh from the step-length law its glass measured at the "
+                     "same size (law from a tenth of the glass's rays a batch, cut-off included), so any "
+                     "difference is the correlation of the glass's steps.")
+
+
+#: The key of ext:annealed's result that the report quotes.
+ANNEALED_KEY = "z annealed - z quenched"
