@@ -16,7 +16,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["atomic_path", "atomic_write", "fsync_dir", "os_reason", "TMP_MARK"]
+__all__ = ["atomic_path", "atomic_write", "fsync_dir", "os_reason", "not_replaceable", "temporary_name",
+           "TMP_MARK"]
 
 #: What the temporary files' names contain (``.<name>.tmp-<pid>``): a store removes the
 #: ones whose process is gone.
@@ -52,10 +53,51 @@ def fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
+#: The longest file name (bytes) this module makes for a temporary file; longer final
+#: names get a short hashed temporary name instead, so the temporary name never fails
+#: where the final one would not.
+_MAX_TMP_NAME = 240
+
+
+def not_replaceable(path) -> str | None:
+    """Why ``path`` must not be replaced by a written file, or None: it exists and is not a
+    regular file (a directory, device, FIFO, socket, or a symbolic link, which a rename
+    would replace by a file)."""
+    import stat
+
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return None
+    if stat.S_ISLNK(st.st_mode):
+        return "is a symbolic link (give the file it points to)"
+    if stat.S_ISDIR(st.st_mode):
+        return "is a directory, not a file"
+    if not stat.S_ISREG(st.st_mode):
+        kind = ("a FIFO" if stat.S_ISFIFO(st.st_mode) else "a socket" if stat.S_ISSOCK(st.st_mode)
+                else "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else "not a regular file")
+        return f"is {kind}, not a regular file"
+    return None
+
+
+def temporary_name(path: Path) -> Path:
+    """The temporary file beside ``path`` (``.<name>.tmp-<pid>``, or a short hashed name
+    when that would be too long)."""
+    name = f".{path.name}{TMP_MARK}{os.getpid()}"
+    if len(name.encode("utf-8", "surrogateescape")) > _MAX_TMP_NAME:
+        import hashlib
+
+        h = hashlib.sha256(path.name.encode("utf-8", "surrogateescape")).hexdigest()[:16]
+        name = f".{h}{TMP_MARK}{os.getpid()}"
+    return path.with_name(name)
+
+
 @contextmanager
 def atomic_path(path) -> Iterator[Path]:
     """A temporary path beside ``path`` to write into; when the block ends without an
-    error the file is synced to disk and renamed over ``path``, otherwise removed.
+    error the file is synced to disk and renamed over ``path``, otherwise removed.  An
+    existing ``path`` that is not a regular file (:func:`not_replaceable`) is never
+    replaced: ``ValueError``.
 
     ``OSError`` passes through (callers say which file and why, with :func:`os_reason`)::
 
@@ -63,11 +105,17 @@ def atomic_path(path) -> Iterator[Path]:
             ds.to_netcdf(tmp, engine="h5netcdf")
     """
     path = Path(path)
-    tmp = path.with_name(f".{path.name}{TMP_MARK}{os.getpid()}")
+    why = not_replaceable(path)
+    if why:
+        raise ValueError(f"{path}: {why}; levyglass writes only regular files")
+    tmp = temporary_name(path)
     try:
         yield tmp
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
+        why = not_replaceable(path)  # made meanwhile
+        if why:
+            raise ValueError(f"{path}: {why}; levyglass writes only regular files")
         os.replace(tmp, path)
         fsync_dir(path.parent)
     finally:

@@ -85,8 +85,17 @@ def check_output_path(path, name: str = "output", *, directory: bool = False):
         if not os.access(anc, os.W_OK | os.X_OK):
             raise ValueError(f"{name} {p}: directory {anc} is not writable")
         return p
-    if p.is_dir():
-        raise ValueError(f"{name} {p}: is a directory, not a file")
+    from ._files import not_replaceable
+
+    try:
+        max_name = os.pathconf(p.parent if str(p.parent) else ".", "PC_NAME_MAX")
+    except (OSError, ValueError):
+        max_name = 255
+    if len(p.name.encode("utf-8", "surrogateescape")) > max_name:
+        raise ValueError(f"{name} {p}: the file name is longer than {max_name} bytes")
+    why = not_replaceable(p)
+    if why:
+        raise ValueError(f"{name} {p}: {why}; levyglass writes only regular files")
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.exists():
         raise ValueError(f"{name} {p}: directory {parent} does not exist")
@@ -97,3 +106,25 @@ def check_output_path(path, name: str = "output", *, directory: bool = False):
     if p.exists() and not os.access(p, os.W_OK):
         raise ValueError(f"{name} {p}: the file is not writable")
     return p
+
+
+def check_not_input(out, inputs, name: str = "--out") -> None:
+    """Refuse an output path that is one of the command's inputs (the same file, by
+    ``os.path.samefile`` or resolved path): writing it would destroy what is being read."""
+    import os
+    from pathlib import Path
+
+    if out is None:
+        return
+    o = Path(out)
+    for i in inputs:
+        if i is None:
+            continue
+        q = Path(i)
+        same = False
+        try:
+            same = o.exists() and q.exists() and os.path.samefile(o, q)
+        except OSError:
+            same = False
+        if same or o.resolve() == q.resolve():
+            raise ValueError(f"{name} {o}: is the command's input {q}; write the output elsewhere")

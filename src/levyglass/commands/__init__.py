@@ -26,7 +26,21 @@ def output_path(ctx, param, value):
     from .._validation import check_output_path
 
     if value is not None:
-        check_output_path(value, _flag(param))
+        p = check_output_path(value, _flag(param))
+        if p.is_file():
+            # say so once the command has replaced it (a new file: another inode)
+            import os
+
+            flag, ino = _flag(param), os.stat(p).st_ino
+
+            def _note():
+                try:
+                    if os.stat(p).st_ino != ino:
+                        _sys.stderr.write(f"levyglass: {flag} {p}: replaced the file that was there\n")
+                except OSError:
+                    pass
+
+            ctx.call_on_close(_note)
     return value
 
 

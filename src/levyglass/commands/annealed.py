@@ -58,6 +58,9 @@ def register(cli, plot):
     def annealed_cmd(ctx, lx, rays, law, steps_file, alpha, l_min, mean, dim, injection, seed, threads,
                      as_json, out):
         """Walkers with independent steps in a slab of thickness LX: T, R, exit times."""
+        from .._validation import check_not_input
+
+        check_not_input(out, [steps_file])
         from ..transport.annealed import annealed
 
         sl = _law(law, alpha, l_min, mean, steps_file)

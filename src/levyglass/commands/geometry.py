@@ -291,6 +291,9 @@ def register(cli, plot):
     @out_option(required=True, old_output=True, help="Image file (PNG, PDF, SVG).")
     def plot_geometry_cmd(series, out):
         """Draw phi(L), V/A(L), alpha_eff(L) and epsilon(L) of a series written by `geometry -o`."""
+        from .._validation import check_not_input
+
+        check_not_input(out, [series])
         ds = load_series(series)
         plot_series(ds, out)
         click.echo(f"wrote {out}")

@@ -126,6 +126,9 @@ def register(cli, plot):
         as a levyglass packing.  CSV: a header line x,y,r (any order; other columns are
         ignored) and optional comments '# lx = 120', '# ly = 480', '# boundary = slab'.
         """
+        from .._validation import check_not_input
+
+        check_not_input(out, [file])
         from ..geometry.importing import import_packing
 
         p = import_packing(file, lx=lx, ly=ly, boundary=boundary, fmt=fmt)
@@ -138,6 +141,9 @@ def register(cli, plot):
     @out_option(required=True, old_output=True, help="Image file to write (png, pdf, svg).")
     def plot_packing_cmd(file, out):
         """Draw the disks of a packing file with their periodic images and the box."""
+        from .._validation import check_not_input
+
+        check_not_input(out, [file])
         import matplotlib
 
         matplotlib.use("Agg")

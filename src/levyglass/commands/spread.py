@@ -55,6 +55,9 @@ def register(cli, plot):
     @click.pass_context
     def spread_cmd(ctx, packing, walkers, times, r_bins, mfp, seed, threads, as_json, out):
         """Walkers in the periodic box PACKING: MSD(t) and P(r, t) (paper §IV.B)."""
+        from .._validation import check_not_input
+
+        check_not_input(out, [packing])
         from ..transport.observables import spread
 
         p = load_packing_argument(packing)

@@ -24,6 +24,9 @@ def register(cli, plot):
     @transport_options
     def steps_cmd(packing, rays, duration, mfp, seed, threads, as_json, out):
         """Step lengths l = s + s̄ between scatterings in PACKING (paper Fig. ps_3lambda)."""
+        from .._validation import check_not_input
+
+        check_not_input(out, [packing])
         from ..transport.observables import steps
 
         p = load_packing_argument(packing)

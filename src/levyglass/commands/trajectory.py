@@ -27,6 +27,9 @@ def register(cli, plot):
     @click.option("--no-images", is_flag=True, help="Do not draw periodic copies.")
     def plot_trajectory_cmd(packing, out, rays, mfp, seed, max_points, no_images):
         """Draw a few ray paths over PACKING with its periodic copies (paper Fig. 3b)."""
+        from .._validation import check_not_input
+
+        check_not_input(out, [packing])
         from ..rng import resolve_seed
         from ..transport.observables import trajectories
 

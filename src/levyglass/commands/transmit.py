@@ -30,6 +30,9 @@ def register(cli, plot):
     @click.pass_context
     def transmit_cmd(ctx, packing, rays, injection, max_steps, mfp, seed, threads, as_json, out):
         """Send rays through the slab PACKING: T, R, exit times, step lengths (paper §IV.A)."""
+        from .._validation import check_not_input
+
+        check_not_input(out, [packing])
         from ..transport.observables import transmit
 
         p = load_packing_argument(packing)
