@@ -47,7 +47,8 @@ def run_one(alpha, r_max, strategy, seed, attempts, coverage, method="random", f
         # against), or skipping only the trials in full pixel tiles (the sampler before the
         # cover)
         import numpy as np
-        from levyglass.geometry.placement import n_for_coverage, place_radii
+        from levyglass.geometry.placement import place_radii
+        from levyglass.geometry.radii import n_for_coverage
         from levyglass.geometry.radii import radii
 
         lx = 6.0 * r_max

@@ -18,8 +18,8 @@ import numpy as np
 from numba import njit
 
 from levyglass.geometry import placement as P
-from levyglass.geometry.index import _classify
-from levyglass.geometry.radii import radii
+from levyglass.geometry.box import classify_cell
+from levyglass.geometry.radii import n_for_coverage, radii
 
 
 @njit(cache=True)
@@ -35,7 +35,7 @@ def _counts(x, y, r, nx, ny, cx, cy, periodic, tol):
         iy1 = int(np.floor((y[i] + r[i]) / cy))
         for iy in range(iy0, iy1 + 1):
             for ix in range(ix0, ix1 + 1):
-                if _classify(x[i], y[i], r[i], ix, iy, cx, cy, tol) == 1:
+                if classify_cell(x[i], y[i], r[i], ix, iy, cx, cy, tol) == 1:
                     c[(iy % ny) * nx + ix % nx] += 1
     return c
 
@@ -48,7 +48,7 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     lx = 6.0 * a.r_max
     ly = 4.0 * lx
-    rad = radii(P.n_for_coverage(a.r_max, a.alpha, lx * ly), a.r_max, a.alpha)
+    rad = radii(n_for_coverage(a.r_max, a.alpha, lx * ly), a.r_max, a.alpha)
     x, y, r, st = P.place_radii(rad, lx, ly, "slab", strategy="trials", seed=1, cell=a.cell)
     nx, ny = st["grid"]
     c = _counts(x, y, r, nx, ny, lx / nx, ly / ny, False, 1e-9 * ly)

@@ -23,10 +23,10 @@ from numba import njit
 from levyglass.geometry import placement as P
 from levyglass.geometry.placement import bnb as P_bnb
 from levyglass.geometry.placement import cells as P_cells
-from levyglass.geometry.placement import driver as P_driver
 from levyglass.geometry.placement import grid as P_grid
 from levyglass.geometry.placement import state as P_state
-from levyglass.geometry.radii import radii
+from levyglass.geometry.budget import placement_grid_shape
+from levyglass.geometry.radii import n_for_coverage, radii
 
 
 @njit
@@ -82,13 +82,13 @@ def main():
     ns, tot = _best(_exact_loop, gx, gy, gr, np.arange(3, dtype=np.int32), n=n)
     print(json.dumps(dict(kernel="_exact_max", ns_per_box=round(ns, 1), sum_of_maxima=tot)))
     lx = 1200.0
-    rad = radii(P.n_for_coverage(200.0, 1.0, lx * 4 * lx), 200.0, 1.0)
+    rad = radii(n_for_coverage(200.0, 1.0, lx * 4 * lx), 200.0, 1.0)
     keys = np.random.default_rng(1).uniform(1.0, 1.8, 2_000_000)
     ns, _ = _best(_bucket_loop, keys, rad, P_cells.radius_guide(rad), 50_000, n=keys.size)
     print(json.dumps(dict(kernel="_bucket_of", ns_per_key=round(ns, 1), n_radii=rad.size)))
     ly = 4 * lx
     x, y, r, _ = P.place_radii(rad, lx, ly, "slab", seed=1)
-    nx, ny = P_driver._grid(lx, ly, 1.0)
+    nx, ny = placement_grid_shape((lx, ly), 1.0)
     hc = P_grid.empty_cells(nx * ny)
     ent = np.empty(2 * int(np.sum(32 * r + 48)), np.int32)  # the kernel's bound on entries
     g = P_state.grid(x, y, r, hc, ent, nx, ny, lx, ly, False, itol=1e-9 * ly)

@@ -29,14 +29,14 @@ _CHILD = r"""
 import json, sys
 import numpy as np
 from levyglass.geometry import placement as P
-from levyglass.geometry.radii import radii
+from levyglass.geometry.radii import n_for_coverage, radii
 a, rm, strategy = float(sys.argv[1]), float(sys.argv[2]), sys.argv[3]
 literal = strategy == "trials-literal"  # the paper's rule, every trial drawn
 kw = dict(strategy="trials", literal=True) if literal else dict(strategy=strategy)
 lx = 6.0 * rm
 ly = 4.0 * lx
 P.place_radii(radii(100, 3.0, a), 18.0, 72.0, "slab", seed=1, **kw)  # compile
-rad = radii(P.n_for_coverage(rm, a, lx * ly), rm, a)
+rad = radii(n_for_coverage(rm, a, lx * ly), rm, a)
 x, y, r, st = P.place_radii(rad, lx, ly, "slab", seed=1, **kw)
 print(json.dumps(dict(seconds=st["seconds"], placed=st["placed"],
                       filling=float(np.pi * np.sum(r * r) / (lx * ly)))))

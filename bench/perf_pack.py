@@ -35,11 +35,11 @@ def main(argv=None) -> int:
     os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="levyglass-perf-")
     from levyglass.geometry import placement as P
     from levyglass.geometry.placement import kernel as P_kernel
-    from levyglass.geometry.radii import radii
+    from levyglass.geometry.radii import n_for_coverage, radii
 
     lx = 6.0 * a.r_max
     ly = 4.0 * lx
-    rad = radii(P.n_for_coverage(a.r_max, a.alpha, lx * ly), a.r_max, a.alpha)
+    rad = radii(n_for_coverage(a.r_max, a.alpha, lx * ly), a.r_max, a.alpha)
     P.place_radii(rad[:100], lx / 10, ly / 10, "slab", strategy=a.strategy, seed=1)  # compile
     syms = {}
     for cres in P_kernel._pack_kernel.overloads.values():

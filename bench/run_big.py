@@ -25,8 +25,9 @@ from levyglass.geometry import placement as P
 from levyglass.geometry.placement import counters as C
 from levyglass.geometry.placement import driver as P_driver
 from levyglass.geometry.placement import kernel as P_kernel
-from levyglass.geometry.index import grid_shape
-from levyglass.geometry.radii import radii
+from levyglass.geometry.box import grid_shape
+from levyglass.geometry.budget import placement_cell, placement_grid_shape
+from levyglass.geometry.radii import n_for_coverage, radii
 
 
 def _rss_gb() -> float:
@@ -43,14 +44,14 @@ def main(argv) -> int:
     lx = 6.0 * r_max
     ly = 4.0 * lx
     t0 = time.perf_counter()
-    n = P.n_for_coverage(r_max, alpha, lx * ly)
+    n = n_for_coverage(r_max, alpha, lx * ly)
     rad = radii(n, r_max, alpha)
     sampler = "pixels" if strategy == "trials-pixels" else "cover"
     strategy = "trials" if strategy == "trials-pixels" else strategy
     if len(argv) > 4:  # a forced cell side (no cap)
-        nx, ny = grid_shape(lx, ly, float(argv[4]))
+        nx, ny = grid_shape((lx, ly), float(argv[4]))
     else:
-        nx, ny = P_driver._grid(lx, ly, P.default_cell(strategy, sampler))
+        nx, ny = placement_grid_shape((lx, ly), placement_cell(strategy, sampler))
     # g: the grid record, the placed disks come out in it
     args, g, stats = P_driver._kernel_args(rad, None, lx, ly, "slab", nx, ny, strategy, "random",
                                            10_000, 1, None, P.HEAD_TRIALS, False, sampler)

@@ -3,6 +3,7 @@
 import numpy as np
 from hypothesis import given, settings, strategies as st
 
+from levyglass.geometry.box import make_box
 from levyglass.geometry.index import build_index, point_in_disk
 
 
@@ -27,7 +28,7 @@ def test_point_in_disk_matches_brute_force(seed, periodic, cell):
     else:
         x = rng.uniform(r, lx - r)
     y = rng.uniform(0, ly, n)
-    ix = build_index(x, y, r, lx, ly, periodic, cell=cell)
+    ix = build_index(np.column_stack((x, y)), r, make_box((lx, ly), (periodic, True)), cell=cell)
     pts = rng.uniform([0, 0], [lx, ly], (400, 2))
     # points near disk boundaries too, where mistakes would hide
     k = rng.integers(0, n, 200)
@@ -38,7 +39,7 @@ def test_point_in_disk_matches_brute_force(seed, periodic, cell):
     ok = (px2 >= 0) & (px2 < lx)
     pts = np.vstack([pts, np.column_stack([px2[ok], py2[ok]])])
     for px, py in pts:
-        j = point_in_disk(px, py, x, y, r, *ix.arrays())
+        j = point_in_disk(px, py, x, y, r, ix)
         want = brute_inside(px, py, x, y, r, lx, ly, periodic)
         assert (j >= 0) == want, (px, py)
         if j >= 0:
@@ -46,6 +47,8 @@ def test_point_in_disk_matches_brute_force(seed, periodic, cell):
 
 
 def test_index_cells_tile_box_exactly():
-    ix = build_index(np.array([5.0]), np.array([5.0]), np.array([1.0]), 10.0, 33.3, False, cell=2.0)
-    assert ix.nx * ix.cx == 10.0 and abs(ix.ny * ix.cy - 33.3) < 1e-12
+    ix = build_index(np.array([[5.0, 5.0]]), np.array([1.0]), make_box((10.0, 33.3), (False, True)),
+                     cell=2.0)
+    (nx, ny), (cx, cy) = ix.grid.shape, ix.grid.size
+    assert nx * cx == 10.0 and abs(ny * cy - 33.3) < 1e-12
     assert ix.start[-1] == ix.items.size

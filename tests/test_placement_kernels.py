@@ -15,8 +15,9 @@ from levyglass.geometry.placement import pixels as P_pixels
 from levyglass.geometry.placement import rooms as P_rooms
 from levyglass.geometry.placement import state as P_state
 from levyglass.geometry.placement import tuning as P_tuning
-from levyglass.geometry import index as P_index
-from levyglass.geometry.packing import OVERLAP_TOL
+from levyglass.geometry.box import classify_cell
+from levyglass.geometry.budget import placement_grid_shape
+from levyglass.geometry.params import OVERLAP_TOL
 from levyglass.geometry.radii import radii
 from levyglass.rng import next_double, stream_states
 from scipy.spatial import cKDTree
@@ -140,7 +141,7 @@ def test_overlap_test_finds_every_overlap(seed, periodic, cell):
     rad = np.sort(rng.uniform(3.0, 9.0, 40))[::-1]  # query circles many cells wide
     x, y, r, _ = P.place_radii(rad, lx, ly, "periodic" if periodic else "slab",
                                strategy="trials", attempts=200, seed=seed)
-    nx, ny = P_driver._grid(lx, ly, cell)
+    nx, ny = placement_grid_shape((lx, ly), cell)
     hc = P_grid.empty_cells(nx * ny)
     ent = np.empty(2 * 200_000, dtype=np.int32)
     g = P_state.grid(x, y, r, hc, ent, nx, ny, lx, ly, periodic, itol=1e-9 * ly)
@@ -287,7 +288,7 @@ def test_build_keys_are_the_single_disk_bounds(seed, periodic, cell):
     with minimum images: equal wherever the cell may hold a disk, <= rdead elsewhere."""
     rng = np.random.default_rng(seed)
     lx, ly = 30.0, 44.0
-    nx, ny = P_driver._grid(lx, ly, cell)
+    nx, ny = placement_grid_shape((lx, ly), cell)
     cx, cy = lx / nx, ly / ny
     rcur, rdead = 1.3, 1.0 - OVERLAP_TOL
     key = np.full(nx * ny, P_tuning._BIG)
@@ -323,7 +324,7 @@ def test_insert_lists_and_covers_as_cell_by_cell(seed, periodic, cell):
     four disks or more need."""
     rng = np.random.default_rng(seed)
     lx, ly = 30.0, 44.0
-    nx, ny = P_driver._grid(lx, ly, cell)
+    nx, ny = placement_grid_shape((lx, ly), cell)
     cx, cy = lx / nx, ly / ny
     tol = 1e-9 * ly
     hc = P_grid.empty_cells(nx * ny)
@@ -346,7 +347,7 @@ def test_insert_lists_and_covers_as_cell_by_cell(seed, periodic, cell):
         iy0, iy1 = P_grid._yrange(yi, ri, cy, ny)
         for iy in range(iy0, iy1 + 1):
             for ix in range(ix0, ix1 + 1):
-                k = P_index._classify(xi, yi, ri, ix, iy, cx, cy, tol)
+                k = classify_cell(xi, yi, ri, ix, iy, cx, cy, tol)
                 c = (iy % ny) * nx + ix % nx
                 if k == 1:
                     ref_lists[c].insert(0, i)

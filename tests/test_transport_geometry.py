@@ -11,6 +11,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from levyglass.geometry.index import point_in_disk
 from levyglass.geometry.packing import Packing
 from levyglass.transport import kernels as K
 
@@ -39,17 +40,14 @@ def trace(p, px, py, ux, uy, length, m=4096):
     oj = np.empty(m, dtype=np.int64)
     ot = np.empty((m, 2))
     n = K.trace_segment(px, py, ux, uy, length, K.disk_table(p), ix.start, ix.items,
-                        ix.nx, ix.ny, ix.cx, ix.cy, ix.lx, ix.ly, p.boundary == "slab", oj, ot)
+                        *ix.grid.shape, *ix.grid.size, *ix.grid.box.lengths, p.boundary == "slab",
+                        oj, ot)
     assert n <= m
     return [(ot[i, 0], ot[i, 1], int(oj[i])) for i in range(n)]
 
 
 def outside(p, px, py):
-    ix = p.index
-    from levyglass.geometry.index import point_in_disk
-
-    return point_in_disk(px, py, p.x, p.y, p.r, ix.start, ix.items, ix.cover, ix.nx, ix.ny,
-                         ix.cx, ix.cy, ix.lx, ix.ly, ix.periodic_x) < 0
+    return point_in_disk(px, py, p.x, p.y, p.r, p.index) < 0
 
 
 def compare(p, px, py, ux, uy, length, tol=1e-7):

@@ -58,23 +58,24 @@ def test_cell_table_images():
         p = Packing.from_arrays(x, y, r, 30.0, 24.0, boundary)
         g = O._grid(p)
         assert g.cell == O.TRANSPORT_CELL  # the rays' own grid, not the packing's index
-        ix = build_index(p.x, p.y, p.r, p.lx, p.ly, p.periodic_x, cell=g.cell)
-        assert (ix.nx, ix.ny, ix.cx, ix.cy) == (g.nx, g.ny, g.cx, g.cy)
+        ix = build_index(np.column_stack((p.x, p.y)), p.r, p.box, cell=g.cell)
+        assert ix.grid == g.cells
+        (nx, ny), (cx, cy) = ix.grid.shape, ix.grid.size
         assert np.array_equal(ix.start, g.start)
         E = g.E.reshape(-1, 3)
         assert E.shape[0] == ix.items.size
-        for c in range(ix.nx * ix.ny):
-            jy, jx = divmod(c, ix.nx)
+        for c in range(nx * ny):
+            jy, jx = divmod(c, nx)
             for k in range(ix.start[c], ix.start[c + 1]):
                 j = ix.items[k]
                 assert E[k, 2] == r[j] ** 2
                 # the stored centre is an image of disk j, within half a period of the cell
                 dy = E[k, 1] - y[j]
                 assert abs(dy / p.ly - round(dy / p.ly)) < 1e-12
-                assert abs(E[k, 1] - (jy + 0.5) * ix.cy) <= 0.5 * p.ly
+                assert abs(E[k, 1] - (jy + 0.5) * cy) <= 0.5 * p.ly
                 dx = E[k, 0] - x[j]
                 if boundary == "slab":
                     assert dx == 0.0
                 else:
                     assert abs(dx / p.lx - round(dx / p.lx)) < 1e-12
-                    assert abs(E[k, 0] - (jx + 0.5) * ix.cx) <= 0.5 * p.lx
+                    assert abs(E[k, 0] - (jx + 0.5) * cx) <= 0.5 * p.lx

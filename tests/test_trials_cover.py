@@ -10,15 +10,15 @@ from scipy.spatial import cKDTree
 from scipy.stats import ks_2samp
 
 from levyglass.geometry import placement as P
-from levyglass.geometry.packing import OVERLAP_TOL
-from levyglass.geometry.radii import radii
+from levyglass.geometry.params import OVERLAP_TOL
+from levyglass.geometry.radii import n_for_coverage, radii
 
 
 def _box(r_max, alpha=1.0):
     # the paper's slab shape (pack's): L_x = 6 r_max, L_y = 4 L_x, maximal filling
     lx = 6.0 * r_max
     ly = 4.0 * lx
-    return radii(P.n_for_coverage(r_max, alpha, lx * ly), r_max, alpha), lx, ly
+    return radii(n_for_coverage(r_max, alpha, lx * ly), r_max, alpha), lx, ly
 
 
 def _runs(rad, lx, ly, boundary, seeds, attempts, **kw):

@@ -22,7 +22,7 @@ import numpy as np
 from . import emit_json
 from .options import RS_HELP, Count, LazyChoice, out_option
 
-_PACKING = "levyglass.geometry.packing"
+_PACKING = "levyglass.geometry.params"  # where the packing parameters' choices live
 
 __all__ = ["register", "geometry_series", "series_report"]
 

@@ -40,6 +40,7 @@ import numpy as np
 
 from .._validation import check_int
 from ..analysis.fits import FitResult, fit_power_law
+from .radii import radii
 
 __all__ = [
     "va_analytic",
@@ -271,8 +272,6 @@ def epsilon(packing, va=None):
 # ----------------------------------------------------------------------------- series
 def _va_all_radii(p, alpha):
     """V/A of all n_radii radii of eq. (1) the packing drew from (placed or skipped), or NaN."""
-    from .radii import radii
-
     n = (getattr(p, "stats", None) or {}).get("n_radii")
     r_max = (getattr(p, "params", None) or {}).get("r_max")
     if alpha is None or not n or not r_max:

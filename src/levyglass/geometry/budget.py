@@ -15,12 +15,16 @@ kernels they are calibrated against measured peaks (one core, this 24 GB machine
 * ``strategy="trials"``, alpha = 2.8, r_max = 1500 (4.8e7 radii, 2.47e7 placed): 7.48 GB
   (the kernel alone, ``bench/run_big.py``).
 
-The estimate is the grid cells (``placement.BYTES_PER_CELL`` a cell: "trials" builds the
+The estimate is the grid cells (:data:`PLACEMENT_BYTES_PER_CELL` a cell: "trials" builds the
 free-region cells as the cover of its trials; at most 9e7 cells), the blocked-pixel tiles
-(~16 bytes a tile of 64 pixels, at most ``placement.MAX_PIXELS`` pixels) and
+(~16 bytes a tile of 64 pixels, at most :data:`MAX_PIXELS` pixels) and
 :data:`BYTES_PER_RADIUS` per radius of eq. (1): 4.73 and 8.6 GB for the two, the first
 as measured, the second 15 % above the kernel's own peak (on the safe side: ``pack()``
 adds its checks).
+
+The grids' sizes live here too (their target cells and their caps in bytes), so that the
+estimates need nothing above this module: it imports only :mod:`levyglass.geometry.box`,
+and the index, the placement and the transport take their cells from here.
 
 The limit is this machine's physical memory (``psutil``), or ``LEVYGLASS_MEMORY_LIMIT``
 (bytes, e.g. ``8e9``) when set.
@@ -33,8 +37,12 @@ import os
 
 import numpy as np
 
+from .box import capped_cell, grid_shape
+
 __all__ = ["memory_limit", "check_budget", "pack_bytes", "index_bytes", "MAX_DISKS",
-           "BYTES_PER_RADIUS"]
+           "BYTES_PER_RADIUS", "INDEX_CELL", "INDEX_GRID_BYTES", "INDEX_BYTES_PER_CELL",
+           "INDEX_MAX_CELLS", "index_cell", "PLACEMENT_CELL", "PLACEMENT_BYTES_PER_CELL",
+           "PLACEMENT_GRID_BYTES", "MAX_PIXELS", "placement_cell", "placement_grid_shape"]
 
 #: Peak bytes per radius of eq. (1) in the packing kernels (radii, output, ids, chained
 #: boundary lists, buckets): the alpha = 1 peak of the module docstring (94 there, 71 for
@@ -42,6 +50,56 @@ __all__ = ["memory_limit", "check_budget", "pack_bytes", "index_bytes", "MAX_DIS
 BYTES_PER_RADIUS = 95.0
 #: The packing kernels number disks with int32 ids.
 MAX_DISKS = 2**31 - 2
+
+#: Cells of the spatial index narrower than this (units of r_min) only add entries; wider
+#: ones add tests.
+INDEX_CELL = 2.0
+#: Memory a grid of cells of the index, or of the rays, may take (bytes); the placement
+#: grid has its own, :data:`PLACEMENT_GRID_BYTES`.
+INDEX_GRID_BYTES = 2_000_000_000
+#: Bytes a cell of the index and of the ray kernels' cell table (start, cover, table).
+INDEX_BYTES_PER_CELL = 16
+#: Largest number of cells of the index.
+INDEX_MAX_CELLS = INDEX_GRID_BYTES // INDEX_BYTES_PER_CELL
+
+#: Side of the placement grid's cells for "free", and for "trials" with the cover sampler
+#: (units of r_min): the fastest of 1, 1.25, 1.5 and 2 at alpha = 1 and 2.8 (wider cells
+#: list more disks a cell, narrower ones hold more cells a disk).  Re-measure with
+#: bench/pair_pack.py, two trees differing in it.
+PLACEMENT_CELL = 1.5
+#: Bytes a cell of the placement grid and its free-region cells hold in memory: cover and
+#: three list slots 16 (:mod:`.placement.grid`), key 8, position and bucket link 8, two flags.
+PLACEMENT_BYTES_PER_CELL = 34
+#: Memory the placement grid and its free-region cells may take (bytes): 9e7 cells, so
+#: cells of 1.9 r_min at r_max = 1500 (slab 9000 x 36000).  Narrower cells are faster
+#: where the cap binds (alpha = 2.8, r_max = 750: cells of 1.5 took 253 s, of 2.3 346 s,
+#: with the lists chained from their first disk), and 9e7 cells keep the alpha = 2.8,
+#: r_max = 1500 packing under 8 GB (BENCHMARKS.md).
+PLACEMENT_GRID_BYTES = 3_060_000_000
+#: Most pixels of the blocked-pixel bitmap (1 bit each, in tiles of 8 x 8 with an
+#: open-tile list: ~16 bytes a tile); pixels are r_min / 5 wide where this allows.  Its
+#: sure rejections carry the first phase of a large packing: at alpha = 2.8,
+#: r_max = 1500, 3e9 pixels instead of 4e9 took that phase from 150 to 240 s.
+MAX_PIXELS = 4.0e9
+
+
+def index_cell(lengths) -> float:
+    """The index's cell side by default: :data:`INDEX_CELL`, widened so that the grid over
+    a box of these ``lengths`` stays under :data:`INDEX_MAX_CELLS` cells."""
+    return capped_cell(lengths, INDEX_CELL, INDEX_BYTES_PER_CELL, INDEX_GRID_BYTES)
+
+
+def placement_cell(strategy: str, sampler: str = "cover") -> float:
+    """The placement grid's target cell side (units of r_min) for a strategy (and the
+    sampler of "trials"), before the cap of :func:`placement_grid_shape`."""
+    return PLACEMENT_CELL if strategy == "free" or sampler == "cover" else 2.0
+
+
+def placement_grid_shape(lengths, cell: float) -> tuple:
+    """Cells per axis of the placement grid for target ``cell``, within its cap
+    (:data:`PLACEMENT_GRID_BYTES` over :data:`PLACEMENT_BYTES_PER_CELL`)."""
+    return grid_shape(lengths, capped_cell(lengths, cell, PLACEMENT_BYTES_PER_CELL,
+                                           PLACEMENT_GRID_BYTES))
 
 
 def memory_limit() -> float:
@@ -84,23 +142,18 @@ def check_budget(name: str, value, estimate: float, what: str) -> float:
 def pack_bytes(n_radii: float, lx: float, ly: float, strategy: str) -> float:
     """Peak bytes of the packing kernels for ``n_radii`` radii in an ``lx`` x ``ly`` box
     (see the module docstring for the calibration)."""
-    from . import placement
-    from .placement.driver import _grid
-
-    nx, ny = _grid(lx, ly, placement.default_cell(strategy))
+    nx, ny = placement_grid_shape((lx, ly), placement_cell(strategy))
     cells = float(nx) * float(ny)
-    per_cell = placement.BYTES_PER_CELL  # "trials" builds the free-region cells too, as its cover
-    hpix = max(0.2, math.sqrt(lx * ly / placement.MAX_PIXELS))
+    per_cell = PLACEMENT_BYTES_PER_CELL  # "trials" builds the free-region cells too, as its cover
+    hpix = max(0.2, math.sqrt(lx * ly / MAX_PIXELS))
     tiles = math.ceil(lx / (8.0 * hpix)) * math.ceil(ly / (8.0 * hpix))
     return BYTES_PER_RADIUS * float(n_radii) + per_cell * cells + 16.2 * tiles
 
 
 def index_bytes(r, lx: float, ly: float, cell: float | None = None) -> float:
     """Bytes of the boundary-cell index (:mod:`levyglass.geometry.index`) and of the ray
-    kernels' cell table for disks of radii ``r``: 16 bytes a cell (``INDEX_BYTES_PER_CELL``), 32 an entry."""
-    from .index import INDEX_BYTES_PER_CELL, default_cell
-
-    c = default_cell(lx, ly) if cell is None else cell
+    kernels' cell table for disks of radii ``r``: 16 bytes a cell (:data:`INDEX_BYTES_PER_CELL`), 32 an entry."""
+    c = index_cell((lx, ly)) if cell is None else cell
     cells = math.ceil(lx / c) * math.ceil(ly / c)
     per_cell = float(INDEX_BYTES_PER_CELL)
     r = np.asarray(r, dtype=np.float64)

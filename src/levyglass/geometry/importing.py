@@ -32,7 +32,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .packing import BOUNDARIES, Packing
+from .._validation import check_choice, check_real
+from .budget import check_budget
+from .packing import Packing
+from .params import BOUNDARIES
 
 __all__ = ["import_packing", "FORMATS"]
 
@@ -166,9 +169,6 @@ def import_packing(path, *, lx=None, ly=None, boundary=None, fmt=None,
     Packing
         With ``params = {"imported_from": ..., "format": ...}`` and no seed.
     """
-    from .._validation import check_choice, check_real
-    from .budget import check_budget
-
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"{path}: no such file")

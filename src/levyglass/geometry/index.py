@@ -12,10 +12,11 @@ That is all two questions need:
 * a point lies inside a disk iff its cell is covered, or a disk listed in its cell
   contains it.
 
-Cells are ``cx`` by ``cy`` with ``nx * cx == lx`` and ``ny * cy == ly`` exactly, so the
-periodic wrap is exact.  Disk centres lie in the box; a disk near a periodic edge is
-listed in the wrapped cells, and a kernel takes the image of the centre nearest to the
-cell it is looking at (see :func:`image_shift`).
+The cells are a :class:`~levyglass.geometry.box.CellGrid`: ``cx`` by ``cy`` with
+``nx * cx == lx`` and ``ny * cy == ly`` exactly, so the periodic wrap is exact.  Disk
+centres lie in the box; a disk near a periodic edge is listed in the wrapped cells, and a
+kernel takes the image of the centre nearest to the cell it is looking at (see
+:func:`levyglass.geometry.box.image_shift`).
 
 The arrays are CSR: the disks listed in cell ``c = iy * nx + ix`` are
 ``items[start[c]:start[c + 1]]``.
@@ -23,63 +24,25 @@ The arrays are CSR: the disks listed in cell ``c = iy * nx + ix`` are
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-__all__ = ["DiskIndex", "build_index", "default_cell", "capped_cell", "grid_shape", "image_shift",
-           "point_in_disk"]
+from .box import Box, CellGrid, cell_grid, classify_cell, image_shift, n_cells
+from .budget import check_budget, index_cell
 
-#: Cells narrower than this (units of r_min) only add entries; wider ones add tests.
-DEFAULT_CELL = 2.0
-#: Memory a grid of cells may take (bytes): the cell cap of this index and the rays' grid,
-#: whose largest number of cells is this over their bytes a cell (:func:`capped_cell`; the
-#: placement grid has its own budget, ``placement.tuning.GRID_BYTES``).
-GRID_BYTES = 2_000_000_000
-#: Bytes a cell of this index and of the ray kernels' cell table (start, cover, table).
-INDEX_BYTES_PER_CELL = 16
-#: Largest number of cells of this index.
-MAX_CELLS = GRID_BYTES // INDEX_BYTES_PER_CELL
+__all__ = ["DiskIndex", "build_index", "point_in_disk"]
 
 
-def capped_cell(lx: float, ly: float, cell: float, bytes_per_cell: float,
-                budget: float = GRID_BYTES) -> float:
-    """``cell``, widened if needed so that an ``lx`` x ``ly`` grid of cells of
-    ``bytes_per_cell`` bytes stays within ``budget`` bytes (:data:`GRID_BYTES`)."""
-    max_cells = budget // bytes_per_cell
-    area = lx * ly
-    if area / (cell * cell) > max_cells:
-        cell = math.sqrt(area / max_cells) * 1.0001
-    return float(cell)
-
-
-def grid_shape(lx: float, ly: float, cell: float) -> tuple[int, int]:
-    """Cells along x and y of a grid of (at least) ``cell``-wide cells over the box."""
-    return max(1, int(math.ceil(lx / cell - 1e-9))), max(1, int(math.ceil(ly / cell - 1e-9)))
-
-
-def default_cell(lx: float, ly: float) -> float:
-    """The cell size used by default: :data:`DEFAULT_CELL`, widened so that the grid stays
-    under :data:`MAX_CELLS` cells."""
-    return capped_cell(lx, ly, DEFAULT_CELL, INDEX_BYTES_PER_CELL)
-
-
-@dataclass(frozen=True, eq=False)
-class DiskIndex:
-    """Boundary-cell index of a set of disks (see the module docstring).
+class DiskIndex(NamedTuple):
+    """Boundary-cell index of a set of disks (see the module docstring); a record a kernel
+    takes as it is.
 
     Attributes
     ----------
-    nx, ny : int
-        Number of cells along x and y.
-    cx, cy : float
-        Cell sizes; ``nx * cx == lx`` and ``ny * cy == ly``.
-    lx, ly : float
-        Box size.
-    periodic_x : bool
-        True for a fully periodic box, False for a slab (hard walls at x = 0, lx).
+    grid : CellGrid
+        The cells over the box (``grid.shape == (nx, ny)``, ``grid.size == (cx, cy)``).
     start : ndarray of int64, shape (nx * ny + 1,)
     items : ndarray of int32
         Disk ids, CSR by cell.
@@ -87,13 +50,7 @@ class DiskIndex:
         Id of a disk containing the whole cell, or -1.
     """
 
-    nx: int
-    ny: int
-    cx: float
-    cy: float
-    lx: float
-    ly: float
-    periodic_x: bool
+    grid: CellGrid
     start: np.ndarray
     items: np.ndarray
     cover: np.ndarray
@@ -102,23 +59,12 @@ class DiskIndex:
     def nbytes(self) -> int:
         return int(self.start.nbytes + self.items.nbytes + self.cover.nbytes)
 
-    def arrays(self):
-        """The plain tuple a kernel takes: (start, items, cover, nx, ny, cx, cy, lx, ly, periodic_x)."""
-        return (self.start, self.items, self.cover, self.nx, self.ny, self.cx, self.cy,
-                self.lx, self.ly, self.periodic_x)
-
-
-@njit(cache=True, nogil=True, inline="always")
-def image_shift(xc, xcell, period):
-    """Shift to add to a centre coordinate ``xc`` so that it is the periodic image
-    nearest to ``xcell`` (0 when ``period`` is 0, i.e. not periodic)."""
-    if period == 0.0:
-        return 0.0
-    return period * np.floor((xcell - xc) / period + 0.5)
-
 
 @njit(cache=True, nogil=True)
-def _cell_range(x, y, r, nx, ny, cx, cy, periodic_x):
+def _cell_range(x, y, r, grid):
+    nx, ny = grid.shape
+    cx, cy = grid.size
+    periodic_x = grid.box.periodic[0]
     ix0 = int(np.floor((x - r) / cx))
     ix1 = int(np.floor((x + r) / cx))
     if not periodic_x:
@@ -132,39 +78,17 @@ def _cell_range(x, y, r, nx, ny, cx, cy, periodic_x):
 
 
 @njit(cache=True, nogil=True)
-def _classify(x, y, r, ix, iy, cx, cy, tol):
-    """0: the circle misses the cell, 1: its boundary may cross it, 2: it covers it."""
-    x0 = ix * cx
-    x1 = x0 + cx
-    y0 = iy * cy
-    y1 = y0 + cy
-    # nearest point of the rectangle to the centre
-    qx = min(max(x, x0), x1)
-    qy = min(max(y, y0), y1)
-    dmin2 = (qx - x) ** 2 + (qy - y) ** 2
-    # farthest corner
-    fx = max(abs(x - x0), abs(x - x1))
-    fy = max(abs(y - y0), abs(y - y1))
-    dmax2 = fx * fx + fy * fy
-    rp = r + tol
-    rm = r - tol
-    if dmin2 > rp * rp:
-        return 0
-    if rm > 0.0 and dmax2 < rm * rm:
-        return 2
-    return 1
-
-
-@njit(cache=True, nogil=True)
-def _count(x, y, r, nx, ny, cx, cy, periodic_x, tol, counts, cover):
+def _count(x, y, r, grid, tol, counts, cover):
+    nx, ny = grid.shape
+    cx, cy = grid.size
     n = x.shape[0]
     for i in range(n):
-        ix0, ix1, iy0, iy1 = _cell_range(x[i], y[i], r[i], nx, ny, cx, cy, periodic_x)
+        ix0, ix1, iy0, iy1 = _cell_range(x[i], y[i], r[i], grid)
         for iy in range(iy0, iy1 + 1):
             jy = iy % ny
             for ix in range(ix0, ix1 + 1):
                 jx = ix % nx
-                k = _classify(x[i], y[i], r[i], ix, iy, cx, cy, tol)
+                k = classify_cell(x[i], y[i], r[i], ix, iy, cx, cy, tol)
                 if k == 1:
                     counts[jy * nx + jx] += 1
                 elif k == 2:
@@ -172,69 +96,76 @@ def _count(x, y, r, nx, ny, cx, cy, periodic_x, tol, counts, cover):
 
 
 @njit(cache=True, nogil=True)
-def _fill(x, y, r, nx, ny, cx, cy, periodic_x, tol, start, fillpos, items):
+def _fill(x, y, r, grid, tol, start, fillpos, items):
+    nx, ny = grid.shape
+    cx, cy = grid.size
     n = x.shape[0]
     for i in range(n):
-        ix0, ix1, iy0, iy1 = _cell_range(x[i], y[i], r[i], nx, ny, cx, cy, periodic_x)
+        ix0, ix1, iy0, iy1 = _cell_range(x[i], y[i], r[i], grid)
         for iy in range(iy0, iy1 + 1):
             jy = iy % ny
             for ix in range(ix0, ix1 + 1):
                 jx = ix % nx
-                if _classify(x[i], y[i], r[i], ix, iy, cx, cy, tol) == 1:
+                if classify_cell(x[i], y[i], r[i], ix, iy, cx, cy, tol) == 1:
                     c = jy * nx + jx
                     items[start[c] + fillpos[c]] = i
                     fillpos[c] += 1
 
 
-def build_index(x, y, r, lx, ly, periodic_x: bool, cell: float | None = None) -> DiskIndex:
-    """Build the boundary-cell index of disks ``(x, y, r)`` in a ``lx`` by ``ly`` box.
+def build_index(centers, r, box: Box, cell: float | None = None) -> DiskIndex:
+    """Build the boundary-cell index of disks of centres ``centers`` and radii ``r`` in
+    ``box``.
 
     Parameters
     ----------
-    x, y, r : array_like of float64, shape (n,)
-        Centres (inside the box) and radii.
-    lx, ly : float
-        Box size; y is always periodic, x only if ``periodic_x``.
+    centers : array_like of float64, shape (n, 2)
+        Centres, inside the box.
+    r : array_like of float64, shape (n,)
+        Radii.
+    box : Box
+        A 2D box; y is periodic, x as the box says.
     cell : float, optional
-        Target cell size; by default :func:`default_cell`.
+        Target cell size; by default :func:`levyglass.geometry.budget.index_cell`.
     """
-    x = np.ascontiguousarray(x, dtype=np.float64)
-    y = np.ascontiguousarray(y, dtype=np.float64)
+    centers = np.asarray(centers, dtype=np.float64)
+    if len(box.lengths) != 2 or centers.ndim != 2 or centers.shape[1] != 2:
+        raise ValueError(f"build_index: centers must be (n, 2) in a 2D box, got shape "
+                         f"{centers.shape} in a box of {len(box.lengths)} dimensions")
+    x = np.ascontiguousarray(centers[:, 0])
+    y = np.ascontiguousarray(centers[:, 1])
     r = np.ascontiguousarray(r, dtype=np.float64)
-    if cell is None:
-        cell = default_cell(lx, ly)
-    if not (cell > 0):
-        raise ValueError(f"cell must be > 0, got {cell!r}")
-    nx, ny = grid_shape(lx, ly, cell)
-    ncell = nx * ny
-    from .budget import check_budget
-
+    grid = cell_grid(box, index_cell(box.lengths) if cell is None else cell)
+    lx, ly = box.lengths
+    ncell = n_cells(grid)
     check_budget("lx, ly", f"{lx:g} x {ly:g}", 28.0 * ncell + 40.0 * r.size,
                  f"a spatial index of {ncell:.3g} cells")
-    cx = lx / nx
-    cy = ly / ny
     # A tolerance far above rounding (coordinates up to ~1e5) but far below any gap that
     # matters: listing a disk in one cell too many costs a test, never a wrong answer.
     tol = 1e-9 * max(1.0, lx, ly)
     counts = np.zeros(ncell, dtype=np.int64)
     cover = np.full(ncell, -1, dtype=np.int32)
-    _count(x, y, r, nx, ny, cx, cy, bool(periodic_x), tol, counts, cover)
+    _count(x, y, r, grid, tol, counts, cover)
     start = np.zeros(ncell + 1, dtype=np.int64)
     np.cumsum(counts, out=start[1:])
     del counts
     items = np.empty(int(start[-1]), dtype=np.int32)
     fillpos = np.zeros(ncell, dtype=np.int32)
-    _fill(x, y, r, nx, ny, cx, cy, bool(periodic_x), tol, start, fillpos, items)
-    return DiskIndex(nx=nx, ny=ny, cx=cx, cy=cy, lx=float(lx), ly=float(ly),
-                     periodic_x=bool(periodic_x), start=start, items=items, cover=cover)
+    _fill(x, y, r, grid, tol, start, fillpos, items)
+    return DiskIndex(grid, start, items, cover)
 
 
 @njit(cache=True, nogil=True)
-def point_in_disk(px, py, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly, periodic_x):
-    """Id of a disk containing point (px, py) (any periodic image), or -1.
+def point_in_disk(px, py, x, y, r, index):
+    """Id of a disk of centres ``(x, y)`` and radii ``r`` containing the point (px, py) (any
+    periodic image), or -1; ``index`` is their :class:`DiskIndex`.
 
     A point exactly on a boundary counts as outside.
     """
+    start, items, cover = index.start, index.items, index.cover
+    nx, ny = index.grid.shape
+    cx, cy = index.grid.size
+    lx, ly = index.grid.box.lengths
+    periodic_x = index.grid.box.periodic[0]
     ix = int(np.floor(px / cx))
     iy = int(np.floor(py / cy))
     jx = ix % nx if periodic_x else min(max(ix, 0), nx - 1)

@@ -26,24 +26,30 @@ from .. import __version__
 from .._cf import CONVENTIONS, LENGTH
 from .._files import atomic_path, os_reason
 from .._json import json_default as _json_default
-from .._validation import check_choice, check_real
-from .index import DiskIndex, build_index, image_shift
-from .params import (BOUNDARIES, DEFAULT_ATTEMPTS, MAX_ATTEMPTS, METHODS, OVERLAP_TOL,  # noqa: F401
-                     STRATEGIES, PackParams, resolve_pack_params)
-from .placement import place
+from .._validation import check_choice, check_output_path, check_real
+from .box import Box, image_shift, make_box
+from .budget import check_budget, index_bytes
+from .index import DiskIndex, build_index
+from .params import BOUNDARIES, DEFAULT_ATTEMPTS, OVERLAP_TOL, PackParams
+from .placement.driver import place
+from ..rng import resolve_seed
 
-__all__ = ["Packing", "load_packing", "pack", "BOUNDARIES", "METHODS", "STRATEGIES",
-           "FORMAT_NAME", "FORMAT_VERSION", "OVERLAP_TOL", "DEFAULT_ATTEMPTS",
-           "resolve_pack_params"]
+__all__ = ["Packing", "load_packing", "pack", "FORMAT_NAME", "FORMAT_VERSION"]
 
 FORMAT_NAME = "levyglass-packing"
 FORMAT_VERSION = 1
 
 
 @njit(cache=True, nogil=True)
-def _overlaps_kernel(x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly, periodic_x, tol, out):
-    """Write into ``out`` pairs (i, j), i < j, of overlapping disks; return how many
-    (``out`` may be too short: the count is still exact)."""
+def _overlaps_kernel(x, y, r, index, tol, out):
+    """Write into ``out`` pairs (i, j), i < j, of overlapping disks (their
+    :class:`~levyglass.geometry.index.DiskIndex` ``index``); return how many (``out`` may
+    be too short: the count is still exact)."""
+    start, items, cover = index.start, index.items, index.cover
+    nx, ny = index.grid.shape
+    cx, cy = index.grid.size
+    lx, ly = index.grid.box.lengths
+    periodic_x = index.grid.box.periodic[0]
     n = x.shape[0]
     m = 0
     perx = lx if periodic_x else 0.0
@@ -158,8 +164,6 @@ class Packing:
         p = cls(x=x, y=y, r=r, lx=lx, ly=ly, boundary=boundary, params=dict(params or {}),
                 seed=seed, stats=dict(stats or {}))
         if check_overlaps and not _BUILT_BY_PACK.get() and p.n > 1:
-            from .budget import check_budget, index_bytes
-
             check_budget("x, y, r", f"{p.n} disks", index_bytes(r, lx, ly),
                          f"the overlap check's index of {p.n} disks")
             m, pairs = p.overlaps(max_pairs=1)
@@ -185,6 +189,12 @@ class Packing:
         return self.boundary == "periodic"
 
     @property
+    def box(self) -> Box:
+        """The :class:`~levyglass.geometry.box.Box`: lengths (lx, ly), x periodic in a
+        periodic box only, y always."""
+        return make_box((self.lx, self.ly), (self.periodic_x, True))
+
+    @property
     def area(self) -> float:
         """Box area lx * ly."""
         return self.lx * self.ly
@@ -207,7 +217,7 @@ class Packing:
     @cached_property
     def index(self) -> DiskIndex:
         """The spatial index (built on first use; see :mod:`levyglass.geometry.index`)."""
-        return build_index(self.x, self.y, self.r, self.lx, self.ly, self.periodic_x)
+        return build_index(np.column_stack((self.x, self.y)), self.r, self.box)
 
     def overlaps(self, max_pairs: int = 1000) -> tuple[int, np.ndarray]:
         """Count overlapping pairs with the package's own index.
@@ -216,8 +226,7 @@ class Packing:
         """
         ix = self.index
         out = np.empty((max_pairs, 2), dtype=np.int64)
-        m = _overlaps_kernel(self.x, self.y, self.r, ix.start, ix.items, ix.cover, ix.nx, ix.ny,
-                             ix.cx, ix.cy, ix.lx, ix.ly, ix.periodic_x, OVERLAP_TOL, out)
+        m = _overlaps_kernel(self.x, self.y, self.r, ix, OVERLAP_TOL, out)
         return int(m), out[: min(m, max_pairs)]
 
     def validate(self) -> "Packing":
@@ -283,8 +292,6 @@ class Packing:
         it; nothing is left behind.
         """
         import h5py
-
-        from .._validation import check_output_path
 
         long_names = {"x": "x of the disk centre, 0 <= x < lx",
                       "y": "y of the disk centre, 0 <= y < ly", "r": "disk radius"}
@@ -435,8 +442,6 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
         Trials per disk for ``strategy="trials"`` (>= 1; default 10**4, a choice of
         levyglass: the paper does not state its number).
     """
-    from ..rng import resolve_seed
-
     p = PackParams.check(alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
                          method=method, n=n, coverage=coverage, strategy=strategy, attempts=attempts)
     seed = resolve_seed(seed)

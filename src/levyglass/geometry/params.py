@@ -15,6 +15,8 @@ import math
 from dataclasses import asdict, dataclass
 
 from .._validation import check_choice, check_int, check_real
+from .budget import MAX_DISKS, check_budget, pack_bytes
+from .radii import check_beta_span, n_for_coverage
 
 __all__ = ["PackParams", "resolve_pack_params", "BOUNDARIES", "METHODS", "STRATEGIES",
            "DEFAULT_ATTEMPTS", "MAX_ATTEMPTS", "OVERLAP_TOL"]
@@ -70,8 +72,6 @@ class PackParams:
         ``coverage`` (maximal filling) or ``fill`` (paper Sec. V) of the box."""
         if self.n is not None:
             return self.n
-        from .radii import n_for_coverage
-
         share = self.coverage if self.fill is None else self.fill
         return n_for_coverage(self.r_max, self.alpha, share * self.lx * self.ly)
 
@@ -100,8 +100,6 @@ class PackParams:
         if fill is not None and (n is not None or coverage != 1.0):
             raise ValueError("fill sets the number of radii (paper §V); give fill, or n/coverage, not both")
         attempts = check_int("attempts", attempts, lo=1, hi=MAX_ATTEMPTS)
-        from .radii import check_beta_span
-
         check_beta_span(alpha, r_max)
         lx = rs * r_max
         ly = aspect * lx
@@ -124,8 +122,6 @@ class PackParams:
         return p
 
     def _check_memory(self) -> None:
-        from .budget import MAX_DISKS, check_budget, pack_bytes
-
         n = self.n_radii()
         name, value = ("n", self.n) if self.n is not None else ("r_max", self.r_max)
         what = (f"a packing of {n:.3g} radii in a {self.lx:.4g} x {self.ly:.4g} box "

@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit, prange
 
 from .._validation import check_int, check_real
+from .budget import check_budget
 
 __all__ = ["radii", "beta_of", "sum_r2", "sum_r2_closed", "n_for_coverage"]
 
@@ -87,8 +88,6 @@ def radii(n: int, r_max: float, alpha: float, d: int = 2) -> np.ndarray:
     alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
     d = check_int("d", d, lo=1, hi=3)
     check_beta_span(alpha, r_max, d)
-    from .budget import check_budget
-
     check_budget("n", n, 32.0 * n, f"{n:.3g} radii")
     beta = beta_of(alpha, d)
     if n == 1:

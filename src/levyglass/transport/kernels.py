@@ -725,20 +725,19 @@ def transmit_chunk(state, n_rays, E, start, nx, ny, cx, cy, lx, ly,
 
 # ---------------------------------------------------------------------------- periodic walkers
 @njit(cache=True, nogil=True)
-def _start_point(s0, s1, s2, s3, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly):
+def _start_point(s0, s1, s2, s3, x, y, r, index, lx, ly):
     """A point uniform in the turbid region of a periodic box (rejection)."""
     while True:
         bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
         px = _u01(bits) * lx
         bits, s0, s1, s2, s3 = _xo(s0, s1, s2, s3)
         py = _u01(bits) * ly
-        if point_in_disk(px, py, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly,
-                         True) < 0:
+        if point_in_disk(px, py, x, y, r, index) < 0:
             return px, py, s0, s1, s2, s3
 
 
 @njit(cache=True, nogil=True, _nrt=False, error_model="numpy")
-def spread_chunk(state, n_walk, E, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly,
+def spread_chunk(state, n_walk, E, x, y, r, start, index, nx, ny, cx, cy, lx, ly,
                  mfp, max_steps, max_cross, times, r_edges,
                  counts, nt, m2, m4, prt, llo, linv, lnb, ledges, lh, fsums, empty):
     """Run ``n_walk`` walkers in a periodic box, sampling unwrapped displacements at
@@ -757,8 +756,7 @@ def spread_chunk(state, n_walk, E, x, y, r, start, items, cover, nx, ny, cx, cy,
     nrb = r_edges.shape[0] - 1
     rhi = r_edges[nrb]
     for w in range(n_walk):
-        px, py, s0, s1, s2, s3 = _start_point(s0, s1, s2, s3, x, y, r, start, items, cover,
-                                              nx, ny, cx, cy, lx, ly)
+        px, py, s0, s1, s2, s3 = _start_point(s0, s1, s2, s3, x, y, r, index, lx, ly)
         dx = 0.0  # unwrapped displacement at the current scattering point
         dy = 0.0
         t = 0.0
@@ -821,7 +819,7 @@ def spread_chunk(state, n_walk, E, x, y, r, start, items, cover, nx, ny, cx, cy,
 
 
 @njit(cache=True, nogil=True, _nrt=False, error_model="numpy")
-def path_chunk(state, E, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly, slab,
+def path_chunk(state, E, x, y, r, start, index, nx, ny, cx, cy, lx, ly, slab,
                mfp, inj, max_cross, rec):
     """Path of one walker (slab: injected ray until it leaves; periodic: walker from the
     turbid region) until it ends or ``rec`` (k, 2) is full; unwrapped points.  Returns the
@@ -839,8 +837,7 @@ def path_chunk(state, E, x, y, r, start, items, cover, nx, ny, cx, cy, lx, ly, s
         iux = _recip(ux)
         iuy = _recip(uy)
     else:
-        px, py, s0, s1, s2, s3 = _start_point(s0, s1, s2, s3, x, y, r, start, items, cover,
-                                              nx, ny, cx, cy, lx, ly)
+        px, py, s0, s1, s2, s3 = _start_point(s0, s1, s2, s3, x, y, r, index, lx, ly)
         ux, uy, iux, iuy, s0, s1, s2, s3 = _iso_inv(s0, s1, s2, s3)
     rec[0, 0] = px
     rec[0, 1] = py

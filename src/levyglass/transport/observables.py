@@ -32,6 +32,10 @@ import numpy as np
 
 from .._spacing import logspace
 from .._validation import check_choice, check_int, check_real
+from ..geometry.box import CellGrid, cell_grid
+from ..geometry.budget import check_budget, index_cell
+from ..geometry.index import DiskIndex, build_index
+from ..geometry.packing import Packing, load_packing
 from ..rng import resolve_seed, stream_states
 from . import kernels as K
 from .results import Spread, StepLengths, Transmission
@@ -94,8 +98,6 @@ def _log_edges(name, bins, default_range):
 
 
 def _check_memory(name, value, estimate, what):
-    from ..geometry.budget import check_budget
-
     check_budget(name, value, estimate, what)
 
 
@@ -186,18 +188,14 @@ _GRIDS = weakref.WeakKeyDictionary()
 
 @dataclass(frozen=True, eq=False)
 class _Grid:
-    """What the ray kernels walk: the grid of a boundary-cell index (built with target
-    cell ``cell``, ``None`` for the packing's own), its per-cell disk table ``E``
-    (:func:`kernels.cell_table`) and CSR ``start`` (int32 when it fits), and for periodic
-    boxes the index's ``items`` and ``cover`` (to draw starting points; empty for slabs,
-    whose own index arrays are then not kept)."""
+    """What the ray kernels walk: the cells of a boundary-cell index (a
+    :class:`~levyglass.geometry.box.CellGrid`, built with target cell ``cell``, ``None``
+    for the packing's own), its per-cell disk table ``E`` (:func:`kernels.cell_table`) and
+    CSR ``start`` (int32 when it fits), and for periodic boxes the index's ``items`` and
+    ``cover`` (to draw starting points; empty for slabs, whose own index arrays are then
+    not kept)."""
 
-    nx: int
-    ny: int
-    cx: float
-    cy: float
-    lx: float
-    ly: float
+    cells: CellGrid
     cell: float | None
     E: np.ndarray
     start: np.ndarray
@@ -210,10 +208,8 @@ _NOINT = np.empty(0, dtype=np.int32)
 
 def _own_cells(packing):
     """``(cx, cy)`` of the packing's own index (from its shape, without building it)."""
-    from ..geometry.index import default_cell, grid_shape
-
-    nx, ny = grid_shape(packing.lx, packing.ly, default_cell(packing.lx, packing.ly))
-    return packing.lx / nx, packing.ly / ny
+    box = packing.box
+    return cell_grid(box, index_cell(box.lengths)).size
 
 
 def _grid(packing) -> _Grid:
@@ -221,30 +217,29 @@ def _grid(packing) -> _Grid:
     index, or one with cells of :data:`TRANSPORT_CELL` when that is coarser and the
     periods allow it (see :func:`_check_periods`; the packing's own index is then not
     built)."""
-    from ..geometry.index import build_index, default_cell
-
     g = _GRIDS.get(packing)
     if g is not None:
         return g
     ix = None
     used = None
-    cell = max(TRANSPORT_CELL, default_cell(packing.lx, packing.ly))
+    cell = max(TRANSPORT_CELL, index_cell((packing.lx, packing.ly)))
     if packing.n and cell > 1.0001 * max(_own_cells(packing)):
         need = 2.0 * float(packing.r.max()) + 2.0 * math.sqrt(2.0) * cell * 1.01
         if packing.ly > need and (not packing.periodic_x or packing.lx > need):
-            ix = build_index(packing.x, packing.y, packing.r, packing.lx, packing.ly,
-                             packing.periodic_x, cell=cell)
+            ix = build_index(np.column_stack((packing.x, packing.y)), packing.r, packing.box,
+                             cell=cell)
             used = cell
     if ix is None:
         ix = packing.index
-    E = K.cell_table(K.disk_table(packing), ix.start, ix.items, ix.nx, ix.ny, ix.cx, ix.cy,
-                     ix.lx, ix.ly, ix.periodic_x)
+    (nx, ny), (cx, cy) = ix.grid.shape, ix.grid.size
+    (lx, ly), periodic_x = ix.grid.box.lengths, ix.grid.box.periodic[0]
+    E = K.cell_table(K.disk_table(packing), ix.start, ix.items, nx, ny, cx, cy, lx, ly,
+                     periodic_x)
     start = ix.start
     if start[-1] < 2**31 - 1:
         start = start.astype(np.int32)
-    items, cover = (ix.items, ix.cover) if ix.periodic_x else (_NOINT, _NOINT)
-    g = _Grid(nx=ix.nx, ny=ix.ny, cx=ix.cx, cy=ix.cy, lx=ix.lx, ly=ix.ly, cell=used, E=E,
-              start=start, items=items, cover=cover)
+    items, cover = (ix.items, ix.cover) if periodic_x else (_NOINT, _NOINT)
+    g = _Grid(cells=ix.grid, cell=used, E=E, start=start, items=items, cover=cover)
     _GRIDS[packing] = g
     return g
 
@@ -260,8 +255,6 @@ def _check_packing(packing, boundary, what):
     """``packing`` checked for ``what``: a :class:`~levyglass.geometry.packing.Packing`, or
     the path of a packing file (read with :func:`~levyglass.geometry.packing.load_packing`),
     of the given ``boundary`` (``None``: either) whose periods the kernels can walk."""
-    from ..geometry.packing import Packing, load_packing
-
     if isinstance(packing, (str, os.PathLike)):
         packing = load_packing(packing)
     if not isinstance(packing, Packing):
@@ -389,7 +382,7 @@ def _transmit(packing, n_rays, mfp, seed, workers, injection, max_steps, tedges,
 
     def fn(i):
         K.transmit_chunk(states[i], int(sizes[i]), E, g.start,
-                         g.nx, g.ny, g.cx, g.cy, g.lx, g.ly, mfp, inj, max_steps,
+                         *g.cells.shape, *g.cells.size, *g.cells.box.lengths, mfp, inj, max_steps,
                          MAX_CROSS, tlo, tinv, tnb, tedges, llo, linv, lnb, ledges,
                          counts[i], fsums[i],
                          th_t[i], th_r[i], lh[i], _NOREC)
@@ -474,11 +467,12 @@ def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key
     m2 = _rows(nch, nt_, np.float64)
     m4 = _rows(nch, nt_, np.float64)
     prt = np.zeros((nch, nt_, nrb + 8), dtype=np.int64)[:, :, :nrb]
+    index = DiskIndex(g.cells, g.start, g.items, g.cover)
     lh = _rows(nch, lnb + 2, np.int64)
 
     def fn(i):
         K.spread_chunk(states[i], int(sizes[i]), E, packing.x, packing.y, packing.r, g.start,
-                       g.items, g.cover, g.nx, g.ny, g.cx, g.cy, g.lx, g.ly, mfp,
+                       index, *g.cells.shape, *g.cells.size, *g.cells.box.lengths, mfp,
                        max_steps, MAX_CROSS, times, r_edges, counts[i], samples[i], m2[i], m4[i],
                        prt[i], llo, linv, lnb, step_edges, lh[i], fsums[i], _NOREC)
 
@@ -644,11 +638,12 @@ def _trajectories(packing, n_rays, mfp, seed, max_points, injection, key) -> lis
     g = _grid(packing)
     E = g.E
     states = stream_states(seed, key, n_rays)
+    index = DiskIndex(g.cells, g.start, g.items, g.cover)
     out = []
     for i in range(n_rays):
         rec = np.empty((max_points, 2), dtype=np.float64)
-        n = K.path_chunk(states[i], E, packing.x, packing.y, packing.r, g.start, g.items,
-                         g.cover, g.nx, g.ny, g.cx, g.cy, g.lx, g.ly,
+        n = K.path_chunk(states[i], E, packing.x, packing.y, packing.r, g.start, index,
+                         *g.cells.shape, *g.cells.size, *g.cells.box.lengths,
                          packing.boundary == "slab", mfp, INJECTIONS[injection], MAX_CROSS, rec)
         out.append(rec[:n].copy())
     return out

@@ -47,6 +47,7 @@ import numpy as np
 from .. import __version__
 from .. import _cf
 from .._cf import LENGTH
+from .._json import json_default_str
 
 __all__ = ["Transmission", "Spread", "StepLengths", "SIDES", "upgrade_dataset"]
 
@@ -62,8 +63,6 @@ _REFERENCES = ("R. Burioni, E. Ubaldi, A. Vezzani, Superdiffusion and transport 
 
 
 def _json(obj):
-    from .._json import json_default_str
-
     return json.dumps(obj, sort_keys=True, default=json_default_str)
 
 

@@ -91,7 +91,7 @@ Where each part lives (one module a step of the algorithm, the kernel state pass
 between them in the named records of :mod:`.state`; the slots of its counter arrays are
 named in :mod:`.counters`):
 
-* :mod:`.tuning` -- the algorithm's constants (tolerances, cell side, trials, slacks);
+* :mod:`.tuning` -- the algorithm's constants (tolerances, trials, slacks);
 * :mod:`.counters` -- names of the kernel's counter slots and of the reported stats;
 * :mod:`.state` -- the kernel state's records (grid, pixels, cells, boxes, scratch,
   counters, settings) and their constructors;
@@ -108,10 +108,7 @@ named in :mod:`.counters`):
 
 from __future__ import annotations
 
-from ..radii import n_for_coverage, sum_r2
-from .driver import SAMPLERS, default_cell, place, place_radii
-from .tuning import BB_TOL, BYTES_PER_CELL, GRID_BYTES, HEAD_TRIALS, MAX_PIXELS
+from .driver import SAMPLERS, place, place_radii
+from .tuning import BB_TOL, HEAD_TRIALS
 
-__all__ = ["place", "place_radii", "n_for_coverage", "sum_r2", "BB_TOL", "BYTES_PER_CELL", "GRID_BYTES",
-           "HEAD_TRIALS", "MAX_PIXELS",
-           "SAMPLERS", "default_cell"]
+__all__ = ["place", "place_radii", "BB_TOL", "HEAD_TRIALS", "SAMPLERS"]

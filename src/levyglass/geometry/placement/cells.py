@@ -126,11 +126,11 @@ def _kill_around(xj, yj, rj, rcur, kcur, g, cl, bx, nalive):
     (``bbst = 0``).  The room boxes of the cells it reaches but does not kill are kept: a new
     disk only shrinks a room, so they still cover it.  (The build lowers keys alone:
     :func:`_lower_keys`.)  Returns the count of whole live cells."""
-    nx, ny, cx, cy = g.nx, g.ny, g.cx, g.cy
+    (nx, ny), (cx, cy) = g.cells.shape, g.cells.size
     key, apos = cl.key, cl.apos
     bbst = bx.bbst
     R = rj + rcur
-    ix0, ix1 = _xrange(xj, R, cx, nx, g.periodic)
+    ix0, ix1 = _xrange(xj, R, cx, nx, g.cells.box.periodic[0])
     iy0, iy1 = _yrange(yj, R, cy, ny)
     jx0 = ix0 % nx
     for iy in range(iy0, iy1 + 1):
@@ -319,7 +319,8 @@ def _build_cells(rr, k, m, g, cl, pix, io):
     pixels are all marked (:func:`_cell_blocked`) are dead for good; live cells are those
     whose key exceeds rr, the others wait in the bucket of their key.  Returns the live
     count (io[IO_PIXEL_KILLS] counts the cells the pixels killed)."""
-    nx, ny, cx, cy, lx, periodic = g.nx, g.ny, g.cx, g.cy, g.lx, g.periodic
+    (nx, ny), (cx, cy) = g.cells.shape, g.cells.size
+    lx, periodic = g.cells.box.lengths[0], g.cells.box.periodic[0]
     slab = not periodic
     x, y, r = g.x, g.y, g.r
     key, rad = cl.key, cl.rad

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..index import image_shift
+from ..box import image_shift
 from .grid import _HC, _walk_next, _xrange, _yrange
 from .tuning import _BIG
 
@@ -19,7 +19,8 @@ def _nearest(px, py, rr, g, skip, w, lim):
     disk (px, py, rr), or (-1, inf): among the disks listed in the cells within ``w`` of
     (px, py), w doubled until one lies within w of the point or w exceeds ``lim``."""
     x, y, r, hc, ent = g.x, g.y, g.r, g.hc, g.ent
-    nx, ny, cx, cy, lx, ly, periodic = g.nx, g.ny, g.cx, g.cy, g.lx, g.ly, g.periodic
+    (nx, ny), (cx, cy), (lx, ly) = g.cells.shape, g.cells.size, g.cells.box.lengths
+    periodic = g.cells.box.periodic[0]
     perx = lx if periodic else 0.0
     best = _BIG
     bj = -1
@@ -56,7 +57,8 @@ def _move_close(px, py, rr, eps, g):
     where nb is the disk now at gap ``eps`` (or the nearest one when no move was needed),
     -1 if none."""
     x, y, r, hc, ent = g.x, g.y, g.r, g.hc, g.ent
-    nx, ny, cx, cy, lx, ly, periodic = g.nx, g.ny, g.cx, g.cy, g.lx, g.ly, g.periodic
+    (nx, ny), (cx, cy), (lx, ly) = g.cells.shape, g.cells.size, g.cells.box.lengths
+    periodic = g.cells.box.periodic[0]
     perx = lx if periodic else 0.0
     j, gap = _nearest(px, py, rr, g, -1, 2.0 * max(cx, cy) + rr, 2.0 * max(lx, ly) + rr)
     if j < 0:
@@ -135,7 +137,8 @@ def _roll(qx, qy, rr, eps, nb, sig, g):
     """Roll the disk (qx, qy, rr) around disk ``nb`` of grid g (direction sig = +-1),
     keeping its distance to nb's centre, until within ``eps`` of another disk or a wall."""
     x, y, r, hc, ent = g.x, g.y, g.r, g.hc, g.ent
-    nx, ny, cx, cy, lx, ly, periodic = g.nx, g.ny, g.cx, g.cy, g.lx, g.ly, g.periodic
+    (nx, ny), (cx, cy), (lx, ly) = g.cells.shape, g.cells.size, g.cells.box.lengths
+    periodic = g.cells.box.periodic[0]
     perx = lx if periodic else 0.0
     bx = x[nb] + image_shift(x[nb], qx, perx)
     by = y[nb] + image_shift(y[nb], qy, ly)

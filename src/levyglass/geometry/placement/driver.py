@@ -10,23 +10,17 @@ import time
 import numpy as np
 
 from ...rng import stream_states
-from ..index import capped_cell, grid_shape
+from ..budget import MAX_PIXELS, placement_cell, placement_grid_shape
 from ..radii import radii
 from .cells import radius_guide
 from .grid import empty_cells
 from .counters import REPORTED, S_FILL_REACHED, S_NAMES, S_PROGRESS, S_TRIED, _NSTATS
 from .kernel import _pack_kernel
 from .state import Cells, Run, grid, pixels
-from .tuning import BYTES_PER_CELL, GRID_BYTES, HEAD_TRIALS, MAX_PIXELS, _CELL
+from .tuning import HEAD_TRIALS
 
 
 _METHOD_CODE = {"random": 0, "close": 1, "roll": 2}
-
-
-def _grid(lx, ly, cell):
-    """The placement grid's (nx, ny) for target ``cell``, within its cell cap
-    (:data:`GRID_BYTES` over :data:`BYTES_PER_CELL`)."""
-    return grid_shape(lx, ly, capped_cell(lx, ly, cell, BYTES_PER_CELL, GRID_BYTES))
 
 
 def _kernel_records(rad, fr, lx, ly, nx, ny, periodic, free, head_trials):
@@ -97,12 +91,6 @@ def _kernel_args(rad, fixed, lx, ly, boundary, nx, ny, strategy, method, attempt
     return (rad, fx, fy, fr, run, state, g, pix, cl, rbh, gstamp, stats), g, stats
 
 
-def default_cell(strategy, sampler="cover"):
-    """The placement grid's cell side (units of r_min) for a strategy (and the sampler of
-    "trials"), before the cell cap (:func:`_grid`)."""
-    return _CELL if strategy == "free" or sampler == "cover" else 2.0
-
-
 #: Samplers of the trials of strategy "trials" (:func:`place_radii`).
 SAMPLERS = ("cover", "pixels")
 
@@ -130,9 +118,9 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
     fill_area : float, optional
         Stop once the disk area reaches this value.
     cell : float, optional
-        Grid cell (units of r_min); by default 1.5 (:data:`_CELL`), 2 for "trials" with the
-        pixel sampler or ``literal``, wider where the grid would pass the cell cap
-        (:data:`tuning.GRID_BYTES` over :data:`BYTES_PER_CELL`).
+        Grid cell (units of r_min); by default 1.5 (:data:`budget.PLACEMENT_CELL`), 2 for
+        "trials" with the pixel sampler or ``literal``, wider where the grid would pass the
+        cell cap (:func:`budget.placement_grid_shape`).
     fixed : tuple of arrays (x, y, r), optional
         Disks already in the box (they come first in the result; for tests).
     head_trials : int
@@ -170,8 +158,8 @@ def place_radii(rad, lx, ly, boundary="slab", *, strategy="free", method="random
         raise ValueError(f"sampler must be one of {SAMPLERS}, not {sampler!r}")
     free = strategy == "free"
     if cell is None:
-        cell = default_cell(strategy, "pixels" if literal else sampler)
-    nx, ny = _grid(lx, ly, float(cell))
+        cell = placement_cell(strategy, "pixels" if literal else sampler)
+    nx, ny = placement_grid_shape((lx, ly), float(cell))
     args, g, stats = _kernel_args(rad, fixed, lx, ly, boundary, nx, ny, strategy, method,
                                   attempts, seed, fill_area, head_trials, literal, sampler)
     t0 = time.perf_counter()

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..index import _classify
+from ..box import classify_cell
 from .tuning import _BIG, _RING_CELLS
 
 
@@ -51,14 +51,13 @@ def _yrange(yc, rr, cy, ny):
 @njit(cache=True, nogil=True, _nrt=False)
 def _count_cells(xi, yi, ri, g):
     """The cells of grid g that the boundary of disk (xi, yi, ri) crosses."""
-    cx = g.cx
-    cy = g.cy
-    ix0, ix1 = _xrange(xi, ri, cx, g.nx, g.periodic)
-    iy0, iy1 = _yrange(yi, ri, cy, g.ny)
+    (nx, ny), (cx, cy) = g.cells.shape, g.cells.size
+    ix0, ix1 = _xrange(xi, ri, cx, nx, g.cells.box.periodic[0])
+    iy0, iy1 = _yrange(yi, ri, cy, ny)
     m = 0
     for iy in range(iy0, iy1 + 1):
         for ix in range(ix0, ix1 + 1):
-            if _classify(xi, yi, ri, ix, iy, cx, cy, g.itol) == 1:
+            if classify_cell(xi, yi, ri, ix, iy, cx, cy, g.itol) == 1:
                 m += 1
     return m
 
@@ -67,13 +66,14 @@ def _count_cells(xi, yi, ri, g):
 def _insert(i, xi, yi, ri, g, nent):
     """List disk ``i`` in the cells of grid g its boundary crosses (list entries from
     ``nent`` on, at most two a cell: returns the new count), mark the cells it covers."""
-    hc, ent, nx, ny, cx, cy, tol = g.hc, g.ent, g.nx, g.ny, g.cx, g.cy, g.itol
-    ix0, ix1 = _xrange(xi, ri, cx, nx, g.periodic)
+    hc, ent, tol = g.hc, g.ent, g.itol
+    (nx, ny), (cx, cy) = g.cells.shape, g.cells.size
+    ix0, ix1 = _xrange(xi, ri, cx, nx, g.cells.box.periodic[0])
     iy0, iy1 = _yrange(yi, ri, cy, ny)
     for iy in range(iy0, iy1 + 1):
         jy = iy % ny
         for ix in range(ix0, ix1 + 1):
-            k = _classify(xi, yi, ri, ix, iy, cx, cy, tol)
+            k = classify_cell(xi, yi, ri, ix, iy, cx, cy, tol)
             if k == 0:
                 continue
             c = jy * nx + (ix % nx)
@@ -226,8 +226,9 @@ def _row_cells(iy, jx0, jx1, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny, p
 @njit(cache=True, nogil=True, inline="always")
 def _overlap(px, py, rr, g, ring):
     """:func:`_overlap_f` on the fields of grid g."""
-    return _overlap_f(px, py, rr, g.x, g.y, g.r, g.hc, g.ent, g.nx, g.ny, g.cx, g.cy, g.lx, g.ly,
-                      g.periodic, g.tol, ring)
+    (nx, ny), (cx, cy), (lx, ly) = g.cells.shape, g.cells.size, g.cells.box.lengths
+    return _overlap_f(px, py, rr, g.x, g.y, g.r, g.hc, g.ent, nx, ny, cx, cy, lx, ly,
+                      g.cells.box.periodic[0], g.tol, ring)
 
 
 @njit(cache=True, nogil=True, _nrt=False)
@@ -322,8 +323,9 @@ def _gather(x0, y0, w, h, reach, g, gstamp, gcount, gx, gy, gr):
     gy, gr; ``gstamp`` marks those listed with ``gcount``.  Every periodic image within
     reach is listed, so that boxes as narrow as 2 r_max stay exact.  Returns how many (the
     buffers must be long enough: see the caller)."""
-    x, y, r, hc, ent, nx, ny, cx, cy = g.x, g.y, g.r, g.hc, g.ent, g.nx, g.ny, g.cx, g.cy
-    lx, ly, periodic = g.lx, g.ly, g.periodic
+    x, y, r, hc, ent = g.x, g.y, g.r, g.hc, g.ent
+    (nx, ny), (cx, cy), (lx, ly) = g.cells.shape, g.cells.size, g.cells.box.lengths
+    periodic = g.cells.box.periodic[0]
     xm = x0 + 0.5 * w
     ym = y0 + 0.5 * h
     ix0, ix1 = _xrange(xm, 0.5 * w + reach, cx, nx, periodic)
@@ -383,7 +385,9 @@ def _gather_cell(c, reach, g, sc):
     buffers from a bound before each disk (:func:`_gbuffers`), so more than they hold is an
     internal error."""
     sc.gc[0] += 1
-    m = _gather((c % g.nx) * g.cx, (c // g.nx) * g.cy, g.cx, g.cy, reach, g, sc.gstamp,
+    nx = g.cells.shape[0]
+    cx, cy = g.cells.size
+    m = _gather((c % nx) * cx, (c // nx) * cy, cx, cy, reach, g, sc.gstamp,
                 sc.gc[0], sc.gx, sc.gy, sc.gr)
     if m > sc.gx.shape[0]:
         raise RuntimeError("levyglass: the gather bound was exceeded")

@@ -56,8 +56,9 @@ def _free_disk(k, rr, reach, att, ring, state, g, pix, cl, bx, sc, ct, nalive):
     no boxed cell (rounding) is a failed trial of that measure.  fio[FIO_TRIALS] counts the trials
     used, counted or drawn (when a work array must grow too: the caller goes on with
     the rest)."""
-    ox, oy, orr, nx, ny, cx, cy, lx, ly = g.x, g.y, g.r, g.nx, g.ny, g.cx, g.cy, g.lx, g.ly
-    periodic, tol = g.periodic, g.tol
+    ox, oy, orr, tol = g.x, g.y, g.r, g.tol
+    (nx, ny), (cx, cy), (lx, ly) = g.cells.shape, g.cells.size, g.cells.box.lengths
+    periodic = g.cells.box.periodic[0]
     rad, key, alive, apos, bhead, bnext = cl.rad, cl.key, cl.alive, cl.apos, cl.bhead, cl.bnext
     inb, rej = cl.inb, cl.rej
     sw, fw, fst, scell, coff, pool = bx.sw, bx.fw, bx.fst, bx.scell, bx.coff, bx.pool
@@ -244,7 +245,9 @@ def _disks(ks, fa, run, rmin0, state, g, pix, cl, bx, sc, ct):
     with the ``attempts - ks[_USED]`` trials the disk has left).  ``cover``: "trials" with
     the free-region cells as the cover of its trials (phase B of :func:`_free_disk`)."""
     rad = cl.rad
-    ox, oy, orr, cx, cy, lx, ly, periodic = g.x, g.y, g.r, g.cx, g.cy, g.lx, g.ly, g.periodic
+    ox, oy, orr = g.x, g.y, g.r
+    (cx, cy), (lx, ly) = g.cells.size, g.cells.box.lengths
+    periodic = g.cells.box.periodic[0]
     free, method, attempts, fill_area = run.free, run.method, run.attempts, run.fill_area
     head_trials, literal = run.head_trials, run.literal
     stats, io, fio = ct.stats, ct.io, ct.fio
@@ -436,8 +439,7 @@ def _regrown(code, ks, g, bx, sc, io):
 @njit(cache=True, nogil=True)
 def _with_ent(g, ent):
     """Grid g with the list entries ``ent`` (grown)."""
-    return Grid(g.x, g.y, g.r, g.hc, ent, g.nx, g.ny, g.cx, g.cy, g.lx, g.ly, g.periodic, g.tol,
-                g.itol)
+    return Grid(g.x, g.y, g.r, g.hc, ent, g.cells, g.tol, g.itol)
 
 
 @njit(cache=True, nogil=True)

@@ -137,7 +137,7 @@ def _skip_trials(rr, attempts, state, g, pix, ring):
     was free."""
     tiles, ntl, colnf, nbx, hx, hy = pix.tiles, pix.ntl, pix.colnf, pix.nbx, pix.hx, pix.hy
     tc = pix.tc
-    lx, ly, periodic = g.lx, g.ly, g.periodic
+    (lx, ly), periodic = g.cells.box.lengths, g.cells.box.periodic[0]
     ntx = nbx >> 3
     nopen = colnf[ntx]
     if nopen == 0:
@@ -225,7 +225,7 @@ of :func:`_mark_blocked` rejects most trials at the cost of one bit (mostly the 
     :func:`_overlap` would otherwise incref and decref its eight arrays.)"""
     tiles, full, nbx, nby, hx, hy = pix.tiles, pix.full, pix.nbx, pix.nby, pix.hx, pix.hy
     tc = pix.tc
-    lx, ly, periodic = g.lx, g.ly, g.periodic
+    (lx, ly), periodic = g.cells.box.lengths, g.cells.box.periodic[0]
     span = lx if periodic else lx - 2.0 * rr
     off = 0.0 if periodic else rr
     ihx = 1.0 / hx

@@ -36,7 +36,8 @@ def _box_cell(c, rr, k, deeper, reach, slack, floor, g, cl, bx, sc, io, nalive):
     # keys set to lo, at most 2 BB_TOL below): disks whose surface stays farther than that
     # from the cell are nearest nowhere in it, so the gathering, the branch and bound's cap
     # and the room boxes need reach no farther
-    nx, cx, cy, lx = g.nx, g.cx, g.cy, g.lx
+    nx, lx = g.cells.shape[0], g.cells.box.lengths[0]
+    cx, cy = g.cells.size
     key, apos, rad, gt = cl.key, cl.apos, cl.rad, cl.gt
     sw, fw, fst, bbst, blo, xd, coff = bx.sw, bx.fw, bx.fst, bx.bbst, bx.blo, bx.xd, bx.coff
     rbl, pool, pst = bx.rbl, bx.pool, bx.pst
@@ -50,7 +51,7 @@ def _box_cell(c, rr, k, deeper, reach, slack, floor, g, cl, bx, sc, io, nalive):
         return 5, nalive
     sl = -2 - apos[c] if boxed else -1
     proof = boxed and bbst[sl] != 0
-    slab = not g.periodic
+    slab = not g.cells.box.periodic[0]
     ix = c % nx
     iy = c // nx
     m = -1

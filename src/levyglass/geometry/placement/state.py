@@ -18,6 +18,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ..box import CellGrid, cell_grid, make_box
+from ..params import OVERLAP_TOL
 from .bnb import _MAXD, _NFRAME, _bb_lst
 
 
@@ -31,8 +33,9 @@ class Grid(NamedTuple):
     ``hc[4c + 1 : 4c + 4]`` the list of disks whose boundary crosses it, its first three
     in place and the rest (from the third) chained in ``ent``: ``ent[2e]`` the disk,
     ``ent[2e + 1]`` the next entry (grows; :mod:`.grid` for the layout);
-    ``nx``, ``ny``: cells a row and a column; ``cx``, ``cy``: a cell's sides (lx / nx,
-    ly / ny); ``lx``, ``ly``: the box (y periodic, x too when ``periodic``); ``tol``: the
+    ``cells``: the :class:`~levyglass.geometry.box.CellGrid` (``shape`` (nx, ny), ``size``
+    (cx, cy) = (lx / nx, ly / ny), ``box`` the lengths (lx, ly) and periodic axes: y, and x
+    too in a periodic box); ``tol``: the
     overlap tolerance (:data:`OVERLAP_TOL`); ``itol``: the margin of the cells' classification
     when a disk is inserted (1e-9 of the box).
     """
@@ -42,13 +45,7 @@ class Grid(NamedTuple):
     r: np.ndarray
     hc: np.ndarray
     ent: np.ndarray
-    nx: int
-    ny: int
-    cx: float
-    cy: float
-    lx: float
-    ly: float
-    periodic: bool
+    cells: CellGrid
     tol: float
     itol: float
 
@@ -248,14 +245,13 @@ def _scratch(gstamp, gcap):
 def grid(x, y, r, hc, ent, nx, ny, lx, ly, periodic, itol=None):
     """A :class:`Grid` of nx x ny cells over the box lx x ly (``itol`` 1e-9 of the box by
     default, as the kernel's)."""
-    from ..params import OVERLAP_TOL
-
     lx = float(lx)
     ly = float(ly)
     if itol is None:
         itol = 1e-9 * max(1.0, lx, ly)
-    return Grid(x, y, r, hc, ent, int(nx), int(ny), lx / nx, ly / ny, lx, ly, bool(periodic),
-                OVERLAP_TOL, float(itol))
+    box = make_box((lx, ly), (periodic, True))
+    cells = CellGrid((int(nx), int(ny)), (lx / nx, ly / ny), box)
+    return Grid(x, y, r, hc, ent, cells, OVERLAP_TOL, float(itol))
 
 
 def pixels(nbx, nby, lx, ly, rmin, periodic):

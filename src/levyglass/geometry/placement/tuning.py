@@ -1,5 +1,6 @@
-"""The placement algorithm's constants: tolerances, the grid's cell side and bytes a
-cell, trials before the free-region cells, slacks and rejection counts (units of r_min).
+"""The placement algorithm's constants: tolerances, trials before the free-region cells,
+slacks and rejection counts (units of r_min; the grid's cell side and memory caps are in
+:mod:`levyglass.geometry.budget`).
 
 The kernels read these as compile-time constants.  numba's on-disk cache is keyed on the
 source file of each kernel only, not on this one (numba/numba#8396 is still open), so
@@ -37,30 +38,9 @@ _BB_AFTER = 2
 _BOX_REJ = 32
 
 
-#: Side of the placement grid's cells for "free" (units of r_min): the fastest of 1, 1.25,
-#: 1.5 and 2 at alpha = 1 and 2.8 (wider cells list more disks a cell, narrower ones hold
-#: more cells a disk).  Re-measure with bench/pair_pack.py, two trees differing in it.
-_CELL = 1.5
-
-
-#: Bytes a cell of the placement grid and its free-region cells hold in memory: cover and
-#: three list slots 16 (:mod:`.grid`), key 8, position and bucket link 8, two flags.
-BYTES_PER_CELL = 34
-
-
-#: Memory the placement grid and its free-region cells may take (bytes): 9e7 cells, so
-#: cells of 1.9 r_min at r_max = 1500 (slab 9000 x 36000).  Narrower cells are faster
-#: where the cap binds (alpha = 2.8, r_max = 750: cells of 1.5 took 253 s, of 2.3 346 s,
-#: with the lists chained from their first disk), and 9e7 cells keep the alpha = 2.8,
-#: r_max = 1500 packing under 8 GB (BENCHMARKS.md).
-GRID_BYTES = 3_060_000_000
-
-
-#: Most pixels of the blocked-pixel bitmap (1 bit each, in tiles of 8 x 8 with an
-#: open-tile list: ~16 bytes a tile); pixels are r_min / 5 wide where this allows.  Its
-#: sure rejections carry the first phase of a large packing: at alpha = 2.8,
-#: r_max = 1500, 3e9 pixels instead of 4e9 took that phase from 150 to 240 s.
-MAX_PIXELS = 4.0e9
+#: The grid's cell side and the caps in bytes of the grid and the pixels are in
+#: :mod:`levyglass.geometry.budget` (``PLACEMENT_CELL``, ``PLACEMENT_GRID_BYTES``,
+#: ``MAX_PIXELS``): the memory estimates read them there.
 
 
 #: Room boxes are computed for rb = r - _CACHE_SLACK * (excess radius of the room).
