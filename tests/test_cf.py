@@ -19,7 +19,7 @@ from levyglass.experiments.store import Store
 from levyglass.experiments.tasks import (
     accumulators, as_transport, derive_seed, execute, resolve_params, transmit_task,
 )
-from levyglass.geometry.packing import FORMAT_NAME, FORMAT_VERSION
+from levyglass.geometry.packing import FORMAT_NAME
 
 
 HERE = Path(__file__).parent
@@ -360,8 +360,8 @@ def test_packing_file_opens_in_xarray_with_named_dimension(tmp_path):
 def test_packing_file_without_dimension_scales_loads(tmp_path):
     p = BOX
     f = tmp_path / "plain.h5"
-    with h5py.File(f, "w") as h:  # the layout of packing files without dimension scales
-        h.attrs.update(format=FORMAT_NAME, format_version=FORMAT_VERSION, levyglass_version="0.1.0",
+    with h5py.File(f, "w") as h:  # the version 1 layout, without dimension scales
+        h.attrs.update(format=FORMAT_NAME, format_version=1, levyglass_version="0.1.0",
                        lx=p.lx, ly=p.ly, boundary=p.boundary, n=p.n, seed="-1",
                        params=json.dumps(p.params), stats=json.dumps({}), checksum=p.checksum())
         for k in "xyr":

@@ -2,6 +2,7 @@
 filling, fixed filling, determinism, files, close/roll gaps, the "free" strategy's
 distribution and exactness, bad input."""
 
+import json
 import math
 import os
 import subprocess
@@ -15,7 +16,7 @@ from scipy import stats
 from scipy.spatial import cKDTree
 
 from levyglass.cli import main
-from levyglass.geometry.packing import Packing, load_packing, pack
+from levyglass.geometry.packing import FORMAT_NAME, FORMAT_VERSION, Packing, load_packing, pack
 from levyglass.geometry.params import OVERLAP_TOL
 from levyglass.geometry.placement import place_radii
 from levyglass.geometry.radii import radii
@@ -174,6 +175,77 @@ def test_save_load_round_trip(tmp_path):
         assert np.array_equal(getattr(p, k), getattr(q, k))
     assert (q.lx, q.ly, q.boundary, q.seed) == (p.lx, p.ly, p.boundary, p.seed)
     assert q.params == p.params and q.stats["placed"] == p.stats["placed"]
+
+
+def _save_v1(p, path):
+    """A packing file as version 1 of the format wrote it (2D: attributes lx, ly, boundary;
+    datasets x, y, r along the dimension ``disk``): the old writer, kept here to test that
+    such files still load."""
+    with h5py.File(path, "w") as f:
+        f.attrs.update(format=FORMAT_NAME, format_version=1, levyglass_version="0.1.0",
+                       lx=p.lx, ly=p.ly, boundary=p.boundary, n=p.n,
+                       seed=str(-1 if p.seed is None else int(p.seed)),
+                       params=json.dumps(p.params, sort_keys=True),
+                       stats=json.dumps(p.stats, sort_keys=True),
+                       checksum=p.checksum(), Conventions="CF-1.10")
+        disk = f.create_dataset("disk", shape=(p.n,), dtype="f4")
+        disk.make_scale(f"This is a netCDF dimension but not a netCDF variable.{p.n:10d}")
+        for name, data in (("x", np.asarray(p.x)), ("y", np.asarray(p.y)), ("r", p.r)):
+            d = f.create_dataset(name, data=data)
+            d.dims[0].attach_scale(disk)
+    return path
+
+
+@pytest.mark.parametrize("boundary", ["slab", "periodic"])
+def test_format_2_writes_the_box_per_axis_and_reads_back(tmp_path, boundary):
+    p = pack(1.0, 5.0, boundary=boundary, seed=4)
+    assert p.centers.shape == (p.n, 2) and p.box.lengths == (p.lx, p.ly)
+    assert p.box.periodic == (boundary == "periodic", True)
+    f = p.save(tmp_path / "v2.h5")
+    with h5py.File(f, "r") as h:
+        assert int(h.attrs["format_version"]) == FORMAT_VERSION == 2
+        assert int(h.attrs["dimension"]) == 2 and "lx" not in h.attrs
+        assert list(h.attrs["lengths"]) == [p.lx, p.ly]
+        assert list(h.attrs["periodic"]) == [int(boundary == "periodic"), 1]
+        assert np.array_equal(h["x"][...], p.centers[:, 0]) and np.array_equal(h["y"][...], p.centers[:, 1])
+    q = load_packing(f)
+    assert np.array_equal(q.centers, p.centers) and np.array_equal(q.r, p.r)
+    assert q.box == p.box and q.boundary == boundary and q.checksum() == p.checksum()
+
+
+@pytest.mark.parametrize("boundary", ["slab", "periodic"])
+def test_format_1_files_still_load(tmp_path, boundary):
+    p = pack(1.0, 5.0, boundary=boundary, seed=5)
+    q = load_packing(_save_v1(p, tmp_path / "v1.h5"))
+    assert np.array_equal(q.centers, p.centers) and np.array_equal(q.r, p.r)
+    assert q.box == p.box and q.seed == p.seed and q.params == p.params
+    # written again, it is a version 2 file with the same disks
+    again = load_packing(q.save(tmp_path / "again.h5"))
+    assert np.array_equal(again.centers, p.centers) and again.checksum() == p.checksum()
+
+
+def test_unknown_format_versions_and_dimensions_are_refused(tmp_path):
+    p = pack(1.0, 5.0, seed=6)
+    for ver in (0, 3):
+        f = p.save(tmp_path / f"v{ver}.h5")
+        with h5py.File(f, "r+") as h:
+            h.attrs["format_version"] = ver
+        with pytest.raises(ValueError, match=f"{f.name}.*version {ver}"):
+            load_packing(f)
+    f = p.save(tmp_path / "d3.h5")
+    with h5py.File(f, "r+") as h:
+        h.attrs["dimension"] = 3
+        h.attrs["lengths"] = [p.lx, p.ly, p.ly]
+        h.attrs["periodic"] = [0, 1, 1]
+    with pytest.raises(ValueError, match="d3.h5.*dimension 3"):
+        load_packing(f)
+
+
+def test_centres_views_are_read_only():
+    p = pack(1.0, 5.0, seed=7)
+    assert np.shares_memory(p.x, p.centers) and np.array_equal(p.y, p.centers[:, 1])
+    with pytest.raises(ValueError):
+        p.x[0] = 1.0
 
 
 def test_fresh_seed_is_recorded_and_round_trips(tmp_path):

@@ -1,9 +1,11 @@
 """Packings of Lévy-distributed disks: the ``Packing`` container, its files, and ``pack``.
 
 Why this module exists: everything downstream (rays, walkers, analysis, sweeps) takes a
-``Packing``.  It holds plain float64 arrays ``x, y, r`` and the box, knows how it was
-made (parameters and seed), checks itself, and round-trips through a self-describing
-HDF5 file that is never unpickled.  :func:`pack` validates its parameters once
+``Packing``.  It holds the centres as one (n, d) float64 array, the radii and its
+:class:`~levyglass.geometry.box.Box`, knows how it was made (parameters and seed), checks
+itself, and round-trips through a self-describing HDF5 file that is never unpickled
+(format version 2, a column a coordinate and the box per axis; version 1 files, the 2D
+layout with ``lx``, ``ly``, ``boundary``, still load).  :func:`pack` validates its parameters once
 (:class:`~levyglass.geometry.params.PackParams`), has
 :func:`levyglass.geometry.placement.place` put the disks (arrays in, arrays and stats
 out) and wraps them in a ``Packing``.
@@ -37,14 +39,22 @@ from ..rng import resolve_seed
 __all__ = ["Packing", "load_packing", "pack", "FORMAT_NAME", "FORMAT_VERSION"]
 
 FORMAT_NAME = "levyglass-packing"
-FORMAT_VERSION = 1
+#: 2: the box per axis (``dimension``, ``lengths``, ``periodic``) and a dataset a
+#: coordinate (``x``, ``y``[, ``z``]); 1: 2D only, ``lx``, ``ly`` and ``boundary``.
+FORMAT_VERSION = 2
+#: The versions :func:`load_packing` reads.
+READ_VERSIONS = (1, 2)
+#: The name of the centre coordinate along each axis (datasets of the packing file).
+AXES = ("x", "y", "z")
 
 
 @njit(cache=True, nogil=True)
-def _overlaps_kernel(x, y, r, index, tol, out):
-    """Write into ``out`` pairs (i, j), i < j, of overlapping disks (their
-    :class:`~levyglass.geometry.index.DiskIndex` ``index``); return how many (``out`` may
-    be too short: the count is still exact)."""
+def _overlaps_kernel(centers, r, index, tol, out):
+    """Write into ``out`` pairs (i, j), i < j, of overlapping disks of ``centers`` (n, 2)
+    and radii ``r`` (their :class:`~levyglass.geometry.index.DiskIndex` ``index``); return
+    how many (``out`` may be too short: the count is still exact)."""
+    x = centers[:, 0]
+    y = centers[:, 1]
     start, items, cover = index.start, index.items, index.cover
     nx, ny = index.grid.shape
     cx, cy = index.grid.size
@@ -92,11 +102,13 @@ class Packing:
 
     Attributes
     ----------
-    x, y, r : ndarray of float64, shape (n,)
-        Centres and radii (units of r_min). Centres lie in ``[0, lx) x [0, ly)``.
-    lx, ly : float
-        Box size: thickness ``lx`` and width ``ly``.
-    boundary : {"slab", "periodic"}
+    centers : ndarray of float64, shape (n, d)
+        Centres (units of r_min), inside the box: ``0 <= centers[:, a] < box.lengths[a]``.
+    r : ndarray of float64, shape (n,)
+        Radii.
+    box : Box
+        Lengths per axis (``lengths[0]`` the slab thickness) and periodic axes: every axis
+        but x in a slab, all of them in a periodic box.
     params : dict
         The resolved parameters the packing was built from (empty if built from arrays).
     seed : int or None
@@ -105,12 +117,9 @@ class Packing:
         Placement statistics (``placed``, ``skipped``, ``trials``, ``seconds``, ...).
     """
 
-    x: np.ndarray
-    y: np.ndarray
+    centers: np.ndarray
     r: np.ndarray
-    lx: float
-    ly: float
-    boundary: str = "slab"
+    box: Box
     params: dict = field(default_factory=dict)
     seed: int | None = None
     stats: dict = field(default_factory=dict)
@@ -161,7 +170,8 @@ class Packing:
                 raise ValueError(f"every x must be in [0, lx) = [0, {lx}) in a periodic box")
             if r.size and 2 * r.max() > lx:
                 raise ValueError(f"a disk of diameter {2 * r.max()} does not fit the period lx = {lx}")
-        p = cls(x=x, y=y, r=r, lx=lx, ly=ly, boundary=boundary, params=dict(params or {}),
+        p = cls(centers=np.column_stack((x, y)), r=r,
+                box=make_box((lx, ly), (boundary == "periodic", True)), params=dict(params or {}),
                 seed=seed, stats=dict(stats or {}))
         if check_overlaps and not _BUILT_BY_PACK.get() and p.n > 1:
             check_budget("x, y, r", f"{p.n} disks", index_bytes(r, lx, ly),
@@ -185,14 +195,39 @@ class Packing:
         return self.n
 
     @property
-    def periodic_x(self) -> bool:
-        return self.boundary == "periodic"
+    def dim(self) -> int:
+        """The dimension d (2: disks)."""
+        return len(self.box.lengths)
 
     @property
-    def box(self) -> Box:
-        """The :class:`~levyglass.geometry.box.Box`: lengths (lx, ly), x periodic in a
-        periodic box only, y always."""
-        return make_box((self.lx, self.ly), (self.periodic_x, True))
+    def boundary(self) -> str:
+        """"periodic" when x is periodic too, else "slab"."""
+        return "periodic" if self.box.periodic[0] else "slab"
+
+    @property
+    def periodic_x(self) -> bool:
+        return bool(self.box.periodic[0])
+
+    # read-only 2D views for the analysis, plotting and experiment layers
+    @property
+    def x(self) -> np.ndarray:
+        """The centres' x (a read-only view of ``centers[:, 0]``)."""
+        return _view(self.centers[:, 0])
+
+    @property
+    def y(self) -> np.ndarray:
+        """The centres' y (a read-only view of ``centers[:, 1]``)."""
+        return _view(self.centers[:, 1])
+
+    @property
+    def lx(self) -> float:
+        """The slab thickness L_x (``box.lengths[0]``)."""
+        return self.box.lengths[0]
+
+    @property
+    def ly(self) -> float:
+        """The periodic width L_y (``box.lengths[1]``)."""
+        return self.box.lengths[1]
 
     @property
     def area(self) -> float:
@@ -217,7 +252,7 @@ class Packing:
     @cached_property
     def index(self) -> DiskIndex:
         """The spatial index (built on first use; see :mod:`levyglass.geometry.index`)."""
-        return build_index(np.column_stack((self.x, self.y)), self.r, self.box)
+        return build_index(self.centers, self.r, self.box)
 
     def overlaps(self, max_pairs: int = 1000) -> tuple[int, np.ndarray]:
         """Count overlapping pairs with the package's own index.
@@ -226,7 +261,7 @@ class Packing:
         """
         ix = self.index
         out = np.empty((max_pairs, 2), dtype=np.int64)
-        m = _overlaps_kernel(self.x, self.y, self.r, ix, OVERLAP_TOL, out)
+        m = _overlaps_kernel(self.centers, self.r, ix, OVERLAP_TOL, out)
         return int(m), out[: min(m, max_pairs)]
 
     def validate(self) -> "Packing":
@@ -270,10 +305,11 @@ class Packing:
     def checksum(self) -> str:
         """``"sha256:..."`` of the box, the boundary and the disks' float64 bytes: written
         into every file :meth:`save` makes, so that :func:`load_packing` can trust the
-        disks without the overlap check."""
+        disks without the overlap check (the same for a 2D packing in either file
+        version)."""
         h = hashlib.sha256()
-        h.update(json.dumps([float(self.lx), float(self.ly), self.boundary, self.n]).encode())
-        for a in (self.x, self.y, self.r):
+        h.update(json.dumps([*(float(v) for v in self.box.lengths), self.boundary, self.n]).encode())
+        for a in (*(self.centers[:, k] for k in range(self.dim)), self.r):
             h.update(np.ascontiguousarray(a, dtype="<f8").tobytes())
         return "sha256:" + h.hexdigest()
 
@@ -281,11 +317,12 @@ class Packing:
     def save(self, path) -> Path:
         """Write the packing to an HDF5 file (atomically: a temporary file is renamed).
 
-        The file holds datasets ``x``, ``y``, ``r`` along the dimension ``disk`` (an HDF5
-        dimension scale in the netCDF-4 form, so ``xarray.open_dataset(path,
-        engine="h5netcdf")`` reads them as three variables of dimension ``disk``), each
-        with ``units`` ("r_min") and ``long_name``, and attributes ``format``,
-        ``format_version``, ``lx``, ``ly``, ``boundary``, ``n``, ``seed`` (decimal text),
+        The file (format version 2) holds datasets ``x``, ``y`` (``z`` in 3D), ``r`` along
+        the dimension ``disk`` (an HDF5 dimension scale in the netCDF-4 form, so
+        ``xarray.open_dataset(path, engine="h5netcdf")`` reads them as variables of
+        dimension ``disk``), each with ``units`` ("r_min") and ``long_name``, and
+        attributes ``format``, ``format_version``, ``dimension``, ``lengths`` (one an
+        axis), ``periodic`` (one 0/1 an axis), ``boundary``, ``n``, ``seed`` (decimal text),
         ``params`` (JSON), ``stats`` (JSON), ``checksum`` (:meth:`checksum`),
         ``levyglass_version``, ``Conventions`` and ``title``.  A path that cannot be
         written (missing directory, no permission, a full disk) is a ``ValueError`` naming
@@ -294,15 +331,17 @@ class Packing:
         import h5py
 
         long_names = {"x": "x of the disk centre, 0 <= x < lx",
-                      "y": "y of the disk centre, 0 <= y < ly", "r": "disk radius"}
+                      "y": "y of the disk centre, 0 <= y < ly",
+                      "z": "z of the disk centre, 0 <= z < lz", "r": "disk radius"}
         path = check_output_path(path, "packing file")
         try:
             with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
                 f.attrs["format"] = FORMAT_NAME
                 f.attrs["format_version"] = FORMAT_VERSION
                 f.attrs["levyglass_version"] = __version__
-                f.attrs["lx"] = self.lx
-                f.attrs["ly"] = self.ly
+                f.attrs["dimension"] = self.dim
+                f.attrs["lengths"] = np.array(self.box.lengths, dtype=np.float64)
+                f.attrs["periodic"] = np.array(self.box.periodic, dtype=np.int8)
                 f.attrs["boundary"] = self.boundary
                 f.attrs["n"] = self.n
                 # decimal text: a fresh seed is 128 bits of OS entropy, too wide for int64
@@ -316,8 +355,9 @@ class Packing:
                 # (xarray, ncdump) see x, y, r along a dimension named ``disk``
                 disk = f.create_dataset("disk", shape=(self.n,), dtype="f4")
                 disk.make_scale(f"This is a netCDF dimension but not a netCDF variable.{self.n:10d}")
-                for name in ("x", "y", "r"):
-                    d = f.create_dataset(name, data=getattr(self, name))
+                columns = {AXES[k]: np.ascontiguousarray(self.centers[:, k]) for k in range(self.dim)}
+                for name, data in (*columns.items(), ("r", self.r)):
+                    d = f.create_dataset(name, data=data)
                     d.dims[0].attach_scale(disk)
                     d.attrs["units"] = LENGTH
                     d.attrs["long_name"] = long_names[name]
@@ -333,12 +373,35 @@ _BUILT_BY_PACK = contextvars.ContextVar("levyglass_built_by_pack", default=False
 
 
 
+def _view(a):
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
+def _box_attrs(f, ver, path):
+    """``(lx, ly, boundary)`` of an open packing file of version ``ver`` (2D only, as yet:
+    a 3D file is refused naming it)."""
+    if ver == 1:
+        return float(f.attrs["lx"]), float(f.attrs["ly"]), str(f.attrs["boundary"])
+    dim = int(f.attrs["dimension"])
+    lengths = [float(v) for v in np.atleast_1d(f.attrs["lengths"])]
+    periodic = [bool(v) for v in np.atleast_1d(f.attrs["periodic"])]
+    if dim != 2 or len(lengths) != 2 or len(periodic) != 2:
+        raise ValueError(f"{path}: a packing of dimension {dim} (lengths {lengths}); this "
+                         "levyglass reads 2D packings only")
+    if not periodic[1]:
+        raise ValueError(f"{path}: inconsistent packing file (y must be periodic, got periodic={periodic})")
+    return lengths[0], lengths[1], "periodic" if periodic[0] else "slab"
+
+
 #: How another tool's packing is brought in (see :mod:`levyglass.geometry.importing`).
 IMPORT_HINT = "bring it in with `levyglass import {path} -o pack.h5` (x, y, r columns in CSV, NPZ or HDF5)"
 
 
 def load_packing(path) -> Packing:
-    """Read a packing written by :meth:`Packing.save`.
+    """Read a packing written by :meth:`Packing.save` (format version 2, or 1: the 2D
+    layout before, with ``lx``, ``ly`` and ``boundary``).
 
     A file that is missing, not HDF5, of another format or version, truncated or
     inconsistent is refused with a ``ValueError`` naming the file.
@@ -362,12 +425,11 @@ def load_packing(path) -> Packing:
                 raise ValueError(f"{path}: not a levyglass packing ({what}); if it is a packing "
                                  f"from another tool, {IMPORT_HINT.format(path=path)}")
             ver = int(f.attrs.get("format_version", -1))
-            if ver != FORMAT_VERSION:
-                raise ValueError(f"{path}: packing format version {ver} is not supported (this is {FORMAT_VERSION})")
+            if ver not in READ_VERSIONS:
+                raise ValueError(f"{path}: packing format version {ver} is not supported (this is "
+                                 f"{FORMAT_VERSION}; it reads {', '.join(map(str, READ_VERSIONS))})")
             try:
-                lx = float(f.attrs["lx"])
-                ly = float(f.attrs["ly"])
-                boundary = str(f.attrs["boundary"])
+                lx, ly, boundary = _box_attrs(f, ver, path)
                 n = int(f.attrs["n"])
                 seed = int(f.attrs["seed"])
                 params = json.loads(str(f.attrs["params"]))
