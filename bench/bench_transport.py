@@ -201,8 +201,8 @@ def main(argv=None):
         out = dict(case=f"transmit alpha={args.alpha:g} r_max={args.r_max:g} rs={args.rs:g} "
                         f"mfp={args.mfp:g}", packing=tag, n_disks=p.n, lx=p.lx, ly=p.ly,
                    index_mb=round(p.index.nbytes / 2**20, 1),
-                   grid_cell=round(grid.cx, 3),
-                   grid_mb=round((grid.E.nbytes + grid.start.nbytes) / 2**20, 1),
+                   grid_cell=round(grid.rays.grid.size[0], 3),
+                   grid_mb=round((grid.rays.table.nbytes + grid.rays.start.nbytes) / 2**20, 1),
                    filling=round(p.filling_fraction, 4), pack_seconds=round(pack_s, 2),
                    rays=n, workers=w, repeat=args.repeat, median_s=round(med, 4),
                    times_s=[round(t, 4) for t in times], scatterings=sc,

@@ -39,7 +39,7 @@ def test_point_in_disk_matches_brute_force(seed, periodic, cell):
     ok = (px2 >= 0) & (px2 < lx)
     pts = np.vstack([pts, np.column_stack([px2[ok], py2[ok]])])
     for px, py in pts:
-        j = point_in_disk(px, py, x, y, r, ix)
+        j = point_in_disk(px, py, np.column_stack((x, y)), r, ix)
         want = brute_inside(px, py, x, y, r, lx, ly, periodic)
         assert (j >= 0) == want, (px, py)
         if j >= 0:

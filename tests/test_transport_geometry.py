@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from levyglass.geometry.index import point_in_disk
 from levyglass.geometry.packing import Packing
-from levyglass.transport import kernels as K
+from levyglass.transport.plane import disk_table, trace_segment
 
 from naive import rejection_packing, segment_disks
 
@@ -36,18 +36,15 @@ PACKINGS = {
 
 
 def trace(p, px, py, ux, uy, length, m=4096):
-    ix = p.index
     oj = np.empty(m, dtype=np.int64)
     ot = np.empty((m, 2))
-    n = K.trace_segment(px, py, ux, uy, length, K.disk_table(p), ix.start, ix.items,
-                        *ix.grid.shape, *ix.grid.size, *ix.grid.box.lengths, p.boundary == "slab",
-                        oj, ot)
+    n = trace_segment((px, py), (ux, uy), length, disk_table(p.centers, p.r), p.index, oj, ot)
     assert n <= m
     return [(ot[i, 0], ot[i, 1], int(oj[i])) for i in range(n)]
 
 
 def outside(p, px, py):
-    return point_in_disk(px, py, p.x, p.y, p.r, p.index) < 0
+    return point_in_disk(px, py, p.centers, p.r, p.index) < 0
 
 
 def compare(p, px, py, ux, uy, length, tol=1e-7):

@@ -8,15 +8,15 @@ from numba import njit
 
 from levyglass.geometry.index import build_index
 from levyglass.geometry.packing import Packing
-from levyglass.transport import kernels as K
 from levyglass.transport import observables as O
+from levyglass.transport.kernels import _approx_log, _logbin
 
 
 @njit
 def _logs(v):
     out = np.empty(v.size)
     for i in range(v.size):
-        out[i] = K._approx_log(v[i])
+        out[i] = _approx_log(v[i])
     return out
 
 
@@ -24,7 +24,7 @@ def _logs(v):
 def _bins(v, lo, inv, nb, edges):
     out = np.empty(v.size, dtype=np.int64)
     for i in range(v.size):
-        out[i] = K._logbin(v[i], lo, inv, nb, edges)
+        out[i] = _logbin(v[i], lo, inv, nb, edges)
     return out
 
 
@@ -38,7 +38,7 @@ def test_logbin_exact_at_edges():
     rng = np.random.default_rng(2)
     for lo_hi, per in ((O.STEP_RANGE, 10), (O.TIME_RANGE, 10), ((-1.0, 2.0), 7)):
         e = O._log_edges("b", per, lo_hi)
-        lo, inv, nb = O._bin_params(e)
+        lo, inv, nb, _ = O._log_bins(e)
         v = np.concatenate([np.exp(rng.uniform(np.log(e[0]) - 2, np.log(e[-1]) + 2, 100_000)),
                             e, np.nextafter(e, 0), np.nextafter(e, np.inf),
                             [0.0, -1.0, np.nan, np.inf]])
@@ -58,11 +58,11 @@ def test_cell_table_images():
         p = Packing.from_arrays(x, y, r, 30.0, 24.0, boundary)
         g = O._grid(p)
         assert g.cell == O.TRANSPORT_CELL  # the rays' own grid, not the packing's index
-        ix = build_index(np.column_stack((p.x, p.y)), p.r, p.box, cell=g.cell)
-        assert ix.grid == g.cells
+        ix = build_index(p.centers, p.r, p.box, cell=g.cell)
+        assert ix.grid == g.rays.grid
         (nx, ny), (cx, cy) = ix.grid.shape, ix.grid.size
-        assert np.array_equal(ix.start, g.start)
-        E = g.E.reshape(-1, 3)
+        assert np.array_equal(ix.start, g.rays.start)
+        E = g.rays.table.reshape(-1, 3)
         assert E.shape[0] == ix.items.size
         for c in range(nx * ny):
             jy, jx = divmod(c, nx)
@@ -79,3 +79,4 @@ def test_cell_table_images():
                 else:
                     assert abs(dx / p.lx - round(dx / p.lx)) < 1e-12
                     assert abs(E[k, 0] - (jx + 0.5) * cx) <= 0.5 * p.lx
+

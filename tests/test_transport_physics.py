@@ -165,14 +165,14 @@ def test_ziggurat_exponential_is_exponential():
     from scipy import stats
 
     from levyglass.rng import stream_states
-    from levyglass.transport import kernels as K
+    from levyglass.transport.kernels import _zexp
 
     @njit
     def draw(st, n):
         s0, s1, s2, s3 = st[0], st[1], st[2], st[3]
         out = np.empty(n)
         for i in range(n):
-            e, s0, s1, s2, s3 = K._zexp(s0, s1, s2, s3)
+            e, s0, s1, s2, s3 = _zexp(s0, s1, s2, s3)
             out[i] = e
         return out
 

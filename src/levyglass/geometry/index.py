@@ -155,9 +155,9 @@ def build_index(centers, r, box: Box, cell: float | None = None) -> DiskIndex:
 
 
 @njit(cache=True, nogil=True)
-def point_in_disk(px, py, x, y, r, index):
-    """Id of a disk of centres ``(x, y)`` and radii ``r`` containing the point (px, py) (any
-    periodic image), or -1; ``index`` is their :class:`DiskIndex`.
+def point_in_disk(px, py, centers, r, index):
+    """Id of a disk of ``centers`` (n, 2) and radii ``r`` containing the point (px, py)
+    (any periodic image), or -1; ``index`` is their :class:`DiskIndex`.
 
     A point exactly on a boundary counts as outside.
     """
@@ -176,8 +176,10 @@ def point_in_disk(px, py, x, y, r, index):
     perx = lx if periodic_x else 0.0
     for k in range(start[c], start[c + 1]):
         j = items[k]
-        dx = x[j] + image_shift(x[j], px, perx) - px
-        dy = y[j] + image_shift(y[j], py, ly) - py
+        xj = centers[j, 0]
+        yj = centers[j, 1]
+        dx = xj + image_shift(xj, px, perx) - px
+        dy = yj + image_shift(yj, py, ly) - py
         if dx * dx + dy * dy < r[j] * r[j]:
             return j
     return -1

@@ -32,12 +32,17 @@ import numpy as np
 
 from .._spacing import logspace
 from .._validation import check_choice, check_int, check_real
-from ..geometry.box import CellGrid, cell_grid
+from ..geometry.box import cell_grid
 from ..geometry.budget import check_budget, index_cell
 from ..geometry.index import DiskIndex, build_index
 from ..geometry.packing import Packing, load_packing
 from ..rng import resolve_seed, stream_states
-from . import kernels as K
+from .kernels import (C_CROSS, C_LOST, C_NCOUNT, C_RDROP, C_REFLECTED, C_SCATTER, C_STEPS,
+                      C_TRANSMITTED, F_NSUM, F_STEP_SUM, F_STEP_SUM2, F_TIME_R, F_TIME_T,
+                      path_chunk, spread_chunk, transmit_chunk)
+from .plane import cell_table, disk_table, ray_cells
+from .records import (INJ_ISOTROPIC, INJ_LAMBERTIAN, INJ_NORMAL, Disks, LogBins, RayCells,
+                      Sampling, SlabTallies, SpreadTallies, Walk)
 from .results import Spread, StepLengths, Transmission
 
 __all__ = ["transmit", "Transmission", "spread", "Spread", "steps", "StepLengths",
@@ -45,8 +50,7 @@ __all__ = ["transmit", "Transmission", "spread", "Spread", "steps", "StepLengths
 
 log = logging.getLogger(__name__)
 
-INJECTIONS = {"isotropic": K.INJ_ISOTROPIC, "lambertian": K.INJ_LAMBERTIAN,
-              "normal": K.INJ_NORMAL}
+INJECTIONS = {"isotropic": INJ_ISOTROPIC, "lambertian": INJ_LAMBERTIAN, "normal": INJ_NORMAL}
 #: Rays per chunk (one random stream each); fixed, so results do not depend on threads.
 RAY_CHUNK = 1024
 #: Walkers per chunk for ``spread``.
@@ -114,19 +118,20 @@ def check_run_size(n, *, walkers=False, n_times=1, name=None):
     nb_t = int(round((TIME_RANGE[1] - TIME_RANGE[0]) * BINS_PER_DECADE)) + 1
     nb_l = int(round((STEP_RANGE[1] - STEP_RANGE[0]) * BINS_PER_DECADE)) + 1
     if walkers:
-        width = K.C_NCOUNT + K.F_NSUM + nb_l + n_times * (100 + 10)
+        width = C_NCOUNT + F_NSUM + nb_l + n_times * (100 + 10)
         est = _chunk_bytes(n, WALKER_CHUNK, width)
     else:
-        est = _chunk_bytes(n, RAY_CHUNK, K.C_NCOUNT + K.F_NSUM + 2 * nb_t + nb_l + 8)
+        est = _chunk_bytes(n, RAY_CHUNK, C_NCOUNT + F_NSUM + 2 * nb_t + nb_l + 8)
     what = f"the tallies of {n} {'walkers' if walkers else 'rays'}"
     _check_memory(name or ("n_walkers" if walkers else "n_rays"), n, est, what)
 
 
-def _bin_params(edges):
+def _log_bins(edges):
+    """The :class:`~levyglass.transport.records.LogBins` of log-spaced ``edges``."""
     lo = math.log(float(edges[0]))
     nb = edges.size - 1
     inv = nb / (math.log(float(edges[-1])) - lo)
-    return lo, inv, nb
+    return LogBins(lo, inv, int(nb), edges)
 
 
 def _run(fn, n_chunks, workers, sizes=None, desc=None):
@@ -188,19 +193,16 @@ _GRIDS = weakref.WeakKeyDictionary()
 
 @dataclass(frozen=True, eq=False)
 class _Grid:
-    """What the ray kernels walk: the cells of a boundary-cell index (a
-    :class:`~levyglass.geometry.box.CellGrid`, built with target cell ``cell``, ``None``
-    for the packing's own), its per-cell disk table ``E`` (:func:`kernels.cell_table`) and
-    CSR ``start`` (int32 when it fits), and for periodic boxes the index's ``items`` and
-    ``cover`` (to draw starting points; empty for slabs, whose own index arrays are then
-    not kept)."""
+    """What the ray kernels walk, for one packing: ``rays`` the
+    :class:`~levyglass.transport.records.RayCells` of a boundary-cell index (built with
+    target cell ``cell``, ``None`` for the packing's own), and ``disks`` the
+    :class:`~levyglass.transport.records.Disks` with that index (its ``items`` and
+    ``cover`` to draw starting points in a periodic box; empty for slabs, whose own index
+    arrays are then not kept)."""
 
-    cells: CellGrid
+    rays: RayCells
+    disks: Disks
     cell: float | None
-    E: np.ndarray
-    start: np.ndarray
-    items: np.ndarray
-    cover: np.ndarray
 
 
 _NOINT = np.empty(0, dtype=np.int32)
@@ -226,20 +228,14 @@ def _grid(packing) -> _Grid:
     if packing.n and cell > 1.0001 * max(_own_cells(packing)):
         need = 2.0 * float(packing.r.max()) + 2.0 * math.sqrt(2.0) * cell * 1.01
         if packing.ly > need and (not packing.periodic_x or packing.lx > need):
-            ix = build_index(np.column_stack((packing.x, packing.y)), packing.r, packing.box,
-                             cell=cell)
+            ix = build_index(packing.centers, packing.r, packing.box, cell=cell)
             used = cell
     if ix is None:
         ix = packing.index
-    (nx, ny), (cx, cy) = ix.grid.shape, ix.grid.size
-    (lx, ly), periodic_x = ix.grid.box.lengths, ix.grid.box.periodic[0]
-    E = K.cell_table(K.disk_table(packing), ix.start, ix.items, nx, ny, cx, cy, lx, ly,
-                     periodic_x)
-    start = ix.start
-    if start[-1] < 2**31 - 1:
-        start = start.astype(np.int32)
-    items, cover = (ix.items, ix.cover) if periodic_x else (_NOINT, _NOINT)
-    g = _Grid(cells=ix.grid, cell=used, E=E, start=start, items=items, cover=cover)
+    rays = ray_cells(ix, cell_table(disk_table(packing.centers, packing.r), ix))
+    items, cover = (ix.items, ix.cover) if packing.periodic_x else (_NOINT, _NOINT)
+    disks = Disks(packing.centers, packing.r, DiskIndex(ix.grid, rays.start, items, cover))
+    g = _Grid(rays=rays, disks=disks, cell=used)
     _GRIDS[packing] = g
     return g
 
@@ -363,51 +359,48 @@ def _transmit(packing, n_rays, mfp, seed, workers, injection, max_steps, tedges,
               progress) -> Transmission:
     """:func:`transmit` on checked arguments (``seed`` resolved, ``tedges``/``ledges`` the
     bin edges): run the chunks and reduce their tallies in chunk order."""
-    _check_memory("n_rays", n_rays, _chunk_bytes(n_rays, RAY_CHUNK, K.C_NCOUNT + K.F_NSUM
+    _check_memory("n_rays", n_rays, _chunk_bytes(n_rays, RAY_CHUNK, C_NCOUNT + F_NSUM
                                                   + 2 * tedges.size + ledges.size + 8),
                   f"the tallies of {n_rays} rays")
     g = _grid(packing)
-    E = g.E
-    tlo, tinv, tnb = _bin_params(tedges)
-    llo, linv, lnb = _bin_params(ledges)
+    time_bins = _log_bins(tedges)
+    step_bins = _log_bins(ledges)
     sizes = _chunks(n_rays, RAY_CHUNK)
     nch = sizes.size
     states = stream_states(seed, key, nch)
-    counts = _rows(nch, K.C_NCOUNT, np.int64)
-    fsums = _rows(nch, K.F_NSUM, np.float64)
-    th_t = _rows(nch, tnb + 2, np.int64)
-    th_r = _rows(nch, tnb + 2, np.int64)
-    lh = _rows(nch, lnb + 2, np.int64)
-    inj = INJECTIONS[injection]
+    counts = _rows(nch, C_NCOUNT, np.int64)
+    sums = _rows(nch, F_NSUM, np.float64)
+    time_transmitted = _rows(nch, time_bins.n_bins + 2, np.int64)
+    time_reflected = _rows(nch, time_bins.n_bins + 2, np.int64)
+    step_hist = _rows(nch, step_bins.n_bins + 2, np.int64)
+    walk = Walk(mfp, INJECTIONS[injection], max_steps, MAX_CROSS, _NOREC)
 
     def fn(i):
-        K.transmit_chunk(states[i], int(sizes[i]), E, g.start,
-                         *g.cells.shape, *g.cells.size, *g.cells.box.lengths, mfp, inj, max_steps,
-                         MAX_CROSS, tlo, tinv, tnb, tedges, llo, linv, lnb, ledges,
-                         counts[i], fsums[i],
-                         th_t[i], th_r[i], lh[i], _NOREC)
+        transmit_chunk(states[i], int(sizes[i]), g.rays, walk, time_bins, step_bins,
+                       SlabTallies(counts[i], sums[i], time_transmitted[i], time_reflected[i],
+                                   step_hist[i]))
 
     _run(fn, nch, workers, sizes, "rays" if progress else None)
     c = counts.sum(axis=0)
-    f = np.zeros(K.F_NSUM)
+    f = np.zeros(F_NSUM)
     for i in range(nch):  # fixed order
-        f += fsums[i]
-    tt = th_t.sum(axis=0)
-    tr = th_r.sum(axis=0)
-    lt = lh.sum(axis=0)
+        f += sums[i]
+    tt = time_transmitted.sum(axis=0)
+    tr = time_reflected.sum(axis=0)
+    lt = step_hist.sum(axis=0)
     params = dict(injection=injection, max_steps=max_steps, max_cross=MAX_CROSS, key=key,
                   chunk=RAY_CHUNK, **_packing_params(packing))
     res = Transmission(
-        n_rays=n_rays, transmitted=int(c[K.C_TRANSMITTED]), reflected=int(c[K.C_REFLECTED]),
-        lost=int(c[K.C_LOST]), scatterings=int(c[K.C_SCATTER]), crossings=int(c[K.C_CROSS]),
+        n_rays=n_rays, transmitted=int(c[C_TRANSMITTED]), reflected=int(c[C_REFLECTED]),
+        lost=int(c[C_LOST]), scatterings=int(c[C_SCATTER]), crossings=int(c[C_CROSS]),
         time_edges=tedges, time_hist_transmitted=tt[1:-1].copy(),
         time_hist_reflected=tr[1:-1].copy(),
         time_underflow=np.array([tt[0], tr[0]], dtype=np.int64),
         time_overflow=np.array([tt[-1], tr[-1]], dtype=np.int64),
-        time_sum_transmitted=float(f[K.F_TIME_T]), time_sum_reflected=float(f[K.F_TIME_R]),
+        time_sum_transmitted=float(f[F_TIME_T]), time_sum_reflected=float(f[F_TIME_R]),
         step_edges=ledges, step_hist=lt[1:-1].copy(), step_underflow=int(lt[0]),
-        step_overflow=int(lt[-1]), step_count=int(c[K.C_STEPS]),
-        step_sum=float(f[K.F_STEP_SUM]), step_sum2=float(f[K.F_STEP_SUM2]),
+        step_overflow=int(lt[-1]), step_count=int(c[C_STEPS]),
+        step_sum=float(f[F_STEP_SUM]), step_sum2=float(f[F_STEP_SUM2]),
         mfp=mfp, seed=seed, params=params)
     if res.lost:
         log.warning("transmit: %d of %d rays lost (max_steps=%d or stuck); they count as "
@@ -450,41 +443,41 @@ def _r_edges(r_bins, tmax):
 def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key, step_edges,
           progress=False, name="n_walkers"):
     _check_memory(name, n_walkers,
-                  _chunk_bytes(n_walkers, WALKER_CHUNK, K.C_NCOUNT + K.F_NSUM + step_edges.size
+                  _chunk_bytes(n_walkers, WALKER_CHUNK, C_NCOUNT + F_NSUM + step_edges.size
                                + times.size * (r_edges.size + 10)),
                   f"the tallies of {n_walkers} walkers at {times.size} times")
     g = _grid(packing)
-    E = g.E
-    llo, linv, lnb = _bin_params(step_edges)
+    step_bins = _log_bins(step_edges)
     sizes = _chunks(n_walkers, WALKER_CHUNK)
     nch = sizes.size
     states = stream_states(seed, key, nch)
     nt_ = times.size
     nrb = r_edges.size - 1
-    counts = _rows(nch, K.C_NCOUNT, np.int64)
-    fsums = _rows(nch, K.F_NSUM, np.float64)
+    counts = _rows(nch, C_NCOUNT, np.int64)
+    sums = _rows(nch, F_NSUM, np.float64)
     samples = _rows(nch, nt_, np.int64)
     m2 = _rows(nch, nt_, np.float64)
     m4 = _rows(nch, nt_, np.float64)
     prt = np.zeros((nch, nt_, nrb + 8), dtype=np.int64)[:, :, :nrb]
-    index = DiskIndex(g.cells, g.start, g.items, g.cover)
-    lh = _rows(nch, lnb + 2, np.int64)
+    step_hist = _rows(nch, step_bins.n_bins + 2, np.int64)
+    walk = Walk(mfp, INJ_ISOTROPIC, max_steps, MAX_CROSS, _NOREC)
+    sampling = Sampling(times, r_edges)
 
     def fn(i):
-        K.spread_chunk(states[i], int(sizes[i]), E, packing.x, packing.y, packing.r, g.start,
-                       index, *g.cells.shape, *g.cells.size, *g.cells.box.lengths, mfp,
-                       max_steps, MAX_CROSS, times, r_edges, counts[i], samples[i], m2[i], m4[i],
-                       prt[i], llo, linv, lnb, step_edges, lh[i], fsums[i], _NOREC)
+        spread_chunk(states[i], int(sizes[i]), g.rays, g.disks, walk, sampling, step_bins,
+                     SpreadTallies(counts[i], sums[i], samples[i], m2[i], m4[i], prt[i],
+                                   step_hist[i]))
 
     _run(fn, nch, workers, sizes, "walkers" if progress else None)
     s2 = np.zeros(nt_)
     s4 = np.zeros(nt_)
-    f = np.zeros(K.F_NSUM)
+    f = np.zeros(F_NSUM)
     for i in range(nch):  # fixed order
         s2 += m2[i]
         s4 += m4[i]
-        f += fsums[i]
-    return (counts.sum(axis=0), samples.sum(axis=0), s2, s4, prt.sum(axis=0), lh.sum(axis=0), f)
+        f += sums[i]
+    return (counts.sum(axis=0), samples.sum(axis=0), s2, s4, prt.sum(axis=0),
+            step_hist.sum(axis=0), f)
 
 
 def spread(packing, n_walkers, times, *, mfp=1.0, seed=None, workers=None, r_bins=None,
@@ -538,9 +531,9 @@ def _spread(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, k
                                           progress)
     params = dict(max_steps=max_steps, max_cross=MAX_CROSS, key=key, chunk=WALKER_CHUNK,
                   **_packing_params(packing))
-    res = Spread(times=times, n_walkers=n_walkers, lost=int(c[K.C_LOST]),
-                 scatterings=int(c[K.C_SCATTER]), samples=samples, sum_r2=s2, sum_r4=s4,
-                 r_edges=r_edges, p_rt=prt, r_dropped=int(c[K.C_RDROP]), mfp=mfp, seed=seed,
+    res = Spread(times=times, n_walkers=n_walkers, lost=int(c[C_LOST]),
+                 scatterings=int(c[C_SCATTER]), samples=samples, sum_r2=s2, sum_r4=s4,
+                 r_edges=r_edges, p_rt=prt, r_dropped=int(c[C_RDROP]), mfp=mfp, seed=seed,
                  params=params)
     if res.lost:
         log.warning("spread: %d of %d walkers lost (max_steps=%d or stuck)", res.lost,
@@ -597,7 +590,7 @@ def steps(packing, n_rays, *, mfp=1.0, seed=None, workers=None, bins=None, durat
     c, _, _, _, _, lh, f = _walk(packing, n_rays, np.array([duration]), mfp, seed, workers,
                                  np.array([0.0, duration * 2]), MAX_STEPS, key, ledges,
                                  name="n_rays")
-    st = StepLengths._from_full(ledges, lh, c[K.C_STEPS], f[K.F_STEP_SUM], f[K.F_STEP_SUM2])
+    st = StepLengths._from_full(ledges, lh, c[C_STEPS], f[F_STEP_SUM], f[F_STEP_SUM2])
     st.seed = seed
     st.mfp = mfp
     st.params = dict(duration=duration, max_steps=MAX_STEPS, max_cross=MAX_CROSS, key=key,
@@ -636,14 +629,12 @@ def _check_trajectory_memory(n_rays, max_points, name):
 def _trajectories(packing, n_rays, mfp, seed, max_points, injection, key) -> list:
     """:func:`trajectories` on checked arguments."""
     g = _grid(packing)
-    E = g.E
     states = stream_states(seed, key, n_rays)
-    index = DiskIndex(g.cells, g.start, g.items, g.cover)
+    slab = packing.boundary == "slab"
     out = []
     for i in range(n_rays):
-        rec = np.empty((max_points, 2), dtype=np.float64)
-        n = K.path_chunk(states[i], E, packing.x, packing.y, packing.r, g.start, index,
-                         *g.cells.shape, *g.cells.size, *g.cells.box.lengths,
-                         packing.boundary == "slab", mfp, INJECTIONS[injection], MAX_CROSS, rec)
-        out.append(rec[:n].copy())
+        path = np.empty((max_points, 2), dtype=np.float64)
+        walk = Walk(mfp, INJECTIONS[injection], MAX_STEPS, MAX_CROSS, path)
+        n = path_chunk(states[i], g.rays, g.disks, walk, slab)
+        out.append(path[:n].copy())
     return out
