@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from levyglass.geometry import placement as P
-from levyglass.geometry.placement import bnb as P_bnb
+from levyglass.geometry.placement import free_radius as P_free_radius
 from levyglass.geometry.placement import cells as P_cells
 from levyglass.geometry.placement import grid as P_grid
 from levyglass.geometry.placement import state as P_state
@@ -33,7 +33,7 @@ from levyglass.geometry.radii import n_for_coverage, radii
 def _exact_loop(gx, gy, gr, lst):
     s = 0.0
     for i in range(gx.shape[0]):
-        v = P_bnb._exact_max(0.0, 0.0, 1.0, 1.0, gx[i], gy[i], gr[i], lst, 0, 3, -1e300)
+        v = P_free_radius._exact_max(0.0, 0.0, 1.0, 1.0, gx[i], gy[i], gr[i], lst, 0, 3, -1e300)
         if v > -1e9:
             s += v
     return s

@@ -365,7 +365,7 @@ def test_reprs_show_the_physics():
     import numpy as np
 
     from levyglass.analysis.fits import fit_z
-    from levyglass.geometry.analysis import fit_alpha_exp
+    from levyglass.geometry.measures import fit_alpha_exp
 
     L = np.array([60.0, 120.0, 240.0, 480.0])
     fr = fit_z(L, np.round(10_000 * 0.3 * (L / 60) ** -0.6), np.full(4, 10_000))

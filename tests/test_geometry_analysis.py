@@ -1,4 +1,4 @@
-"""Tests of levyglass.geometry.analysis: analytic V/A, alpha_eff, sampled V/A, epsilon, phi(L)."""
+"""Tests of levyglass.geometry.measures: analytic V/A, alpha_eff, sampled V/A, epsilon, phi(L)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import integrate
 
-from levyglass.geometry.analysis import (
+from levyglass.geometry.measures import (
     alpha_eff,
     alpha_eff_window,
     epsilon,

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from levyglass.geometry import placement as P
-from levyglass.geometry.placement import bnb as P_bnb
+from levyglass.geometry.placement import free_radius as P_free_radius
 from levyglass.geometry.placement import cells as P_cells
 from levyglass.geometry.placement import driver as P_driver
 from levyglass.geometry.placement import grid as P_grid
@@ -128,6 +128,16 @@ def test_skipping_full_tiles_keeps_the_law_of_the_paper_rule():
         se = good[:, c].std() / np.sqrt(len(xs))
         assert abs(xs[:, c].mean() - good[:, c].mean()) < 4.0 * se
 
+
+
+def _cell_list(cell_lists, chain, c):
+    """Cell c's listed disks, newest first, read with the grid's own cursor."""
+    out = []
+    j, e, s = P_grid._list_head.py_func(cell_lists, chain, c)
+    while j >= 0:
+        out.append(int(j))
+        j, e, s = P_grid._list_next.py_func(cell_lists, chain, c, e, s)
+    return out
 
 @settings(deadline=None, max_examples=25)
 @given(seed=st.integers(0, 10**6), periodic=st.booleans(),
@@ -357,7 +367,7 @@ def test_insert_lists_and_covers_as_cell_by_cell(seed, periodic, cell):
     # a list of L >= 4 disks chains L - 2 entries (from the third disk on); shorter ones none
     assert nent == sum(len(v) - 2 for v in ref_lists if len(v) >= 4)
     for c in range(nx * ny):
-        assert P_grid.cell_list(hc, ent, c) == ref_lists[c], c
+        assert _cell_list(hc, ent, c) == ref_lists[c], c
     assert (ref_cover >= 0).any()
     lens = [len(v) for v in ref_lists]
     assert max(lens) >= 5  # the rings: lists long enough to chain
@@ -386,7 +396,7 @@ def test_free_radius_brackets_the_true_maximum(seed, n):
     k = int(rng.integers(0, 4000))
     rcur = rad[k]
     bl = np.empty(int(rng.integers(n, 400)), dtype=np.int32)  # also when it fills up
-    lo, hi = P_bnb._free_radius(0.0, 0.0, 1.0, 1.0, rcur, cap, gx, gy, gr, n, False, 1.0, 1e-9,
+    lo, hi = P_free_radius._free_radius(0.0, 0.0, 1.0, 1.0, rcur, cap, gx, gy, gr, n, False, 1.0, 1e-9,
                             rad, P_cells.radius_guide(rad), k, hp, bl)
     q = rng.uniform(0.0, 1.0, (20000, 2))
     f = phi_brute(q[:, 0], q[:, 1], gx, gy, gr, cap).max()
@@ -438,7 +448,7 @@ def test_exact_box_maximum_of_two_or_three_disks(seed, n, spread):
     gy = rng.uniform(0.5 - spread, 0.5 + spread, n)
     gr = rng.uniform(0.05, 0.3 * spread + 0.2, n)
     lst = np.arange(n, dtype=np.int32)
-    ex = P_bnb._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, -np.inf)
+    ex = P_free_radius._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, -np.inf)
     if ex == -P_tuning._BIG:
         return  # degenerate (collinear centres): the caller refines instead
 
@@ -449,9 +459,9 @@ def test_exact_box_maximum_of_two_or_three_disks(seed, n, spread):
     assert ref <= ex + 1e-9  # nothing in the box beats it
     assert ex <= ref + 1e-9  # and it is attained (phi at a point of the box)
     # with a threshold: the maximum when it exceeds the threshold, else a value below it
-    below = P_bnb._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, ref - 0.01)
+    below = P_free_radius._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, ref - 0.01)
     assert abs(below - ex) <= 1e-12 * max(1.0, abs(ex))
-    above = P_bnb._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, ref + 0.01)
+    above = P_free_radius._exact_max(0.0, 0.0, 1.0, 1.0, gx, gy, gr, lst, 0, n, ref + 0.01)
     assert above <= ref + 1e-9  # phi at a point of the box: below the threshold, not the max
 
 
@@ -465,7 +475,7 @@ def test_free_radius_matches_a_refined_maximum():
         n = int(rng.integers(3, 10))
         gx, gy, gr = random_disks(rng, n, 1.0)
         bl = np.empty(400, dtype=np.int32)
-        lo, hi = P_bnb._free_radius(0.0, 0.0, 1.0, 1.0, 3.0, 3.0, gx, gy, gr, n, False, 1.0, 1e-9,
+        lo, hi = P_free_radius._free_radius(0.0, 0.0, 1.0, 1.0, 3.0, 3.0, gx, gy, gr, n, False, 1.0, 1e-9,
                                 rad, P_cells.radius_guide(rad), 0, hp, bl)
 
         def f(X, Y):
@@ -481,7 +491,7 @@ def _room_boxes_of(gx, gy, gr, rr, cap, dmax):
     ox = np.empty(1 << 16)
     oy = np.empty(1 << 16)
     od = np.empty(1 << 16, dtype=np.int64)
-    lst = P_bnb._bb_lst(64)
+    lst = P_free_radius._bb_lst(64)
     m = P_rooms._room_boxes(0.0, 0.0, 1.0, 1.0, rr, cap, gx, gy, gr, gx.size, False, 1.0, dmax, ox, oy,
                             od, 0, P_state.stack(), lst)
     assert 0 <= m <= ox.size
@@ -527,7 +537,7 @@ def test_room_boxes_cover_a_tiny_room(seed, n, excess):
         return  # the cap, not the disks, bounds phi here
     rr = fmax - excess
     rb = rr - excess  # the engine's cache slack: boxes for a radius the excess lower
-    dmax = P_bnb._box_depth(fmax - rb, np.sqrt(2.0))
+    dmax = P_free_radius._box_depth(fmax - rb, np.sqrt(2.0))
     ox, oy, side, od = _room_boxes_of(gx, gy, gr, rb, cap, dmax)
     assert ox.size > 0
     # points of the room for rb: around the maximum (found by the fine search) and uniform

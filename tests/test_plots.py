@@ -16,7 +16,7 @@ from matplotlib.collections import EllipseCollection  # noqa: E402
 from levyglass import plots  # noqa: E402
 from levyglass.analysis.fits import fit_power_law, fit_z  # noqa: E402
 from levyglass.analysis.scaling import collapse_time_transmission  # noqa: E402
-from levyglass.geometry.analysis import va_analytic  # noqa: E402
+from levyglass.geometry.measures import va_analytic  # noqa: E402
 from levyglass.geometry.packing import Packing  # noqa: E402
 from levyglass.geometry.radii import radii  # noqa: E402
 

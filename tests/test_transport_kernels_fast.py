@@ -4,6 +4,7 @@ bit-level log used for histogram bins, and the per-cell disk table (periodic ima
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from numba import njit
 
 from levyglass.geometry.index import build_index
@@ -80,3 +81,30 @@ def test_cell_table_images():
                     assert abs(dx / p.lx - round(dx / p.lx)) < 1e-12
                     assert abs(E[k, 0] - (jx + 0.5) * cx) <= 0.5 * p.lx
 
+
+def test_the_walker_steps_resolve_by_dimension():
+    """The loops call the steps by name (transport.dimension); a 2D record resolves to
+    transport.plane, a 3D one is refused at compile time naming its dimension."""
+    from numba.core.errors import TypingError
+
+    from levyglass.geometry.box import cell_grid, make_box
+    from levyglass.transport import dimension, plane
+    from levyglass.transport.records import RayCells
+
+    @njit
+    def zero(cells):
+        return dimension.origin(cells)
+
+    @njit
+    def step(v, length, u):
+        return dimension.moved(v, length, u)
+
+    g2 = cell_grid(make_box((4.0, 6.0), (False, True)), 1.0)
+    cells2 = RayCells(g2, (1.0, 1.0), np.zeros(25, dtype=np.int32), np.zeros(0))
+    assert dimension.STEPS[2] is plane
+    assert zero(cells2) == (0.0, 0.0)
+    assert step((1.0, 2.0), 0.5, (1.0, -2.0)) == (1.5, 1.0)
+    g3 = cell_grid(make_box((4.0, 4.0, 4.0), (False, True, True)), 1.0)
+    cells3 = RayCells(g3, (1.0, 1.0, 1.0), np.zeros(65, dtype=np.int32), np.zeros(0))
+    with pytest.raises(TypingError, match="dimension 3"):
+        zero(cells3)

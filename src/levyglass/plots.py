@@ -304,7 +304,7 @@ def plot_phi(L, phi, ax=None, label=None, fit=None, phi_err=None):
     Parameters
     ----------
     L : array_like or xarray.Dataset
-        System sizes; or a Dataset from :func:`levyglass.geometry.analysis.turbid_series`
+        System sizes; or a Dataset from :func:`levyglass.geometry.measures.turbid_series`
         (then ``phi`` may be ``None``).
     phi : array_like or None
     fit : FitResult, optional
@@ -337,7 +337,7 @@ def plot_va(r_max, alpha, ax=None, sampled=None, rs=None, label=None, color=None
     rs : float, optional
         R_S; when given, ``r_max`` is read as L and divided by ``rs``.
     """
-    from .geometry.analysis import va_analytic, va_asymptotic
+    from .geometry.measures import va_analytic, va_asymptotic
 
     ax = new_axes(ax)
     xs = np.asarray(r_max, float)
@@ -370,7 +370,7 @@ def plot_alpha_eff(alphas, L, ax=None, one_minus=True, n_curve=200,
     L : array_like
         Either the end points (min, max) of the range or a full grid of r_max values.
     """
-    from .geometry.analysis import alpha_eff
+    from .geometry.measures import alpha_eff
 
     ax = new_axes(ax)
     L = np.asarray(L, float)

@@ -24,7 +24,6 @@ __all__ = [
     "stream_states",
     "next_u64",
     "next_double",
-    "next_exponential",
 ]
 
 _MASK32 = (1 << 32) - 1
@@ -169,8 +168,3 @@ def next_double(s):
     """A double uniform on [0, 1) with 53 random bits."""
     return float(next_u64(s) >> uint64(11)) * INV_2_53
 
-
-@njit(cache=True, nogil=True, _nrt=False)
-def next_exponential(s, mean):
-    """An exponential variate of the given mean (never infinite: 1 - u > 0)."""
-    return -mean * np.log(1.0 - next_double(s))

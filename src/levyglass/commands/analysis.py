@@ -57,11 +57,11 @@ def geometry_series(alpha, r_maxes, *, samples=1, seed=0, pack=None, **pack_kwar
     Returns
     -------
     (xarray.Dataset, list of Packing)
-        The :func:`~levyglass.geometry.analysis.turbid_series` dataset (with the alpha_exp
+        The :func:`~levyglass.geometry.measures.turbid_series` dataset (with the alpha_exp
         fit in its attrs when there are >= 3 sizes) and the packings.
     """
     from .._validation import check_int, check_real
-    from ..geometry.analysis import turbid_series
+    from ..geometry.measures import turbid_series
 
     if pack is None:
         from ..geometry.packing import pack
@@ -102,7 +102,7 @@ def geometry_series(alpha, r_maxes, *, samples=1, seed=0, pack=None, **pack_kwar
 
 def _attach_fit(ds):
     """Add the alpha_exp fit and the window-averaged alpha_eff to ``ds.attrs`` (>= 3 sizes)."""
-    from ..geometry.analysis import alpha_eff_window, fit_alpha_exp
+    from ..geometry.measures import alpha_eff_window, fit_alpha_exp
 
     L = ds["L"].values
     phi = ds["phi"].values
@@ -207,7 +207,7 @@ def plot_series(ds, path):
     import matplotlib.pyplot as plt
 
     from .. import plots
-    from ..geometry.analysis import AlphaExpFit
+    from ..geometry.measures import AlphaExpFit
 
     fig, axes = plt.subplots(2, 2, figsize=(10, 8))
     alpha = float(ds.attrs.get("alpha", float("nan")))

@@ -1,4 +1,5 @@
-"""Geometry: Lévy radii, packings, the spatial index and the geometric analysis (paper §II-III)."""
+"""Geometry: the box, Lévy radii, packings, the spatial index and the geometric measurements
+(paper §II-III)."""
 
 from .radii import beta_of, radii
 from .packing import Packing, load_packing, pack

@@ -25,16 +25,17 @@ random state is four uint64 ``s0 .. s3``, returned advanced; ``cells`` a ``RayCe
 * ``moved(v, length, u)``, ``displaced_norm2(v, length, u)``,
   ``record_point(path, npath, p, offset)``.
 
-Every resolution is inlined (numba ``overload`` with ``inline="always"``), so a loop
-compiles to the code it had when it called the 2D routines by hand.
+The resolutions are inlined into the loops (numba ``overload`` with ``inline="always"``),
+so a loop compiles to the code it had when it called the 2D routines by hand; the three
+that draw by rejection (``injected_direction``, ``scattered_direction``, ``turbid_point``)
+are compiled as functions of their own instead (their loops, inlined twice over, trip
+numba's SSA check).
 """
 
 from __future__ import annotations
 
-import warnings
-
 from numba.core import types
-from numba.core.errors import NumbaIRAssumptionWarning, TypingError
+from numba.core.errors import TypingError
 from numba.extending import overload
 
 from . import plane
@@ -45,13 +46,8 @@ __all__ = ["STEPS", "first_hit", "advance", "entry_point", "injected_direction",
 
 #: The module of each dimension's steps.
 STEPS = {2: plane}
-
-# Inlining a step whose own inlined helpers hold a loop (the rejection of a direction)
-# makes numba's SSA check say, once at compile time, that the helper's loop variables are
-# "not in scope"; the code is right (the golden digests hold), so that one pedantic
-# message is silenced for the resolutions below, and only for them.
-warnings.filterwarnings("ignore", category=NumbaIRAssumptionWarning,
-                        message=r"variable '_(" + "|".join(__all__[1:]) + r")__locals__impl")
+#: How the steps not inlined are compiled: as the loops that call them.
+_JIT = {"nogil": True, "error_model": "numpy", "_nrt": False}
 
 
 def _dimension(t):
@@ -130,7 +126,7 @@ def _entry_point(cells, s0, s1, s2, s3):
     return impl
 
 
-@overload(injected_direction, inline="always")
+@overload(injected_direction, jit_options=_JIT)
 def _injected_direction(cells, mode, s0, s1, s2, s3):
     f = _steps(cells, "injected_direction")
 
@@ -140,7 +136,7 @@ def _injected_direction(cells, mode, s0, s1, s2, s3):
     return impl
 
 
-@overload(scattered_direction, inline="always")
+@overload(scattered_direction, jit_options=_JIT)
 def _scattered_direction(cells, s0, s1, s2, s3):
     f = _steps(cells, "scattered_direction")
 
@@ -150,7 +146,7 @@ def _scattered_direction(cells, s0, s1, s2, s3):
     return impl
 
 
-@overload(turbid_point, inline="always")
+@overload(turbid_point, jit_options=_JIT)
 def _turbid_point(cells, disks, s0, s1, s2, s3):
     f = _steps(cells, "turbid_point")
 

@@ -73,8 +73,8 @@ is bit-identical whatever the number of threads):
 The overlap test uses a dynamic boundary-cell grid like :mod:`levyglass.geometry.index`:
 per cell a ``cover`` id of a disk containing the whole cell (an instant reject for most
 trials at high filling) and the list of disks whose boundary crosses the cell, its first
-three in the cell's record (``hc[4c]`` the cover, ``hc[4c + 1 : 4c + 4]`` the list) and
-the rest, rare, chained in ``ent``, so that a lookup touches one cache line and the reads
+three in the cell's record (``cell_lists[4c]`` the cover, ``cell_lists[4c + 1 : 4c + 4]`` the list) and
+the rest, rare, chained in ``chain``, so that a lookup touches one cache line and the reads
 of a cell's disks do not wait for each other (:mod:`.grid`).  Two
 disks overlap when their centres are closer than ``r_i + r_j - OVERLAP_TOL``; touching is
 allowed.  Placing largest first, a disk that overlaps a new one covers its centre or crosses
@@ -99,9 +99,9 @@ named in :mod:`.counters`):
 * :mod:`.pixels` -- the blocked-pixel bitmap and the counted trials of ``"trials"``;
 * :mod:`.cells` -- the free-region cells: keys, radius buckets, the live list, the
   Fenwick tree and pool of boxed cells;
-* :mod:`.bnb` -- the branch and bound of a cell's free radius and its closed-form leaves;
+* :mod:`.free_radius` -- the branch and bound of a cell's free radius and its closed-form leaves;
 * :mod:`.rooms` -- room boxes of a cell with a room proof;
-* :mod:`.closeroll` -- ``method="close"`` and ``"roll"``;
+* :mod:`.close_and_roll` -- ``method="close"`` and ``"roll"``;
 * :mod:`.kernel` -- one disk's sampling and the disk loop (the numba kernel);
 * :mod:`.driver` -- the Python layer: work records, :func:`place_radii`, :func:`place`.
 """

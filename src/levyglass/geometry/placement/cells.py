@@ -128,7 +128,7 @@ def _kill_around(xj, yj, rj, rcur, kcur, g, cl, bx, nalive):
     :func:`_lower_keys`.)  Returns the count of whole live cells."""
     (nx, ny), (cx, cy) = g.cells.shape, g.cells.size
     key, apos = cl.key, cl.apos
-    bbst = bx.bbst
+    bbst = bx.room_proved
     R = rj + rcur
     ix0, ix1 = _xrange(xj, R, cx, nx, g.cells.box.periodic[0])
     iy0, iy1 = _yrange(yj, R, cy, ny)
@@ -205,12 +205,12 @@ def _fen_build(fw, sw):
 @njit(cache=True, nogil=True, _nrt=False)
 def _unbox(c, apos, bx):
     """Take boxed cell c out of the tree (it is then neither whole nor boxed: apos = -1)."""
-    sw, fw, fst = bx.sw, bx.fw, bx.fst
+    sw, fw, fst = bx.slot_weight, bx.weight_tree, bx.slot_counts
     s = -2 - apos[c]
     _fen_add(fw, s, -sw[s])
     sw[s] = 0.0
-    bx.scell[s] = -1
-    bx.fstk[fst[0]] = s
+    bx.slot_cell[s] = -1
+    bx.free_slots[fst[0]] = s
     fst[0] += 1
     fst[1] -= 1
     fst[3] += 1
@@ -256,7 +256,7 @@ def _rb_list(c, b, apos, bx):
     entries used]).  An entry of bucket b is current only while c is boxed and its slot's
     rbl is b: a cell listed anew (or unboxed) leaves its old entry behind, to be dropped
     when its bucket comes."""
-    rbl, est, ent_n = bx.rbl, bx.est, bx.ent_n
+    rbl, est, ent_n = bx.rb_bucket, bx.rb_entry_state, bx.rb_entry_next
     sl = -2 - apos[c]
     if rbl[sl] == b:
         return
@@ -266,9 +266,9 @@ def _rb_list(c, b, apos, bx):
     else:
         e = est[1]
         est[1] += 1
-    bx.ent_c[e] = c
-    ent_n[e] = bx.rbh[b]
-    bx.rbh[b] = e
+    bx.rb_entry_cell[e] = c
+    ent_n[e] = bx.rb_heads[b]
+    bx.rb_heads[b] = e
     rbl[sl] = b
 
 

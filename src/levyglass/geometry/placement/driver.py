@@ -23,33 +23,33 @@ from .tuning import HEAD_TRIALS
 _METHOD_CODE = {"random": 0, "close": 1, "roll": 2}
 
 
-def _kernel_records(rad, fr, lx, ly, nx, ny, periodic, free, head_trials):
+def _kernel_records(rad, fixed_r, lx, ly, nx, ny, periodic, free, head_trials):
     """The kernel's big work arrays, allocated (and initialised) by numpy, in their records:
-    ``(g, pix, cl, rbh, gstamp)``, the overlap grid (room for every disk and the fixed ones
-    ``fr``), the pixels, the free-region cells, the rb buckets and the gathering stamps (see
+    ``(g, pix, cl, rb_heads, gather_stamp)``, the overlap grid (room for every disk and the fixed ones
+    ``fixed_r``), the pixels, the free-region cells, the rb buckets and the gathering stamps (see
     :func:`_pack_kernel`); ``free``: with the free-region cells ("free", or "trials" with
     the cover sampler)."""
     ncell = nx * ny
     n = rad.size
     # per cell a disk containing the whole cell and its first three boundary-list disks,
     # side by side (a lookup touches one cache line; grid module docstring)
-    hc = empty_cells(ncell)
+    cell_lists = empty_cells(ncell)
     # chain entries of the boundary lists: room for every crossing of every disk, of which
     # only the cells with four disks or more use any (pages never touched take no memory;
     # the kernel grows it if need be)
     cmin = min(lx / nx, ly / ny)
-    span = np.floor(2.0 * np.concatenate([rad, fr]) / cmin)
+    span = np.floor(2.0 * np.concatenate([rad, fixed_r]) / cmin)
     cap0 = max(1024, int(np.sum(np.minimum((span + 2.0) ** 2, 4.0 * (span + 3.0)))) + 1024)
-    ent = np.empty(2 * cap0, dtype=np.int32)  # list entries (disk, next entry)
-    n_out = n + fr.size
+    chain = np.empty(2 * cap0, dtype=np.int32)  # list entries (disk, next entry)
+    n_out = n + fixed_r.size
     # the disks' x, y, r and gathering stamp side by side (strided views of one table of 4
     # a disk): the overlap test and the gathering read all of a disk, and at r_max = 1500
     # each read of a disk placed far away in time is a cache miss: one line, not four.
     # Zeroed by the system (calloc), so rows of disks never placed take no memory: the
     # gathering stamps start at 0, and the kernel's stamps at 1
     xyr = np.zeros((n_out, 4))
-    gstamp = xyr[:, 3]
-    g = grid(xyr[:, 0], xyr[:, 1], xyr[:, 2], hc, ent, nx, ny, lx, ly, periodic)
+    gather_stamp = xyr[:, 3]
+    g = grid(xyr[:, 0], xyr[:, 1], xyr[:, 2], cell_lists, chain, nx, ny, lx, ly, periodic)
     m = ncell if free else 1
     cl = Cells(np.empty(m), np.empty(m, dtype=np.int32), np.full(m, -1, dtype=np.int32),
                np.full(n + 1 if free else 1, -1, dtype=np.int32), np.full(m, -1, dtype=np.int32),
@@ -64,8 +64,8 @@ def _kernel_records(rad, fr, lx, ly, nx, ny, periodic, free, head_trials):
         nbx = 8 * max(1, int(math.ceil(lx / (8.0 * hpix))))
         nby = 8 * max(1, int(math.ceil(ly / (8.0 * hpix))))
     pix = pixels(nbx, nby, lx, ly, rmin, periodic)
-    rbh = np.full(n + 1 if free else 1, -1, dtype=np.int32)  # rb buckets of boxed cells
-    return g, pix, cl, rbh, gstamp
+    rb_heads = np.full(n + 1 if free else 1, -1, dtype=np.int32)  # rb buckets of boxed cells
+    return g, pix, cl, rb_heads, gather_stamp
 
 
 def _kernel_args(rad, fixed, lx, ly, boundary, nx, ny, strategy, method, attempts, seed,
@@ -78,17 +78,17 @@ def _kernel_args(rad, fixed, lx, ly, boundary, nx, ny, strategy, method, attempt
     cells = _uses_cells(strategy, sampler, literal)
     cover = cells and not free
     if fixed is None:
-        fx = fy = fr = np.empty(0)
+        fixed_x = fixed_y = fixed_r = np.empty(0)
     else:
-        fx, fy, fr = (np.ascontiguousarray(a, dtype=np.float64) for a in fixed)
+        fixed_x, fixed_y, fixed_r = (np.ascontiguousarray(a, dtype=np.float64) for a in fixed)
     stats = np.zeros(_NSTATS, dtype=np.int64)
-    g, pix, cl, rbh, gstamp = _kernel_records(rad, fr, float(lx), float(ly), nx, ny, periodic,
-                                              cells, head_trials)
+    g, pix, cl, rb_heads, gather_stamp = _kernel_records(rad, fixed_r, float(lx), float(ly), nx,
+                                                         ny, periodic, cells, head_trials)
     state = stream_states(int(seed), "placement", 1)[0].copy()
     fa = math.inf if fill_area is None else float(fill_area)
     run = Run(free, _METHOD_CODE[method], int(attempts), fa, int(head_trials), bool(literal),
               cover)
-    return (rad, fx, fy, fr, run, state, g, pix, cl, rbh, gstamp, stats), g, stats
+    return (rad, fixed_x, fixed_y, fixed_r, run, state, g, pix, cl, rb_heads, gather_stamp, stats), g, stats
 
 
 #: Samplers of the trials of strategy "trials" (:func:`place_radii`).

@@ -1,10 +1,10 @@
 """The overlap grid: per cell a covering disk and a boundary list; inserting a disk, the
 exact overlap test, and gathering the disks near a region.
 
-A cell's record is four int32 in ``hc`` (16 bytes: four cells a cache line), ``hc[4c]``
-the cover and ``hc[4c + 1 : 4c + 4]`` the first three disks of its boundary list in the
+A cell's record is four int32 in ``cell_lists`` (16 bytes: four cells a cache line), ``cell_lists[4c]``
+the cover and ``cell_lists[4c + 1 : 4c + 4]`` the first three disks of its boundary list in the
 order they came; from a fourth on, the third slot holds ``-2 - e`` for the entry ``e`` of
-a linked list in ``ent`` (``ent[2e]`` the disk, ``ent[2e + 1]`` the next entry) that holds
+a linked list in ``chain`` (``chain[2e]`` the disk, ``chain[2e + 1]`` the next entry) that holds
 the third disk and those after it, newest first.  Nearly every cell of a packing lists at
 most three disks (alpha = 2.8, r_max = 300, cells of 1.9 r_min: 99.2 % of the entries),
 so reading a cell's list is one load, and the reads of its disks are independent of each
@@ -57,7 +57,7 @@ def _count_cells(xi, yi, ri, g):
     m = 0
     for iy in range(iy0, iy1 + 1):
         for ix in range(ix0, ix1 + 1):
-            if classify_cell(xi, yi, ri, ix, iy, cx, cy, g.itol) == 1:
+            if classify_cell(xi, yi, ri, ix, iy, cx, cy, g.insert_tol) == 1:
                 m += 1
     return m
 
@@ -66,7 +66,7 @@ def _count_cells(xi, yi, ri, g):
 def _insert(i, xi, yi, ri, g, nent):
     """List disk ``i`` in the cells of grid g its boundary crosses (list entries from
     ``nent`` on, at most two a cell: returns the new count), mark the cells it covers."""
-    hc, ent, tol = g.hc, g.ent, g.itol
+    cell_lists, chain, tol = g.cell_lists, g.chain, g.insert_tol
     (nx, ny), (cx, cy) = g.cells.shape, g.cells.size
     ix0, ix1 = _xrange(xi, ri, cx, nx, g.cells.box.periodic[0])
     iy0, iy1 = _yrange(yi, ri, cy, ny)
@@ -78,9 +78,9 @@ def _insert(i, xi, yi, ri, g, nent):
                 continue
             c = jy * nx + (ix % nx)
             if k == 1:
-                nent = _list_add(hc, ent, c, i, nent)
+                nent = _list_add(cell_lists, chain, c, i, nent)
             else:
-                hc[_HC * c] = i
+                cell_lists[_HC * c] = i
     return nent
 
 
@@ -96,89 +96,79 @@ def _near(d, period, half):
     return d
 
 
-#: int32 a cell in the grid's ``hc``: the cover and three list slots (module docstring).
+#: int32 a cell in the grid's ``cell_lists``: the cover and three list slots (module docstring).
 _HC = 4
 
 
 def empty_cells(ncell):
-    """The ``hc`` of a grid of ``ncell`` cells with no disk: no cover, empty lists."""
+    """The ``cell_lists`` of a grid of ``ncell`` cells with no disk: no cover, empty lists."""
     return np.full(_HC * ncell, -1, dtype=np.int32)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _list_add(hc, ent, c, i, nent):
+def _list_add(cell_lists, chain, c, i, nent):
     """Add disk i to cell c's boundary list (module docstring): a free slot, or an entry
     of the chain (two when the third slot's disk moves into it); returns the new count of
     entries (``nent`` those used before)."""
     b = _HC * c
-    if hc[b + 1] < 0:
-        hc[b + 1] = i
-    elif hc[b + 2] < 0:
-        hc[b + 2] = i
-    elif hc[b + 3] == -1:
-        hc[b + 3] = i
+    if cell_lists[b + 1] < 0:
+        cell_lists[b + 1] = i
+    elif cell_lists[b + 2] < 0:
+        cell_lists[b + 2] = i
+    elif cell_lists[b + 3] == -1:
+        cell_lists[b + 3] = i
     else:
-        s = hc[b + 3]
+        s = cell_lists[b + 3]
         if s >= 0:
             # the fourth disk: the third moves into the chain, at its end
-            ent[2 * nent] = s
-            ent[2 * nent + 1] = -1
+            chain[2 * nent] = s
+            chain[2 * nent + 1] = -1
             nxt = nent
             nent += 1
         else:
             nxt = -2 - s
-        ent[2 * nent] = i
-        ent[2 * nent + 1] = nxt
-        hc[b + 3] = -2 - nent
+        chain[2 * nent] = i
+        chain[2 * nent + 1] = nxt
+        cell_lists[b + 3] = -2 - nent
         nent += 1
     return nent
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _list_head(hc, ent, c):
+def _list_head(cell_lists, chain, c):
     """The first of cell c's listed disks (newest first) as a cursor ``(j, e, s)``: j the
     disk (-1: the list is empty), e the chain entry after it, s the slot after the chain
     (read by :func:`_list_next`)."""
     b = _HC * c
-    t = hc[b + 3]
+    t = cell_lists[b + 3]
     if t < -1:
         e = -2 - t
-        return ent[2 * e], ent[2 * e + 1], 2
+        return chain[2 * e], chain[2 * e + 1], 2
     if t >= 0:
         return t, -1, 2
-    j = hc[b + 2]
+    j = cell_lists[b + 2]
     if j >= 0:
         return j, -1, 1
-    return hc[b + 1], -1, 0
+    return cell_lists[b + 1], -1, 0
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _list_next(hc, ent, c, e, s):
+def _list_next(cell_lists, chain, c, e, s):
     """The cursor after ``(j, e, s)`` of :func:`_list_head` (j = -1 past the end)."""
     if e >= 0:
-        return ent[2 * e], ent[2 * e + 1], s
+        return chain[2 * e], chain[2 * e + 1], s
     if s > 0:
-        return hc[_HC * c + s], -1, s - 1
+        return cell_lists[_HC * c + s], -1, s - 1
     return -1, -1, 0
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _walk_next(hc, ent, c, e, ls):
-    """A walk of cell c that starts at its cover, ``(hc[_HC * c], -1, -1)``: the next disk
+def _walk_next(cell_lists, chain, c, e, ls):
+    """A walk of cell c that starts at its cover, ``(cell_lists[_HC * c], -1, -1)``: the next disk
     as :func:`_list_next`'s cursor (the list's head after the cover; j = -1 past the end)."""
     if ls < 0:
-        return _list_head(hc, ent, c)
-    return _list_next(hc, ent, c, e, ls)
-
-
-def cell_list(hc, ent, c):
-    """Cell c's listed disks, newest first (for tests and checks)."""
-    out = []
-    j, e, s = _list_head.py_func(hc, ent, c)
-    while j >= 0:
-        out.append(int(j))
-        j, e, s = _list_next.py_func(hc, ent, c, e, s)
-    return out
+        return _list_head(cell_lists, chain, c)
+    return _list_next(cell_lists, chain, c, e, ls)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -190,18 +180,18 @@ def _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _list_hit(c, px, py, rr, x, y, r, hc, ent, perx, hx, ly, hy, tol):
+def _list_hit(c, px, py, rr, x, y, r, cell_lists, chain, perx, hx, ly, hy, tol):
     """The first disk of cell c's list that :func:`_hits`, or -1."""
-    j, e, ls = _list_head(hc, ent, c)
+    j, e, ls = _list_head(cell_lists, chain, c)
     while j >= 0:
         if _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
             return j
-        j, e, ls = _list_next(hc, ent, c, e, ls)
+        j, e, ls = _list_next(cell_lists, chain, c, e, ls)
     return -1
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _row_cells(iy, jx0, jx1, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny, perx, hx, ly, hy,
+def _row_cells(iy, jx0, jx1, c0, px, py, rr, x, y, r, cell_lists, chain, nx, cx, cy, ny, perx, hx, ly, hy,
                tol):
     """The cells ix = jx0..jx1 (unwrapped) of grid row iy: a disk of :func:`_overlap`'s
     test in one of them, or -1."""
@@ -214,10 +204,10 @@ def _row_cells(iy, jx0, jx1, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny, p
         c = row + jx
         if c == c0:
             continue
-        j = hc[_HC * c]
+        j = cell_lists[_HC * c]
         if j >= 0 and _hits(j, px, py, rr, x, y, r, perx, hx, ly, hy, tol):
             return j
-        j = _list_hit(c, px, py, rr, x, y, r, hc, ent, perx, hx, ly, hy, tol)
+        j = _list_hit(c, px, py, rr, x, y, r, cell_lists, chain, perx, hx, ly, hy, tol)
         if j >= 0:
             return j
     return -1
@@ -227,12 +217,12 @@ def _row_cells(iy, jx0, jx1, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny, p
 def _overlap(px, py, rr, g, ring):
     """:func:`_overlap_f` on the fields of grid g."""
     (nx, ny), (cx, cy), (lx, ly) = g.cells.shape, g.cells.size, g.cells.box.lengths
-    return _overlap_f(px, py, rr, g.x, g.y, g.r, g.hc, g.ent, nx, ny, cx, cy, lx, ly,
+    return _overlap_f(px, py, rr, g.x, g.y, g.r, g.cell_lists, g.chain, nx, ny, cx, cy, lx, ly,
                       g.cells.box.periodic[0], g.tol, ring)
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _overlap_f(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic, tol, ring):
+def _overlap_f(px, py, rr, x, y, r, cell_lists, chain, nx, ny, cx, cy, lx, ly, periodic, tol, ring):
     """Id of a disk of grid g that a disk of radius ``rr`` centred at (px, py) would
     overlap, or -1.
 
@@ -253,9 +243,9 @@ def _overlap_f(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic, t
         jx = min(max(jx, 0), nx - 1)
     jy = int(np.floor(py / cy)) % ny
     c0 = jy * nx + jx
-    if hc[_HC * c0] >= 0:
-        return hc[_HC * c0]
-    j = _list_hit(c0, px, py, rr, x, y, r, hc, ent, perx, hx, ly, hy, tol)
+    if cell_lists[_HC * c0] >= 0:
+        return cell_lists[_HC * c0]
+    j = _list_hit(c0, px, py, rr, x, y, r, cell_lists, chain, perx, hx, ly, hy, tol)
     if j >= 0:
         return j
     ix0, ix1 = _xrange(px, rr, cx, nx, periodic)
@@ -278,7 +268,7 @@ def _overlap_f(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic, t
             la = max(int(np.floor((px - wo) / cx)), ix0)
             rb = min(int(np.floor((px + wo) / cx)), ix1)
             if wi <= 0.0:
-                j = _row_cells(iy, la, rb, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny,
+                j = _row_cells(iy, la, rb, c0, px, py, rr, x, y, r, cell_lists, chain, nx, cx, cy, ny,
                                perx, hx, ly, hy, tol)
                 if j >= 0:
                     return j
@@ -287,18 +277,18 @@ def _overlap_f(px, py, rr, x, y, r, hc, ent, nx, ny, cx, cy, lx, ly, periodic, t
             ra = max(int(np.floor((px + wi) / cx)), la)
             if lb + 1 >= ra:
                 lb = rb  # the two arcs' cells touch: one run
-            j = _row_cells(iy, la, lb, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny,
+            j = _row_cells(iy, la, lb, c0, px, py, rr, x, y, r, cell_lists, chain, nx, cx, cy, ny,
                            perx, hx, ly, hy, tol)
             if j >= 0:
                 return j
             if lb < rb:
-                j = _row_cells(iy, ra, rb, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny,
+                j = _row_cells(iy, ra, rb, c0, px, py, rr, x, y, r, cell_lists, chain, nx, cx, cy, ny,
                                perx, hx, ly, hy, tol)
                 if j >= 0:
                     return j
         return -1
     for iy in range(iy0, iy1 + 1):
-        j = _row_cells(iy, ix0, ix1, c0, px, py, rr, x, y, r, hc, ent, nx, cx, cy, ny, perx,
+        j = _row_cells(iy, ix0, ix1, c0, px, py, rr, x, y, r, cell_lists, chain, nx, cx, cy, ny, perx,
                        hx, ly, hy, tol)
         if j >= 0:
             return j
@@ -317,13 +307,13 @@ def _near_shift(d, period):
 
 
 @njit(cache=True, nogil=True, _nrt=False)
-def _gather(x0, y0, w, h, reach, g, gstamp, gcount, gx, gy, gr):
+def _gather(x0, y0, w, h, reach, g, gather_stamp, gcount, gx, gy, gr):
     """Disks of grid g whose surface comes within ``reach`` of the rectangle [x0, x0+w] x
     [y0, y0+h], as centres in the rectangle's frame (x0, y0 as given, not wrapped) in gx,
-    gy, gr; ``gstamp`` marks those listed with ``gcount``.  Every periodic image within
+    gy, gr; ``gather_stamp`` marks those listed with ``gcount``.  Every periodic image within
     reach is listed, so that boxes as narrow as 2 r_max stay exact.  Returns how many (the
     buffers must be long enough: see the caller)."""
-    x, y, r, hc, ent = g.x, g.y, g.r, g.hc, g.ent
+    x, y, r, cell_lists, chain = g.x, g.y, g.r, g.cell_lists, g.chain
     (nx, ny), (cx, cy), (lx, ly) = g.cells.shape, g.cells.size, g.cells.box.lengths
     periodic = g.cells.box.periodic[0]
     xm = x0 + 0.5 * w
@@ -349,10 +339,10 @@ def _gather(x0, y0, w, h, reach, g, gstamp, gcount, gx, gy, gr):
                 continue  # a corner grid cell beyond reach: a surface within reach of the
                 # rectangle crosses a grid cell within reach, whose list holds its disk
             c = row + jx
-            j, e, ls = hc[_HC * c], -1, -1  # the cover, then the list
+            j, e, ls = cell_lists[_HC * c], -1, -1  # the cover, then the list
             while True:
-                if j >= 0 and gstamp[j] != gcount:
-                    gstamp[j] = gcount
+                if j >= 0 and gather_stamp[j] != gcount:
+                    gather_stamp[j] = gcount
                     bx = x[j] + (_near_shift(xm - x[j], lx) if periodic else 0.0)
                     by = y[j] + _near_shift(ym - y[j], ly)
                     # images other than the nearest are farther than half a period
@@ -372,7 +362,7 @@ def _gather(x0, y0, w, h, reach, g, gstamp, gcount, gx, gy, gr):
                                     gy[m] = yj
                                     gr[m] = r[j]
                                 m += 1
-                j, e, ls = _walk_next(hc, ent, c, e, ls)
+                j, e, ls = _walk_next(cell_lists, chain, c, e, ls)
                 if j < 0:
                     break
     return m
@@ -381,14 +371,14 @@ def _gather(x0, y0, w, h, reach, g, gstamp, gcount, gx, gy, gr):
 @njit(cache=True, nogil=True, _nrt=False)
 def _gather_cell(c, reach, g, sc):
     """:func:`_gather` for grid cell ``c`` into the buffers of :class:`Scratch` ``sc``, under
-    a new stamp (``sc.gc[0] += 1``); returns how many disks there are.  The kernel sizes the
+    a new stamp (``sc.current_stamp[0] += 1``); returns how many disks there are.  The kernel sizes the
     buffers from a bound before each disk (:func:`_gbuffers`), so more than they hold is an
     internal error."""
-    sc.gc[0] += 1
+    sc.current_stamp[0] += 1
     nx = g.cells.shape[0]
     cx, cy = g.cells.size
-    m = _gather((c % nx) * cx, (c // nx) * cy, cx, cy, reach, g, sc.gstamp,
-                sc.gc[0], sc.gx, sc.gy, sc.gr)
+    m = _gather((c % nx) * cx, (c // nx) * cy, cx, cy, reach, g, sc.gather_stamp,
+                sc.current_stamp[0], sc.gx, sc.gy, sc.gr)
     if m > sc.gx.shape[0]:
         raise RuntimeError("levyglass: the gather bound was exceeded")
     return m

@@ -10,9 +10,9 @@ from numba import njit
 
 from ...rng import next_double
 from ..params import OVERLAP_TOL
-from .bnb import _gbuffers
+from .free_radius import _gbuffers
 from .cells import _alive_add, _bucket_of, _bucket_put, _build_cells, _fen_build, _fen_find, _kill_around, _rb_list
-from .closeroll import _move_close, _roll
+from .close_and_roll import _move_close, _roll
 from .counters import (FIO_NAMES, FIO_REVIVALS, FIO_TRIALS, IO_BB_CALLS, IO_BOX_BUILDS,
                        IO_COVER_DRAWS, IO_D_TRIALS, IO_LEAF_NEED, IO_NAMES, IO_PIXEL_KILLS,
                        IO_POOL_NEED, IO_TREE_REBUILDS, S_BB_CALLS, S_BOXED_CELLS, S_BOX_BUILDS,
@@ -61,9 +61,11 @@ def _free_disk(k, rr, reach, att, ring, state, g, pix, cl, bx, sc, ct, nalive):
     periodic = g.cells.box.periodic[0]
     rad, key, alive, apos, bhead, bnext = cl.rad, cl.key, cl.alive, cl.apos, cl.bhead, cl.bnext
     inb, rej = cl.inb, cl.rej
-    sw, fw, fst, scell, coff, pool = bx.sw, bx.fw, bx.fst, bx.scell, bx.coff, bx.pool
-    rbh, rbl, rbs, ent_c, ent_n, est = bx.rbh, bx.rbl, bx.rbs, bx.ent_c, bx.ent_n, bx.est
-    w4, h4 = bx.w4, bx.h4
+    sw, fw, fst = bx.slot_weight, bx.weight_tree, bx.slot_counts
+    scell, coff, pool = bx.slot_cell, bx.pool_offset, bx.pool
+    rb_heads, rbl, rbs = bx.rb_heads, bx.rb_bucket, bx.rb_radius
+    ent_c, ent_n, est = bx.rb_entry_cell, bx.rb_entry_next, bx.rb_entry_state
+    w4, h4 = bx.box_area, bx.box_side
     io, fio = ct.io, ct.fio
     n = rad.shape[0]
     slab = not periodic
@@ -95,10 +97,10 @@ def _free_disk(k, rr, reach, att, ring, state, g, pix, cl, bx, sc, ct, nalive):
         fst[3] = 0
     # boxes computed for a radius above this one no longer cover their rooms: rebuild
     code = 1
-    while rbh[k] >= 0:
-        e = rbh[k]
+    while rb_heads[k] >= 0:
+        e = rb_heads[k]
         c = ent_c[e]
-        rbh[k] = ent_n[e]
+        rb_heads[k] = ent_n[e]
         ent_n[e] = est[0]
         est[0] = e
         if apos[c] > -2 or rbl[-2 - apos[c]] != k:
@@ -251,10 +253,10 @@ def _disks(ks, fa, run, rmin0, state, g, pix, cl, bx, sc, ct):
     free, method, attempts, fill_area = run.free, run.method, run.attempts, run.fill_area
     head_trials, literal = run.head_trials, run.literal
     stats, io, fio = ct.stats, ct.io, ct.fio
-    gc, gstamp = sc.gc, sc.gstamp
+    gc, gather_stamp = sc.current_stamp, sc.gather_stamp
     n = rad.shape[0]
     slab = not periodic
-    cap = g.ent.shape[0] // 2
+    cap = g.chain.shape[0] // 2
     k = ks[_K]
     m = ks[_M]
     nent = ks[_NENT]
@@ -279,7 +281,7 @@ def _disks(ks, fa, run, rmin0, state, g, pix, cl, bx, sc, ct):
             break
         if gc[0] > 2_000_000_000:
             for t in range(m):  # the rows of disks placed (the others were never stamped)
-                gstamp[t] = 0
+                gather_stamp[t] = 0
             gc[0] = 0
         if area >= fill_area:
             reached = 1
@@ -289,8 +291,8 @@ def _disks(ks, fa, run, rmin0, state, g, pix, cl, bx, sc, ct):
         if (k & 1023) == 0:
             stats[S_PROGRESS] = k  # progress, read by the caller's thread
             stats[S_LIVE_CELLS] = nalive
-            stats[S_BOXED_CELLS] = bx.fst[1]
-            stats[S_POOL_LENGTH] = bx.pst[0]
+            stats[S_BOXED_CELLS] = bx.slot_counts[1]
+            stats[S_POOL_LENGTH] = bx.pool_length[0]
             stats[S_POOL_SIZE] = bx.pool.shape[0]
             stats[S_BB_CALLS] = io[IO_BB_CALLS]
             stats[S_BOX_BUILDS] = io[IO_BOX_BUILDS]
@@ -402,53 +404,59 @@ def _regrown(code, ks, g, bx, sc, io):
     grown, the record holding it built anew around it; returns (g, bx, sc)."""
     if code == 2 and io[IO_LEAF_NEED] > sc.leafx.shape[0]:
         nl = io[IO_LEAF_NEED]
-        sc = Scratch(sc.gstamp, sc.gc, sc.gx, sc.gy, sc.gr, sc.lst, sc.stack, sc.heap,
-                     np.empty(nl), np.empty(nl), np.empty(nl, dtype=np.int64))
+        sc = Scratch(sc.gather_stamp, sc.current_stamp, sc.gx, sc.gy, sc.gr, sc.lst, sc.stack,
+                     sc.heap, np.empty(nl), np.empty(nl), np.empty(nl, dtype=np.int64))
     elif code == 3:
-        bx = Boxes(bx.sw, bx.fw, bx.scell, bx.fstk, bx.fst, bx.bbst, bx.blo, bx.xd, bx.coff,
-                   bx.rbl, bx.rbs, bx.rbh, bx.ent_c, bx.ent_n, bx.est,
-                   _grown(bx.pool, io[IO_POOL_NEED], bx.pst[0], 0), bx.pst, bx.w4, bx.h4)
+        bx = Boxes(bx.slot_weight, bx.weight_tree, bx.slot_cell, bx.free_slots, bx.slot_counts,
+                   bx.room_proved, bx.room_phi, bx.extra_depth, bx.pool_offset,
+                   bx.rb_bucket, bx.rb_radius, bx.rb_heads,
+                   bx.rb_entry_cell, bx.rb_entry_next, bx.rb_entry_state,
+                   _grown(bx.pool, io[IO_POOL_NEED], bx.pool_length[0], 0), bx.pool_length,
+                   bx.box_area, bx.box_side)
     elif code == 4:
-        ns = bx.sw.shape[0]
+        ns = bx.slot_weight.shape[0]
         s2 = 2 * ns
-        sw = _grown(bx.sw, s2, ns, 0.0)  # empty slots weigh nothing
+        sw = _grown(bx.slot_weight, s2, ns, 0.0)  # empty slots weigh nothing
         fw = np.zeros(s2 + 1)
         _fen_build(fw, sw)
-        bx.fst[3] = 0
-        bx = Boxes(sw, fw, _grown(bx.scell, s2, ns, -1), _grown(bx.fstk, s2, ns, 0), bx.fst,
-                   _grown(bx.bbst, s2, ns, 0), _grown(bx.blo, s2, ns, 0.0),
-                   _grown(bx.xd, s2, ns, 0), _grown(bx.coff, s2, ns, 0),
-                   _grown(bx.rbl, s2, ns, -1), _grown(bx.rbs, s2, ns, 0.0), bx.rbh, bx.ent_c,
-                   bx.ent_n, bx.est, bx.pool, bx.pst, bx.w4, bx.h4)
+        bx.slot_counts[3] = 0
+        bx = Boxes(sw, fw, _grown(bx.slot_cell, s2, ns, -1), _grown(bx.free_slots, s2, ns, 0),
+                   bx.slot_counts, _grown(bx.room_proved, s2, ns, 0), _grown(bx.room_phi, s2, ns, 0.0),
+                   _grown(bx.extra_depth, s2, ns, 0), _grown(bx.pool_offset, s2, ns, 0),
+                   _grown(bx.rb_bucket, s2, ns, -1), _grown(bx.rb_radius, s2, ns, 0.0),
+                   bx.rb_heads, bx.rb_entry_cell, bx.rb_entry_next, bx.rb_entry_state,
+                   bx.pool, bx.pool_length, bx.box_area, bx.box_side)
     elif code == 5:
-        ne = bx.ent_c.shape[0]
-        bx = Boxes(bx.sw, bx.fw, bx.scell, bx.fstk, bx.fst, bx.bbst, bx.blo, bx.xd, bx.coff,
-                   bx.rbl, bx.rbs, bx.rbh, _grown(bx.ent_c, 2 * ne, ne, 0),
-                   _grown(bx.ent_n, 2 * ne, ne, 0), bx.est, bx.pool, bx.pst, bx.w4, bx.h4)
+        ne = bx.rb_entry_cell.shape[0]
+        bx = Boxes(bx.slot_weight, bx.weight_tree, bx.slot_cell, bx.free_slots, bx.slot_counts,
+                   bx.room_proved, bx.room_phi, bx.extra_depth, bx.pool_offset,
+                   bx.rb_bucket, bx.rb_radius, bx.rb_heads,
+                   _grown(bx.rb_entry_cell, 2 * ne, ne, 0), _grown(bx.rb_entry_next, 2 * ne, ne, 0),
+                   bx.rb_entry_state, bx.pool, bx.pool_length, bx.box_area, bx.box_side)
     elif code == 6:
-        cap = g.ent.shape[0] // 2
+        cap = g.chain.shape[0] // 2
         cap = max(2 * cap, ks[_NENT] + ks[_NEED] + 1024)
-        g = _with_ent(g, _grown(g.ent, 2 * cap, 2 * ks[_NENT], 0))
+        g = _with_chain(g, _grown(g.chain, 2 * cap, 2 * ks[_NENT], 0))
     elif code == 7:
         gx, gy, gr, lst = _gbuffers(ks[_NEED])
-        sc = Scratch(sc.gstamp, sc.gc, gx, gy, gr, lst, sc.stack, sc.heap, sc.leafx, sc.leafy,
-                     sc.leafd)
+        sc = Scratch(sc.gather_stamp, sc.current_stamp, gx, gy, gr, lst, sc.stack, sc.heap,
+                     sc.leafx, sc.leafy, sc.leafd)
     return g, bx, sc
 
 
 @njit(cache=True, nogil=True)
-def _with_ent(g, ent):
-    """Grid g with the list entries ``ent`` (grown)."""
-    return Grid(g.x, g.y, g.r, g.hc, ent, g.cells, g.tol, g.itol)
+def _with_chain(g, chain):
+    """Grid g with the list entries ``chain`` (grown)."""
+    return Grid(g.x, g.y, g.r, g.cell_lists, chain, g.cells, g.tol, g.insert_tol)
 
 
 @njit(cache=True, nogil=True)
-def _pack_kernel(rad, fx, fy, fr, run, state, g, pix, cl, rbh, gstamp, stats):
-    """Place disks of radii ``rad`` (descending) after the fixed disks (fx, fy, fr).
+def _pack_kernel(rad, fixed_x, fixed_y, fixed_r, run, state, g, pix, cl, rb_heads, gather_stamp, stats):
+    """Place disks of radii ``rad`` (descending) after the fixed disks (fixed_x, fixed_y, fixed_r).
 
     ``run``: the settings (:class:`Run`); ``state``: the random stream; ``g``, ``pix``,
     ``cl``: the overlap grid, the pixels and the free-region cells (:class:`Grid`,
-    :class:`Pixels`, :class:`Cells`), and ``rbh``, ``gstamp`` the rb buckets and the
+    :class:`Pixels`, :class:`Cells`), and ``rb_heads``, ``gather_stamp`` the rb buckets and the
     gathering stamps, allocated (and initialised) by numpy in :func:`_kernel_records`, with
     huge pages where the system allows it; the kernel allocates the rest (:class:`Boxes`,
     :class:`Scratch`, :class:`Counters`).
@@ -473,15 +481,15 @@ def _pack_kernel(rad, fx, fy, fr, run, state, g, pix, cl, rbh, gstamp, stats):
     """
     cells = run.free or run.cover
     n = rad.shape[0]
-    nf = fx.shape[0]
-    cap = g.ent.shape[0] // 2
+    nf = fixed_x.shape[0]
+    cap = g.chain.shape[0] // 2
     nent = 0
     rmin = pix.rmin
     nalive = 0
-    sc = _scratch(gstamp, 256)
+    sc = _scratch(gather_stamp, 256)
     r0 = rad[0] if n > 0 else 1.0
-    rmin0 = rmin if nf == 0 else min(rmin, fr.min())  # the smallest radius in the box
-    bx = _boxes(rbh)
+    rmin0 = rmin if nf == 0 else min(rmin, fixed_r.min())  # the smallest radius in the box
+    bx = _boxes(rb_heads)
     # bb calls, room boxes, box builds, needs (leaf, pool), bb kills, pixel kills, tree
     # rebuilds, "trials"' trials drawn from the cover and over D; trials and revivals of
     # _free_disk
@@ -496,18 +504,18 @@ def _pack_kernel(rad, fx, fy, fr, run, state, g, pix, cl, rbh, gstamp, stats):
     m = 0
     area = 0.0
     for i in range(nf):
-        g.x[m] = fx[i]
-        g.y[m] = fy[i]
-        g.r[m] = fr[i]
-        need = 2 * _count_cells(fx[i], fy[i], fr[i], g)
+        g.x[m] = fixed_x[i]
+        g.y[m] = fixed_y[i]
+        g.r[m] = fixed_r[i]
+        need = 2 * _count_cells(fixed_x[i], fixed_y[i], fixed_r[i], g)
         if nent + need > cap:
             cap = max(2 * cap, nent + need + 1024)
-            g = _with_ent(g, _grown(g.ent, 2 * cap, 2 * nent, 0))
-        nent = _insert(m, fx[i], fy[i], fr[i], g, nent)
+            g = _with_chain(g, _grown(g.chain, 2 * cap, 2 * nent, 0))
+        nent = _insert(m, fixed_x[i], fixed_y[i], fixed_r[i], g, nent)
         if cells and not phase_a:
-            nalive = _kill_around(fx[i], fy[i], fr[i], r0, -1, g, cl, bx, nalive)
-        _mark_blocked(fx[i], fy[i], fr[i], pix)
-        area += np.pi * fr[i] * fr[i]
+            nalive = _kill_around(fixed_x[i], fixed_y[i], fixed_r[i], r0, -1, g, cl, bx, nalive)
+        _mark_blocked(fixed_x[i], fixed_y[i], fixed_r[i], pix)
+        area += np.pi * fixed_r[i] * fixed_r[i]
         m += 1
     # the disk loop runs in _disks, which allocates nothing (so numba reference-counts none of
     # the arrays of the records it passes on, as it would in a loop that may reassign them):
@@ -522,7 +530,7 @@ def _pack_kernel(rad, fx, fy, fr, run, state, g, pix, cl, rbh, gstamp, stats):
     ks[_NALIVE] = nalive
     # the disk area so far, and the smallest fixed disk (the overlap test's ring needs no
     # disk in the box smaller than the one tested)
-    fa = np.array([area, fr.min() if nf > 0 else _BIG])
+    fa = np.array([area, fixed_r.min() if nf > 0 else _BIG])
     while True:
         code = _disks(ks, fa, run, rmin0, state, g, pix, cl, bx, sc, ct)
         if code == 0:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .bnb import _CLOSE_MAX, _MAXD, _NFRAME, _bounds_with, _box_depth, _box_upper, _free_radius, _lower, _outside, _prune
+from .free_radius import _CLOSE_MAX, _MAXD, _NFRAME, _bounds_with, _box_depth, _box_upper, _free_radius, _lower, _outside, _prune
 from .cells import _alive_remove, _bucket_of, _drop_cell, _fen_add, _pool_compact, _rb_list
 from .counters import IO_BB_CALLS, IO_BB_KILLS, IO_BOX_BUILDS, IO_LEAF_NEED, IO_POOL_NEED, IO_ROOM_BOXES
 from .grid import _gather_cell
@@ -39,15 +39,16 @@ def _box_cell(c, rr, k, deeper, reach, slack, floor, g, cl, bx, sc, io, nalive):
     nx, lx = g.cells.shape[0], g.cells.box.lengths[0]
     cx, cy = g.cells.size
     key, apos, rad, gt = cl.key, cl.apos, cl.rad, cl.gt
-    sw, fw, fst, bbst, blo, xd, coff = bx.sw, bx.fw, bx.fst, bx.bbst, bx.blo, bx.xd, bx.coff
-    rbl, pool, pst = bx.rbl, bx.pool, bx.pst
+    sw, fw, fst = bx.slot_weight, bx.weight_tree, bx.slot_counts
+    bbst, blo, xd, coff = bx.room_proved, bx.room_phi, bx.extra_depth, bx.pool_offset
+    rbl, pool, pst = bx.rb_bucket, bx.pool, bx.pool_length
     gx, gy, gr, leafx, leafy, leafd = sc.gx, sc.gy, sc.gr, sc.leafx, sc.leafy, sc.leafd
     if key[c] + 1e-6 < reach:
         reach = key[c] + 1e-6
     boxed = apos[c] <= -2
     if not boxed and fst[0] == 0 and fst[2] >= sw.shape[0]:
         return 4, nalive
-    if bx.est[0] < 0 and bx.est[1] >= bx.ent_c.shape[0]:
+    if bx.rb_entry_state[0] < 0 and bx.rb_entry_state[1] >= bx.rb_entry_cell.shape[0]:
         return 5, nalive
     sl = -2 - apos[c] if boxed else -1
     proof = boxed and bbst[sl] != 0
@@ -121,7 +122,7 @@ def _box_cell(c, rr, k, deeper, reach, slack, floor, g, cl, bx, sc, io, nalive):
         bxi = int(np.floor((leafx[t] - x0) * icx * scale + 0.5))
         byi = int(np.floor((leafy[t] - y0) * icy * scale + 0.5))
         pool[o + 1 + t] = d | (bxi << 5) | (byi << 34)
-        w += bx.w4[d]
+        w += bx.box_area[d]
     pst[0] = o + 1 + cnt
     if boxed:
         _fen_add(fw, sl, w - sw[sl])
@@ -130,11 +131,11 @@ def _box_cell(c, rr, k, deeper, reach, slack, floor, g, cl, bx, sc, io, nalive):
         nalive = _alive_remove(c, cl, nalive)
         if fst[0] > 0:
             fst[0] -= 1
-            sl = bx.fstk[fst[0]]
+            sl = bx.free_slots[fst[0]]
         else:
             sl = fst[2]
             fst[2] += 1
-        bx.scell[sl] = c
+        bx.slot_cell[sl] = c
         sw[sl] = w
         _fen_add(fw, sl, w)
         apos[c] = -2 - sl
@@ -146,7 +147,7 @@ def _box_cell(c, rr, k, deeper, reach, slack, floor, g, cl, bx, sc, io, nalive):
     blo[sl] = lo
     xd[sl] = xe
     coff[sl] = o
-    bx.rbs[sl] = rb
+    bx.rb_radius[sl] = rb
     b = _bucket_of(rb, rad, gt, k + 1)
     if b < rad.shape[0]:
         _rb_list(c, b, apos, bx)

@@ -20,7 +20,7 @@ from numba import njit
 
 from ..box import CellGrid, cell_grid, make_box
 from ..params import OVERLAP_TOL
-from .bnb import _MAXD, _NFRAME, _bb_lst
+from .free_radius import _MAXD, _NFRAME, _bb_lst
 
 
 class Grid(NamedTuple):
@@ -29,25 +29,25 @@ class Grid(NamedTuple):
     ``x``, ``y``, ``r`` (``ox``, ``oy``, ``orr``): the placed disks' centres and radii
     (strided columns of one table of four float64 a disk, the fourth the gathering stamp of
     :class:`Scratch`: a disk's reads touch one cache line);
-    ``hc``: per grid cell c, ``hc[4c]`` a disk containing the whole cell (or -1) and
-    ``hc[4c + 1 : 4c + 4]`` the list of disks whose boundary crosses it, its first three
-    in place and the rest (from the third) chained in ``ent``: ``ent[2e]`` the disk,
-    ``ent[2e + 1]`` the next entry (grows; :mod:`.grid` for the layout);
-    ``cells``: the :class:`~levyglass.geometry.box.CellGrid` (``shape`` (nx, ny), ``size``
-    (cx, cy) = (lx / nx, ly / ny), ``box`` the lengths (lx, ly) and periodic axes: y, and x
-    too in a periodic box); ``tol``: the
-    overlap tolerance (:data:`OVERLAP_TOL`); ``itol``: the margin of the cells' classification
-    when a disk is inserted (1e-9 of the box).
+    ``cell_lists``: per grid cell c, ``cell_lists[4c]`` a disk containing the whole cell
+    (or -1) and ``cell_lists[4c + 1 : 4c + 4]`` the list of disks whose boundary crosses it,
+    its first three in place and the rest (from the third) chained in ``chain``:
+    ``chain[2e]`` the disk, ``chain[2e + 1]`` the next entry (grows; :mod:`.grid` for the
+    layout); ``cells``: the :class:`~levyglass.geometry.box.CellGrid` (``shape`` (nx, ny),
+    ``size`` (cx, cy) = (lx / nx, ly / ny), ``box`` the lengths (lx, ly) and periodic
+    axes: y, and x too in a periodic box); ``tol``: the overlap tolerance
+    (:data:`OVERLAP_TOL`); ``insert_tol``: the margin of the cells' classification when a
+    disk is inserted (1e-9 of the box).
     """
 
     x: np.ndarray
     y: np.ndarray
     r: np.ndarray
-    hc: np.ndarray
-    ent: np.ndarray
+    cell_lists: np.ndarray
+    chain: np.ndarray
     cells: CellGrid
     tol: float
-    itol: float
+    insert_tol: float
 
 
 class Pixels(NamedTuple):
@@ -103,38 +103,42 @@ class Cells(NamedTuple):
 class Boxes(NamedTuple):
     """The boxed cells (sampled from their room boxes), by slot; the slot arrays grow.
 
-    ``sw``: a slot's weight (its boxes' area, in cells); ``fw``: their Fenwick tree (``fw[0]``
-    a bound of its rounding); ``scell``: a slot's cell (-1 if free); ``fstk``: the free
-    slots, a stack; ``fst``: [free slots on the stack, boxed cells, slots ever used, tree
-    updates since its last rebuild]; ``bbst``, ``blo``: a slot's room proof (1 if valid) and
-    its phi; ``xd``: the boxes' extra depth; ``coff``: their header's offset in ``pool``;
-    ``rbl``, ``rbs``: the rb bucket the slot is listed in (-1 none) and the radius rb its
-    boxes were computed for; ``rbh``: per radius index the first entry of its rb bucket;
-    ``ent_c``, ``ent_n``: rb-bucket entries (cell, next entry; grow); ``est``: [free-entry
-    list head, entries used]; ``pool``: per boxed cell a header ``count << 32 | cell``, then
-    its boxes ``depth | ix << 5 | iy << 34`` (grows); ``pst``: [pool length]; ``w4``,
-    ``h4``: the area (in cells) and side (in cell sides) of a box of depth d.
+    ``slot_weight`` (``sw``): a slot's weight (its boxes' area, in cells); ``weight_tree``
+    (``fw``): their Fenwick tree (``weight_tree[0]`` a bound of its rounding);
+    ``slot_cell``: a slot's cell (-1 if free); ``free_slots``: the free slots, a stack;
+    ``slot_counts`` (``fst``): [free slots on the stack, boxed cells, slots ever used, tree
+    updates since its last rebuild]; ``room_proved``, ``room_phi`` (``bbst``, ``blo``): a
+    slot's room proof (1 if valid) and its phi; ``extra_depth`` (``xd``): the boxes' extra
+    depth; ``pool_offset`` (``coff``): their header's offset in ``pool``; ``rb_bucket``,
+    ``rb_radius`` (``rbl``, ``rbs``): the rb bucket the slot is listed in (-1 none) and the
+    radius rb its boxes were computed for; ``rb_heads``: per radius index the first entry
+    of its rb bucket; ``rb_entry_cell``, ``rb_entry_next`` (``ent_c``, ``ent_n``): rb-bucket
+    entries (cell, next entry; grow); ``rb_entry_state`` (``est``): [free-entry list head,
+    entries used]; ``pool``: per boxed cell a header ``count << 32 | cell``, then its boxes
+    ``depth | ix << 5 | iy << 34`` (grows); ``pool_length`` (``pst``): [pool length];
+    ``box_area``, ``box_side`` (``w4``, ``h4``): the area (in cells) and side (in cell
+    sides) of a box of depth d.
     """
 
-    sw: np.ndarray
-    fw: np.ndarray
-    scell: np.ndarray
-    fstk: np.ndarray
-    fst: np.ndarray
-    bbst: np.ndarray
-    blo: np.ndarray
-    xd: np.ndarray
-    coff: np.ndarray
-    rbl: np.ndarray
-    rbs: np.ndarray
-    rbh: np.ndarray
-    ent_c: np.ndarray
-    ent_n: np.ndarray
-    est: np.ndarray
+    slot_weight: np.ndarray
+    weight_tree: np.ndarray
+    slot_cell: np.ndarray
+    free_slots: np.ndarray
+    slot_counts: np.ndarray
+    room_proved: np.ndarray
+    room_phi: np.ndarray
+    extra_depth: np.ndarray
+    pool_offset: np.ndarray
+    rb_bucket: np.ndarray
+    rb_radius: np.ndarray
+    rb_heads: np.ndarray
+    rb_entry_cell: np.ndarray
+    rb_entry_next: np.ndarray
+    rb_entry_state: np.ndarray
     pool: np.ndarray
-    pst: np.ndarray
-    w4: np.ndarray
-    h4: np.ndarray
+    pool_length: np.ndarray
+    box_area: np.ndarray
+    box_side: np.ndarray
 
 
 class Heap(NamedTuple):
@@ -168,16 +172,16 @@ class Stack(NamedTuple):
 class Scratch(NamedTuple):
     """Work buffers of the gathering, the branch and bound and the room boxes.
 
-    ``gstamp``: per disk the stamp of the last gathering that listed it (float64, the
-    fourth column of the disks' table behind :class:`Grid`'s ``x``, ``y``, ``r``); ``gc``: [the
-    current stamp]; ``gx``, ``gy``, ``gr``: the gathered disks (grow); ``lst``: the disk
+    ``gather_stamp``: per disk the stamp of the last gathering that listed it (float64, the
+    fourth column of the disks' table behind :class:`Grid`'s ``x``, ``y``, ``r``);
+    ``current_stamp`` (``gc``): [the current stamp]; ``gx``, ``gy``, ``gr``: the gathered disks (grow); ``lst``: the disk
     lists of the branch and bound and the room boxes (grows with them); ``stack``: the
     :class:`Stack`; ``heap``: the :class:`Heap`; ``leafx``, ``leafy``, ``leafd``: the room
     boxes of a cell as found (origin, depth; grow).
     """
 
-    gstamp: np.ndarray
-    gc: np.ndarray
+    gather_stamp: np.ndarray
+    current_stamp: np.ndarray
     gx: np.ndarray
     gy: np.ndarray
     gr: np.ndarray
@@ -235,14 +239,14 @@ def stack():
 
 
 @njit(cache=True, nogil=True)
-def _scratch(gstamp, gcap):
-    """A :class:`Scratch` around ``gstamp`` for ``gcap`` gathered disks (64 room boxes)."""
-    return Scratch(gstamp, np.zeros(1, dtype=np.int64), np.empty(gcap), np.empty(gcap),
+def _scratch(gather_stamp, gcap):
+    """A :class:`Scratch` around ``gather_stamp`` for ``gcap`` gathered disks (64 room boxes)."""
+    return Scratch(gather_stamp, np.zeros(1, dtype=np.int64), np.empty(gcap), np.empty(gcap),
                    np.empty(gcap), _bb_lst(gcap), stack(), heap(_HCAP), np.empty(64),
                    np.empty(64), np.empty(64, dtype=np.int64))
 
 
-def grid(x, y, r, hc, ent, nx, ny, lx, ly, periodic, itol=None):
+def grid(x, y, r, cell_lists, chain, nx, ny, lx, ly, periodic, itol=None):
     """A :class:`Grid` of nx x ny cells over the box lx x ly (``itol`` 1e-9 of the box by
     default, as the kernel's)."""
     lx = float(lx)
@@ -251,7 +255,7 @@ def grid(x, y, r, hc, ent, nx, ny, lx, ly, periodic, itol=None):
         itol = 1e-9 * max(1.0, lx, ly)
     box = make_box((lx, ly), (periodic, True))
     cells = CellGrid((int(nx), int(ny)), (lx / nx, ly / ny), box)
-    return Grid(x, y, r, hc, ent, cells, OVERLAP_TOL, float(itol))
+    return Grid(x, y, r, cell_lists, chain, cells, OVERLAP_TOL, float(itol))
 
 
 def pixels(nbx, nby, lx, ly, rmin, periodic):
@@ -267,8 +271,8 @@ def pixels(nbx, nby, lx, ly, rmin, periodic):
 
 
 @njit(cache=True, nogil=True)
-def _boxes(rbh):
-    """A :class:`Boxes` with no boxed cell around the rb buckets ``rbh``: 64 slots, 64 rb-bucket
+def _boxes(rb_heads):
+    """A :class:`Boxes` with no boxed cell around the rb buckets ``rb_heads``: 64 slots, 64 rb-bucket
     entries, a pool of 1024 (small starts: every growth path is taken in small packings too)."""
     scap = 1 << 6
     ecap = 1 << 6
@@ -281,6 +285,6 @@ def _boxes(rbh):
                  np.empty(scap, dtype=np.int32), np.zeros(4, dtype=np.int64),
                  np.zeros(scap, dtype=np.uint8), np.zeros(scap), np.zeros(scap, dtype=np.uint8),
                  np.zeros(scap, dtype=np.int64), np.full(scap, -1, dtype=np.int32), np.zeros(scap),
-                 rbh, np.empty(ecap, dtype=np.int32), np.empty(ecap, dtype=np.int32),
+                 rb_heads, np.empty(ecap, dtype=np.int32), np.empty(ecap, dtype=np.int32),
                  np.array([-1, 0], dtype=np.int64), np.empty(1 << 10, dtype=np.int64),
                  np.zeros(1, dtype=np.int64), w4, h4)

@@ -82,7 +82,7 @@ def an_geometry_series(res: Results, s: Series, scale):
 
 def _va_all_radii(s: Series, r_max: float) -> float:
     """V/A of every radius of eq. (1) that maximal filling of this size would try."""
-    from ....geometry.analysis import va_sampled
+    from ....geometry.measures import va_sampled
     from ....geometry.radii import n_for_coverage
     from ....geometry.radii import radii
 

@@ -69,7 +69,7 @@ def _layout(s) -> str:
 def _an_walls(sec, res, scale, out, alpha):
     """ext:walls: phi(L) and alpha_exp in slabs at R_S = 2 and 4 and in periodic boxes at
     R_S = 2.5, beside the paper's R_S = 2 alpha_exp."""
-    from ....geometry.analysis import fit_alpha_exp
+    from ....geometry.measures import fit_alpha_exp
 
     ser = [s for s in sec.preset.series(scale, alpha) if s.kind == "geometry"]
     alphas = sorted({s.alpha for s in ser})

@@ -12,7 +12,7 @@ from ..sections import Table
 
 
 def _an_phi(sec, res, scale, out, alpha):
-    from ....geometry.analysis import fit_alpha_exp
+    from ....geometry.measures import fit_alpha_exp
 
     fig, (ax,) = _subplots()
     for s in _geo_series(sec.preset, scale, alpha):
@@ -30,7 +30,7 @@ def _an_phi(sec, res, scale, out, alpha):
 
 
 def _an_va(sec, res, scale, out, alpha):
-    from ....geometry.analysis import va_analytic, va_asymptotic
+    from ....geometry.measures import va_analytic, va_asymptotic
 
     fig, (ax,) = _subplots(size=(6, 4.5))
     worst = 0.0
@@ -66,7 +66,7 @@ def _an_va(sec, res, scale, out, alpha):
 
 
 def _an_alpha_eff_curves(sec, res, scale, out, alpha):
-    from ....geometry.analysis import alpha_eff
+    from ....geometry.measures import alpha_eff
 
     fig, axes = _subplots(2)
     L = np.geomspace(10, 1e5, 200)
@@ -107,7 +107,7 @@ def _an_epsilon(sec, res, scale, out, alpha):
 
 
 def _alpha_exp_and_eff(res, s, scale):
-    from ....geometry.analysis import alpha_eff_window, fit_alpha_exp
+    from ....geometry.measures import alpha_eff_window, fit_alpha_exp
 
     ds = an_geometry_series(res, s, scale)
     fr = fit_alpha_exp(ds.L.values, ds.phi.values)

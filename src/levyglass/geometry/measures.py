@@ -1,4 +1,5 @@
-"""Geometric analysis of Lévy packings (paper §III): V/A, alpha_eff, epsilon, phi(L), alpha_exp.
+"""The geometric measurements of Lévy packings (paper §III): V/A, alpha_eff, epsilon, phi(L),
+alpha_exp.
 
 Why this module exists: the paper's central claim is that a *finite* Lévy packing behaves
 as if its exponent were ``alpha_eff(L)`` rather than the nominal ``alpha``, and that the

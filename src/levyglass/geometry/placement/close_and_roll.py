@@ -18,7 +18,7 @@ def _nearest(px, py, rr, g, skip, w, lim):
     """(j, gap) of the disk of grid g other than ``skip`` whose surface is nearest to the
     disk (px, py, rr), or (-1, inf): among the disks listed in the cells within ``w`` of
     (px, py), w doubled until one lies within w of the point or w exceeds ``lim``."""
-    x, y, r, hc, ent = g.x, g.y, g.r, g.hc, g.ent
+    x, y, r, cell_lists, chain = g.x, g.y, g.r, g.cell_lists, g.chain
     (nx, ny), (cx, cy), (lx, ly) = g.cells.shape, g.cells.size, g.cells.box.lengths
     periodic = g.cells.box.periodic[0]
     perx = lx if periodic else 0.0
@@ -31,7 +31,7 @@ def _nearest(px, py, rr, g, skip, w, lim):
             wy = iy % ny
             for ix in range(ix0, ix1 + 1):
                 c = wy * nx + (ix % nx)
-                j, e, ls = hc[_HC * c], -1, -1  # the cover, then the list
+                j, e, ls = cell_lists[_HC * c], -1, -1  # the cover, then the list
                 while True:
                     if j >= 0 and j != skip:
                         dx = x[j] + image_shift(x[j], px, perx) - px
@@ -40,7 +40,7 @@ def _nearest(px, py, rr, g, skip, w, lim):
                         if d < best:
                             best = d
                             bj = j
-                    j, e, ls = _walk_next(hc, ent, c, e, ls)
+                    j, e, ls = _walk_next(cell_lists, chain, c, e, ls)
                     if j < 0:
                         break
         if bj >= 0 and best <= w:
@@ -56,7 +56,7 @@ def _move_close(px, py, rr, eps, g):
     """Move toward the nearest neighbour (in grid g) to gap ``eps``; returns (qx, qy, nb)
     where nb is the disk now at gap ``eps`` (or the nearest one when no move was needed),
     -1 if none."""
-    x, y, r, hc, ent = g.x, g.y, g.r, g.hc, g.ent
+    x, y, r, cell_lists, chain = g.x, g.y, g.r, g.cell_lists, g.chain
     (nx, ny), (cx, cy), (lx, ly) = g.cells.shape, g.cells.size, g.cells.box.lengths
     periodic = g.cells.box.periodic[0]
     perx = lx if periodic else 0.0
@@ -84,7 +84,7 @@ def _move_close(px, py, rr, eps, g):
         wy = iy % ny
         for ix in range(ix0, ix1 + 1):
             c = wy * nx + (ix % nx)
-            k, e, ls = hc[_HC * c], -1, -1  # the cover, then the list
+            k, e, ls = cell_lists[_HC * c], -1, -1  # the cover, then the list
             while True:
                 if k >= 0 and k != j:
                     dx = x[k] + image_shift(x[k], mx, perx) - px
@@ -103,7 +103,7 @@ def _move_close(px, py, rr, eps, g):
                     if t < tbest:
                         tbest = t
                         blk = k
-                k, e, ls = _walk_next(hc, ent, c, e, ls)
+                k, e, ls = _walk_next(cell_lists, chain, c, e, ls)
                 if k < 0:
                     break
     if tbest <= 0.0:
@@ -136,7 +136,7 @@ def _entry(phi_c, a, th0, sig):
 def _roll(qx, qy, rr, eps, nb, sig, g):
     """Roll the disk (qx, qy, rr) around disk ``nb`` of grid g (direction sig = +-1),
     keeping its distance to nb's centre, until within ``eps`` of another disk or a wall."""
-    x, y, r, hc, ent = g.x, g.y, g.r, g.hc, g.ent
+    x, y, r, cell_lists, chain = g.x, g.y, g.r, g.cell_lists, g.chain
     (nx, ny), (cx, cy), (lx, ly) = g.cells.shape, g.cells.size, g.cells.box.lengths
     periodic = g.cells.box.periodic[0]
     perx = lx if periodic else 0.0
@@ -189,7 +189,7 @@ def _roll(qx, qy, rr, eps, nb, sig, g):
             wy = iy % ny
             for ix in range(ix0, ix1 + 1):
                 c = wy * nx + (ix % nx)
-                k, e, ls = hc[_HC * c], -1, -1  # the cover, then the list
+                k, e, ls = cell_lists[_HC * c], -1, -1  # the cover, then the list
                 while True:
                     if k >= 0 and k != nb:
                         dx = x[k] + image_shift(x[k], mx, perx) - bx
@@ -203,7 +203,7 @@ def _roll(qx, qy, rr, eps, nb, sig, g):
                                 d = _entry(np.arctan2(dy, dx), a, th0, sig)
                                 if d < best:
                                     best = d
-                    k, e, ls = _walk_next(hc, ent, c, e, ls)
+                    k, e, ls = _walk_next(cell_lists, chain, c, e, ls)
                     if k < 0:
                         break
         done += dth
