@@ -57,11 +57,15 @@ def main(argv=None) -> int:
     ap.add_argument("--r-max", type=float, default=200.0)
     ap.add_argument("--strategy", default="free")
     ap.add_argument("--pairs", type=int, default=3)
+    ap.add_argument("--caches", nargs=2, metavar=("OLD_CACHE", "NEW_CACHE"),
+                    help="numba cache folders to keep between runs (default: fresh temporary ones)")
     a = ap.parse_args(argv)
-    caches = [tempfile.mkdtemp(prefix="levyglass-pair-") for _ in range(2)]
+    caches = a.caches or [tempfile.mkdtemp(prefix="levyglass-pair-") for _ in range(2)]
     for src, cache in zip((a.old, a.new), caches):  # compile each version, one at a time
         p = _start(src, cache, a.alpha, 3.0, a.strategy)
         p.communicate()
+    if a.pairs == 0:  # compile only (into --caches, for a later run)
+        return 0
     ratios = []
     for i in range(a.pairs):
         procs = [_start(src, cache, a.alpha, a.r_max, a.strategy)
