@@ -42,6 +42,7 @@ import numpy as np
 from .. import __version__
 from .. import _cf
 from .._cf import LENGTH
+from .._json import json_default_str
 
 __all__ = ["Transmission", "Spread", "StepLengths", "SIDES"]
 
@@ -57,8 +58,6 @@ _REFERENCES = ("R. Burioni, E. Ubaldi, A. Vezzani, Superdiffusion and transport 
 
 
 def _json(obj):
-    from .._json import json_default_str
-
     return json.dumps(obj, sort_keys=True, default=json_default_str)
 
 

@@ -72,7 +72,7 @@ def analyse_pinning(sec, res, scale, out, alpha):
     """ext:pinning: alpha_exp(alpha) at R_S = 6 for each reading of the paper's unstated
     geometric choices (trials a disk, coverage), against the paper's R_S = 6 alpha_exp; the
     reading with the smallest mean |alpha_exp - paper| is the pinned one."""
-    from ....geometry.analysis import fit_alpha_exp
+    from ....geometry.measures import fit_alpha_exp
 
     ser = [s for s in sec.preset.series(scale, alpha) if s.kind == "geometry"]
     readings = []
@@ -170,7 +170,7 @@ def analyse_annealed(sec, res, scale, out, alpha):
     paper's ansatz on the measured alpha_exp), and the time-resolved transmission of both
     at the largest slab."""
     from ....fitting.scaling import z_ansatz
-    from ....geometry.analysis import fit_alpha_exp
+    from ....geometry.measures import fit_alpha_exp
 
     ser_all = sec.preset.series(scale, alpha)
     glass = sorted((s for s in ser_all if s.kind == "transmit"), key=lambda s: s.alpha)

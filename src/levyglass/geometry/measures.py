@@ -1,4 +1,5 @@
-"""Geometric analysis of Lévy packings (paper §III): V/A, alpha_eff, epsilon, phi(L), alpha_exp.
+"""The geometric measurements of Lévy packings (paper §III): V/A, alpha_eff, epsilon, phi(L),
+alpha_exp.
 
 Why this module exists: the paper's central claim is that a *finite* Lévy packing behaves
 as if its exponent were ``alpha_eff(L)`` rather than the nominal ``alpha``, and that the
@@ -40,6 +41,7 @@ import numpy as np
 
 from .._validation import check_int
 from ..fitting.fits import FitResult, fit_power_law
+from .radii import radii
 
 __all__ = [
     "va_analytic",
@@ -271,8 +273,6 @@ def epsilon(packing, va=None):
 # ----------------------------------------------------------------------------- series
 def _va_all_radii(p, alpha):
     """V/A of all n_radii radii of eq. (1) the packing drew from (placed or skipped), or NaN."""
-    from .radii import radii
-
     n = (getattr(p, "stats", None) or {}).get("n_radii")
     r_max = (getattr(p, "params", None) or {}).get("r_max")
     if alpha is None or not n or not r_max:
