@@ -40,11 +40,12 @@ from numba import njit
 from .._validation import check_choice, check_int, check_real
 from ..rng import resolve_seed, stream_states
 from .kernels import (C_LOST, C_NCOUNT, C_REFLECTED, C_SCATTER, C_STEPS, C_TRANSMITTED, F_NSUM,
-                      F_STEP_SUM, F_STEP_SUM2, F_TIME_R, F_TIME_T, INJ_LAMBERTIAN, INJ_NORMAL, _inject,
-                      _iso, _logbin, _u01, _xo)
-from .observables import (INJECTIONS, MAX_STEPS, RAY_CHUNK, STEP_RANGE, TIME_RANGE, _bin_params,
-                          _check_injection, _check_memory, _chunk_bytes, _chunks, _log_edges, _rows,
-                          _run, _workers)
+                      F_STEP_SUM, F_STEP_SUM2, F_TIME_R, F_TIME_T, _logbin, _u01, _xo)
+from .observables import (INJECTIONS, MAX_STEPS, RAY_CHUNK, STEP_RANGE, TIME_RANGE, _check_injection,
+                          _check_memory, _chunk_bytes, _chunks, _log_bins, _log_edges, _rows, _run,
+                          _workers)
+from .plane import _inject, _iso
+from .records import INJ_LAMBERTIAN, INJ_NORMAL
 from .results import StepLengths, Transmission
 
 __all__ = ["StepLaw", "annealed", "LAWS"]
@@ -300,8 +301,9 @@ def annealed(lx, n_rays, law, *, dim=2, injection="isotropic", seed=None, worker
     _check_memory("n_rays", n_rays, _chunk_bytes(n_rays, RAY_CHUNK, C_NCOUNT + F_NSUM
                                                   + 2 * tedges.size + ledges.size + 8),
                   f"the tallies of {n_rays} walkers")
-    tlo, tinv, tnb = _bin_params(tedges)
-    llo, linv, lnb = _bin_params(ledges)
+    tb, lb = _log_bins(tedges), _log_bins(ledges)
+    tlo, tinv, tnb = tb.log_lo, tb.per_log, tb.n_bins
+    llo, linv, lnb = lb.log_lo, lb.per_log, lb.n_bins
     sizes = _chunks(n_rays, RAY_CHUNK)
     nch = sizes.size
     states = stream_states(seed, key, nch)
