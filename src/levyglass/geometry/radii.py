@@ -7,6 +7,7 @@ Lengths are in units of r_min = 1 throughout levyglass.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -42,14 +43,34 @@ _eq1_span_nb = njit(cache=True, nogil=True, inline="always")(eq1_span)
 
 
 @njit(cache=True, nogil=True, parallel=True)
+def _eq1_fill_threads(k0, kmax, r_max, beta, out):
+    """``out[i] = r_{k0 + i}`` of eq. (1) on every core (see :func:`_eq1_fill`)."""
+    span = _eq1_span_nb(beta, r_max)
+    for i in prange(out.shape[0]):
+        out[i] = _eq1_nb(float(k0 + i), kmax, r_max, span, beta)
+
+
+@njit(cache=True, nogil=True)
+def _eq1_fill_serial(k0, kmax, r_max, beta, out):
+    """``out[i] = r_{k0 + i}`` of eq. (1) on one thread (the same values)."""
+    span = _eq1_span_nb(beta, r_max)
+    for i in range(out.shape[0]):
+        out[i] = _eq1_nb(float(k0 + i), kmax, r_max, span, beta)
+
+
+#: Below this many radii :func:`_eq1_fill` stays on one thread: waking the threads costs
+#: more than the work (about a millisecond a call on a busy machine, and the closed-form
+#: sums of a reproduction's plan make thousands of calls).
+_THREADS_FROM = 200_000
+
+
 def _eq1_fill(k0, kmax, r_max, beta, out):
     """``out[i] = r_{k0 + i}`` of eq. (1).  Element by element through the C library's
     ``pow`` (as every numba kernel here): numpy's array power takes CPU-specific SIMD
     paths whose last bits differ between machines, and a seed must fix a packing on any
-    machine."""
-    span = _eq1_span_nb(beta, r_max)
-    for i in prange(out.shape[0]):
-        out[i] = _eq1_nb(float(k0 + i), kmax, r_max, span, beta)
+    machine.  The same values on one thread or many."""
+    fill = _eq1_fill_threads if out.shape[0] >= _THREADS_FROM else _eq1_fill_serial
+    fill(k0, kmax, r_max, beta, out)
 
 
 def check_beta_span(alpha: float, r_max: float, d: int = 2) -> None:
@@ -134,8 +155,12 @@ def sum_r2(n: int, r_max: float, alpha: float) -> float:
     return float(_sum_r2_kernel(int(n), float(r_max), beta_of(alpha), 1 << 20))
 
 
-#: Terms of eq. (1) summed exactly by :func:`sum_r2_closed` before its Euler-Maclaurin tail.
-_EXACT_TERMS = 10_000
+#: Terms of eq. (1) summed exactly by :func:`sum_r2_closed` before its Euler-Maclaurin tail:
+#: the remainder is of relative order K^-5 (3e-14 at 500; measured against 10^4 terms: within
+#: 7e-16 at alpha = 0.4 ... 1.8, and the same n_for_coverage for 252 sizes, alpha = 0.05 ...
+#: 2.8, r_max = 10 ... 1500, coverage 0.5 ... 2), far inside the 1e-11 band where the
+#: decision is confirmed with the exact sum.
+_EXACT_TERMS = 500
 #: Relative distance from the target under which :func:`n_for_coverage` confirms its
 #: decision with the exact sum (the closed form is good to ~1e-14 relative).
 _CONFIRM_REL = 1e-11
@@ -144,7 +169,7 @@ _CONFIRM_MAX_N = 1 << 31
 
 
 def sum_r2_closed(n: int, r_max: float, alpha: float) -> float:
-    """``sum(radii(n, r_max, alpha) ** 2)`` in closed form, in O(1e4) operations for any ``n``.
+    """``sum(radii(n, r_max, alpha) ** 2)`` in closed form, in O(1e3) operations for any ``n``.
 
     With r(k) = r_max (1 + a k)^(-1/beta), a = (r_max^beta - 1) / (n - 1), the first
     :data:`_EXACT_TERMS` terms are summed with numpy; the tail k = K .. n - 1 is
@@ -214,7 +239,7 @@ def n_for_coverage(r_max: float, alpha: float, area: float) -> int:
     depend on ``n``).
 
     Bisection on the closed-form sum (:func:`sum_r2_closed`): some 50 evaluations of
-    O(1e4) operations each, whatever ``n``, so a size that cannot be packed is known at
+    O(1e3) operations each, whatever ``n``, so a size that cannot be packed is known at
     once.  Where the closed form lies within 1e-11 of the target at the answer, the
     decision is confirmed with the exact chunked sum (:func:`sum_r2`), the reference the
     package has always used.
@@ -223,6 +248,13 @@ def n_for_coverage(r_max: float, alpha: float, area: float) -> int:
     alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
     area = check_real("area", area, lo=0.0)
     check_beta_span(alpha, r_max)
+    return _n_for_coverage(float(r_max), float(alpha), float(area))
+
+
+@functools.lru_cache(maxsize=65536)
+def _n_for_coverage(r_max: float, alpha: float, area: float) -> int:
+    """:func:`n_for_coverage` on checked arguments, remembered (a reproduction's plan asks
+    for the same few sizes thousands of times: every task checks its packing's memory)."""
     target = area / math.pi
     if r_max * r_max >= target:
         return 1
