@@ -13,7 +13,7 @@ import click
 from . import emit_json
 from .options import RS_HELP, Count, LazyChoice, out_option
 
-_PACKING = "levyglass.geometry.packing"
+_PACKING = "levyglass.geometry.params"  # where the packing parameters' choices live
 
 
 #: Placement statistics that are physics, given at the top level of ``pack --json``; the
