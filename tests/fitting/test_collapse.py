@@ -187,7 +187,12 @@ def test_prt_panels_use_z_from_T(tmp_path, monkeypatch):
     sec = Section(ps.get_preset("fig:res_d2r_fig"))
     res = _FakeResults(z_T=1.9, z_P=1.6)
     spread.analyse_prt_rs2(sec, res, sc, tmp_path, None)
-    assert len(titles) == 1 and "z = 1.90 ± " in titles[0] and "from T(L)" in titles[0]
+    # side by side: the collapse at the T(L) z, then at the z that minimises it
+    assert len(titles) == 2 and "z = 1.90 ± " in titles[0] and "from T(L)" in titles[0]
+    assert "minimising the collapse" in titles[1] and "z = 1.6" in titles[1]
+    # and the late-time MSD gives its own z = 2 / slope (here MSD = t^(2/1.6))
+    (k,) = [k for k in sec.numbers if k.startswith("z from the late-time MSD")]
+    assert sec.numbers[k][0] == pytest.approx(1.6, abs=1e-6)
     # the R_S = 2.2 box is rescaled with z from the R_S = 2 slabs
     assert [(s.kind, s.rs, s.alpha, s.mfp, s.fill) for s in res.asked] == [("transmit", 2.0, 1.0, 1.0, None)]
     (k,) = [k for k in sec.numbers if k.startswith("z from T(L)")]

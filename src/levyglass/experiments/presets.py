@@ -203,7 +203,7 @@ SCALES = {
         geometry_alphas=(0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8),
         large_fit_points=6,
         presets=("fig:T_L_scale", "fig:z_L_fmax", "fig:z_alpha_eff", "fig:alpha_eff_exp",
-                 "ext:pinned", "ext:annealed"),
+                 "ext:pinned", "ext:annealed", "ext:levy_walk"),
     ),
 }
 
@@ -245,12 +245,16 @@ class Series:
     attempts: int | None = None  # None: the scale's number of trials a disk
     boundary: str | None = None  # None: the kind's (periodic for spread, else slab)
     coverage: float | None = None  # None: pack's (1: the radii's area equals the box's)
+    law: str | None = None  # kind "levy": the step law ("pareto" of exponent alpha, "exponential")
 
     def box(self) -> str:
         """The boundary of this series' packings: "slab" or "periodic"."""
         return self.boundary or ("periodic" if self.kind == "spread" else "slab")
 
     def label(self) -> str:
+        if self.kind == "levy":
+            return ("Lévy walk, exponential steps (mean 1)" if self.law == "exponential"
+                    else f"Lévy walk, Pareto steps alpha={self.alpha:g} (l_min = 1)")
         s = f"alpha={self.alpha:g}, R_S={self.rs:g}, lambda={self.mfp:g}"
         if self.boundary is not None and self.boundary != ("periodic" if self.kind == "spread" else "slab"):
             s += f", {self.boundary}"
@@ -350,7 +354,8 @@ class Preset:
                                                       mfp=float(mfp), fill=fill, method=method,
                                                       r_max=sp.get("r_max", {}).get(scale.name),
                                                       strategy=strategy, attempts=attempts,
-                                                      boundary=boundary, coverage=coverage))
+                                                      boundary=boundary, coverage=coverage,
+                                                      law=sp.get("law", {}).get(float(a))))
         return out
 
 
@@ -521,6 +526,15 @@ _EXTENSIONS += [
            spec={"alpha_series": True, "kinds": ("transmit", "geometry"),
                  "rules": (("trials", PINNED_ATTEMPTS),)},
            paper={a: v for (a, rs), v in PAPER_TABLES["tab:z_d2r"].items() if rs == 6.0}),
+    Preset("ext:levy_walk", "table", "The control of the control: a Lévy walk in a slab",
+           "Not in the paper: the annealed walker with steps from a Pareto law p(l) = alpha / "
+           "l^(1+alpha) (l >= 1) for alpha = 0.5, 1, 1.5 and from an exponential law (alpha = 2 in "
+           "the table: ordinary diffusion), in slabs L = 120 ... 3e4: z from T(L) against 1 + alpha/2 "
+           "(T ~ L^-(alpha/2)) and 2.", "levy_walk",
+           spec={"kinds": ("levy",), "alphas": (0.5, 1.0, 1.5, 2.0),
+                 "law": {0.5: "pareto", 1.0: "pareto", 1.5: "pareto", 2.0: "exponential"},
+                 "r_max": {n: (20, 50, 170, 500, 1700, 5000) for n in ("quick", "standard", "headline",
+                                                                       "paper")}}),
     Preset("ext:annealed", "table", "Quenched against annealed: the glass beside a Lévy walk",
            "Not in the paper: T(L) of the glass (maximal filling, R_S = 6, lambda = 1) and of an "
            "annealed walk whose steps are drawn independently from the glass's own measured step "

@@ -303,6 +303,24 @@ def annealed_task(pack: dict, *, mfp: float, n_rays: int, law_rays: int, sample:
     return Task("annealed", key, params)
 
 
+def levy_task(*, lx: float, law: str, n_rays: int, alpha: float | None = None, sample: int = 0,
+              batch: int = 0) -> Task:
+    """A Lévy walk with no glass (:func:`levyglass.annealed` with an analytic law): Pareto
+    steps of exponent ``alpha`` (l_min = 1) or exponential steps (mean 1) in a slab of
+    thickness ``lx``."""
+    from .._validation import check_choice, check_int, check_real
+
+    lx = check_real("lx", lx, lo=0.0, lo_open=True)
+    law = check_choice("law", law, ("pareto", "exponential"))
+    n_rays = check_int("n_rays", n_rays, lo=1)
+    params = {"lx": lx, "law": law, "n_rays": n_rays,
+              "sample": _check_index("sample", sample), "batch": _check_index("batch", batch)}
+    if law == "pareto":
+        params["alpha"] = check_real("alpha", alpha, lo=0.0, lo_open=True)
+    key = make_key("levy", {k: v for k, v in params.items()})
+    return Task("levy", key, params)
+
+
 def _check_options(fname: str, options: dict, fixed: set) -> None:
     """Refuse keywords that ``levyglass.<fname>`` does not take (when it is importable)."""
     try:
@@ -598,9 +616,19 @@ def run_annealed(params: dict, seed: int, key: str):
                                             "run_seconds": t2 - t1}
 
 
+def run_levy(params: dict, seed: int, key: str):
+    """The ``levy`` kind: :func:`levyglass.annealed` with a Pareto or exponential law."""
+    from ..transport.annealed import StepLaw, annealed
+
+    t0 = time.perf_counter()
+    law = (StepLaw.pareto(params["alpha"], 1.0) if params["law"] == "pareto" else StepLaw.exponential(1.0))
+    res = annealed(params["lx"], params["n_rays"], law, seed=seed, workers=1, key=key)
+    return accumulators(res.to_dataset()), {"run_seconds": time.perf_counter() - t0}
+
+
 #: kind -> fn(params, seed, key) -> Dataset or (Dataset, info)
 KINDS = {"toy": run_toy, "geometry": run_geometry, "transmit": run_transmit, "spread": run_spread,
-         "annealed": run_annealed}
+         "annealed": run_annealed, "levy": run_levy}
 
 
 def register_kind(name: str, fn) -> None:

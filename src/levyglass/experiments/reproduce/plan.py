@@ -6,10 +6,18 @@ from ..presets import (Scale, Series, get_preset, log_times)
 
 
 def _series_tasks(s: Series, scale: Scale):
-    from ..tasks import annealed_task, geometry_task, spread_task, transmit_task
+    from ..tasks import annealed_task, geometry_task, levy_task, spread_task, transmit_task
 
     out = []
     for r_max in (s.sizes(scale) if s.kind != "spread" else ()):
+        if s.kind == "levy":  # no glass: a slab of thickness R_S r_max
+            per = max(1, scale.rays // scale.batches)
+            for sample in range(scale.samples):
+                for b in range(scale.batches):
+                    out.append(levy_task(lx=s.rs * r_max, law=s.law or "pareto", n_rays=per,
+                                         alpha=s.alpha if s.law != "exponential" else None,
+                                         sample=sample, batch=b))
+            continue
         pk = s.pack_params(r_max, scale)
         for sample in range(scale.samples):
             if s.kind == "geometry":
@@ -46,6 +54,8 @@ def build_tasks(ids, scale: Scale, alpha=None):
 
     def cost(t):
         p = t.params
+        if t.kind == "levy":
+            return p["n_rays"] * p["lx"] * 0.01
         L = p["pack"]["rs"] * p["pack"]["r_max"]
         if t.kind == "transmit":
             return p["n_rays"] * L / p["mfp"] ** 0.5
@@ -58,7 +68,7 @@ def build_tasks(ids, scale: Scale, alpha=None):
     # tasks on one packing stay together (a worker builds it once), biggest groups first
     group = {}
     for t in tasks.values():
-        g = packing_key(t.params["pack"], t.params["sample"])
+        g = packing_key(t.params["pack"], t.params["sample"]) if "pack" in t.params else t.key
         group.setdefault(g, []).append(t)
     gcost = {g: sum(cost(t) for t in ts) for g, ts in group.items()}
     return [t for g in sorted(group, key=lambda g: (-gcost[g], g))

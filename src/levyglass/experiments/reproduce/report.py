@@ -13,7 +13,7 @@ import numpy as np
 from ..._files import atomic_write
 from ..presets import Scale
 from ..._provenance import provenance_line
-from .sections.extensions import ANNEALED_KEY, PINNING_KEY
+from .sections.extensions import ANNEALED_KEY, LEVY_KEY, PINNING_KEY
 from .output import _jsonable, _slug
 
 
@@ -153,6 +153,13 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
                       "steps from the same law cross the slab differently." if far else
                       ": within the errors, independent steps from the glass's law cross the slab "
                       "as the glass does."))
+    lv = next((s.numbers[LEVY_KEY] for s in sections if LEVY_KEY in s.numbers), None)
+    if lv:
+        far = [a for a, v in lv.items() if v[1] > 0 and abs(v[0]) > 3 * v[1]]
+        out.append("**The Lévy-walk control (ext:levy_walk).** z − (1 + α/2) of independent Pareto steps "
+                   "(α = 2: exponential steps, against z = 2): "
+                   + ", ".join(f"α = {a}: {v[0]:+.3f} ± {v[1]:.3f}" for a, v in lv.items())
+                   + (f"; beyond 3σ at α = {', '.join(far)}." if far else "; every one within 3σ."))
     inj = _transmit_injection()
     out.append(f"**Injection rule.** Rays enter at x = 0 by the rule `{inj}` (uniform in angle over the "
                "inward half-plane when isotropic); the paper does not state its rule. "

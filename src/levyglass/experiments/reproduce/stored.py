@@ -45,7 +45,7 @@ class Results:
         for t in _series_tasks(Series(**{**s.__dict__, "r_max": (r_max,)}), self.scale):
             if sample is not None and t.params["sample"] != sample:
                 continue
-            tr = as_transport(self._read(t.key), "transmit", mfp=t.params["mfp"])
+            tr = as_transport(self._read(t.key), "transmit", mfp=t.params.get("mfp", float("nan")))
             acc = tr if acc is None else acc.merge(tr)
         return acc
 

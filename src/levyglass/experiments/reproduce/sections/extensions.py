@@ -230,3 +230,53 @@ def analyse_annealed(sec, res, scale, out, alpha):
 
 #: The key of ext:annealed's result that the report quotes.
 ANNEALED_KEY = "z annealed - z quenched"
+
+
+#: The key of ext:levy_walk's result that the report quotes.
+LEVY_KEY = "z - (1 + alpha/2) of the Lévy walk"
+
+
+def analyse_levy_walk(sec, res, scale, out, alpha):
+    """ext:levy_walk: z from T(L) of walkers with independent Pareto steps against
+    1 + alpha/2 (T ~ L^-(alpha/2)), and of exponential steps against 2."""
+    ser = sorted((s for s in sec.preset.series(scale, alpha) if s.kind == "levy"), key=lambda s: s.alpha)
+    fig, axes = _subplots(2, 2, size=(4.8, 3.6))
+    t = Table(sec.preset.id, sec.preset.title)
+    got = {}
+    from ....fitting.fits import fit_z
+
+    for j, s in enumerate(ser):
+        sq = res.T_series(s)
+        # sizes where no walker got through (exponential steps: T ~ 1/L) cannot enter a
+        # log-log fit; they are dropped, and the table says which range was fitted
+        ok = (sq["transmitted"] > 0) & (sq["transmitted"] < sq["n_rays"])
+        sq = {k: (v[ok] if isinstance(v, np.ndarray) and v.shape[:1] == ok.shape else v) for k, v in sq.items()}
+        fr = fit_z(sq["L"], sq["transmitted"], sq["n_rays"])
+        expected = 2.0 if s.law == "exponential" else 1.0 + s.alpha / 2.0
+        law = "exponential" if s.law == "exponential" else f"Pareto α = {s.alpha:g}"
+        t.add({"law": law, "alpha": s.alpha}, None, fr.z, fr.z_err, expected=expected,
+              diff_from_expected_sigma=(fr.z - expected) / fr.z_err if fr.z_err > 0 else None,
+              chi2_red=fr.chi2_red, L_min=float(sq["L"][0]), L_max=float(sq["L"][-1]))
+        got[f"{s.alpha:g}"] = [float(fr.z - expected), float(fr.z_err)]
+        h = axes[0].errorbar(sq["L"], sq["T"], sq["T_err"], fmt="os^v"[j % 4], ms=4,
+                             label=f"{law}: z = {fr.z:.3f} ± {fr.z_err:.3f}")
+        axes[0].plot(sq["L"], fr.predict(sq["L"]), "-", lw=0.8, color=h[0].get_color())
+        axes[1].errorbar([s.alpha], [fr.z], [fr.z_err], fmt="os^v"[j % 4], color=h[0].get_color())
+        sec.data[f"T_{_slug(s.label())}"] = _T_dataset(sq, s)
+    aa = np.linspace(0.0, 2.0, 50)
+    axes[1].plot(aa, 1 + aa / 2, "k:", lw=0.8, label="1 + α/2")
+    axes[1].axhline(2.0, color="gray", lw=0.5)
+    axes[0].set(xscale="log", yscale="log", xlabel="slab thickness L (units of the shortest step)",
+                ylabel="T(L)", title="Lévy walks in a slab")
+    axes[0].legend(fontsize=6)
+    axes[1].set(xlabel="α (2: exponential steps)", ylabel="z from T(L) ∝ L^−(z−1)",
+                title="z against 1 + α/2")
+    axes[1].legend(fontsize=6)
+    fn = f"{_slug(sec.preset.id)}.png"
+    _fig(fig, out / fn)
+    sec.figures.append((fn, sec.preset.what))
+    sec.tables.append(t)
+    sec.numbers[LEVY_KEY] = got
+    sec.notes.append("'ours' is z from the fit of T(L) over every size; 'expected' is 1 + α/2 for Pareto "
+                     "steps and 2 for exponential ones; diff_from_expected_sigma is their difference in "
+                     "the fit's standard errors.")
