@@ -34,6 +34,10 @@ import tempfile
 import time
 from pathlib import Path
 
+# the toy task kind lives with the tests (tests/helpers/toy.py); the workers of the local
+# cluster get this path too (multiprocessing passes sys.path to the processes it spawns)
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+
 log = logging.getLogger("bench_sweep")
 
 
@@ -46,7 +50,7 @@ def _load() -> str:
 
 def _calibrate_spin(seconds: float) -> int:
     """Spin rounds of the toy task that take about ``seconds`` here (single thread)."""
-    from levyglass.experiments.tasks import run_toy
+    from helpers.toy import run_toy
 
     run_toy({"n": 1, "bins": 1, "sleep": 0.0, "spin": 20}, 0, "cal")  # warm up
     t0 = time.perf_counter()
@@ -56,7 +60,8 @@ def _calibrate_spin(seconds: float) -> int:
 
 
 def _cpu_tasks(kind: str, n: int, spin: int):
-    from levyglass.experiments.tasks import toy_task, transmit_task
+    from helpers.toy import toy_task
+    from levyglass.experiments.tasks import transmit_task
 
     if kind == "toy":
         return [toy_task(sample=i, n=1000, spin=spin) for i in range(n)]
@@ -151,7 +156,7 @@ def main(argv=None) -> int:
     for name in ("distributed", "tornado", "bokeh"):  # after importing distributed, which sets them
         logging.getLogger(name).setLevel(logging.ERROR)
 
-    from levyglass.experiments.tasks import toy_task
+    from helpers.toy import toy_task
 
     spin = _calibrate_spin(args.task_seconds) if args.kind == "toy" else 0
     tasks = _cpu_tasks(args.kind, args.tasks, spin)

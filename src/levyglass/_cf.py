@@ -60,13 +60,12 @@ PARAMETERS = {
     "n_tasks": ("1", "tasks summed into this entry"),
     "duration": (LENGTH, "path length each walker walks"),
     "bins": ("1", "histogram bins"),
-    "sleep": ("1", "seconds a toy task sleeps"),
-    "spin": ("1", "busy loops of a toy task"),
 }
 
 #: The accumulators of the store's kinds that are not transport results: kind -> name ->
 #: (units, long_name).  (Transport results describe themselves, see
-#: :mod:`levyglass.transport.results`.)
+#: :mod:`levyglass.transport.results`; a kind added with
+#: :func:`levyglass.experiments.tasks.register_kind` adds its own.)
 KIND_VARIABLES = {
     "geometry": {
         "n": ("1", "disks in the packing"),
@@ -77,13 +76,6 @@ KIND_VARIABLES = {
         "box_area": (LENGTH + "^2", "box area lx ly"),
         "sum_r": (LENGTH, "sum of the disk radii"),
         "sum_r2": (LENGTH + "^2", "sum of the squared disk radii"),
-    },
-    "toy": {
-        "count": ("1", "uniform numbers drawn"),
-        "sum": ("1", "sum of the numbers"),
-        "sum_sq": ("1", "sum of the squared numbers"),
-        "hist": ("1", "numbers per bin of [0, 1)"),
-        "bin": ("1", "bin index"),
     },
 }
 

@@ -25,6 +25,7 @@ from levyglass.experiments.presets import preset_ids
 from levyglass.geometry.packing import Packing, load_packing
 
 from helpers.cli_checks import assert_one_line_error, run_cli
+from helpers.toy import toy_task
 
 # hypothesis also draws string constants of the code under test, the preset ids among them:
 # a text made of valid ids is no bad input
@@ -476,7 +477,7 @@ def _toy_cfg(tmp_path):
 def test_full_disk_leaves_the_store_intact(monkeypatch, tmp_path):
     from levyglass.experiments import store as S
     from levyglass.experiments.store import Store
-    from levyglass.experiments.tasks import execute, tasks_from_config, toy_task
+    from levyglass.experiments.tasks import execute, tasks_from_config
 
     tasks = tasks_from_config({"groups": [{"kind": "toy", "grid": {"n": [10, 20, 30]}}]})
     st_ = Store.open(tmp_path / "s", {"x": 1, "seed": 3}, tasks=tasks)

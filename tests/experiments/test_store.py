@@ -8,6 +8,7 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,10 +16,13 @@ import xarray as xr
 
 from levyglass.experiments.store import Store, config_hash, safe_name
 from levyglass.experiments.tasks import (
-    Task, execute, packing_key, resolve_params, tasks_from_config, toy_task,
-    transmit_task,
+    Task, execute, packing_key, resolve_params, tasks_from_config, transmit_task,
 )
 from levyglass.rng import derive_seed
+
+from helpers.toy import toy_task
+
+TESTS = Path(__file__).resolve().parents[1]
 
 
 def _sha(path) -> str:
@@ -171,12 +175,13 @@ def test_files_are_bit_identical_across_processes_and_time(tmp_path, tasks):
     a = Store.open(tmp_path / "a", {"seed": 7}, tasks=tasks)
     _fill(a, tasks[:1])
     time.sleep(1.1)  # HDF5 object timestamps have one-second resolution
-    code = ("import sys; from levyglass.experiments.store import Store; "
+    code = ("import sys; sys.path.insert(0, sys.argv[2]); from levyglass.experiments.store import Store; "
             "from levyglass.experiments.tasks import *; from levyglass.rng import derive_seed; "
+            "from helpers.toy import toy_task; "
             "ts=[toy_task(sample=s, batch=b) for s in range(3) for b in range(2)]; "
             "st=Store.open(sys.argv[1], {'seed': 7}, tasks=ts); t=ts[0]; s=derive_seed(7, t.key); "
             "st.write(t, execute(t.kind, t.key, t.params, s)[0], seed=s)")
-    subprocess.run([sys.executable, "-c", code, str(tmp_path / "b")], check=True)
+    subprocess.run([sys.executable, "-c", code, str(tmp_path / "b"), str(TESTS)], check=True)
     assert _sha(a.task_path(tasks[0].key)) == _sha(tmp_path / "b" / "tasks" / a.task_path(tasks[0].key).name)
 
 

@@ -20,7 +20,9 @@ import pytest
 from levyglass.cli import main
 from levyglass.experiments.store import Store
 from levyglass.experiments.sweep import SweepError, run_sweep
-from levyglass.experiments.tasks import Task, tasks_from_config, toy_task
+from levyglass.experiments.tasks import Task, tasks_from_config
+
+from helpers.toy import toy_task
 
 distributed = pytest.importorskip("distributed")
 
@@ -174,6 +176,12 @@ def _wait(pred, timeout, what):
         time.sleep(0.05)
 
 
+def _env_with_tests() -> dict:
+    """The environment with tests/ first on PYTHONPATH, for processes that run toy tasks."""
+    tests = str(Path(__file__).resolve().parents[1])
+    return dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (tests, os.environ.get("PYTHONPATH")) if p))
+
+
 KILL_CFG = {"seed": 5, "groups": [{"kind": "toy", "fixed": {"n": 500, "sleep": 0.25}, "samples": 16}]}
 
 
@@ -181,8 +189,10 @@ def test_kill_9_loses_only_tasks_in_flight(client, tmp_path):
     cfgfile = tmp_path / "kill.json"
     cfgfile.write_text(json.dumps(KILL_CFG))
     d = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, "-m", "levyglass.cli", "-q", "sweep", str(cfgfile), "--out", str(d),
-                             "--workers", "2"], start_new_session=True,
+    # the CLI in a process of its own, with the toy kind registered (tests/ on its path)
+    cli = "import sys, helpers.toy; from levyglass.cli import main; sys.exit(main(sys.argv[1:]))"
+    proc = subprocess.Popen([sys.executable, "-c", cli, "-q", "sweep", str(cfgfile), "--out", str(d),
+                             "--workers", "2"], start_new_session=True, env=_env_with_tests(),
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
         _wait(lambda: len(list((d / "tasks").glob("*.nc"))) >= 3 if (d / "tasks").is_dir() else False,
@@ -217,11 +227,13 @@ def test_separate_scheduler_and_two_worker_processes(tmp_path, reference):
     port = _free_port()
     addr = f"tcp://127.0.0.1:{port}"
     procs = [subprocess.Popen([str(bindir / "dask"), "scheduler", "--host", "127.0.0.1", "--port", str(port),
-                               "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+                               "--no-dashboard"], env=_env_with_tests(),  # it unpickles the toy tasks
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:
         for i in range(2):
             procs.append(subprocess.Popen([str(bindir / "dask"), "worker", addr, "--nthreads", "1",
                                            "--no-nanny", "--no-dashboard", "--name", f"w{i}"],
+                                          env=_env_with_tests(),  # they import helpers.toy
                                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         with distributed.Client(addr, timeout=30) as c:  # wait for both, so that both take tasks
             c.wait_for_workers(2, timeout=60)

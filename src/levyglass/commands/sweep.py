@@ -113,7 +113,7 @@ def register(cli, plot) -> None:
 
         CONFIG is {"seed": 1, "groups": [{"kind": "transmit", "grid": {"alpha": [0.5, 1]},
         "fixed": {"r_max": 20, "mfp": 1, "n_rays": 1000}, "samples": 4, "batches": 2}]};
-        kinds: geometry, transmit, spread, toy.  Results go to DIR/tasks/*.nc, one file per
+        kinds: geometry, transmit, spread.  Results go to DIR/tasks/*.nc, one file per
         task; `levyglass status DIR` shows what is done.
         """
         from ..experiments.sweep import SweepError, run_sweep

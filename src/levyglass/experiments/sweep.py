@@ -31,7 +31,7 @@ import time
 
 from ..rng import derive_seed, resolve_seed
 from .store import Store, _canonical, encode_result
-from .tasks import Task, execute, resolve_params
+from .tasks import KINDS, Task, execute, resolve_params
 
 __all__ = ["run_sweep", "connect", "local_cluster", "resolved_config", "SweepError", "CONNECT_TIMEOUT",
            "LOCAL_CLUSTER_CONFIG"]
@@ -207,10 +207,10 @@ def _preferred_workers(todo, workers) -> list:
     return out
 
 
-def _run_one(kind, key, params, seed, stamp):
-    """On a worker: run the task and encode its result file there (so the driver only
-    writes bytes); return ``(netCDF bytes, run-log info)``."""
-    ds, info = execute(kind, key, params, seed)
+def _run_one(kind, key, params, seed, stamp, fn):
+    """On a worker: run the task (``fn``, the kind's function) and encode its result file
+    there (so the driver only writes bytes); return ``(netCDF bytes, run-log info)``."""
+    ds, info = execute(kind, key, params, seed, fn)
     t0 = time.perf_counter()
     data = encode_result(kind, key, params, ds, seed=seed, **stamp)
     info["encode_seconds"] = time.perf_counter() - t0
@@ -308,7 +308,7 @@ def _run(store, tasks, seed, *, client, scheduler, n_workers, progress, worker_t
         log.info("running %d tasks on %d worker(s) at %s", len(todo), n_w, c.scheduler.address)
         by_dask_key = {}
         seeds = {}
-        calls: dict = {}  # preferred worker -> the five argument lists of one client.map
+        calls: dict = {}  # preferred worker -> the six argument lists of one client.map
         prefer = _preferred_workers(todo, sorted(c.scheduler_info().get("workers", {})) if locality else [])
         for t, w in zip(todo, prefer):
             s = derive_seed(seed, t.key)
@@ -316,14 +316,15 @@ def _run(store, tasks, seed, *, client, scheduler, n_workers, progress, worker_t
             # the config hash in the Dask key keeps two sweeps on one cluster apart
             dk = f"levyglass-{tag}-{t.key}"
             by_dask_key[dk] = t
-            args = calls.setdefault(w, ([], [], [], [], []))
-            for lst, v in zip(args, (t.kind, t.key, resolve_params(t, seed), s, dk)):
+            args = calls.setdefault(w, ([], [], [], [], [], []))
+            for lst, v in zip(args, (t.kind, t.key, resolve_params(t, seed), s, dk, KINDS[t.kind])):
                 lst.append(v)
         stamp = {"root_seed": seed, "config_hash": store.hash}
         futures = []
         for w, args in calls.items():
             where = {} if w is None else {"workers": [w], "allow_other_workers": True}
-            futures += c.map(_run_one, *args[:4], [stamp] * len(args[0]), key=args[4], pure=False, **where)
+            futures += c.map(_run_one, *args[:4], [stamp] * len(args[0]), args[5], key=args[4], pure=False,
+                             **where)
         from distributed import as_completed
         from tqdm.auto import tqdm
 

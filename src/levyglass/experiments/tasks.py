@@ -64,7 +64,6 @@ __all__ = [
     "make_key",
     "packing_key",
     "resolve_params",
-    "toy_task",
     "geometry_task",
     "transmit_task",
     "spread_task",
@@ -87,7 +86,8 @@ class Task:
     Attributes
     ----------
     kind : str
-        A key of :data:`KINDS` (``"geometry"``, ``"transmit"``, ``"spread"``, ``"toy"``).
+        A key of :data:`KINDS` (``"geometry"``, ``"transmit"``, ``"spread"``, or a kind
+        added with :func:`register_kind`).
     key : str
         Stable, human-readable and unique within a sweep, e.g.
         ``"transmit/alpha=1/r_max=50/mfp=1/n_rays=10000/sample=3/batch=0"``.  The key fixes
@@ -212,19 +212,6 @@ def _check_index(name, v):
     return check_int(name, v, lo=0)
 
 
-def toy_task(*, sample: int, n: int = 1000, bins: int = 8, sleep: float = 0.0, spin: int = 0,
-             batch: int = 0) -> Task:
-    """A cheap task for tests and overhead benchmarks: ``n`` uniform draws summarised as
-    count, sum, sum of squares and a ``bins``-bin histogram.  ``sleep`` seconds of idle
-    time and ``spin`` rounds of CPU work can be added (neither changes the result)."""
-    from .._validation import check_int, check_real
-
-    params = {"n": check_int("n", n, lo=1), "bins": check_int("bins", bins, lo=1),
-              "sleep": check_real("sleep", sleep, lo=0.0), "spin": check_int("spin", spin, lo=0),
-              "sample": _check_index("sample", sample), "batch": _check_index("batch", batch)}
-    return Task("toy", make_key("toy", {"n": n, "bins": bins, "sample": sample, "batch": batch}), params)
-
-
 def geometry_task(pack: dict, *, sample: int) -> Task:
     """Pack one sample and record its statistics (see :func:`run_geometry`)."""
     pack = check_pack(pack)
@@ -312,7 +299,8 @@ def _build(gi, builder, pack, kw):
     return builder(pack, **kw) if takes_pack else builder(**kw)
 
 
-_BUILDERS = {"toy": toy_task, "geometry": geometry_task, "transmit": transmit_task, "spread": spread_task}
+#: kind -> the function that makes one of its tasks from a sweep group's parameters
+_BUILDERS = {"geometry": geometry_task, "transmit": transmit_task, "spread": spread_task}
 
 
 def tasks_from_config(config: dict) -> list[Task]:
@@ -382,12 +370,14 @@ def _expand_group(gi, g, kind, grid, fixed, samples, batches, tasks, seen):
     """Append the tasks of group ``gi`` to ``tasks`` (keys in ``seen`` must not repeat)."""
     names = list(grid)
     pack_names = set(_pack_names())
+    builder = _BUILDERS[kind]
+    takes_pack = "pack" in inspect.signature(builder).parameters
     for combo in itertools.product(*(grid[k] for k in names)):
         p = {**fixed, **dict(zip(names, combo))}
         for s in range(samples):
             for b in range(batches if kind != "geometry" else 1):
-                if kind == "toy":
-                    t = _build(gi, toy_task, {}, dict(sample=s, batch=b, **p))
+                if not takes_pack:  # a kind without a packing: every parameter is its own
+                    t = _build(gi, builder, {}, dict(sample=s, batch=b, **p))
                 else:
                     pk = {k: v for k, v in p.items() if k in pack_names}
                     rest = {k: v for k, v in p.items() if k not in pack_names}
@@ -397,7 +387,7 @@ def _expand_group(gi, g, kind, grid, fixed, samples, batches, tasks, seen):
                                              f"not {sorted(rest)}")
                         t = geometry_task(pk, sample=s)
                     else:
-                        t = _build(gi, _BUILDERS[kind], pk, dict(sample=s, batch=b, **rest))
+                        t = _build(gi, builder, pk, dict(sample=s, batch=b, **rest))
                 if t.key in seen:
                     raise ValueError(f"task key {t.key} occurs twice in the configuration")
                 seen.add(t.key)
@@ -429,28 +419,6 @@ def cached_packing(pack: dict, packing_seed: int):
     before = _cached_packing.cache_info().misses
     p = _cached_packing(json.dumps(pack, sort_keys=True), int(packing_seed))
     return p, _cached_packing.cache_info().misses > before
-
-
-def run_toy(params: dict, seed: int, key: str):
-    """The ``toy`` kind: see :func:`toy_task`."""
-    rng = np.random.default_rng(seed)
-    if params.get("sleep"):
-        time.sleep(params["sleep"])
-    acc = 0.0
-    if params.get("spin"):
-        a = np.random.default_rng(0).random(20_000)
-        for _ in range(params["spin"]):
-            acc += float(np.sort(a)[0])
-    u = rng.random(params["n"])
-    import xarray as xr
-
-    hist, _ = np.histogram(u, bins=params["bins"], range=(0.0, 1.0))
-    return xr.Dataset({
-        "count": ((), np.int64(u.size)),
-        "sum": ((), np.float64(u.sum())),
-        "sum_sq": ((), np.float64((u * u).sum())),
-        "hist": (("bin",), hist.astype(np.int64)),
-    })
 
 
 def run_geometry(params: dict, seed: int, key: str):
@@ -554,18 +522,43 @@ def run_spread(params: dict, seed: int, key: str):
 
 
 #: kind -> fn(params, seed, key) -> Dataset or (Dataset, info)
-KINDS = {"toy": run_toy, "geometry": run_geometry, "transmit": run_transmit, "spread": run_spread}
+KINDS = {"geometry": run_geometry, "transmit": run_transmit, "spread": run_spread}
 
 
-def register_kind(name: str, fn) -> None:
-    """Add a task kind (the function must be importable on the workers)."""
-    if not callable(fn):
-        raise ValueError("fn must be callable")
+def register_kind(name: str, fn, *, builder=None, variables: dict | None = None) -> None:
+    """Add a task kind.
+
+    Parameters
+    ----------
+    name : str
+        The kind's name (``Task.kind``, the first part of its keys).
+    fn : callable
+        ``fn(params, seed, key) -> Dataset`` or ``(Dataset, info)``: runs one task.  It must
+        be importable where the sweep runs (a module-level function; on a cluster of your
+        own, on the scheduler and the workers): a sweep sends it by reference, so a worker
+        imports its module, which may register the kind there too.
+    builder : callable, optional
+        Makes one task from a sweep group's parameters (keywords, ``sample`` and ``batch``
+        among them), so that sweep files can name the kind.
+    variables : dict, optional
+        ``name -> (units, long_name)`` of the kind's result variables (CF, :mod:`levyglass._cf`).
+    """
+    if not callable(fn) or (builder is not None and not callable(builder)):
+        raise ValueError("fn and builder must be callable")
     KINDS[name] = fn
+    if builder is not None:
+        _BUILDERS[name] = builder
+    if variables is not None:
+        from .._cf import KIND_VARIABLES
+
+        KIND_VARIABLES[name] = dict(variables)
 
 
-def execute(kind: str, key: str, params: dict, seed: int):
+def execute(kind: str, key: str, params: dict, seed: int, fn=None):
     """Run one task where it lands (a Dask worker); return ``(Dataset, info)``.
+
+    ``fn`` is the kind's function (default ``KINDS[kind]``); a sweep passes it along, so that
+    kinds registered in the driver's process run on workers that never registered them.
 
     ``info`` holds wall and CPU time, host, process id and the Dask worker's address: it
     is for the run log only.
@@ -579,7 +572,7 @@ def execute(kind: str, key: str, params: dict, seed: int):
     t0 = time.perf_counter()
     c0 = time.process_time()
     h0 = time.thread_time()
-    out = KINDS[kind](params, seed, key)
+    out = (KINDS[kind] if fn is None else fn)(params, seed, key)
     ds, info = out if isinstance(out, tuple) else (out, {})
     info = dict(info)
     info["seconds"] = time.perf_counter() - t0
