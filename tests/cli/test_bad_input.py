@@ -55,7 +55,7 @@ def test_huge_pack_is_refused_at_once():
 def test_memory_limit_names_estimate_and_limit(monkeypatch):
     # a packing that fits the kernels' ids but not a 1 GB limit: the message gives both
     from levyglass.geometry.budget import _fmt, pack_bytes
-    from levyglass.geometry.placement import n_for_coverage
+    from levyglass.geometry.radii import n_for_coverage
 
     monkeypatch.setenv("LEVYGLASS_MEMORY_LIMIT", "1e9")
     lx = 6.0 * 1500
@@ -68,7 +68,7 @@ def test_memory_limit_names_estimate_and_limit(monkeypatch):
 
 
 def test_paper_sizes_pass_the_budget():
-    from levyglass.geometry.packing import resolve_pack_params
+    from levyglass.geometry.params import resolve_pack_params
 
     # r_max up to 1500 at maximal filling, 2000 at fixed filling, both strategies
     for alpha in (0.1, 1.0, 1.8, 2.8):

@@ -197,7 +197,7 @@ def _choices(name, flag):
 def test_enumerations_are_choices_of_the_library_constants(capsys):
     from levyglass.experiments.presets import SCALES
     from levyglass.geometry.importing import FORMATS
-    from levyglass.geometry.packing import BOUNDARIES, METHODS, STRATEGIES
+    from levyglass.geometry.params import BOUNDARIES, METHODS, STRATEGIES
     from levyglass.transport.observables import INJECTIONS
 
     table = {("pack", "--boundary"): BOUNDARIES, ("pack", "--method"): METHODS,

@@ -9,7 +9,7 @@ import pytest
 
 from levyglass.cli import main
 from levyglass.geometry.packing import Packing
-from levyglass.transport.observables import Transmission
+from levyglass.transport.results import Transmission
 
 from helpers.cli_checks import assert_one_line_error, run_cli
 from helpers.naive import rejection_packing

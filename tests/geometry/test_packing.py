@@ -15,7 +15,8 @@ from scipy import stats
 from scipy.spatial import cKDTree
 
 from levyglass.cli import main
-from levyglass.geometry.packing import OVERLAP_TOL, Packing, load_packing, pack
+from levyglass.geometry.packing import Packing, load_packing, pack
+from levyglass.geometry.params import OVERLAP_TOL
 from levyglass.geometry.placement import place_radii
 from levyglass.geometry.radii import radii
 

@@ -16,7 +16,7 @@ from levyglass.geometry.placement import rooms as P_rooms
 from levyglass.geometry.placement import state as P_state
 from levyglass.geometry.placement import tuning as P_tuning
 from levyglass.geometry import index as P_index
-from levyglass.geometry.packing import OVERLAP_TOL
+from levyglass.geometry.params import OVERLAP_TOL
 from levyglass.geometry.radii import radii
 from levyglass.rng import next_double, stream_states
 from scipy.spatial import cKDTree

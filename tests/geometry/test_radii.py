@@ -5,8 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from levyglass.geometry.placement import n_for_coverage, sum_r2
-from levyglass.geometry.radii import radii
+from levyglass.geometry.radii import n_for_coverage, radii, sum_r2
 
 
 def eq1(n, r_max, alpha):

@@ -10,7 +10,7 @@ from scipy.spatial import cKDTree
 from scipy.stats import ks_2samp
 
 from levyglass.geometry import placement as P
-from levyglass.geometry.packing import OVERLAP_TOL
+from levyglass.geometry.params import OVERLAP_TOL
 from levyglass.geometry.radii import radii
 
 
