@@ -112,6 +112,16 @@ def test_reproduce_set_is_checked(capsys, item, words):
     assert out == ""
 
 
+@pytest.mark.parametrize("item", ["rays=1e30", "rays_small_mfp=1e30", "walkers=1e30"])
+def test_reproduce_refuses_huge_counts_before_building_tasks(capsys, item):
+    """Tallies that cannot fit memory are refused at once, not after the scale's geometry
+    tasks are built (minutes at quick scale on a busy host)."""
+    t0 = time.perf_counter()
+    rc, out, err = run_cli(capsys, "reproduce", "--set", item, "--show-config")
+    assert_one_line_error(rc, err, item.split("=")[0], "too large")
+    assert time.perf_counter() - t0 < 10.0 and out == ""
+
+
 def test_reproduce_set_takes_json_lists(capsys):
     rc, out, err = run_cli(capsys, "reproduce", "--set", "r_max=[10,20]", "--only", "fig:ff",
                            "--show-config")

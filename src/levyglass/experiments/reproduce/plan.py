@@ -28,8 +28,21 @@ def _series_tasks(s: Series, scale: Scale):
     return out
 
 
+def _check_counts(scale: Scale) -> None:
+    """Refuse at once the rays and walkers of a task (a batch) whose tallies cannot fit
+    memory, naming the scale's field: the tasks would refuse them too, but only after the
+    geometry tasks before them were built, which at a large scale takes minutes."""
+    from ...transport.observables import check_run_size
+
+    for name in ("rays", "rays_small_mfp"):
+        check_run_size(max(1, getattr(scale, name) // scale.batches), name=name)
+    check_run_size(max(1, scale.walkers // scale.batches), walkers=True,
+                   n_times=len(log_times(scale.spread_t_max)), name="walkers")
+
+
 def build_tasks(ids, scale: Scale, alpha=None):
     """Unique tasks of the presets ``ids`` at ``scale``, most expensive first."""
+    _check_counts(scale)
     tasks = {}
     for pid in ids:
         for s in get_preset(pid).series(scale, alpha=alpha):
