@@ -25,6 +25,7 @@ from levyglass.experiments.presets import preset_ids
 from levyglass.geometry.packing import Packing, load_packing
 
 from helpers.cli_checks import assert_one_line_error, run_cli
+from helpers.toy import toy_task
 
 # hypothesis also draws string constants of the code under test, the preset ids among them:
 # a text made of valid ids is no bad input
@@ -109,6 +110,16 @@ def test_reproduce_set_is_checked(capsys, item, words):
     rc, out, err = run_cli(capsys, "reproduce", "--set", item, "--show-config")
     assert_one_line_error(rc, err, *words)
     assert out == ""
+
+
+@pytest.mark.parametrize("item", ["rays=1e30", "rays_small_mfp=1e30", "walkers=1e30"])
+def test_reproduce_refuses_huge_counts_before_building_tasks(capsys, item):
+    """Tallies that cannot fit memory are refused at once, not after the scale's geometry
+    tasks are built (minutes at quick scale on a busy host)."""
+    t0 = time.perf_counter()
+    rc, out, err = run_cli(capsys, "reproduce", "--set", item, "--show-config")
+    assert_one_line_error(rc, err, item.split("=")[0], "too large")
+    assert time.perf_counter() - t0 < 10.0 and out == ""
 
 
 def test_reproduce_set_takes_json_lists(capsys):
@@ -476,7 +487,7 @@ def _toy_cfg(tmp_path):
 def test_full_disk_leaves_the_store_intact(monkeypatch, tmp_path):
     from levyglass.experiments import store as S
     from levyglass.experiments.store import Store
-    from levyglass.experiments.tasks import execute, tasks_from_config, toy_task
+    from levyglass.experiments.tasks import execute, tasks_from_config
 
     tasks = tasks_from_config({"groups": [{"kind": "toy", "grid": {"n": [10, 20, 30]}}]})
     st_ = Store.open(tmp_path / "s", {"x": 1, "seed": 3}, tasks=tasks)
