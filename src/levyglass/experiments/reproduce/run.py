@@ -96,10 +96,21 @@ def reproduce(scale="quick", *, only=None, out="results", seed=None, client=None
     keys = {t.key for t in tasks}
     own = set()
     if (store_dir / "config.json").is_file():  # a rerun: what the store holds is not run again
-        from ..store import Store
+        from ..store import Store, config_hash
+        from ..sweep import resolved_config
 
         try:
-            own = Store.load(store_dir).done_keys() & keys
+            st = Store.load(store_dir)
+            if st.hash != config_hash(resolved_config(tasks, cfg, seed)):
+                # the same tasks under another configuration (a scale field that does not
+                # change them, such as its preset list): that store is an earlier one, read
+                # below, and this run writes beside it
+                store_dir = store_dir.with_name(
+                    f"{store_dir.name}-{config_hash(resolved_config(tasks, cfg, seed))[:6]}")
+                if (store_dir / "config.json").is_file():
+                    own = Store.load(store_dir).done_keys() & keys
+            else:
+                own = st.done_keys() & keys
         except ValueError:
             own = set()
     # tasks that stores of earlier reproductions (other preset lists) hold are read there
