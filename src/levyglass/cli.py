@@ -45,6 +45,13 @@ def cli(ctx, verbose, quiet):
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
     ctx.ensure_object(dict)
     ctx.obj["quiet"] = quiet
+    import warnings
+
+    def _one_line(message, category, filename, lineno, file=None, line=None):
+        # a warning is one line on stderr, as errors are (no source line, no path)
+        sys.stderr.write(f"levyglass: warning: {message}\n")
+
+    warnings.showwarning = _one_line
     ctx.obj["verbose"] = verbose
     from ._warmup import announce_compiles
 

@@ -580,3 +580,27 @@ def test_papers_rule_packing_fails_at_alpha_02():
     free = _phi_slopes("free", [10, 20, 40, 80, 160])
     assert abs(free[-1] - free[0]) < 0.1, free         # no flattening: -0.66 ... -0.63
     assert trials[-1] > free[-1] + 0.2
+
+
+def test_a_fixed_filling_that_cannot_be_reached_says_so():
+    import warnings
+
+    from levyglass.geometry.packing import FILL_SHORTFALL, FillNotReached
+
+    with pytest.warns(FillNotReached, match=r"requested f = 0.999, reached 0\.\d+: \d+ disks found no room"):
+        p = pack(1.0, 20.0, fill=0.999, seed=1)
+    assert p.filling_fraction < 0.999 - FILL_SHORTFALL
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FillNotReached)
+        q = pack(1.0, 20.0, fill=0.5, seed=1)  # reachable: no word
+    assert q.filling_fraction >= 0.5 - FILL_SHORTFALL
+
+
+def test_the_cli_warns_in_one_line(capsys, tmp_path):
+    from helpers.cli_checks import run_cli
+
+    rc, out, err = run_cli(capsys, "pack", "--alpha", 1, "--r-max", 20, "--fill", 0.999, "--seed", 1,
+                           "-o", tmp_path / "p.h5")
+    assert rc == 0
+    lines = [ln for ln in err.splitlines() if "warning" in ln]
+    assert len(lines) == 1 and lines[0].startswith("levyglass: warning: fill: requested f = 0.999")

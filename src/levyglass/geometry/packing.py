@@ -510,7 +510,25 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
     x, y, r, stats = place(p, seed, cell=cell, progress=progress)
     token = _BUILT_BY_PACK.set(True)  # the kernels place no overlapping disks: no re-check
     try:
-        return Packing.from_arrays(x, y, r, p.lx, p.ly, p.boundary, params=p.to_dict(), seed=seed,
-                                   stats=stats)
+        out = Packing.from_arrays(x, y, r, p.lx, p.ly, p.boundary, params=p.to_dict(), seed=seed,
+                                  stats=stats)
     finally:
         _BUILT_BY_PACK.reset(token)
+    if p.fill is not None and out.filling_fraction < p.fill - FILL_SHORTFALL:
+        import warnings
+
+        warnings.warn(f"fill: requested f = {p.fill:g}, reached {out.filling_fraction:.4f}: "
+                      f"{int(stats.get('skipped', 0))} disks found no room under the paper's rule",
+                      FillNotReached, stacklevel=2)
+    return out
+
+
+#: How far below the requested fixed filling a packing may end before :func:`pack` warns
+#: (:class:`FillNotReached`): the last disks that find no room are the smallest, so a
+#: reachable f is met to within a few 1e-4.
+FILL_SHORTFALL = 0.005
+
+
+class FillNotReached(UserWarning):
+    """A fixed filling (``pack(..., fill=f)``) that the packing could not reach: the
+    message gives the requested and reached f and the disks skipped."""
