@@ -75,6 +75,8 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
     paper = SCALES["paper"]
     out = []
     tabs = [t for s in sections for t in s.tables if t.id.startswith("tab:z")]
+    if any(t.id == "tab:z_d2r" for t in tabs):  # fig:T_L_scale's column repeats its R_S = 6 entries
+        tabs = [t for t in tabs if t.id != "tab:z_d2r (R_S = 6 column)"]
     big = []
     for t in tabs:
         for r in t.rows:

@@ -13,6 +13,7 @@ from ...presets import Series
 from ._common import (_T_dataset, _break_point, _fit_z, _large_lo, _large_note, _table_z,
                       _transmit_series_of, _zdict, geometry_series_dataset, transmission_series_panel)
 from .geometry import _alpha_exp_and_eff
+from ..contents import Table
 from ..output import _fig, _slug, _subplots
 
 
@@ -74,6 +75,19 @@ def analyse_T_L_scale(sec, res, scale, out, alpha):
 
     sec.data["z_alpha"] = xr.Dataset({"z": ("alpha", z), "z_err": ("alpha", ze)}, coords={"alpha": a})
     sec.numbers["z(alpha)"] = {f"{x:g}": [float(y), float(e)] for x, y, e in zip(a, z, ze)}
+    # beside the paper's R_S = 6 column of tab:z_d2r: the whole-range fit and z(L) of the
+    # largest window of four sizes
+    from ....fitting.fits import z_windows
+    from ...presets import PAPER_TABLES
+
+    paper = PAPER_TABLES["tab:z_d2r"]
+    t = Table("tab:z_d2r (R_S = 6 column)", "z at maximal filling, R_S = 6, lambda = 1")
+    for s, (fr, ser) in zs.items():
+        w = z_windows(ser["L"], ser["T"], ser["T_err"], width=min(4, len(ser["L"])), step=1)
+        t.add({"alpha": s.alpha, "rs": s.rs, "mfp": s.mfp}, paper.get((s.alpha, 6.0)), fr.z, fr.z_err,
+              L_min=float(ser["L"][0]), L_max=float(ser["L"][-1]), z_last_window=float(w.z[-1]),
+              z_last_window_err=float(w.z_err[-1]), last_window_L_mid=float(w.L_mid[-1]))
+    sec.tables.append(t)
 
 
 def analyse_z_L(sec, res, scale, out, alpha, fill=False):
