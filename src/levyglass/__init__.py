@@ -69,6 +69,12 @@ def __getattr__(name):
         raise AttributeError(f"module 'levyglass' has no attribute {name!r}")
     value = getattr(importlib.import_module(mod), name)
     globals()[name] = value
+    if callable(value):
+        # the first call that compiles a kernel says so on stderr, once, in Python as on
+        # the command line (nothing when every kernel loads from the cache)
+        from ._warmup import announce_compiles
+
+        announce_compiles()
     return value
 
 

@@ -36,8 +36,9 @@ def announce_compiles(stream=None) -> None:
         def on_start(self, ev):
             if not self.said:
                 self.said = True
-                print(f"levyglass: compiling the numba kernels on first use (about {COMPILE_MINUTES} "
-                      "min, once; `make` set-up or `python -m levyglass._warmup` does it ahead)",
+                print("levyglass: compiling the numba kernels this call needs (once, then cached: "
+                      f"seconds to a minute each, about {COMPILE_MINUTES} min for all of them; `make` "
+                      "set-up or `python -m levyglass._warmup` compiles them ahead)",
                       file=stream or sys.stderr, flush=True)
 
         def on_end(self, ev):

@@ -33,9 +33,39 @@ def test_a_compile_is_announced_once(monkeypatch, tmp_path):
 
 def test_cached_kernels_and_bad_input_say_nothing(tmp_path, capsys):
     _warmup.warm_up()                                 # everything compiled and cached
+    capsys.readouterr()                               # (the warm-up itself may have said so)
     assert main(["pack", "--alpha", "1", "--r-max", "3", "--rs", "4", "--aspect", "2", "--seed", "1",
                  "-o", str(tmp_path / "p.h5")]) == 0
     assert "compiling" not in capsys.readouterr().err
     assert main(["pack", "--alpha", "-1", "--r-max", "3", "-o", str(tmp_path / "q.h5")]) == 2
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "compiling" not in err
+
+
+def test_the_python_api_announces_a_compile_once(capsys):
+    """Reaching a function of the public API registers the compile notice: the first kernel
+    compiled in the process after that is announced on stderr, once, with the estimate."""
+    import numba
+
+    import levyglass as lg
+
+    from levyglass import _warmup
+
+    lg.transmit  # noqa: B018 - the lazy attribute registers the announcer
+    assert _warmup._announcer is not None
+    _warmup._announcer.said = False  # as in a fresh process
+    capsys.readouterr()
+
+    @numba.njit(cache=False)
+    def _fresh(x):  # a kernel this process has never compiled
+        return x * 3.5 + 1.25
+
+    @numba.njit(cache=False)
+    def _fresh2(x):
+        return x * 1.5 - 2.0
+
+    _fresh(2.0)
+    _fresh2(3.0)
+    err = capsys.readouterr().err
+    assert err.count("levyglass: compiling the numba kernels this call needs") == 1
+    assert "min for all of them" in err

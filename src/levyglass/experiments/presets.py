@@ -539,7 +539,8 @@ _EXTENSIONS += [
            "Not in the paper: T(L) of the glass (maximal filling, R_S = 6, lambda = 1) and of an "
            "annealed walk whose steps are drawn independently from the glass's own measured step "
            "law, for 0.4 <= alpha <= 1.8; z_quenched and z_annealed against alpha beside 1 + alpha/2 "
-           "and 2/(2 - alpha_exp); the time-resolved transmission of both.", "annealed",
+           "and 2/(2 - alpha_eff) (eq. VA_dlog, and measured as alpha_exp); the time-resolved "
+           "transmission of both.", "annealed",
            spec={"alpha_series": True, "kinds": ("transmit", "annealed", "geometry")}),
 ]
 

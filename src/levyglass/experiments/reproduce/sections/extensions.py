@@ -166,30 +166,35 @@ def analyse_pinned(sec, res, scale, out, alpha):
 def analyse_annealed(sec, res, scale, out, alpha):
     """ext:annealed: T(L) of the glass and of its annealed walk (independent steps from the
     glass's own measured step law, the same slab and injection), z_quenched and z_annealed
-    against alpha beside 1 + alpha/2 (independent Pareto steps) and 2/(2 - alpha_exp) (the
-    paper's ansatz on the measured alpha_exp), and the time-resolved transmission of both
+    against alpha beside 1 + alpha/2 (independent Pareto steps) and the paper's ansatz
+    2/(2 - alpha_eff), with alpha_eff from eq. VA_dlog over the slabs' sizes and measured
+    (alpha_exp), and the time-resolved transmission of both
     at the largest slab."""
     from ....fitting.scaling import z_ansatz
-    from ....geometry.measures import fit_alpha_exp
+    from ....geometry.measures import alpha_eff_window, fit_alpha_exp
 
     ser_all = sec.preset.series(scale, alpha)
     glass = sorted((s for s in ser_all if s.kind == "transmit"), key=lambda s: s.alpha)
     fig, axes = _subplots(3, 3, size=(4.6, 3.6))
     t = Table(sec.preset.id, sec.preset.title)
-    A, ZQ, ZQE, ZA, ZAE, AX = [], [], [], [], [], []
+    A, ZQ, ZQE, ZA, ZAE, AX, AE = [], [], [], [], [], [], []
     for j, s in enumerate(glass):
         sa = Series(**{**s.__dict__, "kind": "annealed"})
         sq, sn = res.T_series(s), res.T_series(sa)
         fq, fa = _fit_z(sq), _fit_z(sn)
         g = geometry_series_dataset(res, Series(**{**s.__dict__, "kind": "geometry"}), scale)
         ax_fit = fit_alpha_exp(g.L.values, g.phi.values)
+        sizes = s.sizes(scale)
+        ae = float(alpha_eff_window(s.alpha, min(sizes), max(sizes)))  # eq. VA_dlog over the slabs
         col = f"C{j % 10}"
         axes[0].errorbar(sq["L"], sq["T"], sq["T_err"], fmt="o", ms=3, color=col, label=f"α = {s.alpha:g}")
         axes[0].errorbar(sn["L"], sn["T"], sn["T_err"], fmt="s", ms=3, mfc="none", color=col)
         d, de = fa.z - fq.z, float(np.hypot(fa.z_err, fq.z_err))
         t.add({"alpha": s.alpha}, None, fa.z - fq.z, de, z_quenched=fq.z, z_quenched_err=fq.z_err,
               z_annealed=fa.z, z_annealed_err=fa.z_err, one_plus_half_alpha=1 + s.alpha / 2,
-              ansatz_alpha_exp=float(z_ansatz(ax_fit.alpha_exp)), alpha_exp=ax_fit.alpha_exp)
+              ansatz_alpha_exp=float(z_ansatz(ax_fit.alpha_exp)), alpha_exp=ax_fit.alpha_exp,
+              alpha_eff=ae, ansatz_alpha_eff=float(z_ansatz(min(ae, 1.0))))
+        AE.append(ae)
         A.append(s.alpha), ZQ.append(fq.z), ZQE.append(fq.z_err), ZA.append(fa.z), ZAE.append(fa.z_err)
         AX.append(ax_fit.alpha_exp)
         sec.data[f"T_{_slug(s.label())}"] = _T_dataset(sq, s)
@@ -211,6 +216,8 @@ def analyse_annealed(sec, res, scale, out, alpha):
     aa = np.linspace(0.0, 2.0, 100)
     axes[1].plot(aa, 1 + aa / 2, "k:", lw=0.8, label="1 + α/2 (Lévy walk)")
     axes[1].plot(A, z_ansatz(np.minimum(AX, 1.0)), "k^", ms=4, mfc="none", label="2/(2 − α_exp), ansatz")
+    axes[1].plot(A, z_ansatz(np.minimum(np.array(AE), 1.0)), "kv", ms=4, mfc="none",
+                 label="2/(2 − α_eff), ansatz (eq. VA_dlog)")
     axes[1].axhline(2.0, color="gray", lw=0.5)
     axes[1].set(xlabel="α", ylabel="z from T(L) ∝ L^−(z−1)", title="quenched against annealed")
     axes[1].legend(fontsize=6)
