@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from . import emit_json, write_result
-from .options import Count, LazyChoice, out_option, threads_option
+from .options import Count, LazyChoice, out_option, threads_option, seed_option
 
 
 def _law(law, alpha, l_min, mean, steps_file):
@@ -50,7 +50,7 @@ def register(cli, plot):
                   help="Directions isotropic in the plane (2) or on the sphere (3).")
     @click.option("--injection", type=LazyChoice("levyglass.transport.observables:INJECTIONS"),
                   default="isotropic", show_default=True, help="First direction, as for transmit.")
-    @click.option("--seed", type=click.IntRange(min=0), default=None, help="Root seed (default: fresh, recorded).")
+    @seed_option
     @threads_option
     @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
     @out_option(help="Write the result as netCDF (the layout of `levyglass transmit -o`).")

@@ -20,7 +20,7 @@ import click
 import numpy as np
 
 from . import emit_json
-from .options import RS_HELP, Count, LazyChoice, out_option
+from .options import RS_HELP, Count, LazyChoice, out_option, seed_option
 
 _PACKING = "levyglass.geometry.params"  # where the packing parameters' choices live
 
@@ -255,7 +255,7 @@ def register(cli, plot):
                   help="Placement strategy (as in pack) [default: trials].")
     @click.option("--samples", type=Count(min=1), default=1, show_default=True,
                   help="Independent packings per size.")
-    @click.option("--seed", type=int, default=None, help="Root seed (default: fresh, recorded).")
+    @seed_option
     @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
     @out_option(old_output=True, help="Save the series as netCDF (read by `plot geometry`).")
     def geometry_cmd(alpha, r_max, more_r_max, rs, aspect, fill, method, boundary, strategy,

@@ -67,7 +67,8 @@ class Count(click.ParamType):
         return f"Count({self.min}, {self.max})"
 
     def convert(self, value, param, ctx):
-        want = f"must be an integer in {_interval(self.min, self.max)}, got {value!r}"
+        shown = repr(value) if len(str(value)) <= 60 else f"{str(value)[:20]!r}... ({len(str(value))} characters)"
+        want = f"must be an integer in {_interval(self.min, self.max)}, got {shown}"
         if isinstance(value, int) and not isinstance(value, bool):
             v = value
         else:
@@ -239,8 +240,19 @@ def transport_options(f):
     ``spread`` and ``steps``."""
     f = click.option("--mfp", type=float, default=1.0, show_default=True,
                      help="Scattering mean free path lambda (> 0, units of r_min).")(f)
-    f = click.option("--seed", type=int, default=None, help="Root seed (default: fresh, recorded).")(f)
+    f = seed_option(f)
     f = threads_option(f)
     f = click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")(f)
     f = out_option(old_output=True, help="Write the result as netCDF.")(f)
     return f
+
+
+#: ``--seed``: the same type and range on every command (an integer >= 0, at most
+#: 40 digits; ``1e5`` accepted like every count).
+SEED = Count(min=0)
+
+
+def seed_option(f=None, *, help: str = "Root seed (>= 0; default: fresh, recorded)."):
+    """``--seed N``, the one spelling of a root seed on every command."""
+    deco = click.option("--seed", type=SEED, default=None, help=help)
+    return deco if f is None else deco(f)

@@ -11,7 +11,8 @@ from __future__ import annotations
 import click
 
 from . import emit_json
-from .options import RS_HELP, Count, LazyChoice, out_option
+from ..geometry.params import MAX_ATTEMPTS
+from .options import RS_HELP, Count, LazyChoice, out_option, seed_option
 
 _PACKING = "levyglass.geometry.params"  # where the packing parameters' choices live
 
@@ -79,13 +80,13 @@ def register(cli, plot):
                   show_default=True,
                   help="trials: the paper's rule (--attempts uniform trials a disk, then skip); "
                        "free: its saturated limit (a disk is skipped only when no room is left).")
-    @click.option("--attempts", type=Count(min=1), default=10_000, show_default=True,
+    @click.option("--attempts", type=Count(min=1, max=MAX_ATTEMPTS), default=10_000, show_default=True,
                   help="Trials per disk with --strategy trials (the paper does not state its number).")
     @click.option("--n", "n", type=Count(min=1), default=None,
                   help="Number of radii (default: from --coverage).")
     @click.option("--coverage", type=float, default=1.0, show_default=True,
                   help="sum(pi r^2) / (Lx Ly) of the radii when --n is not given.")
-    @click.option("--seed", type=int, default=None, help="Root seed (default: fresh, recorded).")
+    @seed_option
     @out_option(required=True, old_output=True, help="Packing file (HDF5) to write.")
     @click.option("--json", "as_json", is_flag=True,
                   help="Print one JSON object: the packing's physics, its kernel counters under "

@@ -7,7 +7,7 @@ import json
 import click
 
 from . import emit_json, output_dir
-from .options import LazyChoice, out_option
+from .options import LazyChoice, out_option, seed_option
 from .sweep import scheduler_options
 
 
@@ -66,7 +66,7 @@ def register(cli, plot):
     @click.option("--only", multiple=True, metavar="ID", help="Preset id(s) to run (repeat or comma-separate); "
                   "see `levyglass presets`.")
     @out_option(directory=True, help="Output directory [default: results/SCALE].")
-    @click.option("--seed", type=click.IntRange(min=0), default=None, help="Root seed [default: the scale's pinned seed].")
+    @seed_option(help="Root seed (>= 0) [default: the scale's pinned seed].")
     @click.option("--alpha", "alphas", multiple=True, type=float, help="Override every preset's alpha list.")
     @click.option("--set", "sets", multiple=True, metavar="KEY=VALUE", help="Override a scale field (rays, r_max, ...).")
     @click.option("--show-config", is_flag=True, help="Print the resolved configuration and task count, run nothing.")

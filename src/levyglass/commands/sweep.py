@@ -15,7 +15,7 @@ from pathlib import Path
 
 import click
 
-from .options import MAX_PARALLEL, Count, out_option
+from .options import MAX_PARALLEL, Count, out_option, seed_option
 
 __all__ = ["register", "scheduler_options"]
 
@@ -105,8 +105,7 @@ def register(cli, plot) -> None:
     @out_option(required=True, directory=True,
                 help="Store directory (created; rerunning with the same configuration resumes).")
     @scheduler_options
-    @click.option("--seed", type=click.IntRange(min=0), default=None,
-                  help="Root seed (default: the config's \"seed\", else the store's, else fresh).")
+    @seed_option(help="Root seed (>= 0; default: the config's \"seed\", else the store's, else fresh).")
     @click.pass_context
     def sweep_cmd(ctx, config, out, scheduler, workers, seed):
         """Run the sweep described by CONFIG (JSON) into the store -o/--out DIR.

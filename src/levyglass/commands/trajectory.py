@@ -9,7 +9,7 @@ from __future__ import annotations
 import click
 
 from . import load_packing_argument
-from .options import Count, out_option
+from .options import Count, out_option, seed_option
 
 __all__ = ["register"]
 
@@ -21,7 +21,7 @@ def register(cli, plot):
     @click.option("--rays", type=Count(min=1), default=5, show_default=True, help="Number of paths.")
     @click.option("--mfp", type=float, default=1.0, show_default=True,
                   help="Scattering mean free path lambda (> 0, units of r_min).")
-    @click.option("--seed", type=int, default=None, help="Root seed (default: fresh, recorded).")
+    @seed_option
     @click.option("--max-points", type=Count(min=2), default=100_000, show_default=True,
                   help="Points per path at most.")
     @click.option("--no-images", is_flag=True, help="Do not draw periodic copies.")

@@ -138,8 +138,11 @@ class Scale:
         series("r_max_small_mfp", 1.0)
         series("geometry_alphas", 0.0, lo_open=True)
         series("alpha_series", 0.0, lo_open=True)
-        for name in ("rays", "rays_small_mfp", "samples", "batches", "walkers", "attempts"):
+        for name in ("rays", "rays_small_mfp", "samples", "batches", "walkers"):
             check_int(name, getattr(self, name), lo=1)
+        from ..geometry.params import MAX_ATTEMPTS
+
+        check_int("attempts", self.attempts, lo=1, hi=MAX_ATTEMPTS)  # pack's own range
         per_series = int(self.samples) * int(self.batches) * max(len(self.r_max),
                                                                 len(self.r_max_small_mfp))
         if per_series > MAX_SERIES_TASKS:
@@ -208,8 +211,11 @@ SCALES = {
 }
 
 
-def get_scale(name: str = "quick", **overrides) -> Scale:
-    """The named scale with keyword overrides (any :class:`Scale` field)."""
+def get_scale(name: str = "quick", /, **overrides) -> Scale:
+    """The named scale with keyword overrides (any :class:`Scale` field but its name)."""
+    if "name" in overrides:
+        raise ValueError("name: a scale's name is not an override; choose the scale with --scale "
+                         f"({', '.join(SCALES)})")
     name = check_choice("scale", name, tuple(SCALES))
     s = SCALES[name]
     if not overrides:

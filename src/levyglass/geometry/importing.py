@@ -170,8 +170,10 @@ def import_packing(path, *, lx=None, ly=None, boundary=None, fmt=None,
         With ``params = {"imported_from": ..., "format": ...}`` and no seed.
     """
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise ValueError(f"{path}: no such file")
+    if not path.is_file():
+        raise ValueError(f"{path}: not a regular file (a device, FIFO, socket or directory)")
     size = path.stat().st_size
     # parsed text and three float64 columns: a generous bound of the memory the read takes
     check_budget("file", str(path), 8.0 * size, f"reading {size} bytes")

@@ -123,7 +123,14 @@ class PackParams:
 
     def _check_memory(self) -> None:
         n = self.n_radii()
-        name, value = ("n", self.n) if self.n is not None else ("r_max", self.r_max)
+        # the parameter that set the number of radii: n, else a coverage or fill away from
+        # the usual, else r_max
+        if self.n is not None:
+            name, value = "n", self.n
+        elif self.fill is None and self.coverage != 1.0:
+            name, value = "coverage", self.coverage
+        else:
+            name, value = "r_max", self.r_max
         what = (f"a packing of {n:.3g} radii in a {self.lx:.4g} x {self.ly:.4g} box "
                 f"(r_max={self.r_max!r}, rs={self.rs!r}, aspect={self.aspect!r})")
         if n > MAX_DISKS:

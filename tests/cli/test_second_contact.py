@@ -1,0 +1,47 @@
+"""Bad command lines of the second day (issue: second contact, item 3): each gets one line on
+stderr naming the option, exit status 2, no traceback; the same range for the same parameter
+everywhere."""
+
+import pytest
+
+from helpers.cli_checks import assert_one_line_error, run_cli
+
+LONG_SEED = "9" * 5000
+
+
+@pytest.mark.parametrize("argv,words", [
+    (["reproduce", "--show-config", "--set", 'name="paper"'], ["name", "--scale"]),
+    (["pack", "--alpha", "1", "--r-max", "10", "--coverage", "1e12", "-o", "{tmp}/x.h5"], ["--coverage", "too large"]),
+    (["pack", "--alpha", "1", "--r-max", "10", "--seed", LONG_SEED, "-o", "{tmp}/x.h5"], ["--seed", "5000 characters"]),
+    (["import", "/dev/zero", "-o", "{tmp}/y.h5"], ["/dev/zero", "not a regular file"]),
+    (["pack", "--alpha", "1", "--r-max", "10", "--attempts", "0", "-o", "{tmp}/x.h5"], ["--attempts", "[1, 1000000000]"]),
+    (["reproduce", "--show-config", "--set", "attempts=0"], ["attempts", "[1, 1000000000]"]),
+    (["geometry", "--alpha", "1", "--r-max", "10", "--seed", "-3"], ["--seed", "[0, inf]"]),
+])
+def test_one_line_naming_the_option(capsys, tmp_path, argv, words):
+    rc, out, err = run_cli(capsys, *[a.replace("{tmp}", str(tmp_path)) for a in argv])
+    assert_one_line_error(rc, err, *words)
+    assert len(err) < 400  # a huge value is not echoed whole
+    assert not list(tmp_path.iterdir())
+
+
+def test_every_seed_option_is_the_same():
+    import click
+
+    from levyglass.cli import cli
+    from levyglass.commands.options import SEED
+
+    def commands(group, prefix=()):
+        for name, cmd in group.commands.items():
+            if isinstance(cmd, click.Group):
+                yield from commands(cmd, prefix + (name,))
+            else:
+                yield prefix + (name,), cmd
+
+    seen = 0
+    for path, cmd in commands(cli):
+        for p in cmd.params:
+            if "--seed" in getattr(p, "opts", ()):
+                assert p.type is SEED, path
+                seen += 1
+    assert seen >= 8
