@@ -72,7 +72,7 @@ def __getattr__(name):
     if callable(value):
         # the first call that compiles a kernel says so on stderr, once, in Python as on
         # the command line (nothing when every kernel loads from the cache)
-        from ._warmup import announce_compiles
+        from ._jitcache import announce_compiles
 
         announce_compiles()
     return value

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import sys
 from pathlib import Path
 
 from ._files import atomic_write
@@ -100,3 +101,38 @@ def refresh(pkg: Path = _PKG) -> list[Path]:
     except OSError:  # a read-only place: refresh again next time
         pass
     return removed
+
+
+#: About how long compiling every kernel takes on a 2-core machine (minutes).
+COMPILE_MINUTES = 3
+
+
+_announcer = None
+
+
+def announce_compiles(stream=None) -> None:
+    """Say in one line on ``stream`` (stderr) when the process first compiles a kernel.
+
+    A numba listener on its compile event: nothing is said when every kernel loads from
+    the on-disk cache, or when a command stops on bad input before any kernel runs."""
+    global _announcer
+    if _announcer is not None:
+        return
+    from numba.core import event
+
+    class _Announce(event.Listener):
+        said = False
+
+        def on_start(self, ev):
+            if not self.said:
+                self.said = True
+                print("levyglass: compiling the numba kernels this call needs (once, then cached: "
+                      f"seconds to a minute each, about {COMPILE_MINUTES} min for all of them; `make` "
+                      "set-up or `python -m levyglass._warmup` compiles them ahead)",
+                      file=stream or sys.stderr, flush=True)
+
+        def on_end(self, ev):
+            pass
+
+    _announcer = _Announce()
+    event.register("numba:compile", _announcer)

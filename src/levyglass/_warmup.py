@@ -3,7 +3,8 @@
 Why this module exists: the kernels are compiled on first use and cached on disk
 (``cache=True``); compiling them all takes a minute or two, which a newcomer's first command
 would otherwise spend in silence.  ``make run`` / ``make test`` run this module at set-up, and
-the CLI says in one line on stderr when a command compiles (:func:`announce_compiles`).
+the CLI and the public API say in one line on stderr when a call compiles
+(:func:`levyglass._jitcache.announce_compiles`).
 """
 
 from __future__ import annotations
@@ -11,42 +12,9 @@ from __future__ import annotations
 import sys
 import time
 
-__all__ = ["announce_compiles", "warm_up", "COMPILE_MINUTES"]
+from ._jitcache import COMPILE_MINUTES
 
-#: About how long compiling every kernel takes on a 2-core machine (minutes).
-COMPILE_MINUTES = 3
-
-
-_announcer = None
-
-
-def announce_compiles(stream=None) -> None:
-    """Say in one line on ``stream`` (stderr) when the process first compiles a kernel.
-
-    A numba listener on its compile event: nothing is said when every kernel loads from
-    the on-disk cache, or when a command stops on bad input before any kernel runs."""
-    global _announcer
-    if _announcer is not None:
-        return
-    from numba.core import event
-
-    class _Announce(event.Listener):
-        said = False
-
-        def on_start(self, ev):
-            if not self.said:
-                self.said = True
-                print("levyglass: compiling the numba kernels this call needs (once, then cached: "
-                      f"seconds to a minute each, about {COMPILE_MINUTES} min for all of them; `make` "
-                      "set-up or `python -m levyglass._warmup` compiles them ahead)",
-                      file=stream or sys.stderr, flush=True)
-
-        def on_end(self, ev):
-            pass
-
-    _announcer = _Announce()
-    event.register("numba:compile", _announcer)
-
+__all__ = ["warm_up"]
 
 def warm_up() -> float:
     """Run every kernel on tiny inputs (compiling and caching it); return the seconds spent."""

@@ -53,7 +53,7 @@ def cli(ctx, verbose, quiet):
 
     warnings.showwarning = _one_line
     ctx.obj["verbose"] = verbose
-    from ._warmup import announce_compiles
+    from ._jitcache import announce_compiles
 
     announce_compiles()  # one line on stderr if a kernel must be compiled (cold cache)
 

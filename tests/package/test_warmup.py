@@ -3,7 +3,7 @@
 import importlib.util
 import io
 
-from levyglass import _warmup
+from levyglass import _jitcache, _warmup
 from levyglass.cli import main
 
 
@@ -18,8 +18,8 @@ def _fresh_kernel(tmp_path, name):
 
 def test_a_compile_is_announced_once(monkeypatch, tmp_path):
     out = io.StringIO()
-    monkeypatch.setattr(_warmup, "_announcer", None)
-    _warmup.announce_compiles(stream=out)
+    monkeypatch.setattr(_jitcache, "_announcer", None)
+    _jitcache.announce_compiles(stream=out)
     try:
         _fresh_kernel(tmp_path, "fresh_a")(1)
         _fresh_kernel(tmp_path, "fresh_b")(1)
@@ -28,7 +28,7 @@ def test_a_compile_is_announced_once(monkeypatch, tmp_path):
     finally:
         from numba.core import event
 
-        event.unregister("numba:compile", _warmup._announcer)
+        event.unregister("numba:compile", _jitcache._announcer)
 
 
 def test_cached_kernels_and_bad_input_say_nothing(tmp_path, capsys):
@@ -49,11 +49,9 @@ def test_the_python_api_announces_a_compile_once(capsys):
 
     import levyglass as lg
 
-    from levyglass import _warmup
-
     lg.transmit  # noqa: B018 - the lazy attribute registers the announcer
-    assert _warmup._announcer is not None
-    _warmup._announcer.said = False  # as in a fresh process
+    assert _jitcache._announcer is not None
+    _jitcache._announcer.said = False  # as in a fresh process
     capsys.readouterr()
 
     @numba.njit(cache=False)
