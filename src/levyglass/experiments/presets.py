@@ -9,9 +9,9 @@ to draw it lives in :mod:`levyglass.experiments.reproduce`; this module knows no
 Scales
 ------
 ``quick``
-    The whole set in about 13 minutes on a 2-core machine: r_max up to 80
-    (L = R_S r_max up to 480), 10^4 rays per size.  Sizes are a decade below the paper's,
-    and since z(L) grows with L our z come out smaller than the paper's (the report says so).
+    The whole set in about 25 minutes on one core of a 2-core machine (BENCHMARKS.md):
+    r_max up to 80 (L = R_S r_max up to 480), 10^4 rays per size.  Sizes are a decade below
+    the paper's; the headline scale measures what the paper's sizes change.
 ``standard``
     r_max up to 320 (453 for the geometry scans), 10^5 rays, two packing samples per size:
     2,529 tasks, about two hours on a 2-core machine (BENCHMARKS.md).
