@@ -14,7 +14,7 @@ Scales
     the paper's; the headline scale measures what the paper's sizes change.
 ``standard``
     r_max up to 320 (453 for the geometry scans), 10^5 rays, two packing samples per size:
-    2,529 tasks, about two hours on a 2-core machine (BENCHMARKS.md).
+    about two hours on a 2-core machine for the presets of its committed report (BENCHMARKS.md).
 ``paper``
     The paper's own sizes (r_max = 10 ... 1500) and counts (5 10^6 rays): meant for a cluster.
 ``headline``
