@@ -38,6 +38,10 @@ def warm_up() -> float:
 def main() -> int:
     print(f"levyglass: compiling the numba kernels once (about {COMPILE_MINUTES} min) ...",
           file=sys.stderr, flush=True)
+    from . import _jitcache
+
+    _jitcache.announce_compiles()
+    _jitcache._announcer.said = True  # this line above says it already
     secs = warm_up()
     print(f"levyglass: kernels compiled and cached in {secs:.0f} s", file=sys.stderr)
     return 0
