@@ -186,13 +186,13 @@ def write_report(out: Path, sections, scale: Scale, checks, seconds: float, stor
 
     paper = SCALES["paper"]
     lines = [f"# levyglass reproduction of Burioni, Ubaldi & Vezzani — scale `{scale.name}`", "",
+             provenance_line(), "",
              f"levyglass {__version__}; root seed {seed}; {len(sections)} presets; "
              f"{seconds / 60:.1f} min wall time"
              + (f" ({n_run} tasks run, {n_stored} read from the stores of earlier runs)" if n_stored else
                 (f" ({n_run} tasks)" if n_run is not None else ""))
              + "; results " + ("stores " if len(store_dirs) > 1 else "store ")
              + ", ".join(f"`{Path(d).relative_to(out)}`" for d in store_dirs) + ".", "",
-             provenance_line(), "",
              f"Sizes: r_max ∈ {list(scale.r_max)} (L = R_S·r_max), {scale.rays:,} rays per size, "
              f"{scale.samples} packing sample(s) per size. The paper: r_max up to {max(paper.r_max):g}, "
              f"{paper.rays:,} rays.", "",
