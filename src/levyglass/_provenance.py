@@ -54,7 +54,10 @@ def source_commit() -> str | None:
 
 
 def provenance_line() -> str:
-    """One report line: ``Made with: commit <c>; golden digests <fingerprint>``."""
+    """The report's provenance: ``Made with: commit <c>;`` and, on the next line of the same
+    paragraph, ``golden digests <fingerprint>``."""
     c = source_commit() or "unknown (not a git checkout)"
     g = golden_fingerprint() or "unknown (no tests/golden/digests.json beside the package)"
-    return f"{PROVENANCE_PREFIX} commit `{c}`; golden digests `{g}` (SHA-256 of tests/golden/digests.json)."
+    # two lines of one paragraph: the commit alone on its line, so that a reader (or a
+    # script taking the first hash of a line) finds it
+    return f"{PROVENANCE_PREFIX} commit `{c}`;\ngolden digests `{g}` (SHA-256 of tests/golden/digests.json)."

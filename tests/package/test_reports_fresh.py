@@ -43,7 +43,7 @@ def test_fingerprint_follows_the_digests_file(tmp_path):
 @pytest.mark.parametrize("report", [_marked(p) for p in REPORTS])
 def test_committed_report_was_made_with_the_codes_golden_digests(report):
     text = report.read_text()
-    m = re.search(re.escape(PROVENANCE_PREFIX) + r" commit `([^`]+)`; golden digests `([0-9a-f]{16})`", text)
+    m = re.search(re.escape(PROVENANCE_PREFIX) + r" commit `([^`]+)`;\s+golden digests `([0-9a-f]{16})`", text)
     assert m, f"{report} names no golden digests: rebuild it (levyglass reproduce)"
     assert m.group(2) == golden_fingerprint(), (
         f"{report} was made with golden digests {m.group(2)}, the code's are {golden_fingerprint()}: "
