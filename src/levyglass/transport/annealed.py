@@ -43,7 +43,7 @@ from .kernels import (C_LOST, C_NCOUNT, C_REFLECTED, C_SCATTER, C_STEPS, C_TRANS
                       F_STEP_SUM, F_STEP_SUM2, F_TIME_R, F_TIME_T, _logbin, _u01, _xo)
 from .observables import (INJECTIONS, MAX_STEPS, RAY_CHUNK, STEP_RANGE, TIME_RANGE, _check_injection,
                           _check_memory, _chunk_bytes, _chunks, _log_bins, _log_edges, _rows, _run,
-                          _workers)
+                          _slab_result, _workers)
 from .plane import _inject, _iso
 from .records import INJ_LAMBERTIAN, INJ_NORMAL
 from .results import StepLengths, Transmission
@@ -322,23 +322,7 @@ def annealed(lx, n_rays, law, *, dim=2, injection="isotropic", seed=None, worker
                        counts[i], fsums[i], th_t[i], th_r[i], lh[i])
 
     _run(fn, nch, workers, sizes, "walkers" if progress else None)
-    c = counts.sum(axis=0)
-    f = np.zeros(F_NSUM)
-    for i in range(nch):  # fixed order
-        f += fsums[i]
-    tt = th_t.sum(axis=0)
-    tr = th_r.sum(axis=0)
-    lt = lh.sum(axis=0)
     params = dict(walk="annealed", lx=lx, dim=dim, injection=injection, max_steps=max_steps,
                   key=key if isinstance(key, str) else repr(key), chunk=RAY_CHUNK, **law.describe())
-    return Transmission(
-        n_rays=n_rays, transmitted=int(c[C_TRANSMITTED]), reflected=int(c[C_REFLECTED]),
-        lost=int(c[C_LOST]), scatterings=int(c[C_SCATTER]), crossings=0,
-        time_edges=tedges, time_hist_transmitted=tt[1:-1].copy(), time_hist_reflected=tr[1:-1].copy(),
-        time_underflow=np.array([tt[0], tr[0]], dtype=np.int64),
-        time_overflow=np.array([tt[-1], tr[-1]], dtype=np.int64),
-        time_sum_transmitted=float(f[F_TIME_T]), time_sum_reflected=float(f[F_TIME_R]),
-        step_edges=ledges, step_hist=lt[1:-1].copy(), step_underflow=int(lt[0]),
-        step_overflow=int(lt[-1]), step_count=int(c[C_STEPS]),
-        step_sum=float(f[F_STEP_SUM]), step_sum2=float(f[F_STEP_SUM2]),
-        mfp=float("nan") if law.mfp is None else float(law.mfp), seed=seed, params=params)
+    return _slab_result(n_rays, counts, fsums, th_t, th_r, lh, tedges, ledges,
+                        float("nan") if law.mfp is None else float(law.mfp), seed, params)

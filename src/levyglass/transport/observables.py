@@ -381,16 +381,29 @@ def _transmit(packing, n_rays, mfp, seed, workers, injection, max_steps, tedges,
                                    step_hist[i]))
 
     _run(fn, nch, workers, sizes, "rays" if progress else None)
+    params = dict(injection=injection, max_steps=max_steps, max_cross=MAX_CROSS, key=key,
+                  chunk=RAY_CHUNK, **_packing_params(packing))
+    res = _slab_result(n_rays, counts, sums, time_transmitted, time_reflected, step_hist, tedges,
+                       ledges, mfp, seed, params)
+    if res.lost:
+        log.warning("transmit: %d of %d rays lost (max_steps=%d or stuck); they count as "
+                    "neither transmitted nor reflected", res.lost, n_rays, max_steps)
+    return res
+
+
+def _slab_result(n_rays, counts, sums, time_transmitted, time_reflected, step_hist, tedges, ledges,
+                 mfp, seed, params) -> Transmission:
+    """The :class:`Transmission` of per-chunk slab tallies (rows of ``counts`` by the ``C_*``
+    slots, ``sums`` by ``F_*``, histograms with under- and overflow bins), reduced in chunk
+    order: the one reduction of :func:`transmit` and :func:`levyglass.annealed`."""
     c = counts.sum(axis=0)
     f = np.zeros(F_NSUM)
-    for i in range(nch):  # fixed order
-        f += sums[i]
+    for row in sums:  # fixed order
+        f += row
     tt = time_transmitted.sum(axis=0)
     tr = time_reflected.sum(axis=0)
     lt = step_hist.sum(axis=0)
-    params = dict(injection=injection, max_steps=max_steps, max_cross=MAX_CROSS, key=key,
-                  chunk=RAY_CHUNK, **_packing_params(packing))
-    res = Transmission(
+    return Transmission(
         n_rays=n_rays, transmitted=int(c[C_TRANSMITTED]), reflected=int(c[C_REFLECTED]),
         lost=int(c[C_LOST]), scatterings=int(c[C_SCATTER]), crossings=int(c[C_CROSS]),
         time_edges=tedges, time_hist_transmitted=tt[1:-1].copy(),
@@ -402,10 +415,6 @@ def _transmit(packing, n_rays, mfp, seed, workers, injection, max_steps, tedges,
         step_overflow=int(lt[-1]), step_count=int(c[C_STEPS]),
         step_sum=float(f[F_STEP_SUM]), step_sum2=float(f[F_STEP_SUM2]),
         mfp=mfp, seed=seed, params=params)
-    if res.lost:
-        log.warning("transmit: %d of %d rays lost (max_steps=%d or stuck); they count as "
-                    "neither transmitted nor reflected", res.lost, n_rays, max_steps)
-    return res
 
 
 # ============================================================================ spreading
