@@ -232,12 +232,20 @@ def test_unknown_format_versions_and_dimensions_are_refused(tmp_path):
             h.attrs["format_version"] = ver
         with pytest.raises(ValueError, match=f"{f.name}.*version {ver}"):
             load_packing(f)
+    f = p.save(tmp_path / "d4.h5")
+    with h5py.File(f, "r+") as h:
+        h.attrs["dimension"] = 4
+        h.attrs["lengths"] = [p.lx, p.ly, p.ly, p.ly]
+        h.attrs["periodic"] = [0, 1, 1, 1]
+    with pytest.raises(ValueError, match="d4.h5.*dimension 4"):
+        load_packing(f)
+    # a file that says 3D but holds no z column is damaged, not read as 2D
     f = p.save(tmp_path / "d3.h5")
     with h5py.File(f, "r+") as h:
         h.attrs["dimension"] = 3
         h.attrs["lengths"] = [p.lx, p.ly, p.ly]
         h.attrs["periodic"] = [0, 1, 1]
-    with pytest.raises(ValueError, match="d3.h5.*dimension 3"):
+    with pytest.raises(ValueError, match="d3.h5: damaged or incomplete"):
         load_packing(f)
 
 

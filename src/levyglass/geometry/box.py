@@ -28,7 +28,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["Box", "CellGrid", "DIMENSIONS", "make_box", "cell_grid", "grid_shape", "capped_cell",
-           "n_cells", "classify_cell", "image_shift", "wrap"]
+           "n_cells", "classify_cell", "classify_cell3", "image_shift", "wrap"]
 
 #: The dimensions levyglass knows.
 DIMENSIONS = (2, 3)
@@ -145,6 +145,34 @@ def classify_cell(x, y, r, ix, iy, cx, cy, tol):
     fx = max(abs(x - x0), abs(x - x1))
     fy = max(abs(y - y0), abs(y - y1))
     dmax2 = fx * fx + fy * fy
+    rp = r + tol
+    rm = r - tol
+    if dmin2 > rp * rp:
+        return 0
+    if rm > 0.0 and dmax2 < rm * rm:
+        return 2
+    return 1
+
+
+@njit(cache=True, nogil=True)
+def classify_cell3(x, y, z, r, ix, iy, iz, cx, cy, cz, tol):
+    """:func:`classify_cell` in 3D: where the sphere of centre (x, y, z) and radius r is
+    against the ``cx`` by ``cy`` by ``cz`` cell (ix, iy, iz), to within ``tol``: 0 it misses
+    the cell, 1 its boundary may cross it, 2 it covers it."""
+    x0 = ix * cx
+    x1 = x0 + cx
+    y0 = iy * cy
+    y1 = y0 + cy
+    z0 = iz * cz
+    z1 = z0 + cz
+    qx = min(max(x, x0), x1)
+    qy = min(max(y, y0), y1)
+    qz = min(max(z, z0), z1)
+    dmin2 = (qx - x) ** 2 + (qy - y) ** 2 + (qz - z) ** 2
+    fx = max(abs(x - x0), abs(x - x1))
+    fy = max(abs(y - y0), abs(y - y1))
+    fz = max(abs(z - z0), abs(z - z1))
+    dmax2 = fx * fx + fy * fy + fz * fz
     rp = r + tol
     rm = r - tol
     if dmin2 > rp * rp:

@@ -150,13 +150,19 @@ def pack_bytes(n_radii: float, lx: float, ly: float, strategy: str) -> float:
     return BYTES_PER_RADIUS * float(n_radii) + per_cell * cells + 16.2 * tiles
 
 
-def index_bytes(r, lx: float, ly: float, cell: float | None = None) -> float:
+def index_bytes(r, lx: float, ly: float, cell: float | None = None, lz: float | None = None) -> float:
     """Bytes of the boundary-cell index (:mod:`levyglass.geometry.index`) and of the ray
-    kernels' cell table for disks of radii ``r``: 16 bytes a cell (:data:`INDEX_BYTES_PER_CELL`), 32 an entry."""
-    c = index_cell((lx, ly)) if cell is None else cell
-    cells = math.ceil(lx / c) * math.ceil(ly / c)
+    kernels' cell table for disks of radii ``r`` (spheres when ``lz`` is given): 16 bytes a
+    cell (:data:`INDEX_BYTES_PER_CELL`), 32 an entry in 2D and 40 in 3D."""
+    lengths = (lx, ly) if lz is None else (lx, ly, lz)
+    c = index_cell(lengths) if cell is None else cell
+    cells = math.prod(math.ceil(v / c) for v in lengths)
     per_cell = float(INDEX_BYTES_PER_CELL)
     r = np.asarray(r, dtype=np.float64)
     span = np.floor(2.0 * r / c) if r.size else np.zeros(0)
-    entries = float(np.sum(np.minimum((span + 2.0) ** 2, 4.0 * (span + 3.0))))
-    return per_cell * cells + 32.0 * entries + 64.0 * r.size
+    if lz is None:
+        entries = float(np.sum(np.minimum((span + 2.0) ** 2, 4.0 * (span + 3.0))))
+        return per_cell * cells + 32.0 * entries + 64.0 * r.size
+    # a sphere's surface crosses about 4 pi (r / c)^2 cells, at most its bounding cube
+    entries = float(np.sum(np.minimum((span + 2.0) ** 3, 6.0 * (span + 3.0) ** 2)))
+    return per_cell * cells + 40.0 * entries + 80.0 * r.size

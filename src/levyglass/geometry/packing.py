@@ -96,6 +96,59 @@ def _overlaps_kernel(centers, r, index, tol, out):
     return m
 
 
+@njit(cache=True, nogil=True)
+def _overlaps_kernel3(centers, r, index, tol, out):
+    """:func:`_overlaps_kernel` for spheres: every pair closer than ``r_i + r_j - tol``
+    (minimum image), found through the 3D index (a sphere overlapping sphere i covers a
+    cell i reaches or crosses one)."""
+    start, items, cover = index.start, index.items, index.cover
+    nx, ny, nz = index.grid.shape
+    cx, cy, cz = index.grid.size
+    lx, ly, lz = index.grid.box.lengths
+    periodic_x = index.grid.box.periodic[0]
+    n = r.shape[0]
+    m = 0
+    perx = lx if periodic_x else 0.0
+    stamp = np.full(n, -1, dtype=np.int64)
+    for i in range(n):
+        xi = centers[i, 0]
+        yi = centers[i, 1]
+        zi = centers[i, 2]
+        ix0 = int(np.floor((xi - r[i]) / cx))
+        ix1 = int(np.floor((xi + r[i]) / cx))
+        if not periodic_x:
+            ix0 = max(ix0, 0)
+            ix1 = min(ix1, nx - 1)
+        iy0 = int(np.floor((yi - r[i]) / cy))
+        iy1 = int(np.floor((yi + r[i]) / cy))
+        iz0 = int(np.floor((zi - r[i]) / cz))
+        iz1 = int(np.floor((zi + r[i]) / cz))
+        for iz in range(iz0, iz1 + 1):
+            jz = iz % nz
+            for iy in range(iy0, iy1 + 1):
+                jy = iy % ny
+                for ix in range(ix0, ix1 + 1):
+                    c = (jz * ny + jy) * nx + (ix % nx)
+                    jc = cover[c]
+                    for k in range(start[c] - 1, start[c + 1]):
+                        j = jc if k < start[c] else items[k]
+                        if j < 0 or j == i or stamp[j] == i:
+                            continue
+                        stamp[j] = i
+                        if j < i:
+                            continue
+                        dx = centers[j, 0] + image_shift(centers[j, 0], xi, perx) - xi
+                        dy = centers[j, 1] + image_shift(centers[j, 1], yi, ly) - yi
+                        dz = centers[j, 2] + image_shift(centers[j, 2], zi, lz) - zi
+                        s = r[i] + r[j] - tol
+                        if s > 0.0 and dx * dx + dy * dy + dz * dz < s * s:
+                            if m < out.shape[0]:
+                                out[m, 0] = i
+                                out[m, 1] = j
+                            m += 1
+    return m
+
+
 @dataclass(eq=False)
 class Packing:
     """Disks in a box: a slab (walls at x = 0 and x = lx, periodic in y) or a periodic box.
@@ -128,61 +181,101 @@ class Packing:
     @classmethod
     def from_arrays(cls, x, y, r, lx, ly, boundary="slab", *, params=None, seed=None,
                     stats=None, check_overlaps=True) -> "Packing":
-        """Build a packing from arrays, checking shapes, finite values, containment and
-        overlaps.
+        """Build a 2D packing from arrays, checking shapes, finite values, containment and
+        overlaps (see :meth:`from_centers`, of which this is the 2D form).
 
         In a slab every disk must satisfy ``0 <= x - r`` and ``x + r <= lx`` and
-        ``0 <= y < ly``; in a periodic box ``0 <= x < lx`` and ``0 <= y < ly``.  A disk may
-        not be wider than a periodic period.  With ``check_overlaps`` (the default) no two
-        disks may overlap (closer than ``r_i + r_j - OVERLAP_TOL``): the package's own
-        index finds every pair in O(n), and the error says "overlap" and names a pair, so a
-        bad packing never reaches a kernel.  ``check_overlaps=False`` skips that (for
-        experts who know the disks are valid; :meth:`validate` checks later).  The index
-        built for the check is kept (:attr:`index`).
+        ``0 <= y < ly``; in a periodic box ``0 <= x < lx`` and ``0 <= y < ly``.
         """
         boundary = check_choice("boundary", boundary, BOUNDARIES)
         lx = check_real("lx", lx, lo=0.0, lo_open=True)
         ly = check_real("ly", ly, lo=0.0, lo_open=True)
-        arrs = []
-        for name, a in (("x", x), ("y", y), ("r", r)):
+        cols = []
+        for name, a in (("x", x), ("y", y)):
             a = np.array(a, dtype=np.float64, copy=True)
             if a.ndim != 1:
                 raise ValueError(f"{name} must be one-dimensional, got shape {a.shape}")
-            if not np.all(np.isfinite(a)):
-                raise ValueError(f"{name} must hold finite values only")
-            arrs.append(a)
-        x, y, r = arrs
-        if not (x.shape == y.shape == r.shape):
-            raise ValueError(f"x, y and r must have the same length, got {x.size}, {y.size}, {r.size}")
+            cols.append(a)
+        if cols[0].shape != cols[1].shape:
+            raise ValueError(f"x, y and r must have the same length, got {cols[0].size}, "
+                             f"{cols[1].size}, {np.size(r)}")
+        return cls.from_centers(np.column_stack(cols), r,
+                                make_box((lx, ly), (boundary == "periodic", True)),
+                                params=params, seed=seed, stats=stats,
+                                check_overlaps=check_overlaps)
+
+    @classmethod
+    def from_centers(cls, centers, r, box: Box, *, params=None, seed=None, stats=None,
+                     check_overlaps=True) -> "Packing":
+        """Build a packing of disks (2D) or spheres (3D) from centres ``(n, d)``, radii and
+        a :class:`~levyglass.geometry.box.Box` (every axis but x periodic), checking shapes,
+        finite values, containment and overlaps.
+
+        Along a periodic axis every centre must lie in ``[0, L)`` and no body may be wider
+        than the period; along x in a slab every body must lie wholly between the walls,
+        ``0 <= x - r`` and ``x + r <= lx``.  With ``check_overlaps`` (the default) no two
+        bodies may overlap (closer than ``r_i + r_j - OVERLAP_TOL``, minimum image): the
+        package's own index finds every pair in O(n), and the error says "overlap" and
+        names a pair, so a bad packing never reaches a kernel.  ``check_overlaps=False``
+        skips that (for experts who know the bodies are valid; :meth:`validate` checks
+        later).  The index built for the check is kept (:attr:`index`).
+        """
+        d = len(box.lengths)
+        if d not in (2, 3) or not all(box.periodic[1:]):
+            raise ValueError(f"box must be 2D or 3D with every axis but x periodic, got {box!r}")
+        names = AXES[:d]
+        c = np.array(centers, dtype=np.float64, copy=True)
+        if c.ndim != 2 or c.shape[1] != d:
+            raise ValueError(f"centers must have shape (n, {d}), got {c.shape}")
+        r = np.array(r, dtype=np.float64, copy=True)
+        if r.ndim != 1:
+            raise ValueError(f"r must be one-dimensional, got shape {r.shape}")
+        for k in range(d):
+            if not np.all(np.isfinite(c[:, k])):
+                raise ValueError(f"{names[k]} must hold finite values only")
+        if not np.all(np.isfinite(r)):
+            raise ValueError("r must hold finite values only")
+        if c.shape[0] != r.size:
+            raise ValueError(f"{', '.join(names)} and r must have the same length, got "
+                             f"{', '.join(str(c.shape[0]) for _ in names)}, {r.size}")
+        body = "disk" if d == 2 else "sphere"
         if r.size and r.min() <= 0:
-            raise ValueError("r must be > 0 for every disk")
-        if y.size and (y.min() < 0 or y.max() >= ly):
-            raise ValueError(f"every y must be in [0, ly) = [0, {ly}); wrap centres first")
-        if r.size and 2 * r.max() > ly:
-            raise ValueError(f"a disk of diameter {2 * r.max()} does not fit the period ly = {ly}")
-        if boundary == "slab":
+            raise ValueError(f"r must be > 0 for every {body}")
+        lengths = box.lengths
+        for k in range(1, d):
+            L = lengths[k]
+            if c.shape[0] and (c[:, k].min() < 0 or c[:, k].max() >= L):
+                raise ValueError(f"every {names[k]} must be in [0, l{names[k]}) = [0, {L}); "
+                                 "wrap centres first")
+            if r.size and 2 * r.max() > L:
+                raise ValueError(f"a {body} of diameter {2 * r.max()} does not fit the period "
+                                 f"l{names[k]} = {L}")
+        x, lx = c[:, 0], lengths[0]
+        if not box.periodic[0]:
             if x.size and ((x - r).min() < 0 or (x + r).max() > lx):
                 bad = int(np.argmax((x - r < 0) | (x + r > lx)))
                 raise ValueError(
-                    f"disk {bad} (x={x[bad]}, r={r[bad]}) is not inside the slab: need 0 <= x - r and x + r <= lx = {lx}")
+                    f"{body} {bad} (x={x[bad]}, r={r[bad]}) is not inside the slab: need "
+                    f"0 <= x - r and x + r <= lx = {lx}")
         else:
             if x.size and (x.min() < 0 or x.max() >= lx):
                 raise ValueError(f"every x must be in [0, lx) = [0, {lx}) in a periodic box")
             if r.size and 2 * r.max() > lx:
-                raise ValueError(f"a disk of diameter {2 * r.max()} does not fit the period lx = {lx}")
-        p = cls(centers=np.column_stack((x, y)), r=r,
-                box=make_box((lx, ly), (boundary == "periodic", True)), params=dict(params or {}),
-                seed=seed, stats=dict(stats or {}))
+                raise ValueError(f"a {body} of diameter {2 * r.max()} does not fit the period lx = {lx}")
+        p = cls(centers=c, r=r, box=box, params=dict(params or {}), seed=seed,
+                stats=dict(stats or {}))
         if check_overlaps and not _BUILT_BY_PACK.get() and p.n > 1:
-            check_budget("x, y, r", f"{p.n} disks", index_bytes(r, lx, ly),
-                         f"the overlap check's index of {p.n} disks")
+            check_budget(", ".join(names) + ", r", f"{p.n} {body}s",
+                         index_bytes(r, *lengths[:2], lz=lengths[2] if d == 3 else None),
+                         f"the overlap check's index of {p.n} {body}s")
             m, pairs = p.overlaps(max_pairs=1)
             if m:
                 i, j = (int(v) for v in pairs[0])
+                where = lambda q: ", ".join(f"{names[k]}={c[q, k]:.17g}" for k in range(d))  # noqa: E731
                 raise ValueError(
-                    f"disks overlap: {m} overlapping pair(s), e.g. disks {i} (x={x[i]:.17g}, "
-                    f"y={y[i]:.17g}, r={r[i]:.17g}) and {j} (x={x[j]:.17g}, y={y[j]:.17g}, "
-                    f"r={r[j]:.17g}); check_overlaps=False skips this check")
+                    f"{body}s overlap: {m} overlapping pair(s), e.g. {body}s {i} ({where(i)}, "
+                    f"r={r[i]:.17g}) and {j} ({where(j)}, r={r[j]:.17g}); "
+                    "check_overlaps=False skips this check")
         return p
 
     # ------------------------------------------------------------------ derived
@@ -220,6 +313,13 @@ class Packing:
         return _view(self.centers[:, 1])
 
     @property
+    def z(self) -> np.ndarray:
+        """The centres' z in 3D (a read-only view of ``centers[:, 2]``)."""
+        if self.dim != 3:
+            raise AttributeError("a 2D packing has no z")
+        return _view(self.centers[:, 2])
+
+    @property
     def lx(self) -> float:
         """The slab thickness L_x (``box.lengths[0]``)."""
         return self.box.lengths[0]
@@ -230,19 +330,39 @@ class Packing:
         return self.box.lengths[1]
 
     @property
+    def lz(self) -> float:
+        """The second periodic width L_z of a 3D box (``box.lengths[2]``)."""
+        if self.dim != 3:
+            raise AttributeError("a 2D packing has no lz")
+        return self.box.lengths[2]
+
+    @property
+    def volume(self) -> float:
+        """The box's d-volume: lx * ly in 2D, lx * ly * lz in 3D."""
+        return float(math.prod(self.box.lengths))
+
+    @property
+    def body_volume(self) -> float:
+        """The bodies' d-volume: sum of pi r^2 (disks) or 4/3 pi r^3 (spheres); they do not
+        overlap, so this is the covered part of the box."""
+        if self.dim == 2:
+            return float(math.pi * np.sum(self.r * self.r))
+        return float(4.0 / 3.0 * math.pi * np.sum(self.r ** 3))
+
+    @property
     def area(self) -> float:
-        """Box area lx * ly."""
-        return self.lx * self.ly
+        """Box area lx * ly (2D; :attr:`volume` in any dimension)."""
+        return self.lx * self.ly if self.dim == 2 else self.volume
 
     @property
     def disk_area(self) -> float:
-        """Total disk area, sum of pi r^2 (disks do not overlap, so this is the covered area)."""
-        return float(math.pi * np.sum(self.r * self.r))
+        """Total disk area, sum of pi r^2 (2D; :attr:`body_volume` in any dimension)."""
+        return self.body_volume
 
     @property
     def filling_fraction(self) -> float:
-        """f = V_D / V, the disk area over the box area (paper eq. 2)."""
-        return self.disk_area / self.area
+        """f = V_D / V, the bodies' volume over the box's (paper eq. 2; area in 2D)."""
+        return self.body_volume / self.volume
 
     @property
     def turbid_fraction(self) -> float:
@@ -261,13 +381,13 @@ class Packing:
         """
         ix = self.index
         out = np.empty((max_pairs, 2), dtype=np.int64)
-        m = _overlaps_kernel(self.centers, self.r, ix, OVERLAP_TOL, out)
+        kernel = _overlaps_kernel if self.dim == 2 else _overlaps_kernel3
+        m = kernel(np.ascontiguousarray(self.centers), self.r, ix, OVERLAP_TOL, out)
         return int(m), out[: min(m, max_pairs)]
 
     def validate(self) -> "Packing":
-        """Check containment and that no two disks overlap; raise ``ValueError`` if not."""
-        Packing.from_arrays(self.x, self.y, self.r, self.lx, self.ly, self.boundary,
-                            check_overlaps=False)
+        """Check containment and that no two bodies overlap; raise ``ValueError`` if not."""
+        Packing.from_centers(self.centers, self.r, self.box, check_overlaps=False)
         m, pairs = self.overlaps(max_pairs=5)
         if m:
             i, j = pairs[0]
@@ -280,6 +400,7 @@ class Packing:
             "n": self.n,
             "lx": self.lx,
             "ly": self.ly,
+            **({"lz": self.lz, "dim": 3} if self.dim == 3 else {}),
             "boundary": self.boundary,
             "filling_fraction": self.filling_fraction,
             "turbid_fraction": self.turbid_fraction,
@@ -299,7 +420,8 @@ class Packing:
                                    check_overlaps=False)  # a translation keeps the gaps
 
     def __repr__(self) -> str:
-        return (f"Packing(n={self.n}, lx={self.lx:g}, ly={self.ly:g}, boundary={self.boundary!r}, "
+        lz = f", lz={self.lz:g}" if self.dim == 3 else ""
+        return (f"Packing(n={self.n}, lx={self.lx:g}, ly={self.ly:g}{lz}, boundary={self.boundary!r}, "
                 f"filling_fraction={self.filling_fraction:.4f})")
 
     def checksum(self) -> str:
@@ -330,9 +452,9 @@ class Packing:
         """
         import h5py
 
-        long_names = {"x": "x of the disk centre, 0 <= x < lx",
-                      "y": "y of the disk centre, 0 <= y < ly",
-                      "z": "z of the disk centre, 0 <= z < lz", "r": "disk radius"}
+        body = "disk" if self.dim == 2 else "sphere"
+        long_names = {a: f"{a} of the {body} centre, 0 <= {a} < l{a}" for a in AXES}
+        long_names["r"] = f"{body} radius"
         path = check_output_path(path, "packing file")
         try:
             with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
@@ -350,7 +472,7 @@ class Packing:
                 f.attrs["stats"] = json.dumps(self.stats, sort_keys=True, default=_json_default)
                 f.attrs["checksum"] = self.checksum()
                 f.attrs["Conventions"] = CONVENTIONS
-                f.attrs["title"] = "levyglass packing: disks with Levy-distributed radii"
+                f.attrs["title"] = f"levyglass packing: {body}s with Levy-distributed radii"
                 # the netCDF-4 form of a dimension without a coordinate variable: readers
                 # (xarray, ncdump) see x, y, r along a dimension named ``disk``
                 disk = f.create_dataset("disk", shape=(self.n,), dtype="f4")
@@ -379,20 +501,24 @@ def _view(a):
     return v
 
 
-def _box_attrs(f, ver, path):
-    """``(lx, ly, boundary)`` of an open packing file of version ``ver`` (2D only, as yet:
-    a 3D file is refused naming it)."""
+def _box_attrs(f, ver, path) -> Box:
+    """The :class:`Box` of an open packing file of version ``ver`` (1: 2D, ``lx``, ``ly``,
+    ``boundary``; 2: ``dimension``, ``lengths``, ``periodic``)."""
     if ver == 1:
-        return float(f.attrs["lx"]), float(f.attrs["ly"]), str(f.attrs["boundary"])
+        boundary = str(f.attrs["boundary"])
+        if boundary not in BOUNDARIES:
+            raise ValueError(f"{path}: inconsistent packing file (boundary {boundary!r})")
+        return make_box((float(f.attrs["lx"]), float(f.attrs["ly"])), (boundary == "periodic", True))
     dim = int(f.attrs["dimension"])
     lengths = [float(v) for v in np.atleast_1d(f.attrs["lengths"])]
     periodic = [bool(v) for v in np.atleast_1d(f.attrs["periodic"])]
-    if dim != 2 or len(lengths) != 2 or len(periodic) != 2:
+    if dim not in (2, 3) or len(lengths) != dim or len(periodic) != dim:
         raise ValueError(f"{path}: a packing of dimension {dim} (lengths {lengths}); this "
-                         "levyglass reads 2D packings only")
-    if not periodic[1]:
-        raise ValueError(f"{path}: inconsistent packing file (y must be periodic, got periodic={periodic})")
-    return lengths[0], lengths[1], "periodic" if periodic[0] else "slab"
+                         "levyglass reads 2D and 3D packings")
+    if not all(periodic[1:]):
+        raise ValueError(f"{path}: inconsistent packing file (every axis but x must be "
+                         f"periodic, got periodic={periodic})")
+    return make_box(lengths, periodic)
 
 
 #: How another tool's packing is brought in (see :mod:`levyglass.geometry.importing`).
@@ -429,7 +555,7 @@ def load_packing(path) -> Packing:
                 raise ValueError(f"{path}: packing format version {ver} is not supported (this is "
                                  f"{FORMAT_VERSION}; it reads {', '.join(map(str, READ_VERSIONS))})")
             try:
-                lx, ly, boundary = _box_attrs(f, ver, path)
+                box = _box_attrs(f, ver, path)
                 n = int(f.attrs["n"])
                 seed = int(f.attrs["seed"])
                 params = json.loads(str(f.attrs["params"]))
@@ -437,8 +563,7 @@ def load_packing(path) -> Packing:
                 checksum = f.attrs.get("checksum")
                 if isinstance(checksum, bytes):
                     checksum = checksum.decode()
-                x = np.asarray(f["x"][...], dtype=np.float64)
-                y = np.asarray(f["y"][...], dtype=np.float64)
+                cols = [np.asarray(f[a][...], dtype=np.float64) for a in AXES[:len(box.lengths)]]
                 r = np.asarray(f["r"][...], dtype=np.float64)
             except (KeyError, OSError, TypeError, json.JSONDecodeError) as e:
                 raise ValueError(f"{path}: damaged or incomplete packing file ({e})") from None
@@ -446,13 +571,13 @@ def load_packing(path) -> Packing:
         raise
     except Exception as e:  # noqa: BLE001
         raise ValueError(f"{path}: damaged packing file ({e})") from None
-    if not (x.size == y.size == r.size == n):
+    if not all(a.ndim == 1 and a.size == n for a in (*cols, r)):
         raise ValueError(f"{path}: inconsistent packing file (n = {n} but arrays of length "
-                         f"{x.size}, {y.size}, {r.size})")
+                         f"{', '.join(str(a.size) for a in (*cols, r))})")
     try:
-        p = Packing.from_arrays(x, y, r, lx, ly, boundary, params=params,
-                                seed=None if seed < 0 else seed, stats=stats,
-                                check_overlaps=checksum is None)
+        p = Packing.from_centers(np.column_stack(cols), r, box, params=params,
+                                 seed=None if seed < 0 else seed, stats=stats,
+                                 check_overlaps=checksum is None)
     except ValueError as e:
         raise ValueError(f"{path}: inconsistent packing file ({e})") from None
     if checksum is not None and str(checksum) != p.checksum():
