@@ -11,6 +11,10 @@ Layout of a store directory::
     config.json       the sweep's resolved configuration, root seed, config hash, version
     tasks.json        the full task list (kind, key, params), for ``levyglass status``
     tasks/<key>.nc    one netCDF4 file (engine h5netcdf) per finished task
+    tasks/<key>.nc.sig  its keyed checksum: HMAC-SHA256 under the store's key of the
+                      task key, the config hash and the file's SHA-256
+    .key              the store's secret key (32 random bytes in hex, mode 0600; not
+                      to be shared or committed)
     runlog.jsonl      append-only log: wall times, host, worker (never in the results)
     .lock             held (flock) by the sweep writing to the store; the kernel drops it
                       when that process dies
@@ -24,17 +28,27 @@ done, with a warning, and the task reruns.  A task file's attributes are ``key``
 (HDF5 object time tracking is off -- h5py's default, checked on every write), so the same
 task gives a bit-identical file whichever worker ran it and whenever.  Nothing is ever
 loaded with pickle.
+
+A task counts as done only when its file carries a valid keyed checksum: a file the run did
+not write (planted in ``tasks/``, copied from another store, edited) is not counted, with a
+warning, and its task reruns.  The key never leaves the machine that writes the store (the
+driver signs the bytes a worker sends).  A store made before keyed checksums (no ``.key``)
+is read as it is; the first run that writes to it makes its key and signs the files that
+pass the checks then.  A store read without its key (a copy without ``.key``, e.g. from
+git) is read unsigned.
 """
 
 from __future__ import annotations
 
 import contextlib
 import hashlib
+import hmac
 import io
 import json
 import logging
 import os
 import re
+import secrets
 import socket
 import time
 import warnings
@@ -55,6 +69,9 @@ STORE_FORMAT = "levyglass-store"
 TASK_FORMAT = "levyglass-task"
 FORMAT_VERSION = 1
 _COMPLETE_ATTR = "levyglass_complete"
+#: The store's secret key file and the suffix of a task file's keyed checksum.
+KEY_FILE = ".key"
+SIG_SUFFIX = ".sig"
 _SAFE = re.compile(r"[^A-Za-z0-9._=,-]")
 
 
@@ -198,6 +215,62 @@ class Store:
         self.hash = meta["config_hash"]
         self.seed = self.config.get("seed") if isinstance(self.config, dict) else None
         self._tasks = None
+        self._key = self._read_key()
+
+    # ------------------------------------------------------------------ keyed checksums
+    def _read_key(self) -> bytes | None:
+        f = self.path / KEY_FILE
+        if not f.is_file():
+            return None
+        try:
+            key = bytes.fromhex(f.read_text(encoding="ascii").strip())
+        except (OSError, ValueError, UnicodeDecodeError) as e:
+            raise ValueError(f"{f}: the store's key is unreadable ({e})") from None
+        if len(key) < 16:
+            raise ValueError(f"{f}: the store's key is too short ({len(key)} bytes)")
+        return key
+
+    def _make_key(self) -> None:
+        """Create the store's key (once) and sign the task files that pass the checks."""
+        f = self.path / KEY_FILE
+        try:
+            fd = os.open(f, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        except FileExistsError:  # made meanwhile by another process opening the store
+            self._key = self._read_key()
+            return
+        except OSError as e:
+            raise ValueError(f"{f}: cannot make the store's key ({os_reason(e)})") from None
+        with os.fdopen(fd, "w", encoding="ascii") as out:
+            out.write(secrets.token_hex(32) + "\n")
+            out.flush()
+            os.fsync(out.fileno())
+        unsigned = self.done_keys()  # read while the store is still unsigned
+        self._key = self._read_key()
+        for key in sorted(unsigned):
+            self._sign(key, self.task_path(key).read_bytes())
+        if unsigned:
+            log.info("%s: made the store's key and signed its %d task files", self.path, len(unsigned))
+
+    def _tag(self, key: str, data: bytes) -> str:
+        msg = f"{key}\n{self.hash}\n{hashlib.sha256(data).hexdigest()}".encode("utf-8")
+        return hmac.new(self._key, msg, hashlib.sha256).hexdigest()
+
+    def _sign(self, key: str, data: bytes) -> None:
+        path = self.task_path(key)
+        atomic_write(path.with_name(path.name + SIG_SUFFIX), self._tag(key, data) + "\n")
+
+    def _signed(self, key: str, f: Path) -> bool:
+        """Whether task file ``f`` of task ``key`` carries this store's keyed checksum (True
+        for a store without a key)."""
+        if self._key is None:
+            return True
+        sig = f.with_name(f.name + SIG_SUFFIX)
+        try:
+            tag = sig.read_text(encoding="ascii").strip()
+            data = f.read_bytes()
+        except (OSError, UnicodeDecodeError):
+            return False
+        return hmac.compare_digest(tag, self._tag(key, data))
 
     # ------------------------------------------------------------------ opening
     @classmethod
@@ -237,6 +310,8 @@ class Store:
                             meta.get("levyglass_version"), __version__)
             store = cls(path, meta)
             (path / "tasks").mkdir(exist_ok=True)
+            if store._key is None:
+                store._make_key()
             if tasks is not None and not (path / "tasks.json").is_file():
                 store._write_tasks(tasks)
             log.info("reopened store %s (%d tasks done)", path, len(store.done_keys()))
@@ -255,6 +330,7 @@ class Store:
         meta = {"format": STORE_FORMAT, "format_version": FORMAT_VERSION, "config_hash": h,
                 "levyglass_version": __version__, "config": json.loads(_canonical(config))}
         store = cls(path, meta)
+        store._make_key()
         if tasks is not None:
             store._write_tasks(tasks)
         # config.json last: a directory with config.json is a store with its task list
@@ -327,6 +403,11 @@ class Store:
                           RuntimeWarning, stacklevel=3)
             log.warning("%s: incomplete or foreign task file; the task will rerun", f)
             return None
+        if not self._signed(key, f):
+            warnings.warn(f"{f}: not signed with this store's key (a file this store's runs did "
+                          "not write); the task will rerun", RuntimeWarning, stacklevel=3)
+            log.warning("%s: not signed with this store's key; the task will rerun", f)
+            return None
         return key
 
     def done_keys(self) -> set[str]:
@@ -388,6 +469,8 @@ class Store:
         path = self.task_path(key)
         try:
             atomic_write(path, data)
+            if self._key is not None:
+                self._sign(key, data)
         except OSError as e:
             raise StoreWriteError(f"{path}: cannot write the result of task {key} ({os_reason(e)}); "
                                   f"the {len(self.done_keys()) if path.parent.is_dir() else 0} "
