@@ -142,8 +142,39 @@ def test_unreachable_scheduler_fails_within_seconds(tmp_path):
         run_sweep(tasks, tmp_path / "s", cfg, seed=seed, scheduler=f"tcp://127.0.0.1:{_free_port()}",
                   progress=False)
     assert time.monotonic() - t0 < 10
-    with pytest.raises(ValueError, match="tcp://HOST:PORT"):
-        run_sweep(tasks, tmp_path / "s", cfg, seed=seed, scheduler="localhost", progress=False)
+    for bad in ("localhost", "http://host", "tcp://", "tcp://host:99999", "ucx://host:8786",
+                "tcp://host:8786/path"):
+        with pytest.raises(ValueError, match="tcp://HOST:PORT or tls://HOST:PORT"):
+            run_sweep(tasks, tmp_path / "t", cfg, seed=seed, scheduler=bad, progress=False)
+    assert not (tmp_path / "t").exists()  # refused before any store is made
+
+
+def test_cluster_options_are_checked_in_one_line(tmp_path, capsys):
+    """--scheduler and the --tls-* files: a bad address, TLS files without tls://, some of
+    them only, a missing one, tls:// without any: one line each, exit 2, no store made."""
+    cfgfile = tmp_path / "c.json"
+    cfgfile.write_text(json.dumps(CFG))
+    pem = tmp_path / "x.pem"
+    pem.write_text("not really a certificate\n")
+    out = tmp_path / "s"
+    cases = [
+        (["--scheduler", "http://host"], "tcp://HOST:PORT or tls://HOST:PORT"),
+        (["--scheduler", "tcp://127.0.0.1:8786", "--tls-ca-file", str(pem), "--tls-cert", str(pem),
+          "--tls-key", str(pem)], "need a tls:// --scheduler"),
+        (["--scheduler", "tls://127.0.0.1:8786", "--tls-ca-file", str(pem)], "missing --tls-cert, --tls-key"),
+        (["--scheduler", "tls://127.0.0.1:8786", "--tls-ca-file", str(pem), "--tls-cert", str(pem),
+          "--tls-key", str(tmp_path / "none.key")], "--tls-key: .*none.key is not a readable file"),
+        (["--scheduler", "tls://127.0.0.1:8786"], "give --tls-ca-file, --tls-cert and --tls-key"),
+        (["--scheduler", "tcp://127.0.0.1:8786", "--workers", "2"], "--workers sizes the local cluster"),
+    ]
+    import re
+
+    for args, match in cases:
+        rc = main(["sweep", str(cfgfile), "--out", str(out), *args])
+        err = capsys.readouterr().err
+        assert rc == 2 and err.count("\n") == 1 and re.search(match, err), (args, err)
+        assert "Traceback" not in err
+    assert not out.exists()
 
 
 def test_cli_errors_are_one_line_exit_2(tmp_path, capsys):
@@ -219,6 +250,40 @@ def test_kill_9_loses_only_tasks_in_flight(client, tmp_path):
     assert sorted(rerun) == sorted({t.key for t in tasks} - done)
     run_sweep(tasks, tmp_path / "whole", cfg, seed=seed, client=client, progress=False)
     assert _digests(d) == _digests(tmp_path / "whole")
+
+
+def test_ctrl_c_ends_a_sweep_within_seconds(tmp_path):
+    """SIGINT to the process group (what a terminal's Ctrl-C sends) while every worker is
+    inside a task that will not return for a minute: the sweep ends in seconds, exit 130,
+    with the finished results stored and no temporary file left."""
+    cfg = {"seed": 3, "groups": [{"kind": "toy", "grid": {"n": [100]}, "fixed": {"sleep": 60.0},
+                                  "samples": 4, "batches": 1}]}
+    cfgfile = tmp_path / "long.json"
+    cfgfile.write_text(json.dumps(cfg))
+    d = tmp_path / "s"
+    cli = "import sys, helpers.toy; from levyglass.cli import main; sys.exit(main(sys.argv[1:]))"
+    proc = subprocess.Popen([sys.executable, "-c", cli, "-q", "sweep", str(cfgfile), "--out", str(d),
+                             "--workers", "2"], start_new_session=True, env=_env_with_tests(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        # the workers are up once the run log says so; two seconds later they are in the tasks
+        _wait(lambda: (d / "runlog.jsonl").is_file() and '"connected"' in (d / "runlog.jsonl").read_text(),
+              120, "the workers to start")
+        time.sleep(2.0)
+        t0 = time.monotonic()
+        os.killpg(proc.pid, signal.SIGINT)
+        proc.wait(30)
+        took = time.monotonic() - t0
+    finally:
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    err = proc.stderr.read().decode()
+    assert proc.returncode == 130, err
+    assert took < 10, f"Ctrl-C took {took:.1f} s"
+    assert "Traceback" not in err
+    assert not [f for f in (d / "tasks").iterdir() if f.name.startswith(".")]
 
 
 def test_separate_scheduler_and_two_worker_processes(tmp_path, reference):
@@ -323,7 +388,26 @@ def test_local_cluster_polls_less():
         assert list(c.run(settings).values()) == [LOCAL_CLUSTER_CONFIG]
         assert c.scheduler_info()["workers"] and all(
             w["nthreads"] == 1 for w in c.scheduler_info()["workers"].values())
+        # only this machine can reach it, and there is no dashboard
+        assert c.scheduler.address.startswith("tcp://127.0.0.1:")
+        assert all(a.startswith("tcp://127.0.0.1:") for a in c.scheduler_info()["workers"])
+        assert cluster.dashboard_link is None or "dashboard" not in str(cluster.dashboard_link)
+        assert "dashboard" not in c.run_on_scheduler(lambda dask_scheduler: list(dask_scheduler.services)) \
+            or c.run_on_scheduler(lambda dask_scheduler: dask_scheduler.http_server.address) == "127.0.0.1"
+        status = c.run_on_scheduler(lambda dask_scheduler: _get("http://127.0.0.1:%d/status"
+                                                                % dask_scheduler.http_server.port))
+        assert status == 404  # the dashboard's page is not served
     assert dask.config.get("distributed.worker.profile.enabled") is True
+
+
+def _get(url):
+    import urllib.error
+    import urllib.request
+
+    try:
+        return urllib.request.urlopen(url, timeout=5).status
+    except urllib.error.HTTPError as e:
+        return e.code
 
 
 def test_geometry_series_packs_what_a_sweep_packs():

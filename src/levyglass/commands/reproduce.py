@@ -72,7 +72,8 @@ def register(cli, plot):
     @click.option("--show-config", is_flag=True, help="Print the resolved configuration and task count, run nothing.")
     @scheduler_options
     @click.pass_context
-    def reproduce(ctx, scale, only, out, seed, alphas, sets, show_config, scheduler, workers):
+    def reproduce(ctx, scale, only, out, seed, alphas, sets, show_config, scheduler, workers,
+                  security):
         """Rerun the paper's figures and tables and write a report with ours beside the paper's."""
         from ..experiments import reproduce as rp
         from ..experiments.presets import get_preset, get_scale, preset_ids
@@ -91,7 +92,7 @@ def register(cli, plot):
             return
         if out is None:
             output_dir(ctx, click.Option(["--out"]), f"results/{scale}")
-        res = rp.reproduce(scale, only=ids, out=out or f"results/{scale}", seed=seed, scheduler=scheduler,
+        res = rp.reproduce(scale, only=ids, out=out or f"results/{scale}", seed=seed, scheduler=scheduler, security=security,
                            n_workers=workers, progress=not ctx.obj.get("quiet"),
                            alpha=list(alphas) or None, **overrides)
         click.echo(f"report: {res.report}")

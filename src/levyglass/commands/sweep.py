@@ -27,20 +27,42 @@ class _TaskFailure(click.ClickException):
 
 
 def scheduler_options(f):
-    """Add ``--scheduler tcp://HOST:PORT`` and ``--workers N`` to a click command.
+    """Add ``--scheduler``, ``--tls-ca-file``, ``--tls-cert``, ``--tls-key`` and
+    ``--workers N`` to a click command.
 
-    The command receives ``scheduler`` (str or None) and ``workers`` (int or None), to be
-    passed on as ``run_sweep(..., scheduler=scheduler, n_workers=workers)``.
+    The command receives ``scheduler`` (str or None), ``security`` (a
+    ``distributed.security.Security`` or None, checked here) and ``workers`` (int or
+    None), to be passed on as ``run_sweep(..., scheduler=scheduler, security=security,
+    n_workers=workers)``.
     """
 
-    @click.option("--scheduler", metavar="tcp://HOST:PORT", default=None,
-                  help="Run on the Dask cluster of this scheduler (started with `dask scheduler`); "
-                       "default: a local cluster on this machine.")
+    @click.option("--scheduler", metavar="tls://HOST:PORT", default=None,
+                  help="Run on the Dask cluster of this scheduler (started with `dask scheduler`; "
+                       "tls:// with the --tls-* files, or tcp:// through an SSH tunnel, see the "
+                       "README); default: a local cluster on this machine.")
+    @click.option("--tls-ca-file", type=click.Path(dir_okay=False), default=None,
+                  help="TLS: the certificate authority that signed the scheduler's certificate.")
+    @click.option("--tls-cert", type=click.Path(dir_okay=False), default=None,
+                  help="TLS: this client's certificate (PEM).")
+    @click.option("--tls-key", type=click.Path(dir_okay=False), default=None,
+                  help="TLS: this client's private key (PEM).")
     @click.option("--workers", type=Count(min=1, max=MAX_PARALLEL), default=None,
                   help="Dask worker processes of the local cluster (default: one per core).")
     @functools.wraps(f)
-    def wrapper(*args, **kwargs):
-        return f(*args, **kwargs)
+    def wrapper(*args, tls_ca_file, tls_cert, tls_key, **kwargs):
+        from ..experiments.sweep import _check_address, make_security
+
+        scheduler = kwargs.get("scheduler")
+        try:
+            if scheduler is not None:
+                _check_address(scheduler)
+                if kwargs.get("workers") is not None:
+                    raise ValueError("--workers sizes the local cluster; a --scheduler's cluster "
+                                     "has its own workers")
+            security = make_security(scheduler, ca_file=tls_ca_file, cert=tls_cert, key=tls_key)
+        except ValueError as e:
+            raise click.UsageError(str(e)) from None
+        return f(*args, security=security, **kwargs)
 
     return wrapper
 
@@ -107,7 +129,7 @@ def register(cli, plot) -> None:
     @scheduler_options
     @seed_option(help="Root seed (>= 0; default: the config's \"seed\", else the store's, else fresh).")
     @click.pass_context
-    def sweep_cmd(ctx, config, out, scheduler, workers, seed):
+    def sweep_cmd(ctx, config, out, scheduler, workers, seed, security):
         """Run the sweep described by CONFIG (JSON) into the store -o/--out DIR.
 
         CONFIG is {"seed": 1, "groups": [{"kind": "transmit", "grid": {"alpha": [0.5, 1]},
@@ -130,7 +152,8 @@ def register(cli, plot) -> None:
         tasks = _config_tasks(config, cfg)
         quiet = bool((ctx.obj or {}).get("quiet"))
         try:
-            store = run_sweep(tasks, out, cfg, seed=seed, scheduler=scheduler, n_workers=workers,
+            store = run_sweep(tasks, out, cfg, seed=seed, scheduler=scheduler, security=security,
+                              n_workers=workers,
                               progress=not quiet)
         except SweepError as e:
             raise _TaskFailure(str(e)) from None

@@ -33,7 +33,7 @@ from ..rng import derive_seed, resolve_seed
 from .store import Store, _canonical, encode_result
 from .tasks import KINDS, Task, execute, resolve_params
 
-__all__ = ["run_sweep", "connect", "local_cluster", "resolved_config", "SweepError", "CONNECT_TIMEOUT",
+__all__ = ["run_sweep", "connect", "make_security", "local_cluster", "resolved_config", "SweepError", "CONNECT_TIMEOUT",
            "LOCAL_CLUSTER_CONFIG"]
 
 log = logging.getLogger(__name__)
@@ -80,10 +80,69 @@ def resolved_config(tasks, config: dict, seed: int) -> dict:
     return {"sweep": config, "seed": int(seed), "n_tasks": len(tasks), "tasks_sha256": tasks_digest(tasks)}
 
 
+#: The address schemes of a Dask scheduler levyglass connects to.
+SCHEMES = ("tcp", "tls")
+
+
 def _check_address(address: str) -> str:
-    if not isinstance(address, str) or "://" not in address:
-        raise ValueError(f"scheduler address must look like tcp://HOST:PORT, got {address!r}")
+    """``address`` if it is ``tcp://HOST[:PORT]`` or ``tls://HOST[:PORT]``, else a
+    ``ValueError`` naming ``--scheduler``."""
+    import urllib.parse
+
+    ok = isinstance(address, str) and "://" in address
+    if ok:
+        scheme, rest = address.split("://", 1)
+        try:
+            u = urllib.parse.urlsplit("//" + rest)
+            port = u.port
+        except ValueError:
+            ok = False
+        else:
+            ok = (scheme in SCHEMES and bool(u.hostname) and not u.path.strip("/")
+                  and not u.query and not u.fragment and (port is None or 0 < port < 65536))
+    if not ok:
+        shown = address if isinstance(address, str) and len(address) <= 80 else "(that value)"
+        raise ValueError(f"scheduler address must look like tcp://HOST:PORT or tls://HOST:PORT, "
+                         f"got {shown!r}")
     return address
+
+
+def make_security(scheduler=None, *, ca_file=None, cert=None, key=None):
+    """The ``distributed.security.Security`` to reach ``scheduler`` with, or None.
+
+    ``tls://`` addresses need TLS: the certificate files given here (a CA file, this
+    client's certificate and its key, each a readable file; all three or none), else those
+    of Dask's own configuration (``distributed.comm.tls.ca-file``, ``.client.cert``,
+    ``.client.key``); ``tcp://`` takes none.  Bad input is a ``ValueError`` naming the
+    option."""
+    given = {"--tls-ca-file": ca_file, "--tls-cert": cert, "--tls-key": key}
+    if all(v is None for v in given.values()):
+        if scheduler is None or not str(scheduler).startswith("tls://"):
+            return None
+        import dask
+
+        ca_file = dask.config.get("distributed.comm.tls.ca-file", None)
+        cert = dask.config.get("distributed.comm.tls.client.cert", None)
+        key = dask.config.get("distributed.comm.tls.client.key", None)
+        if not (ca_file and cert):
+            raise ValueError(f"scheduler {scheduler} is tls://: give --tls-ca-file, --tls-cert and "
+                             "--tls-key (or set distributed.comm.tls.ca-file and .client.cert in "
+                             "Dask's configuration)")
+    else:
+        missing = [k for k, v in given.items() if v is None]
+        if missing:
+            raise ValueError(f"TLS needs --tls-ca-file, --tls-cert and --tls-key together "
+                             f"(missing {', '.join(missing)})")
+        if scheduler is None or not str(scheduler).startswith("tls://"):
+            raise ValueError("--tls-ca-file, --tls-cert and --tls-key need a tls:// --scheduler "
+                             f"address, got {scheduler!r}")
+        for opt, v in given.items():
+            if not os.path.isfile(v) or not os.access(v, os.R_OK):
+                raise ValueError(f"{opt}: {v} is not a readable file")
+    from distributed.security import Security
+
+    return Security(tls_ca_file=ca_file, tls_client_cert=cert, tls_client_key=key,
+                    require_encryption=True)
 
 
 @contextlib.contextmanager
@@ -104,12 +163,15 @@ def _quiet_dask():
 
 
 @contextlib.contextmanager
-def connect(*, client=None, scheduler=None, n_workers=None, timeout: float = CONNECT_TIMEOUT):
+def connect(*, client=None, scheduler=None, n_workers=None, timeout: float = CONNECT_TIMEOUT,
+            security=None):
     """Yield a ``distributed.Client``.
 
     * ``client`` given: use it (not closed afterwards);
-    * ``scheduler="tcp://HOST:PORT"``: connect to that scheduler (``ValueError`` if it
-      cannot be reached within ``timeout`` seconds);
+    * ``scheduler="tcp://HOST:PORT"`` or ``"tls://HOST:PORT"``: connect to that scheduler
+      (with ``security``, a ``distributed.security.Security``, for TLS: see
+      :func:`make_security`; ``ValueError`` if it cannot be reached within ``timeout``
+      seconds);
     * neither: start :func:`local_cluster` with ``n_workers`` (default: the number of
       cores) worker processes of 1 thread each, and close it afterwards.
     """
@@ -124,8 +186,10 @@ def connect(*, client=None, scheduler=None, n_workers=None, timeout: float = CON
         address = _check_address(scheduler)
         if n_workers is not None:
             log.warning("--workers is ignored with --scheduler: the cluster has its own workers")
+        if security is None and address.startswith("tls://"):
+            security = make_security(address)
         try:
-            c = Client(address, timeout=timeout, set_as_default=False)
+            c = _client(address, timeout, security)
         except (OSError, TimeoutError) as e:
             raise ValueError(f"cannot reach the Dask scheduler at {address} within {timeout:g} s "
                              f"({type(e).__name__}); is `dask scheduler` running there?") from None
@@ -138,23 +202,71 @@ def connect(*, client=None, scheduler=None, n_workers=None, timeout: float = CON
         n_workers = os.cpu_count() or 1
     if isinstance(n_workers, bool) or not isinstance(n_workers, int) or n_workers < 1:
         raise ValueError(f"n_workers must be a positive integer, got {n_workers!r}")
-    log.info("starting a LocalCluster with %d worker process(es), 1 thread each", n_workers)
+    log.info("starting a LocalCluster with %d worker process(es), 1 thread each (a few seconds; "
+             "Ctrl-C stops the run once they are up)", n_workers)
     with local_cluster(n_workers) as cluster:
-        with Client(cluster, set_as_default=False) as c:
-            yield c
+        try:
+            with Client(cluster, set_as_default=False) as c:
+                yield c
+        except KeyboardInterrupt:
+            # Ctrl-C: the workers' tasks are numba kernels that do not return for a while
+            # and a polite close waits for them; what they computed is not stored anyway
+            _kill_workers(cluster)
+            raise
+
+
+def _kill_workers(cluster) -> None:
+    """End the worker processes of a ``LocalCluster`` at once (SIGKILL), so that closing it
+    does not wait for running tasks."""
+    import signal
+
+    for w in list(getattr(cluster, "workers", {}).values()):
+        pid = getattr(w, "pid", None)
+        if pid:
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
+
+
+def _client(address, timeout, security):
+    """A ``Client`` of the scheduler at ``address``."""
+    from distributed import Client
+
+    kw = {} if security is None else {"security": security}
+    return Client(address, timeout=timeout, set_as_default=False, **kw)
 
 
 def local_cluster(n_workers: int):
-    """A ``LocalCluster`` of ``n_workers`` worker processes, 1 thread each, no dashboard,
+    """A ``LocalCluster`` of ``n_workers`` worker processes, 1 thread each, listening on
+    127.0.0.1 only, no dashboard,
     with :data:`LOCAL_CLUSTER_CONFIG` (the settings are taken when the scheduler, nannies
     and workers are made, and the workers keep them when a nanny restarts one).
     Use it as a context manager."""
     import dask
     from distributed import LocalCluster
 
-    with dask.config.set(LOCAL_CLUSTER_CONFIG):
-        return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                            dashboard_address=None, silence_logs=logging.ERROR)
+    import signal
+    import threading
+
+    # The worker processes start with SIGINT ignored (a disposition they keep across exec):
+    # a terminal's Ctrl-C reaches the whole process group, and this process alone handles
+    # it, killing the workers (:func:`connect`), instead of each worker printing a
+    # traceback from wherever it was.  A Ctrl-C in the seconds the cluster takes to start is
+    # therefore not seen (the CLI says so); the next one is.
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        with dask.config.set(LOCAL_CLUSTER_CONFIG):
+            cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                                   host="127.0.0.1", dashboard_address=None,
+                                   # no dashboard; its HTTP server (health, metrics) on a
+                                   # free port of the loopback interface, not on 8787
+                                   scheduler_kwargs={"dashboard": False,
+                                                     "dashboard_address": "127.0.0.1:0"},
+                                   silence_logs=logging.ERROR)
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old)
+    return cluster
 
 
 def _wait_for_workers(client, timeout: float) -> None:
@@ -219,7 +331,7 @@ def _run_one(kind, key, params, seed, stamp, fn):
 
 def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=None, scheduler=None,
               n_workers=None, progress: bool = True, worker_timeout: float = WORKER_TIMEOUT,
-              locality: bool = True) -> Store:
+              locality: bool = True, security=None) -> Store:
     """Run the tasks not yet done in the store ``out_dir`` and return the store.
 
     Parameters
@@ -238,7 +350,10 @@ def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=N
     client : distributed.Client, optional
         Run on this client's cluster.
     scheduler : str, optional
-        ``"tcp://HOST:PORT"`` of a running ``dask scheduler``.
+        ``"tcp://HOST:PORT"`` or ``"tls://HOST:PORT"`` of a running ``dask scheduler``.
+    security : distributed.security.Security, optional
+        TLS settings for a ``tls://`` scheduler (:func:`make_security`; by default those of
+        Dask's configuration).
     n_workers : int, optional
         Size of the LocalCluster started when neither ``client`` nor ``scheduler`` is
         given (default: the number of cores).
@@ -269,6 +384,12 @@ def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=N
     if len(set(keys)) != len(keys):
         dup = next(k for k in keys if keys.count(k) > 1)
         raise ValueError(f"task key {dup} occurs more than once")
+    if scheduler is not None:
+        _check_address(scheduler)
+        if security is None and scheduler.startswith("tls://"):
+            security = make_security(scheduler)
+    elif security is not None:
+        raise ValueError("security needs a tls:// scheduler")
     config = {} if config is None else config
     try:
         json.loads(_canonical(config))
@@ -284,10 +405,12 @@ def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=N
     store = Store.open(out_dir, resolved_config(tasks, config, seed), tasks=tasks)
     with store.lock():
         return _run(store, tasks, seed, client=client, scheduler=scheduler, n_workers=n_workers,
-                    progress=progress, worker_timeout=worker_timeout, locality=locality)
+                    progress=progress, worker_timeout=worker_timeout, locality=locality,
+                    security=security)
 
 
-def _run(store, tasks, seed, *, client, scheduler, n_workers, progress, worker_timeout, locality):
+def _run(store, tasks, seed, *, client, scheduler, n_workers, progress, worker_timeout, locality,
+         security=None):
     done = store.done_keys()
     todo = [t for t in tasks if t.key not in done]
     log.info("%d of %d tasks done, %d to run (root seed %d)", len(tasks) - len(todo), len(tasks), len(todo), seed)
@@ -300,12 +423,14 @@ def _run(store, tasks, seed, *, client, scheduler, n_workers, progress, worker_t
     t_start = time.perf_counter()
     failed: dict[str, str] = {}
     n_written = 0
-    with _quiet_dask(), connect(client=client, scheduler=scheduler, n_workers=n_workers) as c:
+    with _quiet_dask(), connect(client=client, scheduler=scheduler, n_workers=n_workers,
+                                security=security) as c:
         if scheduler is not None or client is not None:
             _wait_for_workers(c, worker_timeout)
         _check_worker_versions(c)
         n_w = len(c.scheduler_info().get("workers", {}))
         log.info("running %d tasks on %d worker(s) at %s", len(todo), n_w, c.scheduler.address)
+        store.log_event("connected", run_id=run_id, workers=n_w, scheduler=c.scheduler.address)
         by_dask_key = {}
         seeds = {}
         calls: dict = {}  # preferred worker -> the six argument lists of one client.map

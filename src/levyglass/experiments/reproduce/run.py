@@ -52,7 +52,8 @@ def _earlier_stores(out: Path, seed: int, exclude: Path) -> list:
 
 
 def reproduce(scale="quick", *, only=None, out="results", seed=None, client=None, scheduler=None,
-              n_workers=None, progress=True, alpha=None, **overrides) -> ReproduceResult:
+              n_workers=None, progress=True, alpha=None, security=None,
+              **overrides) -> ReproduceResult:
     """Run the presets at ``scale`` and write the report into ``out``.
 
     Parameters
@@ -64,8 +65,9 @@ def reproduce(scale="quick", *, only=None, out="results", seed=None, client=None
         Output directory: ``report.md``, ``figures/``, ``tables/``, ``data/``, ``store/``.
     seed : int, optional
         Root seed (default: the scale's pinned seed).
-    client, scheduler, n_workers
-        Where the sweep runs (see :func:`levyglass.experiments.sweep.run_sweep`).
+    client, scheduler, n_workers, security
+        Where the sweep runs and how it connects (see
+        :func:`levyglass.experiments.sweep.run_sweep`).
     alpha : list of float, optional
         Override the alpha list of every preset.
     **overrides
@@ -125,7 +127,7 @@ def reproduce(scale="quick", *, only=None, out="results", seed=None, client=None
     if held:
         log.info("%d tasks read from %s", len(held), ", ".join(str(st.path) for st in earlier))
     store = run_sweep(todo, store_dir, cfg, seed=seed, client=client, scheduler=scheduler,
-                      n_workers=n_workers, progress=progress) if todo else None
+                      n_workers=n_workers, progress=progress, security=security) if todo else None
     res = Results([st for st in (store, *earlier) if st is not None], sc)
     sections = []
     for pid in ids:
