@@ -45,3 +45,22 @@ def test_every_seed_option_is_the_same():
                 assert p.type is SEED, path
                 seen += 1
     assert seen >= 8
+
+
+def test_a_huge_sweep_grid_is_refused_before_it_is_expanded(capsys, tmp_path):
+    """A 1000 x 1000 grid: the task count comes from the grid's lengths, so the refusal is
+    immediate (it once took over a minute of validating a million tasks)."""
+    import json
+    import time
+
+    cfg = {"seed": 1, "groups": [{"kind": "transmit",
+                                  "grid": {"alpha": [0.5 + 1e-4 * i for i in range(1000)],
+                                           "r_max": [10 + i for i in range(1000)]},
+                                  "fixed": {"n_rays": 100, "mfp": 1}}]}
+    f = tmp_path / "big.json"
+    f.write_text(json.dumps(cfg))
+    t0 = time.monotonic()
+    rc, out, err = run_cli(capsys, "sweep", str(f), "-o", str(tmp_path / "s"))
+    assert time.monotonic() - t0 < 5
+    assert_one_line_error(rc, err, "1000000 tasks", "at most 100000")
+    assert not (tmp_path / "s").exists()

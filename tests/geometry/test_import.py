@@ -57,8 +57,13 @@ def test_npz_and_hdf5(tmp_path, ref):
 
 def test_npz_with_objects_is_not_unpickled(tmp_path):
     np.savez(tmp_path / "o.npz", x=np.array([object()], dtype=object), y=[1.0], r=[1.0])
-    with pytest.raises(ValueError, match="o.npz"):
+    with pytest.raises(ValueError, match="o.npz.*object arrays are refused") as e:
         import_packing(tmp_path / "o.npz", lx=10, ly=10)
+    assert "allow_pickle" not in str(e.value)  # numpy's hint to unpickle is not passed on
+    np.save(tmp_path / "o.npy", np.array([object()], dtype=object))
+    with pytest.raises(ValueError, match="object arrays are refused") as e:
+        import_packing(tmp_path / "o.npy", lx=10, ly=10, fmt="npz")
+    assert "allow_pickle" not in str(e.value)
 
 
 def test_import_refuses_overlaps_and_missing_box(tmp_path):

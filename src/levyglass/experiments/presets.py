@@ -424,7 +424,8 @@ _PRESETS = [
     Preset("fig:V_A_asymptotic", "figure", "V/A(L): sampled, analytic and asymptotic",
            "V/A from packings vs eq. analyt_finite and its L -> inf limit, 0.05 <= alpha <= 1.9.",
            "va", spec={"kinds": ("geometry",), "geometry_alphas": True}),
-    Preset("tab:alpha_eff", "figure", "1 - alpha_eff(L) (eq. VA_dlog)",
+    Preset("tab:alpha_eff", "figure", "1 - alpha_eff(L), the log-slope of V/A (a figure, "
+           "though labelled tab:)",
            "1 - alpha_eff(L) for 0 < alpha < 1 (top) and 1 < alpha < 2 (bottom).",
            "alpha_eff_curves", spec={"kinds": ()}),
     Preset("fig:epsilon_L", "figure", "Mean turbid thickness epsilon(L) (eq. eps)",

@@ -75,8 +75,10 @@ __all__ = [
     "execute",
 ]
 
-#: Most tasks one sweep may hold (each is a few hundred bytes in memory and a file on disk).
-MAX_TASKS = 1_000_000
+#: Most tasks one sweep may hold (each is a few hundred bytes in memory, a file on disk
+#: and a validation of its parameters; the paper's whole study is about 3,500).  The count
+#: is checked from the grid's lengths before any task is made.
+MAX_TASKS = 100_000
 
 
 @dataclass(frozen=True)

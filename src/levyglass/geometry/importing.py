@@ -108,11 +108,19 @@ def _read_csv(path: Path):
     return data["x"], data["y"], data["r"], meta
 
 
+#: What a file of pickled objects is told (numpy's own message suggests unpickling it).
+_NO_PICKLE = "object arrays are refused (loading them would run pickle); store numbers"
+
+
+def _why(e) -> str:
+    return _NO_PICKLE if "pickle" in str(e).lower() else str(e)
+
+
 def _read_npz(path: Path):
     try:
         z = np.load(path, allow_pickle=False)
     except Exception as e:  # noqa: BLE001 - zipfile, ValueError, OSError
-        raise ValueError(f"{path}: not a readable NPZ file ({e})") from None
+        raise ValueError(f"{path}: not a readable NPZ file ({_why(e)})") from None
     with z:
         if not hasattr(z, "files"):
             raise ValueError(f"{path}: not an NPZ archive of named arrays")
@@ -123,7 +131,7 @@ def _read_npz(path: Path):
             x, y, r = (np.asarray(z[k], dtype=np.float64) for k in ("x", "y", "r"))
             meta = {k: _scalar(z[k]) for k in ("lx", "ly", "boundary") if k in z.files}
         except ValueError as e:  # object arrays need pickle: refused
-            raise ValueError(f"{path}: arrays must be numbers ({e})") from None
+            raise ValueError(f"{path}: arrays must be numbers ({_why(e)})") from None
     return x, y, r, meta
 
 
