@@ -166,8 +166,8 @@ def va_asymptotic(r_max, alpha, d=2):
     return _scalar_or_array(out / d)
 
 
-def alpha_eff(alpha, r_max):
-    """Effective Lévy exponent of a finite packing (eq. VA_dlog).
+def alpha_eff(alpha, r_max, d=2):
+    """Effective Lévy exponent of a finite packing (eq. VA_dlog), in any dimension d.
 
     1 - alpha_eff = d ln(V/A) / d ln r_max
                   = (1 - alpha)/(1 - r_max^(alpha - 1)) + alpha r_max^-alpha/(r_max^-alpha - 1),
@@ -180,6 +180,12 @@ def alpha_eff(alpha, r_max):
     ----------
     alpha : float or array_like (>= 0)
     r_max : float or array_like (>= 1), broadcast against alpha
+    d : int
+        Dimension (1, 2 or 3).  The value does not depend on it: with beta = alpha + d - 1
+        the integrands of eq. v_a_continui are ``r^(d-1) p(r) ~ r^(-1-alpha)`` and
+        ``r^d p(r) ~ r^(-alpha)`` in every d, so V/A changes with d only by the constant
+        factor C_V/C_A = 1/d, which a log-derivative drops.  ``d`` is checked, so that a
+        call for spheres says so.
 
     Returns
     -------
@@ -187,6 +193,7 @@ def alpha_eff(alpha, r_max):
         alpha_eff: > alpha for alpha < 1/2, = 1/2 at alpha = 1/2, < alpha above; -> alpha
         (alpha < 1) or -> 1 (alpha > 1) as r_max -> infinity.
     """
+    check_int("d", d, lo=1, hi=3)
     a = _check_alpha(alpha)
     r = _check_rmax(r_max)
     ell = np.log(r)
@@ -194,19 +201,21 @@ def alpha_eff(alpha, r_max):
     return _scalar_or_array(1.0 - one_minus)
 
 
-def alpha_eff_window(alpha, r_lo, r_hi, n=64):
+def alpha_eff_window(alpha, r_lo, r_hi, n=64, d=2):
     """alpha_eff averaged over a range of sizes: 1 minus the least-squares slope of
     ln V/A against ln r_max on ``n`` log-spaced points in [r_lo, r_hi].
 
     This is what a power-law fit of V/A over a size series measures, to compare with an
-    alpha_exp fitted over the same series.
+    alpha_exp fitted over the same series.  V/A is that of dimension ``d``
+    (:func:`va_analytic`); the slope, like :func:`alpha_eff`, does not depend on d.
     """
+    d = check_int("d", d, lo=1, hi=3)
     r_lo = float(_check_rmax(r_lo, "r_lo"))
     r_hi = float(_check_rmax(r_hi, "r_hi"))
     if not r_hi > r_lo:
         raise ValueError(f"r_hi must be > r_lo, got {r_lo}, {r_hi}")
     grid = np.geomspace(r_lo, r_hi, check_int("n", n, lo=2))
-    slope = np.polyfit(np.log(grid), np.log(va_analytic(grid, float(alpha))), 1)[0]
+    slope = np.polyfit(np.log(grid), np.log(va_analytic(grid, float(alpha), d=d)), 1)[0]
     return float(1.0 - slope)
 
 
@@ -221,23 +230,38 @@ def _radii_of(r_or_packing):
     return r
 
 
-def va_sampled(r, d=2):
-    """V/A of a set of disks: mean disk volume over mean disk surface.
+def _dim_of(obj, d):
+    """The dimension: a packing's own (``dim``), checked against an explicit ``d``; else
+    ``d`` (default 2) for plain numbers."""
+    pd = getattr(obj, "dim", None)
+    if pd is not None:
+        pd = int(pd)
+        if d is not None and check_int("d", d, lo=1, hi=3) != pd:
+            raise ValueError(f"d must be the packing's dimension {pd} (or None), got {d}")
+        return pd
+    return check_int("d", 2 if d is None else d, lo=1, hi=3)
 
-    In 2d ``<pi r^2> / <2 pi r> = sum r^2 / (2 sum r)``; in general
+
+def va_sampled(r, d=None):
+    """V/A of a set of bodies: mean body volume over mean body surface.
+
+    In 2d ``<pi r^2> / <2 pi r> = sum r^2 / (2 sum r)``, in 3d
+    ``<4/3 pi r^3> / <4 pi r^2> = sum r^3 / (3 sum r^2)``; in general
     ``sum r^d / (d sum r^(d-1))``.
 
     Parameters
     ----------
     r : array_like or Packing
-        Radii (or a packing, whose ``r`` is used).
-    d : int
+        Radii (or a packing, whose ``r`` and ``dim`` are used).
+    d : int, optional
+        Dimension (1, 2 or 3): a packing's own by default (an explicit ``d`` must agree
+        with it), 2 for an array of radii.
 
     Returns
     -------
     float
     """
-    d = check_int("d", d, lo=1, hi=3)
+    d = _dim_of(r, d)
     r = _radii_of(r)
     return float(np.sum(r**d) / (d * np.sum(r ** (d - 1))))
 
@@ -248,10 +272,11 @@ def epsilon(packing, va=None):
     Parameters
     ----------
     packing : Packing or float
-        A packing (its filling fraction and radii are used), or a filling fraction f in
-        (0, 1] when ``va`` is given.
+        A packing (its filling fraction by volume, radii and dimension are used: in 3d
+        ``f = sum 4/3 pi r^3 / (lx ly lz)`` and ``V/A = sum r^3 / (3 sum r^2)``), or a
+        filling fraction f in (0, 1] when ``va`` is given.
     va : float, optional
-        V/A to use (default: :func:`va_sampled` of the packing).
+        V/A to use (default: :func:`va_sampled` of the packing, in its dimension).
 
     Returns
     -------
@@ -272,12 +297,14 @@ def epsilon(packing, va=None):
 
 # ----------------------------------------------------------------------------- series
 def _va_all_radii(p, alpha):
-    """V/A of all n_radii radii of eq. (1) the packing drew from (placed or skipped), or NaN."""
+    """V/A of all n_radii radii of eq. (1) the packing drew from (placed or skipped), or NaN
+    (in the packing's dimension: beta = alpha + d - 1)."""
     n = (getattr(p, "stats", None) or {}).get("n_radii")
     r_max = (getattr(p, "params", None) or {}).get("r_max")
     if alpha is None or not n or not r_max:
         return float("nan")
-    return va_sampled(radii(int(n), float(r_max), float(alpha)))
+    d = int(getattr(p, "dim", 2))
+    return va_sampled(radii(int(n), float(r_max), float(alpha), d=d), d=d)
 
 
 def turbid_series(packings, alpha=None):
@@ -286,9 +313,13 @@ def turbid_series(packings, alpha=None):
     Parameters
     ----------
     packings : iterable of Packing
-        One or more packings per size; L is the slab thickness ``lx``.  Packings of equal
-        ``lx`` are independent samples: their values are averaged and ``phi_err`` is the
-        standard error of the mean (0 with a single sample).
+        One or more packings per size, all of one dimension (disks or spheres); L is the
+        slab thickness ``lx``.  Packings of equal ``lx`` are independent samples: their
+        values are averaged and ``phi_err`` is the standard error of the mean (0 with a
+        single sample).  phi is ``1 - f`` of the whole box, f the bodies' d-volume over
+        the box's (``lx ly`` for disks, ``lx ly lz`` for spheres), as eq. (ff) defines it
+        in any d; V/A, epsilon, ``va_radii`` and ``va_analytic`` are those of dimension d
+        (beta = alpha + d - 1).
     alpha : float, optional
         The nominal alpha (default: ``packing.params["alpha"]``); needed for the
         analytic columns (NaN without it).
@@ -299,7 +330,8 @@ def turbid_series(packings, alpha=None):
         Dimension ``L`` (sorted) with variables ``phi``, ``phi_err``, ``f``, ``va`` (of the
         placed disks), ``va_radii`` (of all the eq.-(1) radii the packing drew from, placed
         or skipped, when ``stats["n_radii"]`` is known; else NaN), ``va_analytic``,
-        ``epsilon``, ``alpha_eff``, ``n``, ``r_max``, ``n_samples``; attrs ``alpha`` and ``rs``.
+        ``epsilon``, ``alpha_eff``, ``n``, ``r_max``, ``n_samples``; attrs ``alpha``, ``rs``
+        and ``dim``.
         At maximal filling the skipped disks are mostly small ones, so ``va`` exceeds
         ``va_radii``; epsilon uses ``va``, the disks actually in the box.
     """
@@ -312,6 +344,10 @@ def turbid_series(packings, alpha=None):
         alphas = {p.params.get("alpha") for p in packings if getattr(p, "params", None)}
         alphas.discard(None)
         alpha = alphas.pop() if len(alphas) == 1 else None
+    dims = {int(getattr(p, "dim", 2)) for p in packings}
+    if len(dims) != 1:
+        raise ValueError(f"packings must all have one dimension, got dimensions {sorted(dims)}")
+    dim = dims.pop()
     groups: dict[float, list] = {}
     for p in packings:
         groups.setdefault(float(p.lx), []).append(p)
@@ -333,8 +369,8 @@ def turbid_series(packings, alpha=None):
         cols["va_radii"].append(np.mean([_va_all_radii(p, alpha) for p in g]))
     r_max = np.array(cols["r_max"])
     if alpha is not None:
-        va_a = np.asarray(va_analytic(r_max, alpha), float)
-        ae = np.asarray(alpha_eff(alpha, r_max), float)
+        va_a = np.asarray(va_analytic(r_max, alpha, d=dim), float)
+        ae = np.asarray(alpha_eff(alpha, r_max, d=dim), float)
     else:
         va_a = np.full(Ls.size, np.nan)
         ae = np.full(Ls.size, np.nan)
@@ -344,7 +380,9 @@ def turbid_series(packings, alpha=None):
     ds = xr.Dataset(data, coords={"L": Ls})
     ds.attrs["alpha"] = float(alpha) if alpha is not None else float("nan")
     ds.attrs["rs"] = float(np.median(Ls / r_max))
-    ds.attrs["description"] = ("turbid fraction phi = 1 - f, sampled V/A = sum r^2/(2 sum r), "
+    ds.attrs["dim"] = dim
+    va_text = "sum r^2/(2 sum r)" if dim == 2 else f"sum r^{dim}/({dim} sum r^{dim - 1})"
+    ds.attrs["description"] = (f"turbid fraction phi = 1 - f, sampled V/A = {va_text}, "
                                "epsilon = (1-f)/f V/A (eq. eps), alpha_eff at r_max (eq. VA_dlog)")
     for k, u in (("phi", "1"), ("va", "r_min"), ("va_analytic", "r_min"), ("epsilon", "r_min")):
         ds[k].attrs["units"] = u
