@@ -27,6 +27,8 @@ _COMMAND_MODULES = (
     "levyglass.commands.spread",
     "levyglass.commands.steps",
     "levyglass.commands.trajectory",
+    "levyglass.commands.section",
+    "levyglass.commands.render",
     "levyglass.commands.sweep",
     "levyglass.commands.reproduce",
     "levyglass.commands.collect",

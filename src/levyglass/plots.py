@@ -323,7 +323,8 @@ def plot_phi(L, phi, ax=None, label=None, fit=None, phi_err=None):
     return ax
 
 
-def plot_va(r_max, alpha, ax=None, sampled=None, rs=None, label=None, color=None, n_curve=200):
+def plot_va(r_max, alpha, ax=None, sampled=None, rs=None, label=None, color=None, n_curve=200,
+            d=2):
     """V/A against size (paper Fig. V_A_asymptotic): analytic solid, asymptotic dashed,
     sampled values as markers.
 
@@ -336,6 +337,8 @@ def plot_va(r_max, alpha, ax=None, sampled=None, rs=None, label=None, color=None
         Sampled V/A at the same points (e.g. ``va_sampled`` of each packing).
     rs : float, optional
         R_S; when given, ``r_max`` is read as L and divided by ``rs``.
+    d : int
+        Dimension of the analytic curves (2 disks, 3 spheres).
     """
     from .geometry.measures import va_analytic, va_asymptotic
 
@@ -344,10 +347,10 @@ def plot_va(r_max, alpha, ax=None, sampled=None, rs=None, label=None, color=None
     scale = 1.0 if rs is None else float(rs)
     rm = xs / scale
     grid = np.geomspace(max(rm.min(), 1.0 + 1e-9), rm.max(), n_curve)
-    line, = ax.loglog(grid * scale, va_analytic(grid, alpha), "-", color=color,
+    line, = ax.loglog(grid * scale, va_analytic(grid, alpha, d=d), "-", color=color,
                       label=label if label is not None else rf"$\alpha={alpha:g}$")
     c = line.get_color()
-    ax.loglog(grid * scale, va_asymptotic(grid, alpha), "--", color=c)
+    ax.loglog(grid * scale, va_asymptotic(grid, alpha, d=d), "--", color=c)
     if sampled is not None:
         ax.loglog(xs, np.asarray(sampled, float), "s", color=c, mfc="none", label="sampled")
     ax.set_xlabel("L" if rs is not None else r"$r_{max}$")

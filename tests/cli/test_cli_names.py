@@ -39,7 +39,8 @@ def _help(path, capsys):
 ALL = {" ".join(p): c for p, c in _commands()}
 #: Commands that write a file or a directory.
 WRITERS = {"pack", "import", "geometry", "transmit", "spread", "steps", "sweep", "reproduce",
-           "plot packing", "plot geometry", "plot trajectory", "collect", "annealed"}
+           "plot packing", "plot geometry", "plot trajectory", "plot section", "plot render",
+           "collect", "annealed"}
 THREADED = {"transmit", "spread", "steps", "annealed"}
 DASK = {"sweep", "reproduce"}
 
