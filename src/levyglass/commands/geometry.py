@@ -53,6 +53,8 @@ def geometry_series(alpha, r_maxes, *, samples=1, seed=0, pack=None, **pack_kwar
         The packing function (default :func:`levyglass.pack`).
     **pack_kwargs
         Passed on (``rs``, ``aspect``, ``fill``, ``method``, ``boundary``, ``strategy``...).
+        ``dim=3`` packs spheres (passed on only when it is 3, so a 2D series keeps its
+        packing keys and seeds); the packing function must take ``dim``.
 
     Returns
     -------
@@ -77,6 +79,13 @@ def geometry_series(alpha, r_maxes, *, samples=1, seed=0, pack=None, **pack_kwar
                          f"series), got {samples}")
     if len(set(r_maxes)) != len(r_maxes):
         raise ValueError(f"r_max values must be distinct, got {r_maxes}")
+    dim = check_int("dim", pack_kwargs.pop("dim", 2) or 2, lo=2, hi=3)
+    if dim != 2:
+        import inspect
+
+        if "dim" not in inspect.signature(pack).parameters:
+            raise ValueError(f"dim must be 2 here: this levyglass.pack packs disks only, got {dim}")
+        pack_kwargs["dim"] = dim
     from ..experiments.tasks import packing_key
     from ..rng import derive_seed
 
@@ -100,6 +109,25 @@ def geometry_series(alpha, r_maxes, *, samples=1, seed=0, pack=None, **pack_kwar
     return ds, packings
 
 
+def geometry_of_files(paths, alpha=None):
+    """Analyse packing files already made (2D or 3D, one dimension in all): the
+    :func:`~levyglass.geometry.measures.turbid_series` dataset with the fit attributes.
+
+    ``alpha`` defaults to the packings' own ``params["alpha"]``.
+    """
+    from ..geometry.measures import turbid_series
+    from ..geometry.packing import load_packing
+
+    paths = [str(p) for p in paths]
+    if not paths:
+        raise ValueError("give at least one --packing FILE")
+    packings = [load_packing(p) for p in paths]
+    ds = turbid_series(packings, alpha=alpha)
+    ds.attrs["packings"] = json.dumps(paths)
+    _attach_fit(ds)
+    return ds, packings
+
+
 def _attach_fit(ds):
     """Add the alpha_exp fit and the window-averaged alpha_eff to ``ds.attrs`` (>= 3 sizes)."""
     from ..geometry.measures import alpha_eff_window, fit_alpha_exp
@@ -115,7 +143,8 @@ def _attach_fit(ds):
     if L.size >= 2 and math.isfinite(ds.attrs.get("alpha", float("nan"))):
         rm = ds["r_max"].values
         ds.attrs["alpha_eff_window"] = alpha_eff_window(ds.attrs["alpha"], float(rm.min()),
-                                                        float(rm.max()))
+                                                        float(rm.max()),
+                                                        d=int(ds.attrs.get("dim", 2)))
     return ds
 
 
@@ -125,7 +154,7 @@ _JSON_KEYS = {"n": "n_disks"}
 
 def series_report(ds) -> dict:
     """A JSON-ready summary of a geometry series dataset."""
-    out = {"alpha": ds.attrs.get("alpha"), "rs": ds.attrs.get("rs")}
+    out = {"alpha": ds.attrs.get("alpha"), "rs": ds.attrs.get("rs"), "dim": int(ds.attrs.get("dim", 2))}
     for k in ("L", "r_max", "n", "n_samples", "phi", "phi_err", "f", "va", "va_radii",
               "va_analytic", "epsilon", "alpha_eff"):
         if k in ds:
@@ -151,7 +180,9 @@ def _no_nan(o):
 
 def _format_table(ds) -> str:
     seed = f", seed = {ds.attrs['seed']}" if "seed" in ds.attrs else ""
-    lines = [f"alpha = {ds.attrs['alpha']:g}, R_S = {ds.attrs['rs']:g} (Lx = R_S r_max){seed}",
+    dim = int(ds.attrs.get("dim", 2))
+    bodies = ", spheres (d = 3)" if dim == 3 else ""
+    lines = [f"alpha = {ds.attrs['alpha']:g}, R_S = {ds.attrs['rs']:g} (Lx = R_S r_max){seed}{bodies}",
              f"{'L':>9} {'r_max':>8} {'n':>9} {'phi':>9} {'V/A':>9} {'V/A eq.':>9} "
              f"{'eps':>8} {'a_eff':>7}"]
     for i in range(ds.sizes["L"]):
@@ -220,7 +251,8 @@ def plot_series(ds, path):
                    phi_err=ds["phi_err"].values if np.any(ds["phi_err"].values > 0) else None)
     rs = float(ds.attrs.get("rs", 1.0))
     if math.isfinite(alpha):
-        plots.plot_va(ds["L"].values, alpha, ax=axes[0, 1], sampled=ds["va"].values, rs=rs)
+        plots.plot_va(ds["L"].values, alpha, ax=axes[0, 1], sampled=ds["va"].values, rs=rs,
+                      d=int(ds.attrs.get("dim", 2)))
         if "va_radii" in ds and np.any(np.isfinite(ds["va_radii"].values)):
             axes[0, 1].loglog(ds["L"].values, ds["va_radii"].values, "x", color="k",
                               label="all eq. (1) radii")
@@ -240,7 +272,8 @@ def register(cli, plot):
     """Add ``geometry`` to ``cli`` and ``geometry`` to the ``plot`` group."""
 
     @cli.command("geometry")
-    @click.option("--alpha", type=float, required=True, help="Lévy exponent (> 0).")
+    @click.option("--alpha", type=float, default=None,
+                  help="Lévy exponent (> 0); required unless --packing files are given.")
     @click.option("--r-max", "r_max", type=float, multiple=True,
                   help="Largest radius of each size: --r-max 10 20 50 (or repeat the option).")
     @click.argument("more_r_max", nargs=-1, type=float, metavar="[R_MAX]...")
@@ -255,24 +288,45 @@ def register(cli, plot):
                   help="Placement strategy (as in pack) [default: trials].")
     @click.option("--samples", type=Count(min=1), default=1, show_default=True,
                   help="Independent packings per size.")
+    @click.option("--dim", type=click.Choice(["2", "3"]), default="2", show_default=True,
+                  help="Dimension: 2 packs disks, 3 spheres (V/A, epsilon, alpha_eff in d).")
+    @click.option("--packing", "packing_files", type=click.Path(dir_okay=False), multiple=True,
+                  help="Analyse these packing files (2D or 3D) instead of packing a series; "
+                       "repeat the option.")
     @seed_option
     @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
     @out_option(old_output=True, help="Save the series as netCDF (read by `plot geometry`).")
     def geometry_cmd(alpha, r_max, more_r_max, rs, aspect, fill, method, boundary, strategy,
-                     samples, seed, as_json, out):
-        """Pack a size series and print phi(L), V/A, epsilon, alpha_eff and alpha_exp (paper §III)."""
+                     samples, dim, packing_files, seed, as_json, out):
+        """Pack a size series (or read packing files) and print phi(L), V/A, epsilon,
+        alpha_eff and alpha_exp (paper §III), for disks or spheres."""
         sizes = list(r_max) + list(more_r_max)
-        if not sizes:
-            raise ValueError("give the sizes with --r-max R1 R2 ...")
-        kw = dict(rs=rs, aspect=aspect, fill=fill, method=method, boundary=boundary)
-        if strategy is not None:
-            kw["strategy"] = strategy
-        if seed is None:  # a fresh root seed, as in every command; recorded and printed
-            from ..rng import resolve_seed
-
-            seed = resolve_seed(None)
         t0 = time.perf_counter()
-        ds, _ = geometry_series(alpha, sizes, samples=samples, seed=seed, **kw)
+        if packing_files:
+            if sizes:
+                raise ValueError("give either --packing files or sizes --r-max, not both")
+            if out is not None:
+                from .._validation import check_not_input
+
+                check_not_input(out, list(packing_files))
+            ds, packings = geometry_of_files(packing_files, alpha=alpha)
+            if dim == "3" and ds.attrs["dim"] != 3:
+                raise ValueError(f"--dim 3: the --packing files are {ds.attrs['dim']}D")
+        else:
+            if alpha is None:
+                raise ValueError("--alpha is required to pack a series (or give --packing files)")
+            if not sizes:
+                raise ValueError("give the sizes with --r-max R1 R2 ...")
+            kw = dict(rs=rs, aspect=aspect, fill=fill, method=method, boundary=boundary)
+            if strategy is not None:
+                kw["strategy"] = strategy
+            if dim == "3":
+                kw["dim"] = 3
+            if seed is None:  # a fresh root seed, as in every command; recorded and printed
+                from ..rng import resolve_seed
+
+                seed = resolve_seed(None)
+            ds, _ = geometry_series(alpha, sizes, samples=samples, seed=seed, **kw)
         ds.attrs["seconds"] = time.perf_counter() - t0
         if out:
             save_series(ds, out)
