@@ -8,9 +8,14 @@ the analytic side (the continuous-distribution ratio V/A of eq. analyt_finite, i
 asymptote eq. divergences, its logarithmic derivative eq. VA_dlog) and the measured side
 (sampled V/A, epsilon of eq. eps, phi over a size series and the alpha_exp fit).
 
-Conventions.  Lengths are in units of r_min = 1.  ``V`` is the *average* disk volume
-(area in 2d) and ``A`` the *average* disk surface (perimeter in 2d), so in 2d
-``V/A = <pi r^2> / <2 pi r> = sum r^2 / (2 sum r)``.  In the paper's eq. VA_dlog the
+Conventions.  Lengths are in units of r_min = 1.  ``V`` is the *average* body volume
+(area in 2d) and ``A`` the *average* body surface (perimeter in 2d), so in 2d
+``V/A = <pi r^2> / <2 pi r> = sum r^2 / (2 sum r)`` and for spheres (d = 3)
+``V/A = <4/3 pi r^3> / <4 pi r^2> = sum r^3 / (3 sum r^2)``.  A packing carries its
+dimension (``Packing.dim``) and every measurement of a packing uses it; functions of plain
+numbers take ``d`` (default 2).  With beta = alpha + d - 1 the integrands of eq.
+v_a_continui are ``r^-alpha`` and ``r^-(1+alpha)`` in every d, so the analytic V/A of
+spheres is 2/3 of that of disks and alpha_eff does not depend on d.  In the paper's eq. VA_dlog the
 variable written ``L`` is the upper cut-off of the radius distribution: since
 ``L = R_S r_max``, ``d/d ln L = d/d ln r_max`` and the functions here take ``r_max``.
 
