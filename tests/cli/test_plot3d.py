@@ -100,7 +100,9 @@ def test_plot_section_draws_the_circles_to_scale(tmp_path):
     colls = [c for c in ax.collections if isinstance(c, EllipseCollection)]
     assert len(colls) == 2  # the circles and their one image
     # EllipseCollection widths are diameters in data units
-    np.testing.assert_allclose(np.sort(colls[0]._widths * 2), np.sort(2 * np.array([3.0, 1.5, math.sqrt(3)])))
+    np.testing.assert_allclose(np.sort(colls[0].get_widths()),
+                               np.sort(2 * np.array([3.0, 1.5, math.sqrt(3)])))
+    np.testing.assert_allclose(colls[1].get_widths(), [2 * math.sqrt(3)])
     assert ax.get_aspect() == 1.0
     assert "r_{\\min}" in ax.get_xlabel() and "r_{\\min}" in ax.get_ylabel()
     assert "z = 12" in ax.get_title() and "3 of 5 spheres" in ax.get_title()
