@@ -225,7 +225,10 @@ def transmit_chunk(state, n_rays, cells, walk, time_bins, step_bins, tallies):
     f_tt = 0.0
     f_tr = 0.0
     offset = origin(cells)
+    stop = walk.stop
     for ray in range(n_rays):
+        if stop[0] != 0:  # Ctrl-C: the tallies are discarded
+            break
         position, s0, s1, s2, s3 = entry_point(cells, s0, s1, s2, s3)
         direction, inverse, s0, s1, s2, s3 = injected_direction(cells, walk.injection,
                                                                 s0, s1, s2, s3)
@@ -316,7 +319,10 @@ def spread_chunk(state, n_walkers, cells, disks, walk, sampling, step_bins, tall
     ntimes = times.shape[0]
     nrb = r_edges.shape[0] - 1
     rhi = r_edges[nrb]
+    stop = walk.stop
     for w in range(n_walkers):
+        if stop[0] != 0:
+            break
         position, s0, s1, s2, s3 = turbid_point(cells, disks, s0, s1, s2, s3)
         displacement = origin(cells)  # unwrapped, at the current scattering point
         t = 0.0
@@ -359,6 +365,8 @@ def spread_chunk(state, n_walkers, cells, disks, walk, sampling, step_bins, tall
                 sums[F_STEP_SUM2] += l * l
             if nsc >= max_steps and k < ntimes:
                 lost = True
+                break
+            if (nsc & 1023) == 0 and stop[0] != 0:  # Ctrl-C, polled every 1024 steps
                 break
         counts[C_SCATTER] += nsc
         if lost:

@@ -134,11 +134,16 @@ def _log_bins(edges):
     return LogBins(lo, inv, int(nb), edges)
 
 
-def _run(fn, n_chunks, workers, sizes=None, desc=None):
-    """Call ``fn(i)`` for every chunk on ``workers`` threads, this one included (fn
-    releases the GIL); chunks are handed out one at a time, in order.  The kernel is
-    compiled (or loaded) once: numba serialises compilation.  With ``desc``, a progress bar
-    (tqdm, on a terminal only) counts ``sizes[i]`` rays or walkers as chunk i ends."""
+def _run(fn, n_chunks, workers, sizes=None, desc=None, stop=None):
+    """Call ``fn(i)`` for every chunk on ``workers`` threads (fn releases the GIL);
+    chunks are handed out one at a time, in order.  The kernel is compiled (or loaded)
+    once: numba serialises compilation.  With ``desc``, a progress bar (tqdm, on a
+    terminal only) counts ``sizes[i]`` rays or walkers as chunk i ends.
+
+    With ``stop`` (the one-element flag of the kernels' :class:`~.records.Walk`), the
+    chunks run on threads of their own while this thread waits, so that Ctrl-C
+    (``KeyboardInterrupt``) is taken at once: it sets the flag, the kernels return within
+    a few thousand steps, and the interrupt is raised again once they have."""
     if desc is not None:
         from tqdm.auto import tqdm
 
@@ -151,29 +156,50 @@ def _run(fn, n_chunks, workers, sizes=None, desc=None):
             bar.update(int(sizes[i]))  # tqdm serialises updates with its own lock
 
         try:
-            _run(fn, n_chunks, workers)
+            _run(fn, n_chunks, workers, stop=stop)
         finally:
             bar.close()
-        return
-    if workers <= 1 or n_chunks <= 1:
-        for i in range(n_chunks):
-            fn(i)
         return
     nxt = itertools.count()  # next() is atomic under the GIL
 
     def work():
         while True:
             i = next(nxt)
-            if i >= n_chunks:
+            if i >= n_chunks or (stop is not None and stop[0]):
                 return
             fn(i)
 
-    nthreads = min(workers, n_chunks)
-    with ThreadPoolExecutor(max_workers=nthreads - 1) as ex:
-        futs = [ex.submit(work) for _ in range(nthreads - 1)]
-        work()
+    nthreads = max(1, min(workers, n_chunks))
+    if stop is None:
+        if nthreads == 1:
+            work()
+            return
+        with ThreadPoolExecutor(max_workers=nthreads - 1) as ex:
+            futs = [ex.submit(work) for _ in range(nthreads - 1)]
+            work()
+            for f in futs:
+                f.result()
+        return
+    ex = ThreadPoolExecutor(max_workers=nthreads)
+    futs = [ex.submit(work) for _ in range(nthreads)]
+    try:
         for f in futs:
-            f.result()
+            while True:
+                try:
+                    f.result(timeout=0.2)
+                    break
+                except TimeoutError:
+                    continue
+    except BaseException:
+        stop[0] = 1
+        for f in futs:  # the kernels see the flag within a few thousand steps
+            try:
+                f.result()
+            except BaseException:  # noqa: BLE001 - the first error is the one raised
+                pass
+        raise
+    finally:
+        ex.shutdown(wait=True)
 
 
 def _rows(nch, width, dtype):
@@ -373,14 +399,14 @@ def _transmit(packing, n_rays, mfp, seed, workers, injection, max_steps, tedges,
     time_transmitted = _rows(nch, time_bins.n_bins + 2, np.int64)
     time_reflected = _rows(nch, time_bins.n_bins + 2, np.int64)
     step_hist = _rows(nch, step_bins.n_bins + 2, np.int64)
-    walk = Walk(mfp, INJECTIONS[injection], max_steps, MAX_CROSS, _NOREC)
+    walk = Walk(mfp, INJECTIONS[injection], max_steps, MAX_CROSS, _NOREC, np.zeros(1, np.int64))
 
     def fn(i):
         transmit_chunk(states[i], int(sizes[i]), g.rays, walk, time_bins, step_bins,
                        SlabTallies(counts[i], sums[i], time_transmitted[i], time_reflected[i],
                                    step_hist[i]))
 
-    _run(fn, nch, workers, sizes, "rays" if progress else None)
+    _run(fn, nch, workers, sizes, "rays" if progress else None, stop=walk.stop)
     params = dict(injection=injection, max_steps=max_steps, max_cross=MAX_CROSS, key=key,
                   chunk=RAY_CHUNK, **_packing_params(packing))
     res = _slab_result(n_rays, counts, sums, time_transmitted, time_reflected, step_hist, tedges,
@@ -418,6 +444,43 @@ def _slab_result(n_rays, counts, sums, time_transmitted, time_reflected, step_hi
 
 
 # ============================================================================ spreading
+#: Scatterings a second on one core, for the work estimates of walks: the slowest of the
+#: measured rates (2.0e6 a second for the glass of alpha = 1, r_max = 100; BENCHMARKS.md).
+SCATTER_RATE = 2.0e6
+#: The longest walk :func:`spread` and :func:`steps` take on (seconds of estimated work).
+MAX_WALK_SECONDS = 7 * 86400.0
+
+
+def check_walk_work(name, t_max, n_walkers, mfp, turbid, max_steps, workers, what):
+    """Refuse a walk that cannot end: a path length ``t_max`` that needs more than
+    ``max_steps`` scatterings a walker (about ``t_max * turbid / mfp`` of them: the steps
+    use up Exp(mfp) of path in the turbid part of the box only), or more than
+    :data:`MAX_WALK_SECONDS` of work on ``workers`` threads; say the estimate of a long
+    one (``ValueError`` naming ``name``).  Returns the estimated seconds."""
+    per = t_max * turbid / mfp
+    if per > max_steps:
+        raise ValueError(f"{name}: a path length of {t_max:.3g} takes about {per:.2g} scatterings a "
+                         f"walker (t x turbid fraction / mfp), more than max_steps = {max_steps:.3g}; "
+                         "every walker would be lost before it")
+    seconds = n_walkers * per / (SCATTER_RATE * max(1, workers))
+    if seconds > MAX_WALK_SECONDS:
+        raise ValueError(f"{name}: {n_walkers} {what} to a path length of {t_max:.3g} is about "
+                         f"{n_walkers * per:.2g} scatterings, {seconds / 86400:.0f} days on {workers} "
+                         f"thread(s); at most {MAX_WALK_SECONDS / 86400:.0f} days of work are taken on")
+    if seconds > 60:
+        log.warning("%d %s to a path length of %.3g: about %.2g scatterings, %s on %d thread(s) "
+                    "(Ctrl-C stops)", n_walkers, what, t_max, n_walkers * per, _duration(seconds), workers)
+    return seconds
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    if seconds < 2 * 86400:
+        return f"{seconds / 3600:.1f} h"
+    return f"{seconds / 86400:.1f} days"
+
+
 def _check_times(times):
     try:
         t = np.atleast_1d(np.asarray(times, dtype=np.float64))
@@ -469,7 +532,7 @@ def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key
     m4 = _rows(nch, nt_, np.float64)
     prt = np.zeros((nch, nt_, nrb + 8), dtype=np.int64)[:, :, :nrb]
     step_hist = _rows(nch, step_bins.n_bins + 2, np.int64)
-    walk = Walk(mfp, INJ_ISOTROPIC, max_steps, MAX_CROSS, _NOREC)
+    walk = Walk(mfp, INJ_ISOTROPIC, max_steps, MAX_CROSS, _NOREC, np.zeros(1, np.int64))
     sampling = Sampling(times, r_edges)
 
     def fn(i):
@@ -477,7 +540,7 @@ def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key
                      SpreadTallies(counts[i], sums[i], samples[i], m2[i], m4[i], prt[i],
                                    step_hist[i]))
 
-    _run(fn, nch, workers, sizes, "walkers" if progress else None)
+    _run(fn, nch, workers, sizes, "walkers" if progress else None, stop=walk.stop)
     s2 = np.zeros(nt_)
     s4 = np.zeros(nt_)
     f = np.zeros(F_NSUM)
@@ -527,6 +590,8 @@ def spread(packing, n_walkers, times, *, mfp=1.0, seed=None, workers=None, r_bin
     workers = _workers(workers)
     if packing.turbid_fraction <= 0:
         raise ValueError("packing: no turbid region to start walkers in")
+    check_walk_work("times", float(times[-1]), n_walkers, mfp, packing.turbid_fraction,
+                    max_steps, workers, "walkers")
     r_edges = _r_edges(r_bins, float(times[-1]))
     return _spread(packing, n_walkers, times, mfp, resolve_seed(seed), workers, r_edges,
                    max_steps, key, progress)
@@ -590,11 +655,16 @@ def steps(packing, n_rays, *, mfp=1.0, seed=None, workers=None, bins=None, durat
     workers = _workers(workers)
     ledges = _log_edges("bins", bins, STEP_RANGE)
     if packing.boundary == "slab":
+        if duration is not None:
+            raise ValueError("duration: a walk's path length in a periodic box; rays through a "
+                             "slab walk until they leave it (give no duration)")
         t = _transmit(packing, n_rays, mfp, resolve_seed(seed), workers, injection, MAX_STEPS,
                       _log_edges("time_bins", None, TIME_RANGE), ledges, key, False)
         return t.steps
     duration = 1000.0 * mfp if duration is None else check_real("duration", duration, lo=0.0,
                                                                    lo_open=True)
+    check_walk_work("duration", duration, n_rays, mfp, packing.turbid_fraction, MAX_STEPS,
+                    workers, "walkers")
     seed = resolve_seed(seed)
     c, _, _, _, _, lh, f = _walk(packing, n_rays, np.array([duration]), mfp, seed, workers,
                                  np.array([0.0, duration * 2]), MAX_STEPS, key, ledges,

@@ -65,13 +65,16 @@ class Walk(NamedTuple):
     """The settings of a walk: ``mfp`` the scattering mean free path λ; ``injection`` an
     ``INJ_*`` code; ``max_steps`` the scatterings after which a walker is lost;
     ``max_cross`` the disks one step may cross before its walker is lost; ``path`` a
-    (k, d) buffer the points of a path are recorded in (0 rows: nothing recorded)."""
+    (k, d) buffer the points of a path are recorded in (0 rows: nothing recorded);
+    ``stop`` an int64 flag (one element) the loops poll: set non-zero from another thread
+    (Ctrl-C), it ends them early, their tallies then partial and discarded."""
 
     mfp: float
     injection: int
     max_steps: int
     max_cross: int
     path: np.ndarray
+    stop: np.ndarray = np.zeros(1, dtype=np.int64)
 
 
 class LogBins(NamedTuple):
