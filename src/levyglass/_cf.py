@@ -20,7 +20,7 @@ import json
 
 import numpy as np
 
-__all__ = ["CONVENTIONS", "LENGTH", "NV", "PARAMETERS", "KIND_VARIABLES", "attrs", "describe",
+__all__ = ["CONVENTIONS", "LENGTH", "NV", "PARAMETERS", "KIND_VARIABLES", "SERIES_VARIABLES", "attrs", "describe",
            "bounds", "edges_of", "run_attrs"]
 
 CONVENTIONS = "CF-1.10"
@@ -77,6 +77,23 @@ KIND_VARIABLES = {
         "sum_r": (LENGTH, "sum of the disk radii"),
         "sum_r2": (LENGTH + "^2", "sum of the squared disk radii"),
     },
+}
+
+
+#: The variables of a geometry series (``levyglass geometry -o``, paper §III).
+SERIES_VARIABLES = {
+    "L": (LENGTH, "slab thickness L = lx = R_S r_max"),
+    "r_max": (LENGTH, "largest radius of the packing"),
+    "phi": ("1", "turbid fraction phi = 1 - f"),
+    "phi_err": ("1", "standard error of phi over the samples (0 with one sample)"),
+    "f": ("1", "filling fraction f (bodies' volume over the box's)"),
+    "va": (LENGTH, "V/A of the placed bodies (volume over surface)"),
+    "va_radii": (LENGTH, "V/A of all radii of eq. (1), placed or not"),
+    "va_analytic": (LENGTH, "V/A of eq. (1) in closed form"),
+    "epsilon": (LENGTH, "mean turbid thickness epsilon = (1 - f) / f V/A"),
+    "n": ("1", "bodies in the packing (mean over the samples)"),
+    "n_samples": ("1", "packings at this size"),
+    "alpha_eff": ("1", "effective Levy exponent alpha_eff at r_max (log-slope of V/A)"),
 }
 
 

@@ -64,3 +64,28 @@ def test_a_huge_sweep_grid_is_refused_before_it_is_expanded(capsys, tmp_path):
     assert time.monotonic() - t0 < 5
     assert_one_line_error(rc, err, "1000000 tasks", "at most 100000")
     assert not (tmp_path / "s").exists()
+
+
+def test_geometry_files_are_cf_and_json_counts_are_integers(capsys, tmp_path):
+    import json
+
+    import xarray as xr
+
+    out = tmp_path / "g.nc"
+    rc, text, err = run_cli(capsys, "geometry", "--alpha", "1", "--r-max", "5", "8", "12",
+                            "--attempts", "1000", "--coverage", "0.9", "--seed", "1", "--json",
+                            "-o", str(out))
+    assert rc == 0, err
+    rep = json.loads(text)
+    assert all(isinstance(v, int) for v in rep["n_disks"])
+    ds = xr.open_dataset(out, engine="h5netcdf")
+    assert ds.attrs["Conventions"].startswith("CF-")
+    for v in ("L", "r_max", "phi", "f", "n", "va", "epsilon", "alpha_eff"):
+        assert ds[v].attrs.get("long_name") and "units" in ds[v].attrs, v
+    assert ds["L"].attrs["units"] == "r_min" and ds["alpha_eff"].attrs["units"] == "1"
+    ds.close()
+    # the options of pack are the options of geometry; with --packing files they are refused
+    p = tmp_path / "p.h5"
+    assert run_cli(capsys, "pack", "--alpha", "1", "--r-max", "5", "--seed", "1", "-o", str(p))[0] == 0
+    rc, _, err = run_cli(capsys, "geometry", "--packing", str(p), "--attempts", "10")
+    assert_one_line_error(rc, err, "--attempts", "ignored for --packing")

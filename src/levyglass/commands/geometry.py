@@ -20,6 +20,7 @@ import click
 import numpy as np
 
 from . import emit_json
+from ..geometry.params import MAX_ATTEMPTS
 from .options import RS_HELP, Count, LazyChoice, out_option, seed_option
 
 _PACKING = "levyglass.geometry.params"  # where the packing parameters' choices live
@@ -158,7 +159,10 @@ def series_report(ds) -> dict:
     for k in ("L", "r_max", "n", "n_samples", "phi", "phi_err", "f", "va", "va_radii",
               "va_analytic", "epsilon", "alpha_eff"):
         if k in ds:
-            out[_JSON_KEYS.get(k, k)] = np.asarray(ds[k].values).tolist()
+            v = np.asarray(ds[k].values)
+            if k in ("n", "n_samples") and np.all(np.isfinite(v)) and np.all(v == np.round(v)):
+                v = v.astype(np.int64)  # counts are integers (a mean over samples may not be)
+            out[_JSON_KEYS.get(k, k)] = v.tolist()
     for k in ("alpha_exp", "alpha_exp_err", "alpha_eff_window", "seed", "samples"):
         if k in ds.attrs:
             out[k] = ds.attrs[k]
@@ -202,9 +206,18 @@ def _format_table(ds) -> str:
 
 
 def save_series(ds, path) -> Path:
-    """Write a series dataset to netCDF (h5netcdf engine), atomically."""
+    """Write a series dataset to netCDF (h5netcdf engine), atomically, CF-described: every
+    variable with ``units`` and ``long_name`` (:data:`levyglass._cf.SERIES_VARIABLES`), a
+    ``Conventions`` and a ``title``."""
+    from .. import __version__
+    from .._cf import CONVENTIONS, SERIES_VARIABLES, describe
     from .._files import atomic_path, os_reason
 
+    ds = describe(ds.copy(), SERIES_VARIABLES)
+    ds.attrs.update({"Conventions": CONVENTIONS, "levyglass_version": __version__,
+                     "title": "levyglass geometry series: turbid fraction, V/A, epsilon, "
+                              f"alpha_eff of {'spheres' if int(ds.attrs.get('dim', 2)) == 3 else 'disks'}"
+                              " against the slab thickness L"})
     path = Path(path)
     if path.parent and not path.parent.exists():
         raise ValueError(f"{path}: directory {path.parent} does not exist")
@@ -286,6 +299,11 @@ def register(cli, plot):
                   show_default=True, help="Boundary of the packings (as in pack).")
     @click.option("--strategy", type=LazyChoice(f"{_PACKING}:STRATEGIES"), default=None,
                   help="Placement strategy (as in pack) [default: trials].")
+    @click.option("--attempts", type=Count(min=1, max=MAX_ATTEMPTS), default=None,
+                  help="Trials per disk with --strategy trials (as in pack) [default: 10000].")
+    @click.option("--coverage", type=float, default=None,
+                  help="sum(pi r^2) / (Lx Ly) of the radii of each size, maximal filling "
+                       "(as in pack) [default: 1].")
     @click.option("--samples", type=Count(min=1), default=1, show_default=True,
                   help="Independent packings per size.")
     @click.option("--dim", type=click.Choice(["2", "3"]), default="2", show_default=True,
@@ -297,7 +315,7 @@ def register(cli, plot):
     @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
     @out_option(old_output=True, help="Save the series as netCDF (read by `plot geometry`).")
     def geometry_cmd(alpha, r_max, more_r_max, rs, aspect, fill, method, boundary, strategy,
-                     samples, dim, packing_files, seed, as_json, out):
+                     attempts, coverage, samples, dim, packing_files, seed, as_json, out):
         """Pack a size series (or read packing files) and print phi(L), V/A, epsilon,
         alpha_eff and alpha_exp (paper §III), for disks or spheres."""
         sizes = list(r_max) + list(more_r_max)
@@ -305,6 +323,11 @@ def register(cli, plot):
         if packing_files:
             if sizes:
                 raise ValueError("give either --packing files or sizes --r-max, not both")
+            given = [o for o, v in (("--attempts", attempts), ("--coverage", coverage),
+                                    ("--fill", fill), ("--strategy", strategy)) if v is not None]
+            if given:
+                raise ValueError(f"{', '.join(given)}: packing options, ignored for --packing "
+                                 "files (they are made already)")
             if out is not None:
                 from .._validation import check_not_input
 
@@ -320,6 +343,11 @@ def register(cli, plot):
             kw = dict(rs=rs, aspect=aspect, fill=fill, method=method, boundary=boundary)
             if strategy is not None:
                 kw["strategy"] = strategy
+            # given only when set, so that a default series keeps its packing keys and seeds
+            if attempts is not None:
+                kw["attempts"] = attempts
+            if coverage is not None:
+                kw["coverage"] = coverage
             if dim == "3":
                 kw["dim"] = 3
             if seed is None:  # a fresh root seed, as in every command; recorded and printed

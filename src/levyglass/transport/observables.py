@@ -513,11 +513,13 @@ def _r_edges(r_bins, tmax):
 
 
 def _walk(packing, n_walkers, times, mfp, seed, workers, r_edges, max_steps, key, step_edges,
-          progress=False, name="n_walkers"):
+          progress=False, name="n_walkers", time_name="times"):
     _check_memory(name, n_walkers,
                   _chunk_bytes(n_walkers, WALKER_CHUNK, C_NCOUNT + F_NSUM + step_edges.size
                                + times.size * (r_edges.size + 10)),
                   f"the tallies of {n_walkers} walkers at {times.size} times")
+    check_walk_work(time_name, float(times[-1]), n_walkers, mfp, packing.turbid_fraction,
+                    max_steps, workers, "walkers")
     g = _grid(packing)
     step_bins = _log_bins(step_edges)
     sizes = _chunks(n_walkers, WALKER_CHUNK)
@@ -590,8 +592,6 @@ def spread(packing, n_walkers, times, *, mfp=1.0, seed=None, workers=None, r_bin
     workers = _workers(workers)
     if packing.turbid_fraction <= 0:
         raise ValueError("packing: no turbid region to start walkers in")
-    check_walk_work("times", float(times[-1]), n_walkers, mfp, packing.turbid_fraction,
-                    max_steps, workers, "walkers")
     r_edges = _r_edges(r_bins, float(times[-1]))
     return _spread(packing, n_walkers, times, mfp, resolve_seed(seed), workers, r_edges,
                    max_steps, key, progress)
@@ -663,12 +663,10 @@ def steps(packing, n_rays, *, mfp=1.0, seed=None, workers=None, bins=None, durat
         return t.steps
     duration = 1000.0 * mfp if duration is None else check_real("duration", duration, lo=0.0,
                                                                    lo_open=True)
-    check_walk_work("duration", duration, n_rays, mfp, packing.turbid_fraction, MAX_STEPS,
-                    workers, "walkers")
     seed = resolve_seed(seed)
     c, _, _, _, _, lh, f = _walk(packing, n_rays, np.array([duration]), mfp, seed, workers,
                                  np.array([0.0, duration * 2]), MAX_STEPS, key, ledges,
-                                 name="n_rays")
+                                 name="n_rays", time_name="duration")
     st = StepLengths._from_full(ledges, lh, c[C_STEPS], f[F_STEP_SUM], f[F_STEP_SUM2])
     st.seed = seed
     st.mfp = mfp
