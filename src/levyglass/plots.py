@@ -134,12 +134,17 @@ def _log_formatter(ax, axis):
         target.set_minor_formatter(NullFormatter())
         return
 
+    def plain(v):
+        return f"{v:g}" if 1e-3 <= abs(v) < 1e5 else rf"${v:.0e}$".replace("e+0", "e").replace("e-0", "e-")
+
     def minor(v, _pos):
         e = np.floor(np.log10(v) + 1e-9)
         m = round(v / 10 ** e, 6)
         if m not in (2.0, 5.0) and not (span < 0.7 and m in (3.0, 4.0, 6.0, 8.0)):
             return ""
-        return rf"${m:g}\times10^{{{int(e)}}}$"
+        return plain(v)
+    # a narrow axis: plain numbers (30, 40, 0.2), short enough not to run together
+    target.set_major_formatter(FuncFormatter(lambda v, _pos: plain(v)))
     target.set_minor_formatter(FuncFormatter(minor))
 
 
@@ -350,7 +355,8 @@ def plot_va(r_max, alpha, ax=None, sampled=None, rs=None, label=None, color=None
     line, = ax.loglog(grid * scale, va_analytic(grid, alpha, d=d), "-", color=color,
                       label=label if label is not None else rf"$\alpha={alpha:g}$")
     c = line.get_color()
-    ax.loglog(grid * scale, va_asymptotic(grid, alpha, d=d), "--", color=c)
+    ax.loglog(grid * scale, va_asymptotic(grid, alpha, d=d), "--", color=c,
+              label="asymptotic" if label is None else None)
     if sampled is not None:
         ax.loglog(xs, np.asarray(sampled, float), "s", color=c, mfc="none", label="sampled")
     ax.set_xlabel("L" if rs is not None else r"$r_{max}$")
@@ -360,7 +366,7 @@ def plot_va(r_max, alpha, ax=None, sampled=None, rs=None, label=None, color=None
 
 
 def plot_alpha_eff(alphas, L, ax=None, one_minus=True, n_curve=200,
-                   xlabel=r"$r_{max}$ ($L$ of eq. VA_dlog)"):
+                   xlabel=r"$r_{\max}$ ($r_{\min}$)"):
     """Effective exponent against L for several alpha (paper Fig. tab:alpha_eff).
 
     Draws ``1 - alpha_eff(L)`` (or ``alpha_eff`` when ``one_minus`` is False) as solid
@@ -378,12 +384,13 @@ def plot_alpha_eff(alphas, L, ax=None, one_minus=True, n_curve=200,
     ax = new_axes(ax)
     L = np.asarray(L, float)
     grid = np.geomspace(L.min(), L.max(), n_curve) if L.size <= 2 else np.sort(L)
-    for a in np.atleast_1d(alphas):
+    for i, a in enumerate(np.atleast_1d(alphas)):
         ae = alpha_eff(a, grid)
         yv = 1.0 - ae if one_minus else ae
         line, = ax.semilogx(grid, yv, "-", label=rf"$\alpha={a:g}$")
         asym = (1.0 - min(a, 1.0)) if one_minus else min(a, 1.0)
-        ax.axhline(asym, linestyle="--", color=line.get_color(), linewidth=0.8)
+        ax.axhline(asym, linestyle="--", color=line.get_color(), linewidth=0.8,
+                   label=("asymptote " + (r"$1-\alpha$" if one_minus else r"$\alpha$")) if i == 0 else None)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(r"$1-\alpha_{eff}$" if one_minus else r"$\alpha_{eff}$")
     ax.legend(fontsize="x-small", ncol=2)
@@ -396,7 +403,7 @@ def plot_epsilon(L, eps, ax=None, label=None, mfp=1.0):
     L, eps = _from_dataset(L, eps, "epsilon")
     ax.semilogx(L, eps, "s-", label=label, markersize=4)
     if mfp is not None:
-        ax.axhline(mfp, linestyle="--", color="k", linewidth=0.8)
+        ax.axhline(mfp, linestyle="--", color="k", linewidth=0.8, label=rf"$\lambda = {mfp:g}$")
     ax.set_xlabel("L")
     ax.set_ylabel(r"$\epsilon(L)$")
     if label is not None:
@@ -592,14 +599,18 @@ def plot_trajectories(packing, trajectories, ax=None, images=True):
                        facecolors="tab:cyan", edgecolors="none", alpha=0.5)
     ax.add_patch(Rectangle((0.0, 0.0), lx, ly, fill=False, edgecolor="k", linewidth=1.2, zorder=3))
     for k, p in enumerate(pts):
-        ax.plot(p[:, 0], p[:, 1], "-", lw=0.7, color=f"C{(k + 1) % 10}", zorder=4)
+        ax.plot(p[:, 0], p[:, 1], "-", lw=1.1, color=f"C{(k + 1) % 10}", zorder=4)
         ax.plot(p[:1, 0], p[:1, 1], "o", ms=3, color=f"C{(k + 1) % 10}", zorder=5)
-    xs = (min(kx) * lx, (max(kx) + 1) * lx) if images else (min(x0, 0.0), max(x1, lx))
-    ys = (min(ky) * ly, (max(ky) + 1) * ly) if images else (min(y0, 0.0), max(y1, ly))
+    # the view: the cell and the paths with a margin, not every copy the paths touch
+    pad = 0.05 * max(lx, 1.0)
+    xs = (min(x0 - pad, 0.0), max(x1 + pad, lx))
+    ys = (min(y0 - pad, 0.0), max(y1 + pad, ly))
     ax.set_xlim(xs[0] - 0.01 * lx, xs[1] + 0.01 * lx)
     ax.set_ylim(ys[0] - 0.01 * ly, ys[1] + 0.01 * ly)
     ax.set_aspect("equal")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.set_title(f"{len(pts)} path(s), {packing.n} disks")
+    ax.set_xlabel(r"$x$ ($r_{\min}$)")
+    ax.set_ylabel(r"$y$ ($r_{\min}$)")
+    n_tr = sum(1 for p in pts if p[-1, 0] >= lx * (1 - 1e-9)) if not periodic_x else 0
+    ax.set_title(f"{len(pts)} path(s), {packing.n} disks"
+                 + (f"; {n_tr} transmitted, {len(pts) - n_tr} reflected or cut" if not periodic_x else ""))
     return ax

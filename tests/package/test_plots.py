@@ -260,8 +260,9 @@ def test_polish_moves_shared_constants_to_the_title_and_plain_log_ticks():
     assert ax.get_xlabel() == r"$L$ ($r_{\min}$)"
     fig.canvas.draw()
     labels = [t.get_text() for t in ax.xaxis.get_minorticklabels() if t.get_text()]
-    # less than a decade: only 2, 3, 4, 5 ... times a power of ten, never run together
-    assert labels and all("times10^{2}" in t for t in labels)
+    # less than a decade: plain numbers at 2, 3, 4, 5 ... times a power of ten, short enough
+    # never to run together
+    assert labels and set(labels) <= {"200", "300", "400", "500", "600", "800"} and "300" in labels
     plt.close(fig)
 
 

@@ -277,6 +277,9 @@ def plot_series(ds, path):
                                label=r"$1-\alpha_{exp}$")
             axes[1, 0].legend(fontsize="x-small")
     plots.plot_epsilon(ds["L"].values, ds["epsilon"].values, ax=axes[1, 1])
+    if any(h.get_label() and not h.get_label().startswith("_") for h in axes[1, 1].get_lines()):
+        axes[1, 1].legend(fontsize="small")
+    plots.polish(fig)  # units on every axis, plain log ticks
     fig.tight_layout()
     return plots.save_figure(fig, path)
 

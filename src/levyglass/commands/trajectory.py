@@ -19,7 +19,7 @@ def register(cli, plot):
     @plot.command("trajectory")
     @click.argument("packing", type=click.Path(dir_okay=False))
     @out_option(required=True, old_output=True, help="Image file (png, pdf, svg).")
-    @click.option("--rays", type=Count(min=1), default=5, show_default=True, help="Number of paths.")
+    @click.option("--rays", type=Count(min=1), default=12, show_default=True, help="Number of paths.")
     @click.option("--mfp", type=float, default=1.0, show_default=True,
                   help="Scattering mean free path lambda (> 0, units of r_min).")
     @seed_option
