@@ -95,3 +95,54 @@ def empty_slab_transmission(lx, mfp, n_rays, seed):
         x = x[keep]
         c = np.cos(rng.uniform(0, 2 * np.pi, x.size))
     return transmitted
+
+
+def empty_slab_transmission_3d(lx, mfp, n_rays, seed, injection="isotropic"):
+    """Rays through an empty 3D slab of thickness ``lx``: only the x component of the
+    direction matters.  First u_x: uniform in (0, 1] ("isotropic": uniform in solid angle
+    over the hemisphere), sqrt(U) ("lambertian"), 1 ("normal"); later u_x uniform in
+    [-1, 1] (uniform on the sphere, Archimedes).  Returns the number transmitted."""
+    rng = np.random.default_rng(seed)
+    x = np.zeros(n_rays)
+    if injection == "isotropic":
+        c = 1.0 - rng.random(n_rays)
+    elif injection == "lambertian":
+        c = np.sqrt(1.0 - rng.random(n_rays))
+    else:
+        c = np.ones(n_rays)
+    transmitted = 0
+    while x.size:
+        x = x + rng.exponential(mfp, x.size) * c
+        out_t = x >= lx
+        out_r = x <= 0
+        transmitted += int(out_t.sum())
+        keep = ~(out_t | out_r)
+        x = x[keep]
+        c = rng.uniform(-1.0, 1.0, x.size)
+    return transmitted
+
+
+def segment_spheres(p, u, length, centers, r, lengths, periodic_x):
+    """All chords of the segment p + t u, 0 <= t <= length, with spheres (every image
+    within reach, brute force over all of them): sorted ``(t_in, t_out, j)`` of the
+    crossings entered at 0 <= t_in <= length."""
+    p = np.asarray(p, dtype=float)
+    u = np.asarray(u, dtype=float)
+    L = np.asarray(lengths, dtype=float)
+    reach = [int(math.ceil((abs(p[a]) + length) / L[a])) + 1 for a in range(3)]
+    if not periodic_x:
+        reach[0] = 0
+    k = np.stack(np.meshgrid(*[np.arange(-m, m + 1) for m in reach], indexing="ij"), -1)
+    shifts = k.reshape(-1, 3) * L
+    c = (centers[:, None, :] + shifts[None, :, :]).reshape(-1, 3)
+    j = np.repeat(np.arange(len(r)), len(shifts))
+    w = p - c
+    b = w @ u
+    e = w - b[:, None] * u
+    d = np.repeat(np.asarray(r, dtype=float) ** 2, len(shifts)) - np.sum(e * e, axis=1)
+    hit = d > 0
+    sq = np.sqrt(np.where(hit, d, 0.0))
+    t1 = -b - sq
+    t2 = -b + sq
+    hit &= (t1 >= 0.0) & (t1 <= length)
+    return sorted((float(a), float(bb), int(jj)) for a, bb, jj in zip(t1[hit], t2[hit], j[hit]))

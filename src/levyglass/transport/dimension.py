@@ -5,9 +5,9 @@ slab, walkers in a periodic box, recorded paths) are written once.  They call th
 below, never a 2D routine: each is resolved at compile time from the dimension of its
 records (the length of the :class:`~levyglass.geometry.box.CellGrid`'s tuples in a
 :class:`~levyglass.transport.records.RayCells`, or of a position tuple) to the module of
-that dimension in :data:`STEPS` -- :mod:`levyglass.transport.plane` for d = 2.  A 3D
-implementation is a module with the same functions, added to :data:`STEPS`; the loops,
-their tallies and the Python layer do not change.
+that dimension in :data:`STEPS` -- :mod:`levyglass.transport.plane` for d = 2 (disks),
+:mod:`levyglass.transport.space` for d = 3 (spheres).  The loops and their tallies are the
+same in both.
 
 The interface (positions, directions and their reciprocals are d-tuples of float64; the
 random state is four uint64 ``s0 .. s3``, returned advanced; ``cells`` a ``RayCells``):
@@ -38,14 +38,14 @@ from numba.core import types
 from numba.core.errors import TypingError
 from numba.extending import overload
 
-from . import plane
+from . import plane, space
 
 __all__ = ["STEPS", "first_hit", "advance", "entry_point", "injected_direction",
            "scattered_direction", "turbid_point", "origin", "wrap_slab", "wrap_box", "unwrap",
            "moved", "displaced_norm2", "record_point"]
 
 #: The module of each dimension's steps.
-STEPS = {2: plane}
+STEPS = {2: plane, 3: space}
 #: How the steps not inlined are compiled: as the loops that call them.
 _JIT = {"nogil": True, "error_model": "numpy", "_nrt": False}
 

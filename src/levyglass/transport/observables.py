@@ -12,10 +12,14 @@ as a :class:`~levyglass.geometry.packing.Packing` or as the path of a packing fi
 calls a private implementation.
 
 Conventions: lengths and times in units of r_min (speed 1, so time = path length).
-Injection (``transmit``): at x = 0, y uniform in [0, ly); by default the first direction
-is **uniform in angle over the inward half plane** ("isotropic"); "lambertian"
-(cosine-weighted) and "normal" (along +x) are options.  Histograms are int64 on
-log-spaced bins with explicit underflow and overflow counts.
+Every function takes a 2D packing (disks) or a 3D one (spheres; z periodic like y) and
+computes the same observables in either.
+Injection (``transmit``): at x = 0, y (and z) uniform on the face; by default the first
+direction is **uniform in angle over the inward half plane** in 2D and **uniform in solid
+angle over the inward hemisphere** in 3D ("isotropic"); "lambertian" (cosine-weighted)
+and "normal" (along +x) are options.  Later directions are isotropic (uniform on the
+circle, on the sphere).  Histograms are int64 on log-spaced bins with explicit underflow
+and overflow counts.
 """
 
 from __future__ import annotations
@@ -40,7 +44,8 @@ from ..rng import resolve_seed, stream_states
 from .kernels import (C_CROSS, C_LOST, C_NCOUNT, C_RDROP, C_REFLECTED, C_SCATTER, C_STEPS,
                       C_TRANSMITTED, F_NSUM, F_STEP_SUM, F_STEP_SUM2, F_TIME_R, F_TIME_T,
                       path_chunk, spread_chunk, transmit_chunk)
-from .plane import cell_table, disk_table, ray_cells
+from .dimension import STEPS
+from .plane import ray_cells
 from .records import (INJ_ISOTROPIC, INJ_LAMBERTIAN, INJ_NORMAL, Disks, LogBins, RayCells,
                       Sampling, SlabTallies, SpreadTallies, Walk)
 from .results import Spread, StepLengths, Transmission
@@ -187,6 +192,8 @@ def _rows(nch, width, dtype):
 #: default (2): the per-cell disk tables are contiguous, so a few more candidates a cell
 #: cost less than the extra cells and the larger memory footprint of a finer grid.
 TRANSPORT_CELL = 3.0
+#: The same for 3D packings (spheres).
+TRANSPORT_CELL_3D = 3.0
 
 _GRIDS = weakref.WeakKeyDictionary()
 
@@ -209,7 +216,8 @@ _NOINT = np.empty(0, dtype=np.int32)
 
 
 def _own_cells(packing):
-    """``(cx, cy)`` of the packing's own index (from its shape, without building it)."""
+    """``(cx, cy)`` (``(cx, cy, cz)`` in 3D) of the packing's own index (from its shape,
+    without building it)."""
     box = packing.box
     return cell_grid(box, index_cell(box.lengths)).size
 
@@ -224,15 +232,18 @@ def _grid(packing) -> _Grid:
         return g
     ix = None
     used = None
-    cell = max(TRANSPORT_CELL, index_cell((packing.lx, packing.ly)))
+    d = packing.dim
+    lengths = packing.box.lengths
+    cell = max(TRANSPORT_CELL if d == 2 else TRANSPORT_CELL_3D, index_cell(lengths))
     if packing.n and cell > 1.0001 * max(_own_cells(packing)):
-        need = 2.0 * float(packing.r.max()) + 2.0 * math.sqrt(2.0) * cell * 1.01
-        if packing.ly > need and (not packing.periodic_x or packing.lx > need):
+        need = 2.0 * float(packing.r.max()) + 2.0 * math.sqrt(d) * cell * 1.01
+        if min(lengths[1:]) > need and (not packing.periodic_x or packing.lx > need):
             ix = build_index(packing.centers, packing.r, packing.box, cell=cell)
             used = cell
     if ix is None:
         ix = packing.index
-    rays = ray_cells(ix, cell_table(disk_table(packing.centers, packing.r), ix))
+    steps = STEPS[d]
+    rays = ray_cells(ix, steps.cell_table(steps.disk_table(packing.centers, packing.r), ix))
     items, cover = (ix.items, ix.cover) if packing.periodic_x else (_NOINT, _NOINT)
     disks = Disks(packing.centers, packing.r, DiskIndex(ix.grid, rays.start, items, cover))
     g = _Grid(rays=rays, disks=disks, cell=used)
@@ -264,13 +275,15 @@ def _check_packing(packing, boundary, what):
 
 
 def _check_periods(packing):
-    """The kernels take, for a listed disk, the periodic image nearest to the cell; that is
-    the right one when every period exceeds 2 r_max plus two cell diagonals."""
+    """The kernels take, for a listed disk (sphere), the periodic image nearest to the
+    cell; that is the right one when every period (ly, lz in 3D, lx in a periodic box)
+    exceeds 2 r_max plus two cell diagonals."""
     if packing.n == 0:
         return
     # the cells of the packing's own index (not built here: the rays may not need it)
     need = 2.0 * float(packing.r.max()) + 2.0 * math.hypot(*_own_cells(packing))
-    periods = [("ly", packing.ly)] + ([("lx", packing.lx)] if packing.periodic_x else [])
+    periods = [("ly", packing.ly)] + ([("lz", packing.lz)] if packing.dim == 3 else [])
+    periods += [("lx", packing.lx)] if packing.periodic_x else []
     for name, per in periods:
         if per <= need:
             raise ValueError(f"packing: the period {name} = {per:g} must exceed 2 r_max + 2 cell "
@@ -286,8 +299,13 @@ def _check_injection(injection) -> str:
 
 
 def _packing_params(packing):
-    return dict(packing=dict(packing.params), packing_seed=packing.seed, n_disks=packing.n,
-                lx=packing.lx, ly=packing.ly, boundary=packing.boundary)
+    """The packing's part of a result's parameters (``lz`` and ``dim`` for a 3D one;
+    ``n_disks`` counts spheres there)."""
+    out = dict(packing=dict(packing.params), packing_seed=packing.seed, n_disks=packing.n,
+               lx=packing.lx, ly=packing.ly, boundary=packing.boundary)
+    if packing.dim == 3:
+        out.update(lz=packing.lz, dim=3)
+    return out
 
 
 def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="isotropic",
@@ -295,16 +313,18 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
              key="transmit", progress=False) -> Transmission:
     """Send ``n_rays`` rays through a slab and tally where and when they leave (paper §IV).
 
-    A ray enters at x = 0 with y uniform in [0, ly) and a first direction set by
-    ``injection``; each step draws s ~ Exp(mean ``mfp``), moves straight consuming s only
-    in the turbid region (disks are crossed ballistically, l = s + s̄), then scatters
-    isotropically.  It is transmitted at x = lx, reflected at x = 0 (exact crossing);
-    periodic in y.
+    A ray enters at x = 0 with y uniform in [0, ly) (3D: and z in [0, lz)) and a first
+    direction set by ``injection``; each step draws s ~ Exp(mean ``mfp``), moves straight
+    consuming s only in the turbid region (disks or spheres are crossed ballistically
+    along their exact chords, l = s + s̄), then scatters isotropically (uniform on the
+    circle; on the sphere in 3D).  It is transmitted at x = lx, reflected at x = 0 (exact
+    crossing); periodic in y (and z).
 
     Parameters
     ----------
     packing : Packing or path
-        A slab (``boundary="slab"``), or the path of a packing file (:meth:`Packing.save`).
+        A slab (``boundary="slab"``), 2D or 3D, or the path of a packing file
+        (:meth:`Packing.save`).
     n_rays : int
         Number of rays (>= 1; whole floats such as 1e5 accepted).
     mfp : float
@@ -315,8 +335,9 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
         Threads (default: numba's thread count, i.e. all cores or ``NUMBA_NUM_THREADS``).
         The result does not depend on it.
     injection : {"isotropic", "lambertian", "normal"}
-        First direction: uniform in angle over the inward half plane (default),
-        cosine-weighted, or along +x.
+        First direction: uniform in angle over the inward half plane in 2D, uniform in
+        solid angle over the inward hemisphere in 3D (default, cos(theta) uniform in
+        (0, 1]); cosine-weighted (3D: cos(theta) = sqrt(U)); or along +x.
     max_steps : int
         Scatterings after which a ray is abandoned and counted in ``lost`` (a warning is
         logged).
@@ -325,7 +346,7 @@ def transmit(packing, n_rays, *, mfp=1.0, seed=None, workers=None, injection="is
         explicit log-spaced edges.
     record : int
         Also record the full paths of the first ``record`` rays (``result.paths``, list of
-        (k, 2) arrays; at most ``max_points`` = 100000 points each).
+        (k, d) arrays; at most ``max_points`` = 100000 points each).
     key : str or tuple
         Stream key: runs with the same seed and different keys are independent.
     progress : bool
@@ -616,8 +637,9 @@ def trajectories(packing, n_rays, *, mfp=1.0, seed=None, max_points=MAX_POINTS,
 
     Returns
     -------
-    list of ndarray, each (k, 2)
-        Unwrapped points: start, every disk entry and exit, every scattering, the exit.
+    list of ndarray, each (k, d)
+        Unwrapped points (x, y) or (x, y, z): start, every disk (sphere) entry and exit,
+        every scattering, the exit.
         A path is cut at ``max_points`` points.
     """
     packing = _check_packing(packing, None, "trajectories")
@@ -642,7 +664,7 @@ def _trajectories(packing, n_rays, mfp, seed, max_points, injection, key) -> lis
     slab = packing.boundary == "slab"
     out = []
     for i in range(n_rays):
-        path = np.empty((max_points, 2), dtype=np.float64)
+        path = np.empty((max_points, packing.dim), dtype=np.float64)
         walk = Walk(mfp, INJECTIONS[injection], MAX_STEPS, MAX_CROSS, path)
         n = path_chunk(states[i], g.rays, g.disks, walk, slab)
         out.append(path[:n].copy())
