@@ -281,3 +281,40 @@ def test_period_too_small_is_refused_naming_it():
         lg.transmit(p, 10, seed=1)
     with pytest.raises(ValueError, match="periodic"):
         lg.spread(SLAB, 10, [1.0], seed=1)
+
+
+# ---------------------------------------------------------------------------- files and CLI
+def test_cli_and_cf_files_of_a_3d_packing(tmp_path, capsys):
+    import json
+
+    import xarray as xr
+
+    from levyglass.cli import main
+    from levyglass.transport.results import Spread, Transmission
+
+    slab = SLAB.save(tmp_path / "slab3.h5")
+    box = BOX.save(tmp_path / "box3.h5")
+    out = tmp_path / "t.nc"
+    assert main(["transmit", str(slab), "--rays", "3000", "--seed", "3", "--json", "-o", str(out)]) == 0
+    j = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert j["dim"] == 3 and j["lz"] == SLAB.lz
+    assert j["n_rays"] == 3000 and j["transmitted"] + j["reflected"] + j["lost"] == 3000
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        ds = ds.load()
+    assert ds.attrs["lz"] == SLAB.lz and ds.attrs["dim"] == 3
+    t = Transmission.from_dataset(ds)
+    ref = lg.transmit(SLAB, 3000, seed=3)  # the CLI's defaults
+    assert t.transmitted == ref.transmitted == j["transmitted"] and t.params["lz"] == SLAB.lz
+    out = tmp_path / "s.nc"
+    assert main(["spread", str(box), "--walkers", "300", "--times", "1,10,30", "--seed", "1",
+                 "--json", "-o", str(out)]) == 0
+    j = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert j["dim"] == 3 and len(j["msd"]) == 3 and np.all(np.diff(j["msd"]) > 0)
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        s = Spread.from_dataset(ds.load())
+    assert np.allclose(s.msd, j["msd"]) and s.params["dim"] == 3
+    assert main(["steps", str(box), "--rays", "50", "--duration", "200", "--seed", "1", "--json"]) == 0
+    j = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert j["n_steps"] > 0 and j["mean"] > 1.0 and j["dim"] == 3
+    assert main(["transmit", str(slab), "--rays", "500", "--seed", "3"]) == 0
+    assert "sphere crossings" in capsys.readouterr().out

@@ -60,6 +60,11 @@ def load_packing_argument(path):
     return load_packing(path)
 
 
+def dimension_fields(packing) -> dict:
+    """The ``--json`` keys that say a packing is 3D (``dim``, ``lz``); none for 2D."""
+    return {"dim": 3, "lz": packing.lz} if packing.dim == 3 else {}
+
+
 def write_result(ds, output):
     """Write ``ds`` as netCDF atomically (temporary file, fsync, rename); a failed write
     (full disk, ...) is one line naming the file and leaves nothing behind."""

@@ -11,7 +11,7 @@ import click
 import numpy as np
 
 from .._spacing import geomspace
-from . import emit_json, load_packing_argument, write_result
+from . import dimension_fields, emit_json, load_packing_argument, write_result
 from .options import Count, transport_options
 
 __all__ = ["register", "parse_times"]
@@ -67,7 +67,7 @@ def register(cli, plot):
         if as_json:
             emit_json(dict(packing=str(packing), n_rays=s.n_walkers, lost=s.lost, seed=s.seed,
                            mfp=s.mfp, scatterings=s.scatterings, times=s.times, msd=s.msd,
-                           msd_error=s.msd_error))
+                           msd_error=s.msd_error, **dimension_fields(p)))
         else:
             click.echo(f"{packing}: {s.n_walkers} walkers, mfp={s.mfp:g}, seed={s.seed}, lost {s.lost}")
             for t, m, e in zip(s.times, s.msd, s.msd_error):

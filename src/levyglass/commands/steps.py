@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import click
 
-from . import emit_json, load_packing_argument, write_result
+from . import dimension_fields, emit_json, load_packing_argument, write_result
 from .options import Count, transport_options
 
 __all__ = ["register"]
@@ -35,7 +35,8 @@ def register(cli, plot):
             write_result(st.to_dataset(), out)
         if as_json:
             emit_json(dict(packing=str(packing), n_steps=st.n, mean=st.mean, mean_error=st.mean_error,
-                           seed=st.seed, mfp=mfp, edges=st.edges, counts=st.counts))
+                           seed=st.seed, mfp=mfp, edges=st.edges, counts=st.counts,
+                           **dimension_fields(p)))
         else:
             click.echo(f"{packing}: {st.n} steps, <l> = {st.mean:.6g} ± {st.mean_error:.2g} "
                        f"(mfp {mfp:g}, seed {st.seed})")

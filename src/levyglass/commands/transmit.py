@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import click
 
-from . import emit_json, load_packing_argument, write_result
+from . import dimension_fields, emit_json, load_packing_argument, write_result
 from .options import Count, LazyChoice, transport_options
 
 __all__ = ["register"]
@@ -23,7 +23,8 @@ def register(cli, plot):
     @click.option("--rays", type=Count(min=1), default=100_000, show_default=True, help="Number of rays.")
     @click.option("--injection", type=LazyChoice("levyglass.transport.observables:INJECTIONS"),
                   default="isotropic", show_default=True,
-                  help="First direction: uniform in angle, cosine-weighted, or along +x.")
+                  help="First direction: uniform in angle (3D: in solid angle over the "
+                       "hemisphere), cosine-weighted, or along +x.")
     @click.option("--max-steps", type=Count(min=1), default=10**9, show_default=True,
                   help="Scatterings after which a ray is counted as lost.")
     @transport_options
@@ -40,10 +41,11 @@ def register(cli, plot):
                      max_steps=max_steps, progress=not (ctx.obj or {}).get("quiet"))
         write_result(t.to_dataset(), out)
         if as_json:
-            emit_json(dict(t.summary(), packing=str(packing)))
+            emit_json(dict(t.summary(), packing=str(packing), **dimension_fields(p)))
         else:
             click.echo(f"{packing}: {t.n_rays} rays, mfp={t.mfp:g}, seed={t.seed}")
             click.echo(f"  T = {t.transmission:.6g} ± {t.transmission_error:.2g}  "
                        f"(transmitted {t.transmitted}, reflected {t.reflected}, lost {t.lost})")
-            click.echo(f"  scatterings {t.scatterings}, disk crossings {t.crossings}, "
+            click.echo(f"  scatterings {t.scatterings}, {'disk' if p.dim == 2 else 'sphere'} "
+                       f"crossings {t.crossings}, "
                        f"mean step {t.steps.mean:.4g}")

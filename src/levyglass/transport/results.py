@@ -91,7 +91,7 @@ _VARS = {
     "reflected": ("1", "rays reflected (left the slab at x = 0)"),
     "lost": ("1", "rays or walkers lost (max_steps scatterings or stuck), counted nowhere else"),
     "scatterings": ("1", "scattering events"),
-    "crossings": ("1", "disk crossings"),
+    "crossings": ("1", "disk crossings (sphere crossings in 3D)"),
     "transmission": ("1", "transmission T = transmitted / n_rays"),
     "transmission_error": ("1", "binomial standard error of T, sqrt(T (1 - T) / n_rays)"),
     "time_hist": ("1", "rays leaving by each side, per exit-time bin"),
