@@ -14,6 +14,11 @@ exists (cached as HDF5 under ``--cache``); else (``--fallback``, or when ``pack`
 ``--attempts`` each, radii p(r) ~ r^-(alpha+3) on [1, r_max] until their volume covers
 the box -- at whatever r_max is asked (moderate sizes: it is O(n attempts)).
 
+``--tile k`` repeats the packing k times along each axis (a slab's spheres lie inside
+[0, lx], so the copies do not overlap): the sphere density and memory footprint of a
+packing k times larger, without its larger spheres -- a stand-in for a size whose packing
+is not at hand.
+
 ``--cell`` sets the side of the transport grid's cells (``TRANSPORT_CELL_3D``) to measure
 what pays.
 
@@ -144,6 +149,18 @@ def fallback_pack(alpha, r_max, rs=6.0, aspect=2.0, attempts=200, seed=1):
                                 seed=seed)
 
 
+def tiled(p, k):
+    """The 3D slab ``p`` repeated ``k`` times along x, y and z."""
+    from levyglass.geometry.box import make_box
+    from levyglass.geometry.packing import Packing
+
+    L = np.array(p.box.lengths)
+    o = np.stack(np.meshgrid(*[np.arange(k)] * 3, indexing="ij"), -1).reshape(-1, 3) * L
+    c = (p.centers[None, :, :] + o[:, None, :]).reshape(-1, 3)
+    return Packing.from_centers(c, np.tile(p.r, k ** 3), make_box(tuple(k * L), p.box.periodic),
+                                params=dict(p.params, tiled=k), seed=p.seed)
+
+
 def get_packing(args):
     import inspect
 
@@ -187,6 +204,7 @@ def main(argv=None):
     ap.add_argument("--fallback", action="store_true", help="use the bench's own packer")
     ap.add_argument("--attempts", type=int, default=200)
     ap.add_argument("--cache", default="/tmp/levyglass-bench-cache")
+    ap.add_argument("--tile", type=int, default=1, help="repeat the packing k times an axis")
     ap.add_argument("--cell", type=float, nargs="+", default=[None],
                     help="transport cell sides to time (default: TRANSPORT_CELL_3D)")
     ap.add_argument("--target-rays", type=float, default=1e6,
@@ -198,6 +216,9 @@ def main(argv=None):
     from levyglass.transport import observables
 
     p0, tag, pack_s = get_packing(args)
+    if args.tile > 1:
+        p0 = tiled(p0, args.tile)
+        tag += f"-tiled{args.tile}^3"
     if p0.dim != 3 or p0.boundary != "slab":
         raise SystemExit(f"{tag}: a 3D slab is needed, got dim={p0.dim}, boundary={p0.boundary}")
     n = int(args.rays)

@@ -84,11 +84,12 @@ def test_cell_table_images():
 
 def test_the_walker_steps_resolve_by_dimension():
     """The loops call the steps by name (transport.dimension); a 2D record resolves to
-    transport.plane, a 3D one is refused at compile time naming its dimension."""
+    transport.plane, a 3D one to transport.space, a tuple of another length is refused
+    at compile time naming its dimension."""
     from numba.core.errors import TypingError
 
     from levyglass.geometry.box import cell_grid, make_box
-    from levyglass.transport import dimension, plane
+    from levyglass.transport import dimension, plane, space
     from levyglass.transport.records import RayCells
 
     @njit
@@ -101,10 +102,12 @@ def test_the_walker_steps_resolve_by_dimension():
 
     g2 = cell_grid(make_box((4.0, 6.0), (False, True)), 1.0)
     cells2 = RayCells(g2, (1.0, 1.0), np.zeros(25, dtype=np.int32), np.zeros(0))
-    assert dimension.STEPS[2] is plane
+    assert dimension.STEPS[2] is plane and dimension.STEPS[3] is space
     assert zero(cells2) == (0.0, 0.0)
     assert step((1.0, 2.0), 0.5, (1.0, -2.0)) == (1.5, 1.0)
     g3 = cell_grid(make_box((4.0, 4.0, 4.0), (False, True, True)), 1.0)
     cells3 = RayCells(g3, (1.0, 1.0, 1.0), np.zeros(65, dtype=np.int32), np.zeros(0))
-    with pytest.raises(TypingError, match="dimension 3"):
-        zero(cells3)
+    assert zero(cells3) == (0.0, 0.0, 0.0)
+    assert step((1.0, 2.0, 3.0), 0.5, (1.0, -2.0, 4.0)) == (1.5, 1.0, 5.0)
+    with pytest.raises(TypingError, match="dimension 4"):
+        step((1.0, 2.0, 3.0, 4.0), 0.5, (1.0, -2.0, 4.0, 0.0))

@@ -198,19 +198,24 @@ def _hit(px, py, pz, ux, uy, uz, dirc, tlim, lcx, lcy, lcz, table, start, nx, ny
     wlz = lcz - oz
     best = np.inf
     bout = np.inf
-    bk = 0
+    bk = np.uint64(0)
     bwx = 0.0
     bwy = 0.0
     bwz = 0.0
+    # unsigned indices: no negative-index wrap code in the loop
+    one = np.uint64(1)
+    two = np.uint64(2)
+    three = np.uint64(3)
+    four = np.uint64(4)
     while True:
-        c = (jz * ny + jy) * nx + jx
-        k = start[c] * 4
-        k1 = start[c + 1] * 4
+        c = np.uint64((jz * ny + jy) * nx + jx)
+        k = np.uint64(start[c]) * four
+        k1 = np.uint64(start[c + one]) * four
         while k < k1:
             ex0 = table[k]
-            ey0 = table[k + 1]
-            ez0 = table[k + 2]
-            rr = table[k + 3]
+            ey0 = table[k + one]
+            ez0 = table[k + two]
+            rr = table[k + three]
             wx = wpx - ex0
             wy = wpy - ey0
             wz = wpz - ez0
@@ -235,7 +240,7 @@ def _hit(px, py, pz, ux, uy, uz, dirc, tlim, lcx, lcy, lcz, table, start, nx, ny
                         bwy = wy
                         bwz = wz
                         bk = k
-            k += 4
+            k += four
         texit = min(tmx, tmy, tmz)
         if not (min(best - texit, tlim - texit) > 0.0):
             break
@@ -289,7 +294,7 @@ def _hit(px, py, pz, ux, uy, uz, dirc, tlim, lcx, lcy, lcz, table, start, nx, ny
                 wpz = pz - oz
                 wlz = lcz - oz
     if best <= tlim:
-        return bk // 4, best, bout, px - bwx, py - bwy, pz - bwz
+        return np.int64(bk // four), best, bout, px - bwx, py - bwy, pz - bwz
     return -1, np.inf, np.inf, 0.0, 0.0, 0.0
 
 
