@@ -157,8 +157,9 @@ def tiled(p, k):
     L = np.array(p.box.lengths)
     o = np.stack(np.meshgrid(*[np.arange(k)] * 3, indexing="ij"), -1).reshape(-1, 3) * L
     c = (p.centers[None, :, :] + o[:, None, :]).reshape(-1, 3)
+    # copies of a valid slab are valid: the overlap check's index is not built
     return Packing.from_centers(c, np.tile(p.r, k ** 3), make_box(tuple(k * L), p.box.periodic),
-                                params=dict(p.params, tiled=k), seed=p.seed)
+                                params=dict(p.params, tiled=k), seed=p.seed, check_overlaps=False)
 
 
 def get_packing(args):
@@ -226,7 +227,8 @@ def main(argv=None):
     for cell in args.cell:
         observables.TRANSPORT_CELL_3D = default_cell if cell is None else float(cell)
         # a fresh packing object: the rays' grid is cached per packing
-        p = Packing.from_centers(p0.centers, p0.r, p0.box, params=p0.params, seed=p0.seed)
+        p = Packing.from_centers(p0.centers, p0.r, p0.box, params=p0.params, seed=p0.seed,
+                                 check_overlaps=False)
         t0 = time.perf_counter()
         lg.transmit(p, 10, mfp=args.mfp, seed=0, workers=1)  # compile or load; build the grid
         grid_s = time.perf_counter() - t0

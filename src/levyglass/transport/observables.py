@@ -192,8 +192,11 @@ def _rows(nch, width, dtype):
 #: default (2): the per-cell disk tables are contiguous, so a few more candidates a cell
 #: cost less than the extra cells and the larger memory footprint of a finer grid.
 TRANSPORT_CELL = 3.0
-#: The same for 3D packings (spheres).
-TRANSPORT_CELL_3D = 3.0
+#: The same for 3D packings (spheres).  Measured (bench/bench_transport3d.py --tile 3 on the
+#: alpha = 1, r_max = 20 slab, 1.9e6 spheres; rays per CPU-second, one thread, loaded host,
+#: 2026-12-23): cells of 3: 17.4-18.2k, 4: 19.6-20.3k, 5: 19.4k, 6: 21.4k -- flat from 4 on,
+#: and cells of 4 hold the grid in 400 MB instead of 632 MB.
+TRANSPORT_CELL_3D = 4.0
 
 _GRIDS = weakref.WeakKeyDictionary()
 
