@@ -22,6 +22,18 @@ _PACKING = "levyglass.geometry.params"  # where the packing parameters' choices 
 _TOP_STATS = ("placed", "skipped", "n_radii", "seconds", "fill_reached", "skipped_area")
 
 
+def _filling(p) -> float:
+    """The filling fraction: the disks' area over the box's (2D), the spheres' volume over
+    the box's (3D)."""
+    if p.dim == 2:
+        return p.filling_fraction
+    import math
+
+    import numpy as np
+
+    return float(4.0 * math.pi / 3.0 * np.sum(p.r ** 3) / math.prod(p.box.lengths))
+
+
 def packing_report(p, path) -> dict:
     """The ``--json`` object of a packing written to ``path``: the physics at the top level
     (``packing`` file, ``n_disks``, placed, skipped, filling, seconds, box, seed and the
@@ -32,8 +44,9 @@ def packing_report(p, path) -> dict:
         "lx": p.lx,
         "ly": p.ly,
         "boundary": p.boundary,
-        "filling_fraction": p.filling_fraction,
-        "turbid_fraction": p.turbid_fraction,
+        **({"lz": p.box.lengths[2], "dim": 3} if p.dim == 3 else {}),
+        "filling_fraction": _filling(p),
+        "turbid_fraction": 1.0 - _filling(p),
         "seed": p.seed,
     }
     params = dict(p.params or {})
@@ -86,6 +99,9 @@ def register(cli, plot):
                   help="Number of radii (default: from --coverage).")
     @click.option("--coverage", type=float, default=1.0, show_default=True,
                   help="sum(pi r^2) / (Lx Ly) of the radii when --n is not given.")
+    @click.option("--dim", type=int, default=2, show_default=True,
+                  help="Dimension: 2 (disks) or 3 (spheres, Lz = Ly, y and z periodic; the paper's "
+                       "rule, --strategy trials and --method random only).")
     @seed_option
     @out_option(required=True, old_output=True, help="Packing file (HDF5) to write.")
     @click.option("--json", "as_json", is_flag=True,
@@ -93,19 +109,20 @@ def register(cli, plot):
                        "\"stats\".")
     @click.pass_context
     def pack_cmd(ctx, alpha, r_max, rs, aspect, boundary, fill, method, strategy, attempts, n,
-                 coverage, seed, out, as_json):
-        """Pack Lévy-distributed disks and save them to an HDF5 file."""
+                 coverage, dim, seed, out, as_json):
+        """Pack Lévy-distributed disks (or spheres, --dim 3) and save them to an HDF5 file."""
         from ..geometry.packing import pack
 
         quiet = bool((ctx.obj or {}).get("quiet"))
         p = pack(alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill, method=method,
                  n=n, coverage=coverage, seed=seed, strategy=strategy, attempts=attempts,
-                 progress=not quiet)
+                 progress=not quiet, dim=dim)
         s = _save(p, out, as_json)
         if s is not None:
             rule = (f"trials, {attempts} attempts" if strategy == "trials" else strategy)
             target = "" if fill is None else f" (target {fill:g})"
-            click.echo(f"{out}: {s['placed']} disks placed, {s['skipped']} skipped ({rule}), "
+            what = "disks" if dim == 2 else "spheres"
+            click.echo(f"{out}: {s['placed']} {what} placed, {s['skipped']} skipped ({rule}), "
                        f"filling fraction {s['filling_fraction']:.4f}{target}, {s['seconds']:.2f} s, "
                        f"seed {s['seed']}")
 

@@ -42,7 +42,9 @@ from .box import capped_cell, grid_shape
 __all__ = ["memory_limit", "check_budget", "pack_bytes", "index_bytes", "MAX_DISKS",
            "BYTES_PER_RADIUS", "INDEX_CELL", "INDEX_GRID_BYTES", "INDEX_BYTES_PER_CELL",
            "INDEX_MAX_CELLS", "index_cell", "PLACEMENT_CELL", "PLACEMENT_BYTES_PER_CELL",
-           "PLACEMENT_GRID_BYTES", "MAX_PIXELS", "placement_cell", "placement_grid_shape"]
+           "PLACEMENT_GRID_BYTES", "MAX_PIXELS", "placement_cell", "placement_grid_shape",
+           "SPHERE_CELL", "SPHERE_GRID_BYTES", "VOXEL", "VOXEL_BYTES", "BYTES_PER_RADIUS_3D",
+           "sphere_grid_shape", "voxel_tiles", "pack_bytes_3d"]
 
 #: Peak bytes per radius of eq. (1) in the packing kernels (radii, output, ids, chained
 #: boundary lists, buckets): the alpha = 1 peak of the module docstring (94 there, 71 for
@@ -160,3 +162,40 @@ def index_bytes(r, lx: float, ly: float, cell: float | None = None) -> float:
     span = np.floor(2.0 * r / c) if r.size else np.zeros(0)
     entries = float(np.sum(np.minimum((span + 2.0) ** 2, 4.0 * (span + 3.0))))
     return per_cell * cells + 32.0 * entries + 64.0 * r.size
+
+
+# ----------------------------------------------------------------------------- 3D (spheres)
+#: Side of the 3D placement grid's cells (units of r_min): a cell lists the spheres whose
+#: boundary may cross it (:mod:`.placement.spheres`).
+SPHERE_CELL = 2.0
+#: Memory the 3D placement grid may take: 8 bytes a cell (list head and cover).
+SPHERE_GRID_BYTES = 2_000_000_000
+#: Side of the voxels of the 3D sure-failure bitmap (units of r_min), in tiles of 4 x 4 x 4.
+VOXEL = 0.5
+#: Memory the voxel bitmap may take (one bit a voxel).
+VOXEL_BYTES = 1_500_000_000
+#: Peak bytes per radius of eq. (1) in 3D: the radii (8), the kernel's x, y, z, r (32), the
+#: result's centres and radii (32), the grid's list entries (48, grown if need be) and
+#: the packing built from them.
+BYTES_PER_RADIUS_3D = 150.0
+
+
+def sphere_grid_shape(lengths, cell: float) -> tuple:
+    """Cells per axis of the 3D placement grid for target ``cell``, within
+    :data:`SPHERE_GRID_BYTES`."""
+    return grid_shape(lengths, capped_cell(lengths, cell, 8.0, SPHERE_GRID_BYTES))
+
+
+def voxel_tiles(lengths, voxel: float) -> tuple:
+    """Tiles of 4 x 4 x 4 voxels per axis of the 3D bitmap for target ``voxel``, within
+    :data:`VOXEL_BYTES`."""
+    return grid_shape(lengths, capped_cell(lengths, 4.0 * voxel, 8.0, VOXEL_BYTES))
+
+
+def pack_bytes_3d(n_radii: float, lengths) -> float:
+    """Peak bytes of the 3D packing kernel for ``n_radii`` radii in a box of ``lengths``:
+    :data:`BYTES_PER_RADIUS_3D` a radius, the grid (8 bytes a cell) and the bitmap (8 a
+    tile, with its counts)."""
+    cells = float(math.prod(sphere_grid_shape(lengths, SPHERE_CELL)))
+    tiles = float(math.prod(voxel_tiles(lengths, VOXEL)))
+    return BYTES_PER_RADIUS_3D * float(n_radii) + 8.0 * cells + 8.3 * tiles

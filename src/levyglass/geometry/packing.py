@@ -17,6 +17,7 @@ import contextvars
 import hashlib
 import json
 import math
+import time
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -463,8 +464,8 @@ def load_packing(path) -> Packing:
 
 def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method="random",
          n=None, coverage=1.0, seed=None, strategy="trials", attempts=DEFAULT_ATTEMPTS,
-         cell=None, progress=False) -> Packing:
-    """Pack Lévy-distributed disks, largest first (paper §II, §V).
+         cell=None, progress=False, dim=2) -> Packing:
+    """Pack Lévy-distributed disks (or spheres, ``dim=3``), largest first (paper §II, §V).
 
     Parameters
     ----------
@@ -503,7 +504,16 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
     attempts : int
         Trials per disk for ``strategy="trials"`` (>= 1; default 10**4, a choice of
         levyglass: the paper does not state its number).
+    dim : {2, 3}
+        2: disks.  3: spheres under the same rule (:func:`_pack_3d`): radii of eq. (1) with
+        beta = alpha + 2, a box lx x ly x lz with lz = ly (y and z periodic), N from the
+        volume (sum 4/3 pi r^3 >= coverage lx ly lz, or fill lx ly lz); strategy "trials"
+        and method "random" only.
     """
+    if dim != 2:
+        return _pack_3d(alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
+                        method=method, n=n, coverage=coverage, seed=seed, strategy=strategy,
+                        attempts=attempts, cell=cell, dim=dim)
     p = PackParams.check(alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
                          method=method, n=n, coverage=coverage, strategy=strategy, attempts=attempts)
     seed = resolve_seed(seed)
@@ -520,6 +530,40 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
         warnings.warn(f"fill: requested f = {p.fill:g}, reached {out.filling_fraction:.4f}: "
                       f"{int(stats.get('skipped', 0))} disks found no room under the paper's rule",
                       FillNotReached, stacklevel=2)
+    return out
+
+
+def _pack_3d(alpha, r_max, *, rs, aspect, boundary, fill, method, n, coverage, seed, strategy,
+             attempts, cell, dim) -> Packing:
+    """:func:`pack` for ``dim=3``: spheres placed largest first under the paper's rule by
+    :func:`levyglass.geometry.placement.spheres.place_spheres` (its module docstring says
+    how the trials that are sure failures are counted without being drawn)."""
+    from .placement.spheres import place_spheres
+    from .radii import radii
+
+    p = PackParams.check(alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
+                         method=method, n=n, coverage=coverage, strategy=strategy,
+                         attempts=attempts, dim=dim)
+    seed = resolve_seed(seed)
+    t0 = time.perf_counter()
+    rad = radii(p.n_radii(), p.r_max, p.alpha, 3)
+    centers, r, stats = place_spheres(rad, p.lengths, p.boundary, attempts=p.attempts, seed=seed,
+                                      cell=cell)
+    stats["seconds_total"] = time.perf_counter() - t0
+    volume = 4.0 * math.pi / 3.0 * float(np.sum(r ** 3))
+    if p.fill is not None:
+        stats["fill_target"] = float(p.fill)
+        stats["skipped_volume"] = 4.0 * math.pi / 3.0 * float(np.sum(rad ** 3)) - volume
+    del rad
+    out = Packing(centers=centers, r=r, box=make_box(p.lengths, (p.boundary == "periodic", True, True)),
+                  params=p.to_dict(), seed=seed, stats=stats)
+    reached = volume / p.volume
+    if p.fill is not None and reached < p.fill - FILL_SHORTFALL:
+        import warnings
+
+        warnings.warn(f"fill: requested f = {p.fill:g}, reached {reached:.4f}: "
+                      f"{int(stats.get('skipped', 0))} spheres found no room under the paper's rule",
+                      FillNotReached, stacklevel=3)
     return out
 
 

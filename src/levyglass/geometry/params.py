@@ -15,11 +15,14 @@ import math
 from dataclasses import asdict, dataclass
 
 from .._validation import check_choice, check_int, check_real
-from .budget import MAX_DISKS, check_budget, pack_bytes
-from .radii import check_beta_span, n_for_coverage
+from .budget import MAX_DISKS, check_budget, pack_bytes, pack_bytes_3d
+from .radii import check_beta_span, n_for_coverage, n_for_volume
 
 __all__ = ["PackParams", "resolve_pack_params", "BOUNDARIES", "METHODS", "STRATEGIES",
-           "DEFAULT_ATTEMPTS", "MAX_ATTEMPTS", "OVERLAP_TOL"]
+           "DEFAULT_ATTEMPTS", "MAX_ATTEMPTS", "OVERLAP_TOL", "DIMS"]
+
+#: The dimensions :func:`levyglass.pack` packs: disks (2) and spheres (3).
+DIMS = (2, 3)
 
 BOUNDARIES = ("slab", "periodic")
 METHODS = ("random", "close", "roll")
@@ -41,7 +44,8 @@ class PackParams:
     """The parameters of one packing, validated (build with :meth:`check`).
 
     Lengths in units of r_min = 1.  ``lx = rs * r_max`` is the slab thickness (the paper's
-    L_x = R_S r_max), ``ly = aspect * lx`` the periodic width."""
+    L_x = R_S r_max), ``ly = aspect * lx`` the periodic width, and in 3D (``dim = 3``,
+    spheres, beta = alpha + 2) ``lz = ly`` the second periodic width."""
 
     alpha: float
     r_max: float
@@ -54,6 +58,7 @@ class PackParams:
     coverage: float = 1.0
     strategy: str = "trials"
     attempts: int = DEFAULT_ATTEMPTS
+    dim: int = 2
 
     @property
     def lx(self) -> float:
@@ -63,9 +68,28 @@ class PackParams:
     def ly(self) -> float:
         return self.aspect * self.lx
 
+    @property
+    def lz(self) -> float:
+        """The second periodic width of a 3D box (``ly``); 3D only."""
+        return self.ly
+
+    @property
+    def lengths(self) -> tuple:
+        """The box's side per axis: ``(lx, ly)``, or ``(lx, ly, lz)`` in 3D."""
+        return (self.lx, self.ly) if self.dim == 2 else (self.lx, self.ly, self.lz)
+
+    @property
+    def volume(self) -> float:
+        """The box's area (2D) or volume (3D)."""
+        return math.prod(self.lengths)
+
     def to_dict(self) -> dict:
-        """The parameters as a plain dict (what a packing file records)."""
-        return asdict(self)
+        """The parameters as a plain dict (what a packing file records; ``dim`` only when
+        it is 3, so that a 2D packing's record is the one it always was)."""
+        d = asdict(self)
+        if self.dim == 2:
+            d.pop("dim")
+        return d
 
     def n_radii(self) -> int:
         """The number of radii of eq. (1): ``n``, or the smallest whose disks cover
@@ -73,18 +97,29 @@ class PackParams:
         if self.n is not None:
             return self.n
         share = self.coverage if self.fill is None else self.fill
+        if self.dim == 3:
+            return n_for_volume(self.r_max, self.alpha, share * self.volume)
         return n_for_coverage(self.r_max, self.alpha, share * self.lx * self.ly)
 
     @classmethod
     def check(cls, alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method="random",
               n=None, coverage=1.0, strategy="trials", attempts=DEFAULT_ATTEMPTS,
-              check_memory=True) -> "PackParams":
+              dim=2, check_memory=True) -> "PackParams":
         """Validate :func:`levyglass.pack`'s parameters: the one validation of packing
         parameters, shared by :func:`~levyglass.pack`, the sweep configurations and the
         CLI.  With ``check_memory`` the number of radii is found in closed form
         (:func:`~levyglass.geometry.radii.n_for_coverage`) and a packing that would not fit
         in memory is refused (:mod:`levyglass.geometry.budget`) before anything is
-        allocated."""
+        allocated.  ``dim=3`` packs spheres (beta = alpha + 2, N from the volume): the
+        paper's rule only (``strategy="trials"``, ``method="random"``), every periodic
+        length at least 2 r_max."""
+        if isinstance(dim, bool) or dim not in DIMS:
+            raise ValueError(f"dim must be one of 2, 3, got {dim!r}")
+        dim = int(dim)
+        if dim == 3:
+            return cls._check_3d(alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
+                                 method=method, n=n, coverage=coverage, strategy=strategy,
+                                 attempts=attempts, check_memory=check_memory)
         alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
         r_max = check_real("r_max", r_max, lo=1.0)
         rs = check_real("rs", rs, lo=0.0, lo_open=True)
@@ -121,6 +156,49 @@ class PackParams:
             p._check_memory()
         return p
 
+    @classmethod
+    def _check_3d(cls, alpha, r_max, *, rs, aspect, boundary, fill, method, n, coverage,
+                  strategy, attempts, check_memory) -> "PackParams":
+        """:meth:`check` for ``dim=3``."""
+        alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
+        r_max = check_real("r_max", r_max, lo=1.0)
+        rs = check_real("rs", rs, lo=0.0, lo_open=True)
+        aspect = check_real("aspect", aspect, lo=0.0, lo_open=True)
+        boundary = check_choice("boundary", boundary, BOUNDARIES)
+        method = check_choice("method", method, METHODS)
+        strategy = check_choice("strategy", strategy, STRATEGIES)
+        if method != "random":
+            raise ValueError(f"method must be 'random' in 3D (close and roll are 2D only), got {method!r}")
+        if strategy != "trials":
+            raise ValueError(f"strategy must be 'trials' in 3D (the paper's rule; 'free' is 2D only), "
+                             f"got {strategy!r}")
+        if fill is not None:
+            fill = check_real("fill", fill, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+        if n is not None:
+            n = check_int("n", n, lo=1)
+        coverage = check_real("coverage", coverage, lo=0.0, lo_open=True)
+        if fill is not None and (n is not None or coverage != 1.0):
+            raise ValueError("fill sets the number of radii (paper §V); give fill, or n/coverage, not both")
+        attempts = check_int("attempts", attempts, lo=1, hi=MAX_ATTEMPTS)
+        check_beta_span(alpha, r_max, 3)
+        lx = rs * r_max
+        ly = aspect * lx
+        if not math.isfinite(lx * ly * ly):
+            raise ValueError(f"rs and aspect give a box lx * ly * lz too large to represent "
+                             f"(rs={rs}, aspect={aspect}, r_max={r_max})")
+        if boundary == "slab" and 2 * r_max > lx:
+            raise ValueError(f"rs must be >= 2 for a slab (the largest sphere must fit), got {rs}")
+        if boundary == "periodic" and lx < 2 * r_max:
+            raise ValueError(f"rs must be >= 2 for a periodic box (the period lx >= 2 r_max), got rs={rs}")
+        if ly < 2 * r_max:
+            raise ValueError(f"aspect must be >= 2/rs (the periodic widths ly = lz must be >= 2 r_max), "
+                             f"got aspect={aspect}")
+        p = cls(alpha=alpha, r_max=r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
+                method=method, n=n, coverage=coverage, strategy=strategy, attempts=attempts, dim=3)
+        if check_memory:
+            p._check_memory()
+        return p
+
     def _check_memory(self) -> None:
         n = self.n_radii()
         # the parameter that set the number of radii: n, else a coverage or fill away from
@@ -131,11 +209,15 @@ class PackParams:
             name, value = "coverage", self.coverage
         else:
             name, value = "r_max", self.r_max
-        what = (f"a packing of {n:.3g} radii in a {self.lx:.4g} x {self.ly:.4g} box "
+        box = " x ".join(f"{v:.4g}" for v in self.lengths)
+        what = (f"a packing of {n:.3g} radii in a {box} box "
                 f"(r_max={self.r_max!r}, rs={self.rs!r}, aspect={self.aspect!r})")
         if n > MAX_DISKS:
             raise ValueError(f"{name}={value!r} is too large: {what} exceeds the {MAX_DISKS} disks "
                              "the packing kernels can number")
+        if self.dim == 3:
+            check_budget(name, value, pack_bytes_3d(n, self.lengths), what)
+            return
         check_budget(name, value, pack_bytes(n, self.lx, self.ly, self.strategy), what)
 
 

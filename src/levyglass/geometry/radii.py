@@ -16,7 +16,8 @@ from numba import njit, prange
 from .._validation import check_int, check_real
 from .budget import check_budget
 
-__all__ = ["radii", "beta_of", "sum_r2", "sum_r2_closed", "n_for_coverage"]
+__all__ = ["radii", "beta_of", "sum_r2", "sum_r2_closed", "n_for_coverage", "sum_r3",
+           "sum_r3_closed", "n_for_volume"]
 
 
 def beta_of(alpha: float, d: int = 2) -> float:
@@ -268,5 +269,113 @@ def _n_for_coverage(r_max: float, alpha: float, area: float) -> int:
         while exact(n) < target:
             n += 1
         while n > 2 and exact(n - 1) >= target:
+            n -= 1
+    return int(n)
+
+
+# ----------------------------------------------------------------------------- n for a volume (3D)
+@njit(cache=True, nogil=True, parallel=True)
+def _sum_r3_kernel(n, r_max, beta, chunk):
+    """sum_k r_k(n)^3 of eq. (1), in fixed chunks (deterministic whatever the threads)."""
+    if n == 1:
+        return r_max * r_max * r_max
+    span = _eq1_span_nb(beta, r_max)
+    kmax = float(n - 1)
+    nch = (n + chunk - 1) // chunk
+    part = np.zeros(nch)
+    for c in prange(nch):
+        k0 = c * chunk
+        k1 = min(n, k0 + chunk)
+        s = 0.0
+        for k in range(k0, k1):
+            if k == 0:
+                t = r_max
+            elif k == n - 1:
+                t = 1.0
+            else:
+                t = _eq1_nb(k, kmax, r_max, span, beta)
+            s += t * t * t
+        part[c] = s
+    tot = 0.0
+    for c in range(nch):
+        tot += part[c]
+    return tot
+
+
+def sum_r3(n: int, r_max: float, alpha: float) -> float:
+    """``sum(radii(n, r_max, alpha, d=3) ** 3)`` without storing the radii (an exact loop
+    over the ``n`` terms in fixed chunks, beta = alpha + 2)."""
+    return float(_sum_r3_kernel(int(n), float(r_max), beta_of(alpha, 3), 1 << 20))
+
+
+def sum_r3_closed(n: int, r_max: float, alpha: float) -> float:
+    """``sum(radii(n, r_max, alpha, d=3) ** 3)`` in closed form (beta = alpha + 2): the
+    first :data:`_EXACT_TERMS` terms exactly, the tail by Euler-Maclaurin on
+    f(k) = r_max^3 (1 + a k)^(-3/beta) as :func:`sum_r2_closed` does for the squares."""
+    n = int(n)
+    r_max = float(r_max)
+    beta = beta_of(alpha, 3)
+    if n <= 2 * _EXACT_TERMS:
+        r = radii(n, r_max, alpha, 3)
+        return float(np.sum(r * r * r))
+    span = eq1_span(beta, r_max)
+    kmax = float(n - 1)
+    K = _EXACT_TERMS
+    head = np.empty(K)
+    _eq1_fill(0, kmax, r_max, beta, head)
+    head[0] = r_max
+    s_head = float(np.sum(head * head * head))
+    a = span / kmax
+    p = 3.0 / beta
+    c = r_max ** 3
+    lk = math.log1p(a * K)
+    ln_ = math.log1p(a * kmax)
+    q = 1.0 - p
+    if a == 0.0:
+        integral = c * (kmax - K)
+    elif abs(q) < 1e-12:
+        integral = c * (ln_ - lk) / a
+    else:
+        integral = c * math.exp(q * lk) * math.expm1(q * (ln_ - lk)) / (a * q)
+
+    def f(lg1):
+        return c * math.exp(-p * lg1)
+
+    def d1(lg1):
+        return -p * a * c * math.exp(-(p + 1.0) * lg1)
+
+    def d3(lg1):
+        return -p * (p + 1.0) * (p + 2.0) * a ** 3 * c * math.exp(-(p + 3.0) * lg1)
+
+    f_end = 1.0
+    tail = (integral + 0.5 * (f(lk) + f_end) + (d1(ln_) - d1(lk)) / 12.0
+            - (d3(ln_) - d3(lk)) / 720.0)
+    return s_head + tail
+
+
+def n_for_volume(r_max: float, alpha: float, volume: float) -> int:
+    """The smallest ``n`` with ``sum(4/3 pi r_k(n)^3) >= volume`` (radii of eq. (1) with
+    d = 3, beta = alpha + 2): the 3D count of :func:`n_for_coverage`, by the same
+    bisection on the closed-form sum, confirmed with the exact sum near the target."""
+    r_max = check_real("r_max", r_max, lo=1.0)
+    alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
+    volume = check_real("volume", volume, lo=0.0)
+    check_beta_span(alpha, r_max, 3)
+    return _n_for_volume(float(r_max), float(alpha), float(volume))
+
+
+@functools.lru_cache(maxsize=4096)
+def _n_for_volume(r_max: float, alpha: float, volume: float) -> int:
+    target = volume / (4.0 * math.pi / 3.0)
+    if r_max ** 3 >= target:
+        return 1
+    n = _smallest_n(r_max, alpha, target, lambda m: sum_r3_closed(m, r_max, alpha))
+    band = _CONFIRM_REL * target
+    near = (abs(sum_r3_closed(n, r_max, alpha) - target) < band
+            or (n > 2 and abs(sum_r3_closed(n - 1, r_max, alpha) - target) < band))
+    if near and n <= _CONFIRM_MAX_N:
+        while sum_r3(n, r_max, alpha) < target:
+            n += 1
+        while n > 2 and sum_r3(n - 1, r_max, alpha) >= target:
             n -= 1
     return int(n)

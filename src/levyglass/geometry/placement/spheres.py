@@ -1,0 +1,604 @@
+"""Placing Lévy-distributed spheres, largest first, under the paper's rule: the 3D kernel.
+
+Why this module exists: ``pack(..., dim=3)`` puts spheres one at a time, largest first,
+each making up to ``attempts`` trials uniform over its allowed centre region D (slab:
+``r <= x <= lx - r``, ``0 <= y < ly``, ``0 <= z < lz``; periodic box: the whole box) and
+keeping the first free of overlap, or skipped if none is (the rule of the paper's §II in
+three dimensions).  Two samplers give the same law:
+
+``literal=True``
+    draws every trial (three uniforms) and tests it: the rule as written, the reference.
+
+default (sure failures counted, not drawn)
+    A bitmap of voxels (side about ``VOXEL`` r_min, in tiles of 4 x 4 x 4 = one 64-bit word)
+    marks the voxels lying wholly within ``r_j + r_mark - OVERLAP_TOL`` of a placed centre
+    j: a trial there overlaps j for every radius ``r >= r_mark``.  With S the open
+    (unmarked) voxels and q = |S ∩ D| / |D|, the number of trials before the next one in S
+    is geometric, P(g) = (1 - q)^g q, and that trial is uniform over S ∩ D (a uniform open
+    voxel, by the open counts of blocks of 64 tiles in a Fenwick tree, a uniform point in
+    it, drawn again while outside D).  S is fixed while those trials are counted (it only
+    changes when a sphere is placed), every trial outside S is a sure failure, and trials
+    are independent and uniform over D: so the number of trials a sphere uses, whether it
+    is skipped, and where it lands (uniform over where it fits) have exactly the law of the
+    literal rule; only the random stream is spent differently.  ``r_mark`` follows the
+    radii down a ladder (:data:`LADDER`; the bitmap is rebuilt from the placed spheres
+    when the radius falls below it), so that S stays tight for the larger radii too.
+    A sphere whose x range is narrower than a tile (R_S close to 2) draws every trial.
+
+The overlap test is exact: spheres overlap when their centres are closer than
+``r_i + r_j - OVERLAP_TOL`` (touching is allowed), with the minimum image on periodic
+axes.  It goes through a grid of cells of about ``SPHERE_CELL`` r_min that lists a placed
+sphere in the cells its boundary sphere may cross (O(r^2) of them) and records in
+``cover`` one sphere wholly containing each cell.  Placing largest first (``r_j >= r``), a
+sphere j that overlaps a new one of centre p either contains p (then p's cell is covered
+or lists j) or has its boundary cross the new sphere's boundary (then a cell that the new
+boundary crosses lists j): the test visits p's cell and the cells the new boundary may
+cross.  The kernel is serial (one stream a packing): a seed fixes the packing whatever the
+number of threads.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+from numba import njit, uint64
+
+from ...rng import bits_to_double, stream_states, xoshiro_step, store_state
+from ..budget import SPHERE_CELL, VOXEL, sphere_grid_shape, voxel_tiles
+from ..params import OVERLAP_TOL
+
+__all__ = ["place_spheres", "SPHERE_STATS", "LADDER", "LADDER_FLOOR"]
+
+#: Counters of the kernel's ``stats`` array, by slot: spheres placed and skipped, trials
+#: used (counted and drawn), trials drawn, exact overlap tests, bitmap rebuilds, list
+#: entries of the overlap grid.
+SPHERE_STATS = ("placed", "skipped", "trials", "drawn", "tests", "rebuilds", "entries")
+(_PLACED, _SKIPPED, _TRIALS, _DRAWN, _TESTS, _REBUILDS, _ENTRIES) = range(len(SPHERE_STATS))
+
+#: The marking radius r_mark steps down to r_min + LADDER (r - r_min) when the radius r
+#: falls below it (and to r_min once r - r_min < :data:`LADDER_FLOOR`).
+LADDER = 0.6
+LADDER_FLOOR = 0.02
+#: Margins of the cell and voxel classifications (units of r_min), far above rounding.
+_EPS = 1e-7
+
+_ONES = np.uint64(0xFFFFFFFFFFFFFFFF)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _popcount(x):
+    x = x - ((x >> uint64(1)) & uint64(0x5555555555555555))
+    x = (x & uint64(0x3333333333333333)) + ((x >> uint64(2)) & uint64(0x3333333333333333))
+    x = (x + (x >> uint64(4))) & uint64(0x0F0F0F0F0F0F0F0F)
+    return int((x * uint64(0x0101010101010101)) >> uint64(56))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _box_dist2(px, py, pz, x0, y0, z0, sx, sy, sz):
+    """(nearest, farthest) squared distance from (px, py, pz) to the box
+    [x0, x0 + sx] x [y0, y0 + sy] x [z0, z0 + sz]."""
+    qx = min(max(px, x0), x0 + sx) - px
+    qy = min(max(py, y0), y0 + sy) - py
+    qz = min(max(pz, z0), z0 + sz) - pz
+    fx = max(abs(px - x0), abs(px - x0 - sx))
+    fy = max(abs(py - y0), abs(py - y0 - sy))
+    fz = max(abs(pz - z0), abs(pz - z0 - sz))
+    return qx * qx + qy * qy + qz * qz, fx * fx + fy * fy + fz * fz
+
+
+# ----------------------------------------------------------------------------- overlap grid
+@njit(cache=True, nogil=True)
+def _grid_add(j, X, Y, Z, R, head, cover, ent, nent, shape, size, perx):
+    """List sphere j in the cells its boundary may cross, and as ``cover`` of the cells it
+    contains wholly (when they have none); returns (ent, nent), ``ent`` grown if need be."""
+    nx, ny, nz = shape
+    cx, cy, cz = size
+    x, y, z, r = X[j], Y[j], Z[j], R[j]
+    rp2 = (r + _EPS) ** 2
+    rm2 = (r - _EPS) ** 2
+    ix0 = int(math.floor((x - r - _EPS) / cx))
+    ix1 = int(math.floor((x + r + _EPS) / cx))
+    if not perx:
+        ix0 = max(ix0, 0)
+        ix1 = min(ix1, nx - 1)
+    iy0 = int(math.floor((y - r - _EPS) / cy))
+    iy1 = int(math.floor((y + r + _EPS) / cy))
+    iz0 = int(math.floor((z - r - _EPS) / cz))
+    iz1 = int(math.floor((z + r + _EPS) / cz))
+    for iz in range(iz0, iz1 + 1):
+        wz = iz % nz
+        for iy in range(iy0, iy1 + 1):
+            wy = iy % ny
+            for ix in range(ix0, ix1 + 1):
+                d0, d1 = _box_dist2(x, y, z, ix * cx, iy * cy, iz * cz, cx, cy, cz)
+                if d0 > rp2:
+                    continue
+                c = (wz * ny + wy) * nx + (ix % nx)
+                if d1 < rm2:
+                    if cover[c] < 0:
+                        cover[c] = j
+                    continue
+                if 2 * nent + 2 > ent.shape[0]:
+                    grown = np.empty(2 * ent.shape[0], dtype=np.int32)
+                    grown[: ent.shape[0]] = ent
+                    ent = grown
+                ent[2 * nent] = j
+                ent[2 * nent + 1] = head[c]
+                head[c] = nent
+                nent += 1
+    return ent, nent
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _pair(j, px, py, pz, r, X, Y, Z, R, lengths, perx):
+    """Whether sphere j and the sphere (p, r) overlap (minimum image on periodic axes)."""
+    lx, ly, lz = lengths
+    dx = X[j] - px
+    if perx:
+        dx -= lx * math.floor(dx / lx + 0.5)
+    dy = Y[j] - py
+    dy -= ly * math.floor(dy / ly + 0.5)
+    dz = Z[j] - pz
+    dz -= lz * math.floor(dz / lz + 0.5)
+    s = r + R[j] - OVERLAP_TOL
+    return s > 0.0 and dx * dx + dy * dy + dz * dz < s * s
+
+
+@njit(cache=True, nogil=True)
+def _cell_hit(c, px, py, pz, r, X, Y, Z, R, head, cover, ent, lengths, perx, tests):
+    """A sphere of cell c (its cover, then its list) overlapping (p, r), or -1."""
+    j = cover[c]
+    if j >= 0:
+        tests[0] += 1
+        if _pair(j, px, py, pz, r, X, Y, Z, R, lengths, perx):
+            return j
+    e = head[c]
+    while e >= 0:
+        j = ent[2 * e]
+        tests[0] += 1
+        if _pair(j, px, py, pz, r, X, Y, Z, R, lengths, perx):
+            return j
+        e = ent[2 * e + 1]
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def _overlap(px, py, pz, r, X, Y, Z, R, head, cover, ent, shape, size, lengths, perx, tests):
+    """A placed sphere overlapping the sphere of centre p and radius r (not smaller than
+    any placed one), or -1: p's cell, then the cells the boundary of (p, r) may cross."""
+    nx, ny, nz = shape
+    cx, cy, cz = size
+    ix = min(int(px / cx), nx - 1)
+    iy = min(int(py / cy), ny - 1)
+    iz = min(int(pz / cz), nz - 1)
+    c0 = (iz * ny + iy) * nx + ix
+    j = _cell_hit(c0, px, py, pz, r, X, Y, Z, R, head, cover, ent, lengths, perx, tests)
+    if j >= 0:
+        return j
+    rp2 = (r + _EPS) ** 2
+    rm2 = (r - _EPS) ** 2
+    ix0 = int(math.floor((px - r - _EPS) / cx))
+    ix1 = int(math.floor((px + r + _EPS) / cx))
+    if not perx:
+        ix0 = max(ix0, 0)
+        ix1 = min(ix1, nx - 1)
+    iy0 = int(math.floor((py - r - _EPS) / cy))
+    iy1 = int(math.floor((py + r + _EPS) / cy))
+    iz0 = int(math.floor((pz - r - _EPS) / cz))
+    iz1 = int(math.floor((pz + r + _EPS) / cz))
+    for kz in range(iz0, iz1 + 1):
+        wz = kz % nz
+        for ky in range(iy0, iy1 + 1):
+            wy = ky % ny
+            for kx in range(ix0, ix1 + 1):
+                d0, d1 = _box_dist2(px, py, pz, kx * cx, ky * cy, kz * cz, cx, cy, cz)
+                if d0 > rp2 or d1 < rm2:
+                    continue  # the boundary of (p, r) misses this cell
+                c = (wz * ny + wy) * nx + (kx % nx)
+                if c == c0:
+                    continue
+                j = _cell_hit(c, px, py, pz, r, X, Y, Z, R, head, cover, ent, lengths, perx, tests)
+                if j >= 0:
+                    return j
+    return -1
+
+
+# ----------------------------------------------------------------------------- voxel bitmap
+@njit(cache=True, nogil=True, inline="always")
+def _fen_add(fen, b, d):
+    i = b + 1
+    nb = fen.shape[0] - 1
+    while i <= nb:
+        fen[i] += d
+        i += i & (-i)
+
+
+@njit(cache=True, nogil=True)
+def _vox_mark(x, y, z, reff, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az):
+    """Mark the voxels lying wholly within ``reff`` of (x, y, z); update the open counts
+    (per block of 64 tiles and its Fenwick tree, per x layer of voxels, in total ``vs[0]``)."""
+    ntx, nty, ntz = tshape
+    hx, hy, hz = hsize
+    tx_, ty_, tz_ = 4.0 * hx, 4.0 * hy, 4.0 * hz
+    r2 = reff * reff
+    tx0 = int(math.floor((x - reff) / tx_))
+    tx1 = int(math.floor((x + reff) / tx_))
+    if not perx:
+        tx0 = max(tx0, 0)
+        tx1 = min(tx1, ntx - 1)
+    ty0 = int(math.floor((y - reff) / ty_))
+    ty1 = int(math.floor((y + reff) / ty_))
+    tz0 = int(math.floor((z - reff) / tz_))
+    tz1 = int(math.floor((z + reff) / tz_))
+    cur = -1
+    delta = 0
+    col = uint64(0x1111111111111111)
+    for kz in range(tz0, tz1 + 1):
+        wz = kz % ntz
+        for ky in range(ty0, ty1 + 1):
+            wy = ky % nty
+            for kx in range(tx0, tx1 + 1):
+                x0 = kx * tx_
+                y0 = ky * ty_
+                z0 = kz * tz_
+                d0, d1 = _box_dist2(x, y, z, x0, y0, z0, tx_, ty_, tz_)
+                if d0 >= r2:
+                    continue
+                wx = kx % ntx
+                t = (wz * nty + wy) * ntx + wx
+                old = tiles[t]
+                if old == _ONES:
+                    continue
+                if d1 < r2:
+                    mask = _ONES
+                else:
+                    for v in range(4):
+                        a = max(abs(x - x0 - v * hx), abs(x - x0 - (v + 1) * hx))
+                        ax[v] = a * a
+                        a = max(abs(y - y0 - v * hy), abs(y - y0 - (v + 1) * hy))
+                        ay[v] = a * a
+                        a = max(abs(z - z0 - v * hz), abs(z - z0 - (v + 1) * hz))
+                        az[v] = a * a
+                    mask = uint64(0)
+                    for vz in range(4):
+                        for vy in range(4):
+                            s = az[vz] + ay[vy]
+                            if s + ax[0] >= r2 and s + ax[3] >= r2 and s + ax[1] >= r2 and s + ax[2] >= r2:
+                                continue
+                            for vx in range(4):
+                                if s + ax[vx] < r2:
+                                    mask |= uint64(1) << uint64((vz * 4 + vy) * 4 + vx)
+                new = mask & ~old
+                if new == 0:
+                    continue
+                tiles[t] = old | new
+                k = _popcount(new)
+                b = t >> 6
+                if b != cur:
+                    if cur >= 0 and delta != 0:
+                        blk[cur] -= delta
+                        _fen_add(fen, cur, -delta)
+                    cur = b
+                    delta = 0
+                delta += k
+                vs[0] -= k
+                if layer.shape[0] > 0:
+                    for v in range(4):
+                        layer[4 * wx + v] -= _popcount(new & (col << uint64(v)))
+    if cur >= 0 and delta != 0:
+        blk[cur] -= delta
+        _fen_add(fen, cur, -delta)
+
+
+@njit(cache=True, nogil=True)
+def _vox_reset(tiles, blk, fen, layer, vs, tshape):
+    """All voxels open: the bitmap and its counts before any sphere is marked."""
+    ntx, nty, ntz = tshape
+    nt = tiles.shape[0]
+    tiles[:] = 0
+    nb = blk.shape[0]
+    for b in range(nb):
+        blk[b] = 64 * (min(nt, 64 * (b + 1)) - 64 * b)
+    fen[:] = 0
+    for b in range(nb):  # O(nb) Fenwick build
+        i = b + 1
+        fen[i] += blk[b]
+        p = i + (i & (-i))
+        if p <= nb:
+            fen[p] += fen[i]
+    for i in range(layer.shape[0]):
+        layer[i] = 16 * nty * ntz
+    vs[0] = 64 * nt
+
+
+@njit(cache=True, nogil=True)
+def _vox_draw(u, tiles, blk, fen, vs, nbits):
+    """The open voxel of rank ``floor(u * open)`` (u in [0, 1)): (tile, bit in the tile)."""
+    k = min(int(u * vs[0]), vs[0] - 1)
+    nb = fen.shape[0] - 1
+    pos = 0
+    step = nbits
+    while step > 0:
+        if pos + step <= nb and fen[pos + step] <= k:
+            pos += step
+            k -= fen[pos]
+        step >>= 1
+    t = 64 * pos
+    while True:
+        o = 64 - _popcount(tiles[t])
+        if k < o:
+            break
+        k -= o
+        t += 1
+    w = ~tiles[t]
+    while k > 0:
+        w &= w - uint64(1)
+        k -= 1
+    bit = _popcount((w & (~w + uint64(1))) - uint64(1))
+    return t, bit
+
+
+@njit(cache=True, nogil=True)
+def _open_in_d(r, layer, vs, hx, lx):
+    """Open voxel volume inside the slab's x range [r, lx - r], in voxels."""
+    s = float(vs[0])
+    nvx = layer.shape[0]
+    lo = r
+    hi = lx - r
+    for i in range(0, min(nvx, int(lo / hx) + 1)):
+        f = (min((i + 1) * hx, hi) - max(i * hx, lo)) / hx
+        s -= layer[i] * (1.0 - min(max(f, 0.0), 1.0))
+    for i in range(max(int(lo / hx) + 1, int(hi / hx)), nvx):
+        f = (min((i + 1) * hx, hi) - max(i * hx, lo)) / hx
+        s -= layer[i] * (1.0 - min(max(f, 0.0), 1.0))
+    return s
+
+
+# ----------------------------------------------------------------------------- one sphere
+@njit(cache=True, nogil=True)
+def _literal_trials(r, attempts, state, X, Y, Z, R, head, cover, ent, shape, size, lengths,
+                    perx, tests):
+    """The paper's rule for one sphere, every trial drawn: up to ``attempts`` uniform
+    positions over D, the first free of overlap kept.  Returns (x, y, z, trials used),
+    x = -1 if none was free."""
+    lx, ly, lz = lengths
+    span = lx if perx else lx - 2.0 * r
+    off = 0.0 if perx else r
+    s0, s1, s2, s3 = state[0], state[1], state[2], state[3]
+    for a in range(attempts):
+        u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        px = off + bits_to_double(u) * span
+        u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        py = bits_to_double(u) * ly
+        u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        pz = bits_to_double(u) * lz
+        if _overlap(px, py, pz, r, X, Y, Z, R, head, cover, ent, shape, size, lengths, perx,
+                    tests) == -1:
+            store_state(state, s0, s1, s2, s3)
+            return px, py, pz, a + 1
+    store_state(state, s0, s1, s2, s3)
+    return -1.0, 0.0, 0.0, attempts
+
+
+@njit(cache=True, nogil=True)
+def _counted_trials(r, attempts, state, X, Y, Z, R, head, cover, ent, shape, size, lengths,
+                    perx, tests, tiles, blk, fen, layer, vs, tshape, hsize, nbits, drawn):
+    """The paper's rule for one sphere with the trials outside the open voxels S counted,
+    not drawn (module docstring): same law of trials used and position as
+    :func:`_literal_trials`.  Returns (x, y, z, trials used), x = -1 if none was free."""
+    lx, ly, lz = lengths
+    ntx, nty, ntz = tshape
+    hx, hy, hz = hsize
+    if vs[0] <= 0:
+        return -1.0, 0.0, 0.0, attempts
+    if perx:
+        q = float(vs[0]) / (4.0 * ntx * 4.0 * nty * 4.0 * ntz)
+        off = 0.0
+        hi = lx
+    else:
+        q = _open_in_d(r, layer, vs, hx, lx) * hx * hy * hz / ((lx - 2.0 * r) * ly * lz)
+        off = r
+        hi = lx - r
+    if q <= 0.0:
+        return -1.0, 0.0, 0.0, attempts
+    lq = math.log1p(-q) if q < 1.0 else -math.inf
+    s0, s1, s2, s3 = state[0], state[1], state[2], state[3]
+    a = 0
+    while True:
+        # trials in marked voxels (sure failures) before the next one in S
+        u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        if q < 1.0:
+            g = math.log(1.0 - bits_to_double(u)) / lq
+            if g >= attempts - a:
+                break
+            a += int(g)
+        a += 1
+        # that trial: uniform over S ∩ D (drawn again, the same trial, while outside D)
+        while True:
+            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+            t, bit = _vox_draw(bits_to_double(u), tiles, blk, fen, vs, nbits)
+            tx = t % ntx
+            ty = (t // ntx) % nty
+            tz = t // (ntx * nty)
+            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+            px = (4 * tx + (bit & 3) + bits_to_double(u)) * hx
+            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+            py = (4 * ty + ((bit >> 2) & 3) + bits_to_double(u)) * hy
+            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+            pz = (4 * tz + (bit >> 4) + bits_to_double(u)) * hz
+            if px >= off and px <= hi:
+                break
+        if px >= lx:
+            px -= lx
+        if py >= ly:
+            py -= ly
+        if pz >= lz:
+            pz -= lz
+        drawn[0] += 1
+        if _overlap(px, py, pz, r, X, Y, Z, R, head, cover, ent, shape, size, lengths, perx,
+                    tests) == -1:
+            store_state(state, s0, s1, s2, s3)
+            return px, py, pz, a
+        if a >= attempts:
+            break
+    store_state(state, s0, s1, s2, s3)
+    return -1.0, 0.0, 0.0, attempts
+
+
+# ----------------------------------------------------------------------------- the sphere loop
+@njit(cache=True, nogil=True)
+def _rebuild(rm, m, X, Y, Z, R, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az):
+    """The bitmap for marking radius rm from the m spheres placed."""
+    _vox_reset(tiles, blk, fen, layer, vs, tshape)
+    for j in range(m):
+        _vox_mark(X[j], Y[j], Z[j], R[j] + rm - OVERLAP_TOL - _EPS, tiles, blk, fen, layer, vs,
+                  tshape, hsize, perx, ax, ay, az)
+
+
+@njit(cache=True, nogil=True)
+def _sphere_kernel(rad, nfix, X, Y, Z, R, head, cover, ent, shape, size, lengths, perx,
+                   attempts, literal, state, tiles, blk, fen, layer, tshape, hsize, stats):
+    """Place the spheres of radii ``rad`` (descending) after the ``nfix`` fixed ones already
+    in ``X, Y, Z, R``; returns (number of spheres in the box, the grid's entries array)."""
+    nent = 0
+    for j in range(nfix):
+        ent, nent = _grid_add(j, X, Y, Z, R, head, cover, ent, nent, shape, size, perx)
+    m = nfix
+    n = rad.shape[0]
+    rmin = rad[n - 1] if n > 0 else 1.0
+    rm = rad[0] if n > 0 else 1.0
+    vs = np.zeros(1, dtype=np.int64)
+    tests = np.zeros(1, dtype=np.int64)
+    drawn = np.zeros(1, dtype=np.int64)
+    ax = np.empty(4)
+    ay = np.empty(4)
+    az = np.empty(4)
+    nbits = 1
+    while 2 * nbits <= fen.shape[0] - 1:
+        nbits *= 2
+    lx = lengths[0]
+    tile_x = 4.0 * hsize[0]
+    if not literal:
+        _rebuild(rm, m, X, Y, Z, R, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az)
+    for k in range(n):
+        r = rad[k]
+        if not literal and r < rm:
+            rm = rmin if r - rmin < LADDER_FLOOR else rmin + LADDER * (r - rmin)
+            _rebuild(rm, m, X, Y, Z, R, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az)
+            stats[_REBUILDS] += 1
+        if literal or (not perx and lx - 2.0 * r < tile_x):
+            px, py, pz, a = _literal_trials(r, attempts, state, X, Y, Z, R, head, cover, ent,
+                                            shape, size, lengths, perx, tests)
+            if not literal:
+                drawn[0] += a
+        else:
+            px, py, pz, a = _counted_trials(r, attempts, state, X, Y, Z, R, head, cover, ent,
+                                            shape, size, lengths, perx, tests, tiles, blk, fen,
+                                            layer, vs, tshape, hsize, nbits, drawn)
+        stats[_TRIALS] += a
+        if px < 0.0:
+            stats[_SKIPPED] += 1
+            continue
+        X[m] = px
+        Y[m] = py
+        Z[m] = pz
+        R[m] = r
+        ent, nent = _grid_add(m, X, Y, Z, R, head, cover, ent, nent, shape, size, perx)
+        if not literal:
+            _vox_mark(px, py, pz, r + rm - OVERLAP_TOL - _EPS, tiles, blk, fen, layer, vs,
+                      tshape, hsize, perx, ax, ay, az)
+        m += 1
+        stats[_PLACED] += 1
+    stats[_TESTS] = tests[0]
+    stats[_DRAWN] = drawn[0] if not literal else stats[_TRIALS]
+    stats[_ENTRIES] = nent
+    return m, ent
+
+
+# ----------------------------------------------------------------------------- Python layer
+def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, literal=False,
+                  fixed=None, cell=None, voxel=None):
+    """Place spheres of the given radii (descending) in a box under the paper's rule.
+
+    Parameters
+    ----------
+    rad : array_like of float64
+        Radii, largest first (units of r_min).
+    lengths : (lx, ly, lz)
+        Box; y and z periodic, x too when ``boundary == "periodic"``.
+    attempts : int
+        Uniform trials a sphere (>= 1).
+    seed : int
+        Root seed of the single random stream (the stream of 2D's ``place``:
+        ``stream_states(seed, "placement", 1)``).
+    literal : bool
+        Draw every trial (the reference); default: the trials in marked voxels counted.
+    fixed : tuple of arrays (x, y, z, r), optional
+        Spheres already in the box, none smaller than ``rad[0]`` (they come first in the
+        result; for tests).
+    cell, voxel : float, optional
+        Side of the overlap grid's cells and of the voxels (default
+        :data:`~levyglass.geometry.budget.SPHERE_CELL`, :data:`~levyglass.geometry.budget.VOXEL`,
+        widened under their memory caps).
+
+    Returns
+    -------
+    (centers, r, stats) : (m, 3) and (m,) float64 arrays of the spheres in the box and a
+    dict of counts (:data:`SPHERE_STATS`, ``seconds``).
+    """
+    rad = np.ascontiguousarray(rad, dtype=np.float64)
+    if rad.ndim != 1:
+        raise ValueError("rad must be one-dimensional")
+    if rad.size > 1 and np.any(np.diff(rad) > 0):
+        raise ValueError("rad must be in descending order")
+    if rad.size and not np.all(rad > 0):
+        raise ValueError("radii must be > 0")
+    if rad.size > np.iinfo(np.int32).max - 1:
+        raise ValueError("too many spheres for int32 ids")
+    lx, ly, lz = (float(v) for v in lengths)
+    perx = boundary == "periodic"
+    if fixed is None:
+        fx = np.empty((0, 4))
+    else:
+        fx = np.column_stack([np.asarray(a, dtype=np.float64) for a in fixed])
+        if rad.size and fx.shape[0] and fx[:, 3].min() < rad[0]:
+            raise ValueError("fixed spheres must be no smaller than rad[0] (largest first)")
+    shape = sphere_grid_shape((lx, ly, lz), SPHERE_CELL if cell is None else float(cell))
+    size = (lx / shape[0], ly / shape[1], lz / shape[2])
+    head = np.full(math.prod(shape), -1, dtype=np.int32)
+    cover = np.full(math.prod(shape), -1, dtype=np.int32)
+    n_out = rad.size + fx.shape[0]
+    X = np.zeros(n_out)
+    Y = np.zeros(n_out)
+    Z = np.zeros(n_out)
+    R = np.zeros(n_out)
+    if fx.shape[0]:
+        X[: fx.shape[0]], Y[: fx.shape[0]], Z[: fx.shape[0]], R[: fx.shape[0]] = fx.T
+    ent = np.empty(2 * max(1024, 12 * n_out // 2), dtype=np.int32)
+    if literal:
+        tshape = (1, 1, 1)
+    else:
+        tshape = voxel_tiles((lx, ly, lz), VOXEL if voxel is None else float(voxel))
+    hsize = (lx / (4 * tshape[0]), ly / (4 * tshape[1]), lz / (4 * tshape[2]))
+    nt = math.prod(tshape)
+    tiles = np.zeros(nt, dtype=np.uint64)
+    nb = (nt + 63) // 64
+    blk = np.zeros(nb, dtype=np.int64)
+    fen = np.zeros(nb + 1, dtype=np.int64)
+    layer = np.zeros(0 if perx else 4 * tshape[0], dtype=np.int64)
+    state = stream_states(int(seed), "placement", 1)[0].copy()
+    stats = np.zeros(len(SPHERE_STATS), dtype=np.int64)
+    t0 = time.perf_counter()
+    m, ent = _sphere_kernel(rad, fx.shape[0], X, Y, Z, R, head, cover, ent, shape, size,
+                            (lx, ly, lz), perx, int(attempts), bool(literal), state, tiles, blk,
+                            fen, layer, tshape, hsize, stats)
+    secs = time.perf_counter() - t0
+    st = {name: int(stats[i]) for i, name in enumerate(SPHERE_STATS)}
+    st.update(seconds=secs, strategy="trials", sampler="literal" if literal else "voxels",
+              method="random", n_radii=int(rad.size), cell=float(size[0]), grid=list(shape),
+              voxel=float(hsize[0]), tiles=list(tshape))
+    del head, cover, ent, tiles, blk, fen
+    centers = np.column_stack((X[:m], Y[:m], Z[:m]))
+    return centers, R[:m].copy(), st
