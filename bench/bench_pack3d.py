@@ -3,7 +3,8 @@
 Usage: ``python bench/bench_pack3d.py [--r-max 100] [--repeat 1] [--alpha 1] [--rs 6]
 [--aspect 2] [--seed 1]``.  Each run is a fresh process (the peak RSS is the process's own,
 ``ru_maxrss``); the numba kernels are compiled before the first run (``--repeat`` runs, their
-median reported).  Prints one JSON line a run and one with the median.
+median reported).  Prints one JSON line a run and one with the medians; ``cpu_s`` (user +
+system time of the run's process) says what the wall time would be on an idle core.
 """
 
 from __future__ import annotations
@@ -25,6 +26,8 @@ wall = time.perf_counter() - t
 print(json.dumps({"wall_s": wall, "kernel_s": p.stats["seconds"], "n_radii": p.stats["n_radii"],
                   "placed": p.stats["placed"], "skipped": p.stats["skipped"],
                   "trials": p.stats["trials"], "drawn": p.stats["drawn"],
+                  "cpu_s": resource.getrusage(resource.RUSAGE_SELF).ru_utime
+                  + resource.getrusage(resource.RUSAGE_SELF).ru_stime,
                   "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6}))
 """
 
@@ -51,6 +54,7 @@ def main():
         print(out, flush=True)
         rows.append(json.loads(out))
     print(json.dumps({"median_wall_s": statistics.median(r["wall_s"] for r in rows),
+                      "median_cpu_s": statistics.median(r["cpu_s"] for r in rows),
                       "median_peak_rss_gb": statistics.median(r["peak_rss_gb"] for r in rows),
                       "runs": len(rows), **json.loads(args)}))
 

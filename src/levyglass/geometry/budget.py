@@ -171,9 +171,9 @@ SPHERE_CELL = 2.0
 #: Memory the 3D placement grid may take: 8 bytes a cell (list head and cover).
 SPHERE_GRID_BYTES = 2_000_000_000
 #: Side of the voxels of the 3D sure-failure bitmap (units of r_min), in tiles of 4 x 4 x 4.
-VOXEL = 0.5
+VOXEL = 0.35
 #: Memory the voxel bitmap may take (one bit a voxel).
-VOXEL_BYTES = 1_500_000_000
+VOXEL_BYTES = 2_500_000_000
 #: Peak bytes per radius of eq. (1) in 3D: the radii (8), the kernel's x, y, z, r (32), the
 #: result's centres and radii (32), the grid's list entries (48, grown if need be) and
 #: the packing built from them.
@@ -198,4 +198,4 @@ def pack_bytes_3d(n_radii: float, lengths) -> float:
     tile, with its counts)."""
     cells = float(math.prod(sphere_grid_shape(lengths, SPHERE_CELL)))
     tiles = float(math.prod(voxel_tiles(lengths, VOXEL)))
-    return BYTES_PER_RADIUS_3D * float(n_radii) + 8.0 * cells + 8.3 * tiles
+    return BYTES_PER_RADIUS_3D * float(n_radii) + 8.0 * cells + 10.1 * tiles

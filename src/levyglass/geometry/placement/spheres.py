@@ -15,7 +15,7 @@ default (sure failures counted, not drawn)
     j: a trial there overlaps j for every radius ``r >= r_mark``.  With S the open
     (unmarked) voxels and q = |S ∩ D| / |D|, the number of trials before the next one in S
     is geometric, P(g) = (1 - q)^g q, and that trial is uniform over S ∩ D (a uniform open
-    voxel, by the open counts of blocks of 64 tiles in a Fenwick tree, a uniform point in
+    voxel, by the open counts of blocks of 8 tiles in a Fenwick tree, a uniform point in
     it, drawn again while outside D).  S is fixed while those trials are counted (it only
     changes when a sphere is placed), every trial outside S is a sure failure, and trials
     are independent and uniform over D: so the number of trials a sphere uses, whether it
@@ -60,7 +60,10 @@ SPHERE_STATS = ("placed", "skipped", "trials", "drawn", "tests", "rebuilds", "en
 #: The marking radius r_mark steps down to r_min + LADDER (r - r_min) when the radius r
 #: falls below it (and to r_min once r - r_min < :data:`LADDER_FLOOR`).
 LADDER = 0.6
-LADDER_FLOOR = 0.02
+LADDER_FLOOR = 0.1
+#: The open counts are kept per block of 2**BLOCK_SHIFT tiles (a Fenwick tree over the
+#: blocks): a draw walks the tree, then the block's tiles.
+BLOCK_SHIFT = 3
 #: Margins of the cell and voxel classifications (units of r_min), far above rounding.
 _EPS = 1e-7
 
@@ -90,12 +93,12 @@ def _box_dist2(px, py, pz, x0, y0, z0, sx, sy, sz):
 
 # ----------------------------------------------------------------------------- overlap grid
 @njit(cache=True, nogil=True)
-def _grid_add(j, X, Y, Z, R, head, cover, ent, nent, shape, size, perx):
+def _grid_add(j, P, head, cover, ent, nent, shape, size, perx):
     """List sphere j in the cells its boundary may cross, and as ``cover`` of the cells it
     contains wholly (when they have none); returns (ent, nent), ``ent`` grown if need be."""
     nx, ny, nz = shape
     cx, cy, cz = size
-    x, y, z, r = X[j], Y[j], Z[j], R[j]
+    x, y, z, r = P[j, 0], P[j, 1], P[j, 2], P[j, 3]
     rp2 = (r + _EPS) ** 2
     rm2 = (r - _EPS) ** 2
     ix0 = int(math.floor((x - r - _EPS) / cx))
@@ -132,40 +135,40 @@ def _grid_add(j, X, Y, Z, R, head, cover, ent, nent, shape, size, perx):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _pair(j, px, py, pz, r, X, Y, Z, R, lengths, perx):
+def _pair(j, px, py, pz, r, P, lengths, perx):
     """Whether sphere j and the sphere (p, r) overlap (minimum image on periodic axes)."""
     lx, ly, lz = lengths
-    dx = X[j] - px
+    dx = P[j, 0] - px
     if perx:
         dx -= lx * math.floor(dx / lx + 0.5)
-    dy = Y[j] - py
+    dy = P[j, 1] - py
     dy -= ly * math.floor(dy / ly + 0.5)
-    dz = Z[j] - pz
+    dz = P[j, 2] - pz
     dz -= lz * math.floor(dz / lz + 0.5)
-    s = r + R[j] - OVERLAP_TOL
+    s = r + P[j, 3] - OVERLAP_TOL
     return s > 0.0 and dx * dx + dy * dy + dz * dz < s * s
 
 
 @njit(cache=True, nogil=True)
-def _cell_hit(c, px, py, pz, r, X, Y, Z, R, head, cover, ent, lengths, perx, tests):
+def _cell_hit(c, px, py, pz, r, P, head, cover, ent, lengths, perx, tests):
     """A sphere of cell c (its cover, then its list) overlapping (p, r), or -1."""
     j = cover[c]
     if j >= 0:
         tests[0] += 1
-        if _pair(j, px, py, pz, r, X, Y, Z, R, lengths, perx):
+        if _pair(j, px, py, pz, r, P, lengths, perx):
             return j
     e = head[c]
     while e >= 0:
         j = ent[2 * e]
         tests[0] += 1
-        if _pair(j, px, py, pz, r, X, Y, Z, R, lengths, perx):
+        if _pair(j, px, py, pz, r, P, lengths, perx):
             return j
         e = ent[2 * e + 1]
     return -1
 
 
 @njit(cache=True, nogil=True)
-def _overlap(px, py, pz, r, X, Y, Z, R, head, cover, ent, shape, size, lengths, perx, tests):
+def _overlap(px, py, pz, r, P, head, cover, ent, shape, size, lengths, perx, tests):
     """A placed sphere overlapping the sphere of centre p and radius r (not smaller than
     any placed one), or -1: p's cell, then the cells the boundary of (p, r) may cross."""
     nx, ny, nz = shape
@@ -174,7 +177,7 @@ def _overlap(px, py, pz, r, X, Y, Z, R, head, cover, ent, shape, size, lengths, 
     iy = min(int(py / cy), ny - 1)
     iz = min(int(pz / cz), nz - 1)
     c0 = (iz * ny + iy) * nx + ix
-    j = _cell_hit(c0, px, py, pz, r, X, Y, Z, R, head, cover, ent, lengths, perx, tests)
+    j = _cell_hit(c0, px, py, pz, r, P, head, cover, ent, lengths, perx, tests)
     if j >= 0:
         return j
     rp2 = (r + _EPS) ** 2
@@ -199,7 +202,7 @@ def _overlap(px, py, pz, r, X, Y, Z, R, head, cover, ent, shape, size, lengths, 
                 c = (wz * ny + wy) * nx + (kx % nx)
                 if c == c0:
                     continue
-                j = _cell_hit(c, px, py, pz, r, X, Y, Z, R, head, cover, ent, lengths, perx, tests)
+                j = _cell_hit(c, px, py, pz, r, P, head, cover, ent, lengths, perx, tests)
                 if j >= 0:
                     return j
     return -1
@@ -218,7 +221,7 @@ def _fen_add(fen, b, d):
 @njit(cache=True, nogil=True)
 def _vox_mark(x, y, z, reff, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az):
     """Mark the voxels lying wholly within ``reff`` of (x, y, z); update the open counts
-    (per block of 64 tiles and its Fenwick tree, per x layer of voxels, in total ``vs[0]``)."""
+    (per block of tiles and its Fenwick tree, per x layer of voxels, in total ``vs[0]``)."""
     ntx, nty, ntz = tshape
     hx, hy, hz = hsize
     tx_, ty_, tz_ = 4.0 * hx, 4.0 * hy, 4.0 * hz
@@ -275,7 +278,7 @@ def _vox_mark(x, y, z, reff, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax
                     continue
                 tiles[t] = old | new
                 k = _popcount(new)
-                b = t >> 6
+                b = t >> BLOCK_SHIFT
                 if b != cur:
                     if cur >= 0 and delta != 0:
                         blk[cur] -= delta
@@ -300,7 +303,7 @@ def _vox_reset(tiles, blk, fen, layer, vs, tshape):
     tiles[:] = 0
     nb = blk.shape[0]
     for b in range(nb):
-        blk[b] = 64 * (min(nt, 64 * (b + 1)) - 64 * b)
+        blk[b] = 64 * (min(nt, (b + 1) << BLOCK_SHIFT) - (b << BLOCK_SHIFT))
     fen[:] = 0
     for b in range(nb):  # O(nb) Fenwick build
         i = b + 1
@@ -325,7 +328,7 @@ def _vox_draw(u, tiles, blk, fen, vs, nbits):
             pos += step
             k -= fen[pos]
         step >>= 1
-    t = 64 * pos
+    t = pos << BLOCK_SHIFT
     while True:
         o = 64 - _popcount(tiles[t])
         if k < o:
@@ -358,7 +361,7 @@ def _open_in_d(r, layer, vs, hx, lx):
 
 # ----------------------------------------------------------------------------- one sphere
 @njit(cache=True, nogil=True)
-def _literal_trials(r, attempts, state, X, Y, Z, R, head, cover, ent, shape, size, lengths,
+def _literal_trials(r, attempts, state, P, head, cover, ent, shape, size, lengths,
                     perx, tests):
     """The paper's rule for one sphere, every trial drawn: up to ``attempts`` uniform
     positions over D, the first free of overlap kept.  Returns (x, y, z, trials used),
@@ -374,7 +377,7 @@ def _literal_trials(r, attempts, state, X, Y, Z, R, head, cover, ent, shape, siz
         py = bits_to_double(u) * ly
         u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
         pz = bits_to_double(u) * lz
-        if _overlap(px, py, pz, r, X, Y, Z, R, head, cover, ent, shape, size, lengths, perx,
+        if _overlap(px, py, pz, r, P, head, cover, ent, shape, size, lengths, perx,
                     tests) == -1:
             store_state(state, s0, s1, s2, s3)
             return px, py, pz, a + 1
@@ -383,7 +386,7 @@ def _literal_trials(r, attempts, state, X, Y, Z, R, head, cover, ent, shape, siz
 
 
 @njit(cache=True, nogil=True)
-def _counted_trials(r, attempts, state, X, Y, Z, R, head, cover, ent, shape, size, lengths,
+def _counted_trials(r, attempts, state, P, head, cover, ent, shape, size, lengths,
                     perx, tests, tiles, blk, fen, layer, vs, tshape, hsize, nbits, drawn):
     """The paper's rule for one sphere with the trials outside the open voxels S counted,
     not drawn (module docstring): same law of trials used and position as
@@ -437,7 +440,7 @@ def _counted_trials(r, attempts, state, X, Y, Z, R, head, cover, ent, shape, siz
         if pz >= lz:
             pz -= lz
         drawn[0] += 1
-        if _overlap(px, py, pz, r, X, Y, Z, R, head, cover, ent, shape, size, lengths, perx,
+        if _overlap(px, py, pz, r, P, head, cover, ent, shape, size, lengths, perx,
                     tests) == -1:
             store_state(state, s0, s1, s2, s3)
             return px, py, pz, a
@@ -449,22 +452,22 @@ def _counted_trials(r, attempts, state, X, Y, Z, R, head, cover, ent, shape, siz
 
 # ----------------------------------------------------------------------------- the sphere loop
 @njit(cache=True, nogil=True)
-def _rebuild(rm, m, X, Y, Z, R, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az):
+def _rebuild(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az):
     """The bitmap for marking radius rm from the m spheres placed."""
     _vox_reset(tiles, blk, fen, layer, vs, tshape)
     for j in range(m):
-        _vox_mark(X[j], Y[j], Z[j], R[j] + rm - OVERLAP_TOL - _EPS, tiles, blk, fen, layer, vs,
+        _vox_mark(P[j, 0], P[j, 1], P[j, 2], P[j, 3] + rm - OVERLAP_TOL - _EPS, tiles, blk, fen, layer, vs,
                   tshape, hsize, perx, ax, ay, az)
 
 
 @njit(cache=True, nogil=True)
-def _sphere_kernel(rad, nfix, X, Y, Z, R, head, cover, ent, shape, size, lengths, perx,
+def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
                    attempts, literal, state, tiles, blk, fen, layer, tshape, hsize, stats):
     """Place the spheres of radii ``rad`` (descending) after the ``nfix`` fixed ones already
-    in ``X, Y, Z, R``; returns (number of spheres in the box, the grid's entries array)."""
+    in ``P``; returns (number of spheres in the box, the grid's entries array)."""
     nent = 0
     for j in range(nfix):
-        ent, nent = _grid_add(j, X, Y, Z, R, head, cover, ent, nent, shape, size, perx)
+        ent, nent = _grid_add(j, P, head, cover, ent, nent, shape, size, perx)
     m = nfix
     n = rad.shape[0]
     rmin = rad[n - 1] if n > 0 else 1.0
@@ -481,31 +484,31 @@ def _sphere_kernel(rad, nfix, X, Y, Z, R, head, cover, ent, shape, size, lengths
     lx = lengths[0]
     tile_x = 4.0 * hsize[0]
     if not literal:
-        _rebuild(rm, m, X, Y, Z, R, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az)
+        _rebuild(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az)
     for k in range(n):
         r = rad[k]
         if not literal and r < rm:
             rm = rmin if r - rmin < LADDER_FLOOR else rmin + LADDER * (r - rmin)
-            _rebuild(rm, m, X, Y, Z, R, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az)
+            _rebuild(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az)
             stats[_REBUILDS] += 1
         if literal or (not perx and lx - 2.0 * r < tile_x):
-            px, py, pz, a = _literal_trials(r, attempts, state, X, Y, Z, R, head, cover, ent,
+            px, py, pz, a = _literal_trials(r, attempts, state, P, head, cover, ent,
                                             shape, size, lengths, perx, tests)
             if not literal:
                 drawn[0] += a
         else:
-            px, py, pz, a = _counted_trials(r, attempts, state, X, Y, Z, R, head, cover, ent,
+            px, py, pz, a = _counted_trials(r, attempts, state, P, head, cover, ent,
                                             shape, size, lengths, perx, tests, tiles, blk, fen,
                                             layer, vs, tshape, hsize, nbits, drawn)
         stats[_TRIALS] += a
         if px < 0.0:
             stats[_SKIPPED] += 1
             continue
-        X[m] = px
-        Y[m] = py
-        Z[m] = pz
-        R[m] = r
-        ent, nent = _grid_add(m, X, Y, Z, R, head, cover, ent, nent, shape, size, perx)
+        P[m, 0] = px
+        P[m, 1] = py
+        P[m, 2] = pz
+        P[m, 3] = r
+        ent, nent = _grid_add(m, P, head, cover, ent, nent, shape, size, perx)
         if not literal:
             _vox_mark(px, py, pz, r + rm - OVERLAP_TOL - _EPS, tiles, blk, fen, layer, vs,
                       tshape, hsize, perx, ax, ay, az)
@@ -570,12 +573,9 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
     head = np.full(math.prod(shape), -1, dtype=np.int32)
     cover = np.full(math.prod(shape), -1, dtype=np.int32)
     n_out = rad.size + fx.shape[0]
-    X = np.zeros(n_out)
-    Y = np.zeros(n_out)
-    Z = np.zeros(n_out)
-    R = np.zeros(n_out)
-    if fx.shape[0]:
-        X[: fx.shape[0]], Y[: fx.shape[0]], Z[: fx.shape[0]], R[: fx.shape[0]] = fx.T
+    # x, y, z, r of a sphere side by side (the overlap test reads all four: one cache line)
+    P = np.zeros((n_out, 4))
+    P[: fx.shape[0]] = fx
     ent = np.empty(2 * max(1024, 12 * n_out // 2), dtype=np.int32)
     if literal:
         tshape = (1, 1, 1)
@@ -584,14 +584,14 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
     hsize = (lx / (4 * tshape[0]), ly / (4 * tshape[1]), lz / (4 * tshape[2]))
     nt = math.prod(tshape)
     tiles = np.zeros(nt, dtype=np.uint64)
-    nb = (nt + 63) // 64
+    nb = (nt + (1 << BLOCK_SHIFT) - 1) >> BLOCK_SHIFT
     blk = np.zeros(nb, dtype=np.int64)
     fen = np.zeros(nb + 1, dtype=np.int64)
     layer = np.zeros(0 if perx else 4 * tshape[0], dtype=np.int64)
     state = stream_states(int(seed), "placement", 1)[0].copy()
     stats = np.zeros(len(SPHERE_STATS), dtype=np.int64)
     t0 = time.perf_counter()
-    m, ent = _sphere_kernel(rad, fx.shape[0], X, Y, Z, R, head, cover, ent, shape, size,
+    m, ent = _sphere_kernel(rad, fx.shape[0], P, head, cover, ent, shape, size,
                             (lx, ly, lz), perx, int(attempts), bool(literal), state, tiles, blk,
                             fen, layer, tshape, hsize, stats)
     secs = time.perf_counter() - t0
@@ -600,5 +600,5 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
               method="random", n_radii=int(rad.size), cell=float(size[0]), grid=list(shape),
               voxel=float(hsize[0]), tiles=list(tshape))
     del head, cover, ent, tiles, blk, fen
-    centers = np.column_stack((X[:m], Y[:m], Z[:m]))
-    return centers, R[:m].copy(), st
+    centers = np.column_stack((P[:m, 0], P[:m, 1], P[:m, 2]))
+    return centers, P[:m, 3].copy(), st
