@@ -3,7 +3,8 @@
 Usage: ``python bench/bench_pack3d.py [--r-max 100] [--repeat 1] [--alpha 1] [--rs 6]
 [--aspect 2] [--seed 1]``.  Each run is a fresh process (the peak RSS is the process's own,
 ``ru_maxrss``); the numba kernels are compiled before the first run (``--repeat`` runs, their
-median reported).  Prints one JSON line a run and one with the medians; ``cpu_s`` (user +
+median reported).  While a run goes, a JSON line on stderr every 30 s gives the radii
+gone through, the CPU time and the peak RSS so far.  Prints one JSON line a run and one with the medians; ``cpu_s`` (user +
 system time of the run's process) says what the wall time would be on an idle core.
 """
 
@@ -17,11 +18,17 @@ import sys
 
 RUN = r"""
 import json, resource, sys, time
-from levyglass.geometry.packing import pack
+from levyglass.geometry.packing import _pack_3d
 a = json.loads(sys.argv[1])
+def report(k, n, s):
+    u = resource.getrusage(resource.RUSAGE_SELF)
+    print(json.dumps({"radii_done": k, "n_radii": n, "kernel_s": round(s, 1),
+                      "cpu_s": round(u.ru_utime + u.ru_stime, 1), "rss_gb": u.ru_maxrss / 1e6}),
+          file=sys.stderr, flush=True)
 t = time.perf_counter()
-p = pack(a["alpha"], a["r_max"], dim=3, rs=a["rs"], aspect=a["aspect"], seed=a["seed"],
-         attempts=a["attempts"])
+p = _pack_3d(a["alpha"], a["r_max"], rs=a["rs"], aspect=a["aspect"], boundary="slab", fill=None,
+             method="random", n=None, coverage=1.0, seed=a["seed"], strategy="trials",
+             attempts=a["attempts"], cell=None, dim=3, report=report)
 wall = time.perf_counter() - t
 print(json.dumps({"wall_s": wall, "kernel_s": p.stats["seconds"], "n_radii": p.stats["n_radii"],
                   "placed": p.stats["placed"], "skipped": p.stats["skipped"],
@@ -49,7 +56,7 @@ def main():
                        "seed": a.seed, "attempts": a.attempts})
     rows = []
     for _ in range(a.repeat):
-        out = subprocess.run([sys.executable, "-c", RUN, args], check=True, capture_output=True,
+        out = subprocess.run([sys.executable, "-c", RUN, args], check=True, stdout=subprocess.PIPE,
                              text=True).stdout.strip().splitlines()[-1]
         print(out, flush=True)
         rows.append(json.loads(out))

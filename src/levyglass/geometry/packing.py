@@ -513,7 +513,7 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
     if dim != 2:
         return _pack_3d(alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
                         method=method, n=n, coverage=coverage, seed=seed, strategy=strategy,
-                        attempts=attempts, cell=cell, dim=dim)
+                        attempts=attempts, cell=cell, dim=dim, progress=progress)
     p = PackParams.check(alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
                          method=method, n=n, coverage=coverage, strategy=strategy, attempts=attempts)
     seed = resolve_seed(seed)
@@ -534,7 +534,7 @@ def pack(alpha, r_max, *, rs=6.0, aspect=4.0, boundary="slab", fill=None, method
 
 
 def _pack_3d(alpha, r_max, *, rs, aspect, boundary, fill, method, n, coverage, seed, strategy,
-             attempts, cell, dim) -> Packing:
+             attempts, cell, dim, progress=False, report=None) -> Packing:
     """:func:`pack` for ``dim=3``: spheres placed largest first under the paper's rule by
     :func:`levyglass.geometry.placement.spheres.place_spheres` (its module docstring says
     how the trials that are sure failures are counted without being drawn)."""
@@ -548,7 +548,7 @@ def _pack_3d(alpha, r_max, *, rs, aspect, boundary, fill, method, n, coverage, s
     t0 = time.perf_counter()
     rad = radii(p.n_radii(), p.r_max, p.alpha, 3)
     centers, r, stats = place_spheres(rad, p.lengths, p.boundary, attempts=p.attempts, seed=seed,
-                                      cell=cell)
+                                      cell=cell, progress=progress, report=report)
     stats["seconds_total"] = time.perf_counter() - t0
     volume = 4.0 * math.pi / 3.0 * float(np.sum(r ** 3))
     if p.fill is not None:

@@ -103,7 +103,10 @@ named in :mod:`.counters`):
 * :mod:`.rooms` -- room boxes of a cell with a room proof;
 * :mod:`.close_and_roll` -- ``method="close"`` and ``"roll"``;
 * :mod:`.kernel` -- one disk's sampling and the disk loop (the numba kernel);
-* :mod:`.driver` -- the Python layer: work records, :func:`place_radii`, :func:`place`.
+* :mod:`.driver` -- the Python layer: work records, :func:`place_radii`, :func:`place`;
+* :mod:`.spheres` -- the 3D kernel (``pack(..., dim=3)``): spheres under the paper's rule,
+  every trial drawn (``literal``) or the trials in voxels of sure overlap counted, its own
+  sphere grid and voxel bitmap beside the 2D records.
 """
 
 from __future__ import annotations

@@ -56,6 +56,8 @@ __all__ = ["place_spheres", "SPHERE_STATS", "LADDER", "LADDER_FLOOR"]
 #: entries of the overlap grid.
 SPHERE_STATS = ("placed", "skipped", "trials", "drawn", "tests", "rebuilds", "entries")
 (_PLACED, _SKIPPED, _TRIALS, _DRAWN, _TESTS, _REBUILDS, _ENTRIES) = range(len(SPHERE_STATS))
+#: The slot after them: the radii gone through (read by a progress bar while the kernel runs).
+_PROGRESS = len(SPHERE_STATS)
 
 #: The marking radius r_mark steps down to r_min + LADDER (r - r_min) when the radius r
 #: falls below it (and to r_min once r - r_min < :data:`LADDER_FLOOR`).
@@ -487,6 +489,7 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
         _rebuild(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az)
     for k in range(n):
         r = rad[k]
+        stats[_PROGRESS] = k
         if not literal and r < rm:
             rm = rmin if r - rmin < LADDER_FLOOR else rmin + LADDER * (r - rmin)
             _rebuild(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az)
@@ -522,7 +525,7 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
 
 # ----------------------------------------------------------------------------- Python layer
 def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, literal=False,
-                  fixed=None, cell=None, voxel=None):
+                  fixed=None, cell=None, voxel=None, progress=False, report=None):
     """Place spheres of the given radii (descending) in a box under the paper's rule.
 
     Parameters
@@ -545,6 +548,11 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
         Side of the overlap grid's cells and of the voxels (default
         :data:`~levyglass.geometry.budget.SPHERE_CELL`, :data:`~levyglass.geometry.budget.VOXEL`,
         widened under their memory caps).
+    progress : bool
+        Show a progress bar (tqdm, on a terminal only) of the radii gone through.
+    report : callable, optional
+        Called as ``report(radii_done, n_radii, seconds)`` about every 30 s while the
+        kernel runs (benchmarks).
 
     Returns
     -------
@@ -589,11 +597,14 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
     fen = np.zeros(nb + 1, dtype=np.int64)
     layer = np.zeros(0 if perx else 4 * tshape[0], dtype=np.int64)
     state = stream_states(int(seed), "placement", 1)[0].copy()
-    stats = np.zeros(len(SPHERE_STATS), dtype=np.int64)
+    stats = np.zeros(len(SPHERE_STATS) + 1, dtype=np.int64)
+    args = (rad, fx.shape[0], P, head, cover, ent, shape, size, (lx, ly, lz), perx, int(attempts),
+            bool(literal), state, tiles, blk, fen, layer, tshape, hsize, stats)
     t0 = time.perf_counter()
-    m, ent = _sphere_kernel(rad, fx.shape[0], P, head, cover, ent, shape, size,
-                            (lx, ly, lz), perx, int(attempts), bool(literal), state, tiles, blk,
-                            fen, layer, tshape, hsize, stats)
+    if progress or report is not None:
+        m, ent = _watched(args, stats, rad.size, progress, report, t0)
+    else:
+        m, ent = _sphere_kernel(*args)
     secs = time.perf_counter() - t0
     st = {name: int(stats[i]) for i, name in enumerate(SPHERE_STATS)}
     st.update(seconds=secs, strategy="trials", sampler="literal" if literal else "voxels",
@@ -602,3 +613,44 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
     del head, cover, ent, tiles, blk, fen
     centers = np.column_stack((P[:m, 0], P[:m, 1], P[:m, 2]))
     return centers, P[:m, 3].copy(), st
+
+
+def _watched(args, stats, n, progress, report, t0):
+    """Run the kernel (it releases the GIL) in a thread while this one shows its progress
+    (``stats[_PROGRESS]``) as a tqdm bar and/or calls ``report`` every 30 s."""
+    import threading
+
+    out = []
+
+    def run():
+        try:
+            out.append(_sphere_kernel(*args))
+        except BaseException as e:  # re-raised in the caller's thread
+            out.append(e)
+
+    th = threading.Thread(target=run, name="levyglass-pack3d", daemon=True)
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=n, desc="packing", unit="sphere", unit_scale=True, disable=None,
+                   mininterval=1.0)
+    th.start()
+    done = 0
+    last = t0
+    while th.is_alive():
+        th.join(0.5)
+        k = int(stats[_PROGRESS])
+        if bar is not None and k > done:
+            bar.update(k - done)
+            done = k
+        now = time.perf_counter()
+        if report is not None and now - last >= 30.0:
+            report(k, n, now - t0)
+            last = now
+    if bar is not None:
+        bar.update(n - done)
+        bar.close()
+    if isinstance(out[0], BaseException):
+        raise out[0]
+    return out[0]
