@@ -182,31 +182,52 @@ def _overlap(px, py, pz, r, P, head, cover, ent, shape, size, lengths, perx, tes
     j = _cell_hit(c0, px, py, pz, r, P, head, cover, ent, lengths, perx, tests)
     if j >= 0:
         return j
+    # the boundary of (p, r) crosses, in the column of cells (ky, kz), the cells whose x
+    # lies at a distance in [a, b] from px: a, b from the column's nearest and farthest
+    # points in (y, z) (O(r^2) cells, not the O(r^3) of the bounding box)
     rp2 = (r + _EPS) ** 2
-    rm2 = (r - _EPS) ** 2
-    ix0 = int(math.floor((px - r - _EPS) / cx))
-    ix1 = int(math.floor((px + r + _EPS) / cx))
-    if not perx:
-        ix0 = max(ix0, 0)
-        ix1 = min(ix1, nx - 1)
+    rm2 = (r - _EPS) ** 2 if r > _EPS else 0.0
     iy0 = int(math.floor((py - r - _EPS) / cy))
     iy1 = int(math.floor((py + r + _EPS) / cy))
     iz0 = int(math.floor((pz - r - _EPS) / cz))
     iz1 = int(math.floor((pz + r + _EPS) / cz))
     for kz in range(iz0, iz1 + 1):
         wz = kz % nz
+        z0 = kz * cz
+        qz = min(max(pz, z0), z0 + cz) - pz
+        fz = max(abs(pz - z0), abs(pz - z0 - cz))
         for ky in range(iy0, iy1 + 1):
             wy = ky % ny
-            for kx in range(ix0, ix1 + 1):
-                d0, d1 = _box_dist2(px, py, pz, kx * cx, ky * cy, kz * cz, cx, cy, cz)
-                if d0 > rp2 or d1 < rm2:
-                    continue  # the boundary of (p, r) misses this cell
-                c = (wz * ny + wy) * nx + (kx % nx)
-                if c == c0:
-                    continue
-                j = _cell_hit(c, px, py, pz, r, P, head, cover, ent, lengths, perx, tests)
-                if j >= 0:
-                    return j
+            y0 = ky * cy
+            qy = min(max(py, y0), y0 + cy) - py
+            fy = max(abs(py - y0), abs(py - y0 - cy))
+            d0 = qy * qy + qz * qz
+            if d0 > rp2:
+                continue
+            d1 = fy * fy + fz * fz
+            b = math.sqrt(rp2 - d0)
+            a = math.sqrt(rm2 - d1) if rm2 > d1 else 0.0
+            # x in [px + a, px + b] and [px - b, px - a] (one range when they meet)
+            lo1 = int(math.floor((px + a) / cx))
+            hi1 = int(math.floor((px + b) / cx))
+            lo0 = int(math.floor((px - b) / cx))
+            hi0 = int(math.floor((px - a) / cx))
+            if hi0 >= lo1 - 1:
+                hi0 = hi1
+                lo1 = hi1 + 1
+            for half in range(2):
+                klo = lo0 if half == 0 else lo1
+                khi = hi0 if half == 0 else hi1
+                if not perx:
+                    klo = max(klo, 0)
+                    khi = min(khi, nx - 1)
+                for kx in range(klo, khi + 1):
+                    c = (wz * ny + wy) * nx + (kx % nx)
+                    if c == c0:
+                        continue
+                    j = _cell_hit(c, px, py, pz, r, P, head, cover, ent, lengths, perx, tests)
+                    if j >= 0:
+                        return j
     return -1
 
 
