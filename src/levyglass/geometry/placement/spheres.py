@@ -21,8 +21,9 @@ default (sure failures counted, not drawn)
     are independent and uniform over D: so the number of trials a sphere uses, whether it
     is skipped, and where it lands (uniform over where it fits) have exactly the law of the
     literal rule; only the random stream is spent differently.  ``r_mark`` follows the
-    radii down a ladder (:data:`LADDER`; the bitmap is rebuilt from the placed spheres
-    when the radius falls below it), so that S stays tight for the larger radii too.
+    radii down a ladder (:data:`LADDER`, from at most :data:`MARK_CAP`; the bitmap is
+    rebuilt from the placed spheres when the radius falls below it), so that S stays tight
+    for the larger radii too.
     A sphere whose x range is narrower than a tile (R_S close to 2) draws every trial.
 
 The overlap test is exact: spheres overlap when their centres are closer than
@@ -63,6 +64,9 @@ _PROGRESS = len(SPHERE_STATS)
 #: falls below it (and to r_min once r - r_min < :data:`LADDER_FLOOR`).
 LADDER = 0.6
 LADDER_FLOOR = 0.1
+#: ... and is never above MARK_CAP: the large spheres, which find room at once, are not
+#: worth rebuilding the bitmap for (nor marking their inflated balls (r_j + r)^3 wide).
+MARK_CAP = 10.0
 #: The open counts are kept per block of 2**BLOCK_SHIFT tiles (a Fenwick tree over the
 #: blocks): a draw walks the tree, then the block's tiles.
 BLOCK_SHIFT = 3
@@ -494,7 +498,7 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
     m = nfix
     n = rad.shape[0]
     rmin = rad[n - 1] if n > 0 else 1.0
-    rm = rad[0] if n > 0 else 1.0
+    rm = min(rad[0], max(MARK_CAP, rmin)) if n > 0 else 1.0
     vs = np.zeros(1, dtype=np.int64)
     tests = np.zeros(1, dtype=np.int64)
     drawn = np.zeros(1, dtype=np.int64)
