@@ -153,12 +153,14 @@ def test_rs2_zero_width_range_one_sphere_and_one_attempt():
     assert p.stats["placed"] + p.stats["skipped"] == p.stats["n_radii"]
 
 
-def _runs(rad, lengths, boundary, seeds, attempts, literal):
+def _runs(rad, lengths, boundary, seeds, attempts, literal, **kw):
     rows = []
     V = math.prod(lengths)
     for s in seeds:
-        _, r, st = place_spheres(rad, lengths, boundary, attempts=attempts, seed=s, literal=literal)
-        rows.append((st["placed"], st["trials"], 4 / 3 * np.pi * np.sum(r ** 3) / V, st["drawn"]))
+        _, r, st = place_spheres(rad, lengths, boundary, attempts=attempts, seed=s, literal=literal,
+                                 **kw)
+        rows.append((st["placed"], st["trials"], 4 / 3 * np.pi * np.sum(r ** 3) / V, st["drawn"],
+                     st["lists"]))
     return np.array(rows, dtype=float)
 
 
@@ -167,8 +169,8 @@ def _agree(a, b, nsig=4.0):
     return abs(a.mean() - b.mean()), nsig * se
 
 
-@pytest.mark.parametrize("boundary", ["slab", "periodic"])
-def test_counted_trials_keep_the_law_of_the_literal_rule(boundary):
+@pytest.mark.parametrize("boundary,list_from", [("slab", 0.02), ("periodic", 0.02), ("slab", 1.0)])
+def test_counted_trials_keep_the_law_of_the_literal_rule(boundary, list_from):
     # alpha = 1, r_max = 3 in a 12^3 box at maximal filling with 30 attempts: a good part of
     # the spheres is skipped, so the number placed, the trials used and the filling depend
     # on the law of every sphere's trials
@@ -176,9 +178,12 @@ def test_counted_trials_keep_the_law_of_the_literal_rule(boundary):
     rad = radii(n_for_volume(3.0, 1.0, math.prod(lengths)), 3.0, 1.0, 3)
     n = 200
     lit = _runs(rad, lengths, boundary, range(1000, 1000 + n), 30, True)
-    fast = _runs(rad, lengths, boundary, range(5000, 5000 + n), 30, False)
+    # list_from = 1: the open voxels drawn from their list from the first sphere on
+    fast = _runs(rad, lengths, boundary, range(5000, 5000 + n), 30, False, list_from=list_from)
     assert 0.2 * rad.size < lit[:, 0].mean() < 0.9 * rad.size
     assert fast[:, 3].mean() < 0.5 * fast[:, 1].mean()  # most trials counted, not drawn
+    if list_from == 1.0:
+        assert fast[:, 4].min() > 0  # the open-voxel list drew trials in every run
     for col in range(3):
         d, tol = _agree(lit[:, col], fast[:, col])
         assert d < tol, (col, lit[:, col].mean(), fast[:, col].mean(), tol)

@@ -44,7 +44,7 @@ __all__ = ["memory_limit", "check_budget", "pack_bytes", "index_bytes", "MAX_DIS
            "INDEX_MAX_CELLS", "index_cell", "PLACEMENT_CELL", "PLACEMENT_BYTES_PER_CELL",
            "PLACEMENT_GRID_BYTES", "MAX_PIXELS", "placement_cell", "placement_grid_shape",
            "SPHERE_CELL", "SPHERE_GRID_BYTES", "VOXEL", "VOXEL_BYTES", "BYTES_PER_RADIUS_3D",
-           "sphere_grid_shape", "voxel_tiles", "pack_bytes_3d"]
+           "sphere_grid_shape", "voxel_tiles", "pack_bytes_3d", "VOXEL_LIST_BYTES"]
 
 #: Peak bytes per radius of eq. (1) in the packing kernels (radii, output, ids, chained
 #: boundary lists, buckets): the alpha = 1 peak of the module docstring (94 there, 71 for
@@ -174,6 +174,9 @@ SPHERE_GRID_BYTES = 2_000_000_000
 VOXEL = 0.35
 #: Memory the voxel bitmap may take (one bit a voxel).
 VOXEL_BYTES = 2_500_000_000
+#: Memory the list of open voxels may take (8 bytes a voxel): the 3D kernel draws from it
+#: once the open voxels are fewer than it holds.
+VOXEL_LIST_BYTES = 1_000_000_000
 #: Peak bytes per radius of eq. (1) in 3D: the radii (8), the kernel's x, y, z, r (32), the
 #: result's centres and radii (32), the grid's list entries (48, grown if need be) and
 #: the packing built from them.
@@ -194,8 +197,9 @@ def voxel_tiles(lengths, voxel: float) -> tuple:
 
 def pack_bytes_3d(n_radii: float, lengths) -> float:
     """Peak bytes of the 3D packing kernel for ``n_radii`` radii in a box of ``lengths``:
-    :data:`BYTES_PER_RADIUS_3D` a radius, the grid (8 bytes a cell) and the bitmap (8 a
-    tile, with its counts)."""
+    :data:`BYTES_PER_RADIUS_3D` a radius, the grid (8 bytes a cell), the bitmap (8 a
+    tile, with its counts) and the list of open voxels."""
     cells = float(math.prod(sphere_grid_shape(lengths, SPHERE_CELL)))
     tiles = float(math.prod(voxel_tiles(lengths, VOXEL)))
-    return BYTES_PER_RADIUS_3D * float(n_radii) + 8.0 * cells + 10.1 * tiles
+    vlist = min(64.0 * tiles * 8.0 * 0.02, VOXEL_LIST_BYTES)
+    return BYTES_PER_RADIUS_3D * float(n_radii) + 8.0 * cells + 10.1 * tiles + vlist

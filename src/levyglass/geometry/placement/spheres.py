@@ -16,7 +16,8 @@ default (sure failures counted, not drawn)
     (unmarked) voxels and q = |S ∩ D| / |D|, the number of trials before the next one in S
     is geometric, P(g) = (1 - q)^g q, and that trial is uniform over S ∩ D (a uniform open
     voxel, by the open counts of blocks of 8 tiles in a Fenwick tree, a uniform point in
-    it, drawn again while outside D).  S is fixed while those trials are counted (it only
+    it, drawn again while outside D; once the open voxels are few, a uniform entry of a
+    list of them, drawn again while stale).  S is fixed while those trials are counted (it only
     changes when a sphere is placed), every trial outside S is a sure failure, and trials
     are independent and uniform over D: so the number of trials a sphere uses, whether it
     is skipped, and where it lands (uniform over where it fits) have exactly the law of the
@@ -47,16 +48,16 @@ import numpy as np
 from numba import njit, uint64
 
 from ...rng import bits_to_double, stream_states, xoshiro_step, store_state
-from ..budget import SPHERE_CELL, VOXEL, sphere_grid_shape, voxel_tiles
+from ..budget import SPHERE_CELL, VOXEL, VOXEL_LIST_BYTES, sphere_grid_shape, voxel_tiles
 from ..params import OVERLAP_TOL
 
 __all__ = ["place_spheres", "SPHERE_STATS", "LADDER", "LADDER_FLOOR"]
 
 #: Counters of the kernel's ``stats`` array, by slot: spheres placed and skipped, trials
 #: used (counted and drawn), trials drawn, exact overlap tests, bitmap rebuilds, list
-#: entries of the overlap grid.
-SPHERE_STATS = ("placed", "skipped", "trials", "drawn", "tests", "rebuilds", "entries")
-(_PLACED, _SKIPPED, _TRIALS, _DRAWN, _TESTS, _REBUILDS, _ENTRIES) = range(len(SPHERE_STATS))
+#: entries of the overlap grid, open-voxel lists made or compacted.
+SPHERE_STATS = ("placed", "skipped", "trials", "drawn", "tests", "rebuilds", "entries", "lists")
+(_PLACED, _SKIPPED, _TRIALS, _DRAWN, _TESTS, _REBUILDS, _ENTRIES, _LISTS) = range(len(SPHERE_STATS))
 #: The slot after them: the radii gone through (read by a progress bar while the kernel runs).
 _PROGRESS = len(SPHERE_STATS)
 
@@ -70,6 +71,8 @@ MARK_CAP = 10.0
 #: The open counts are kept per block of 2**BLOCK_SHIFT tiles (a Fenwick tree over the
 #: blocks): a draw walks the tree, then the block's tiles.
 BLOCK_SHIFT = 3
+#: Below this open fraction of the voxels, the open voxels are drawn from a list of them.
+LIST_FROM = 0.02
 #: Margins of the cell and voxel classifications (units of r_min), far above rounding.
 _EPS = 1e-7
 
@@ -414,7 +417,8 @@ def _literal_trials(r, attempts, state, P, head, cover, ent, shape, size, length
 
 @njit(cache=True, nogil=True)
 def _counted_trials(r, attempts, state, P, head, cover, ent, shape, size, lengths,
-                    perx, tests, tiles, blk, fen, layer, vs, tshape, hsize, nbits, drawn):
+                    perx, tests, tiles, blk, fen, layer, vs, tshape, hsize, nbits, drawn, alist,
+                    la):
     """The paper's rule for one sphere with the trials outside the open voxels S counted,
     not drawn (module docstring): same law of trials used and position as
     :func:`_literal_trials`.  Returns (x, y, z, trials used), x = -1 if none was free."""
@@ -448,7 +452,20 @@ def _counted_trials(r, attempts, state, P, head, cover, ent, shape, size, length
         # that trial: uniform over S ∩ D (drawn again, the same trial, while outside D)
         while True:
             u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-            t, bit = _vox_draw(bits_to_double(u), tiles, blk, fen, vs, nbits)
+            if la[0] > 0:
+                # a uniform entry of the open-voxel list, drawn again while it is stale
+                # (marked since the list was made): uniform over the open voxels
+                while True:
+                    v = alist[min(int(bits_to_double(u) * la[0]), la[0] - 1)]
+                    if not (tiles[v >> 6] >> uint64(v & 63)) & uint64(1):
+                        break
+                    u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+                t = np.int64(v >> 6)
+                bit = np.int64(v & 63)
+            else:
+                tf, bf = _vox_draw(bits_to_double(u), tiles, blk, fen, vs, nbits)
+                t = np.int64(tf)
+                bit = np.int64(bf)
             tx = t % ntx
             ty = (t // ntx) % nty
             tz = t // (ntx * nty)
@@ -477,6 +494,31 @@ def _counted_trials(r, attempts, state, P, head, cover, ent, shape, size, length
     return -1.0, 0.0, 0.0, attempts
 
 
+@njit(cache=True, nogil=True)
+def _list_fill(tiles, alist, la):
+    """The open-voxel list (voxel = 64 tile + bit) from the bitmap: every open voxel once."""
+    na = 0
+    for t in range(tiles.shape[0]):
+        w = ~tiles[t]
+        while w != 0:
+            alist[na] = 64 * t + _popcount((w & (~w + uint64(1))) - uint64(1))
+            na += 1
+            w &= w - uint64(1)
+    la[0] = na
+
+
+@njit(cache=True, nogil=True)
+def _list_compact(tiles, alist, la):
+    """Drop the stale entries (voxels marked since) of the open-voxel list."""
+    j = 0
+    for i in range(la[0]):
+        v = alist[i]
+        if not (tiles[v >> 6] >> uint64(v & 63)) & uint64(1):
+            alist[j] = v
+            j += 1
+    la[0] = j
+
+
 # ----------------------------------------------------------------------------- the sphere loop
 @njit(cache=True, nogil=True)
 def _rebuild(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az):
@@ -489,7 +531,8 @@ def _rebuild(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, 
 
 @njit(cache=True, nogil=True)
 def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
-                   attempts, literal, state, tiles, blk, fen, layer, tshape, hsize, stats):
+                   attempts, literal, state, tiles, blk, fen, layer, tshape, hsize, alist, list_from,
+                   stats):
     """Place the spheres of radii ``rad`` (descending) after the ``nfix`` fixed ones already
     in ``P``; returns (number of spheres in the box, the grid's entries array)."""
     nent = 0
@@ -502,6 +545,7 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
     vs = np.zeros(1, dtype=np.int64)
     tests = np.zeros(1, dtype=np.int64)
     drawn = np.zeros(1, dtype=np.int64)
+    la = np.zeros(1, dtype=np.int64)
     ax = np.empty(4)
     ay = np.empty(4)
     az = np.empty(4)
@@ -519,6 +563,14 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
             rm = rmin if r - rmin < LADDER_FLOOR else rmin + LADDER * (r - rmin)
             _rebuild(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az)
             stats[_REBUILDS] += 1
+            la[0] = 0
+        if not literal:
+            if la[0] == 0 and vs[0] <= alist.shape[0] and vs[0] <= list_from * 64.0 * tiles.shape[0]:
+                _list_fill(tiles, alist, la)
+                stats[_LISTS] += 1
+            elif la[0] > 0 and 2 * vs[0] < la[0]:
+                _list_compact(tiles, alist, la)
+                stats[_LISTS] += 1
         if literal or (not perx and lx - 2.0 * r < tile_x):
             px, py, pz, a = _literal_trials(r, attempts, state, P, head, cover, ent,
                                             shape, size, lengths, perx, tests)
@@ -527,7 +579,7 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
         else:
             px, py, pz, a = _counted_trials(r, attempts, state, P, head, cover, ent,
                                             shape, size, lengths, perx, tests, tiles, blk, fen,
-                                            layer, vs, tshape, hsize, nbits, drawn)
+                                            layer, vs, tshape, hsize, nbits, drawn, alist, la)
         stats[_TRIALS] += a
         if px < 0.0:
             stats[_SKIPPED] += 1
@@ -550,7 +602,8 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
 
 # ----------------------------------------------------------------------------- Python layer
 def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, literal=False,
-                  fixed=None, cell=None, voxel=None, progress=False, report=None):
+                  fixed=None, cell=None, voxel=None, list_from=LIST_FROM, progress=False,
+                  report=None):
     """Place spheres of the given radii (descending) in a box under the paper's rule.
 
     Parameters
@@ -573,6 +626,10 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
         Side of the overlap grid's cells and of the voxels (default
         :data:`~levyglass.geometry.budget.SPHERE_CELL`, :data:`~levyglass.geometry.budget.VOXEL`,
         widened under their memory caps).
+    list_from : float
+        The open fraction of the voxels below which a trial's voxel is drawn from a list
+        of the open voxels instead of the Fenwick tree (same law; default
+        :data:`LIST_FROM`; at most :data:`~levyglass.geometry.budget.VOXEL_LIST_BYTES`).
     progress : bool
         Show a progress bar (tqdm, on a terminal only) of the radii gone through.
     report : callable, optional
@@ -595,6 +652,10 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
         raise ValueError("too many spheres for int32 ids")
     lx, ly, lz = (float(v) for v in lengths)
     perx = boundary == "periodic"
+    if boundary not in ("slab", "periodic"):
+        raise ValueError(f"boundary must be one of 'slab', 'periodic', got {boundary!r}")
+    if rad.size and 2.0 * rad[0] > min(lx, ly, lz):
+        raise ValueError(f"the largest sphere (r = {rad[0]}) must fit the box {lx} x {ly} x {lz}")
     if fixed is None:
         fx = np.empty((0, 4))
     else:
@@ -623,8 +684,13 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
     layer = np.zeros(0 if perx else 4 * tshape[0], dtype=np.int64)
     state = stream_states(int(seed), "placement", 1)[0].copy()
     stats = np.zeros(len(SPHERE_STATS) + 1, dtype=np.int64)
+    # the open-voxel list, used once the open voxels are few enough (pages never written
+    # take no memory)
+    cap = min(64 * nt, int(VOXEL_LIST_BYTES // 8), int(list_from * 64 * nt) + 1)
+    alist = np.empty(1 if literal else cap, dtype=np.int64)
     args = (rad, fx.shape[0], P, head, cover, ent, shape, size, (lx, ly, lz), perx, int(attempts),
-            bool(literal), state, tiles, blk, fen, layer, tshape, hsize, stats)
+            bool(literal), state, tiles, blk, fen, layer, tshape, hsize, alist, float(list_from),
+            stats)
     t0 = time.perf_counter()
     if progress or report is not None:
         m, ent = _watched(args, stats, rad.size, progress, report, t0)
