@@ -35,6 +35,8 @@ from .budget import check_budget, index_bytes
 from .index import DiskIndex, build_index
 from .params import BOUNDARIES, DEFAULT_ATTEMPTS, OVERLAP_TOL, PackParams
 from .placement.driver import place
+from .placement.spheres import place_spheres
+from .radii import radii
 from ..rng import resolve_seed
 
 __all__ = ["Packing", "load_packing", "pack", "FORMAT_NAME", "FORMAT_VERSION"]
@@ -538,9 +540,6 @@ def _pack_3d(alpha, r_max, *, rs, aspect, boundary, fill, method, n, coverage, s
     """:func:`pack` for ``dim=3``: spheres placed largest first under the paper's rule by
     :func:`levyglass.geometry.placement.spheres.place_spheres` (its module docstring says
     how the trials that are sure failures are counted without being drawn)."""
-    from .placement.spheres import place_spheres
-    from .radii import radii
-
     p = PackParams.check(alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
                          method=method, n=n, coverage=coverage, strategy=strategy,
                          attempts=attempts, dim=dim)
