@@ -252,6 +252,7 @@ class Series:
     boundary: str | None = None  # None: the kind's (periodic for spread, else slab)
     coverage: float | None = None  # None: pack's (1: the radii's area equals the box's)
     law: str | None = None  # kind "levy": the step law ("pareto" of exponent alpha, "exponential")
+    dim: int = 2  # 3: spheres in a 3D slab or box (Ly = Lz = aspect Lx)
 
     def box(self) -> str:
         """The boundary of this series' packings: "slab" or "periodic"."""
@@ -262,6 +263,8 @@ class Series:
             return ("Lévy walk, exponential steps (mean 1)" if self.law == "exponential"
                     else f"Lévy walk, Pareto steps alpha={self.alpha:g} (l_min = 1)")
         s = f"alpha={self.alpha:g}, R_S={self.rs:g}, lambda={self.mfp:g}"
+        if self.dim == 3:
+            s = f"3D spheres, {s}, aspect {self.aspect:g}"
         if self.boundary is not None and self.boundary != ("periodic" if self.kind == "spread" else "slab"):
             s += f", {self.boundary}"
         if self.fill is not None:
@@ -303,7 +306,16 @@ class Series:
             p["fill"] = float(self.fill)
         if self.coverage is not None:
             p["coverage"] = float(self.coverage)
+        if self.dim != 2:  # only then: a 2D series keeps its task keys and seeds
+            p["dim"] = int(self.dim)
         return p
+
+    def spread_r_max(self, scale: Scale) -> float:
+        """r_max of this series' periodic box (kind "spread"): the scale's, or in 3D the
+        largest of the series' own sizes when it has them."""
+        if self.dim == 3 and self.r_max:
+            return float(self.r_max[-1])
+        return float(scale.spread_r_max)
 
 
 @dataclass(frozen=True)
@@ -361,7 +373,9 @@ class Preset:
                                                       r_max=sp.get("r_max", {}).get(scale.name),
                                                       strategy=strategy, attempts=attempts,
                                                       boundary=boundary, coverage=coverage,
-                                                      law=sp.get("law", {}).get(float(a))))
+                                                      law=sp.get("law", {}).get(float(a)),
+                                                      dim=int(sp.get("dim", 2)),
+                                                      aspect=float(sp.get("aspect", 4.0))))
         return out
 
 
@@ -377,6 +391,12 @@ def _t(rows, cols, values):
 
 
 _A8 = (0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8)
+
+#: The sizes r_max of the 3D study at each scale (ext:3d): a 3D slab of R_S = 6 and aspect
+#: 2 at r_max holds about 0.4 (6 r_max)^3 ... spheres, so the series stop well below the 2D
+#: ones (r_max = 20 is about 10^5 spheres, 100 about 10^7).
+THREE_D_SIZES = {"quick": (4, 6, 9, 13, 20), "standard": (5, 8, 12, 20, 30, 45),
+                 "headline": (5, 8, 12, 20, 30, 45, 70, 100), "paper": (5, 8, 12, 20, 30, 45, 70, 100)}
 
 #: The paper's tables, keyed (row parameter, column parameter) -> quoted value.
 PAPER_TABLES = {
@@ -533,6 +553,19 @@ _EXTENSIONS += [
            spec={"alpha_series": True, "kinds": ("transmit", "geometry"),
                  "rules": (("trials", PINNED_ATTEMPTS),)},
            paper={a: v for (a, rs), v in PAPER_TABLES["tab:z_d2r"].items() if rs == 6.0}),
+    Preset("ext:3d", "table", "Three dimensions: z(alpha) of spheres in a slab",
+           "Not in the paper (its sec. IV expects the phenomenology to hold in 3D): spheres of "
+           "eq. (1) with beta = alpha + 2, maximal filling by volume, R_S = 6, Ly = Lz = 2 Lx, "
+           "lambda = 1, 0.4 <= alpha <= 1.8: z from T(L) beside the 2D z of fig:T_L_scale, the "
+           "paper's ansatz 2/(2 - alpha_eff), phi(L) and alpha_exp.", "three_d",
+           spec={"alpha_series": True, "kinds": ("transmit", "geometry"), "dim": 3, "aspect": 2.0,
+                 "r_max": THREE_D_SIZES}),
+    Preset("ext:3d_collapse", "figure", "Three dimensions: T(L, t) and P(r, t) of spheres",
+           "Not in the paper: the collapse of T(L, t) at alpha = 1.2 (slabs of ext:3d) and of P(r, t) "
+           "with the MSD at alpha = 0.8 in a periodic cube of spheres, as fig:prt_T_t in 2D.",
+           "collapse",
+           spec={"alphas": (1.2, 0.8), "kinds": ("transmit", "spread"), "t_alpha": 1.2,
+                 "prt_alpha": 0.8, "dim": 3, "aspect": 2.0, "r_max": THREE_D_SIZES}),
     Preset("ext:levy_walk", "table", "The control of the control: a Lévy walk in a slab",
            "Not in the paper: the annealed walker with steps from a Pareto law p(l) = alpha / "
            "l^(1+alpha) (l >= 1) for alpha = 0.5, 1, 1.5 and from an exponential law (alpha = 2 in "

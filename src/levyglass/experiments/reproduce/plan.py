@@ -34,7 +34,7 @@ def _series_tasks(s: Series, scale: Scale):
                     out.append(annealed_task(pk, mfp=s.mfp, n_rays=per, law_rays=max(1000, per // 10),
                                              sample=sample, batch=b))
     if s.kind == "spread":
-        pk = s.pack_params(scale.spread_r_max, scale)
+        pk = s.pack_params(s.spread_r_max(scale), scale)
         per = max(1, scale.walkers // scale.batches)
         for b in range(scale.batches):
             out.append(spread_task(pk, mfp=s.mfp, n_walkers=per, times=log_times(scale.spread_t_max),

@@ -13,7 +13,7 @@ import numpy as np
 from ..._files import atomic_write
 from ..presets import Scale
 from ..._provenance import provenance_line
-from .sections.extensions import ANNEALED_KEY, LEVY_KEY, PINNING_KEY
+from .sections.extensions import ANNEALED_KEY, LEVY_KEY, PINNING_KEY, THREE_D_KEY
 from .output import _jsonable, _slug
 
 
@@ -162,6 +162,27 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
                    "(α = 2: exponential steps, against z = 2): "
                    + ", ".join(f"α = {a}: {v[0]:+.3f} ± {v[1]:.3f}" for a, v in lv.items())
                    + (f"; beyond 3σ at α = {', '.join(far)}." if far else "; every one within 3σ."))
+    z3 = next((s.numbers["z 3D"] for s in sections if "z 3D" in s.numbers), None)
+    if z3:
+        sec3 = next(s for s in sections if "z 3D" in s.numbers)
+        a = sorted(z3, key=float)
+        zs = [z3[k][0] for k in a]
+        rising = all(y2 > y1 for y1, y2 in zip(zs, zs[1:]))
+        below = [k for k in a if z3[k][0] + 3 * z3[k][1] < 2.0]
+        ans = sec3.numbers.get("z 3D - ansatz 2/(2 - alpha_eff)", {})
+        text = ("**Three dimensions (ext:3d).** z of spheres in 3D slabs: "
+                + ", ".join(f"α = {k}: {z3[k][0]:.3f} ± {z3[k][1]:.3f}" for k in a)
+                + f". It {'rises' if rising else 'does not rise monotonically'} with α, and lies "
+                  f"more than 3σ below 2 (superdiffusive) at {len(below)} of {len(a)} α"
+                + (f" ({', '.join(below)})" if below else "") + ".")
+        if ans:
+            text += (" z − 2/(2 − α_eff): " + ", ".join(f"{k}: {ans[k]:+.3f}" for k in a if k in ans) + ".")
+        d2 = sec3.numbers.get(THREE_D_KEY)
+        if d2:
+            text += (" z(3D) − z(2D) of the same rule: "
+                     + ", ".join(f"{k}: {v[0]:+.3f} ± {v[1]:.3f}" for k, v in d2.items())
+                     + " (the 3D slabs are thinner than the 2D ones, so part of it is the size).")
+        out.append(text)
     inj = _transmit_injection()
     out.append(f"**Injection rule.** Rays enter at x = 0 by the rule `{inj}` (uniform in angle over the "
                "inward half-plane when isotropic); the paper does not state its rule. "

@@ -287,3 +287,79 @@ def analyse_levy_walk(sec, res, scale, out, alpha):
     sec.notes.append("'ours' is z from the fit of T(L) over every size; 'expected' is 1 + α/2 for Pareto "
                      "steps and 2 for exponential ones; diff_from_expected_sigma is their difference in "
                      "the fit's standard errors.")
+
+
+#: The key of ext:3d's result that the report quotes.
+THREE_D_KEY = "z 3D - z 2D"
+
+
+def analyse_three_d(sec, res, scale, out, alpha):
+    """ext:3d: z(alpha) of spheres in a 3D slab from T(L), beside the 2D z of the same rule
+    (fig:T_L_scale's series, when the reproduction ran it), the paper's ansatz
+    2/(2 - alpha_eff) with alpha_eff over the slabs' sizes (the same in any d: with
+    beta = alpha + d - 1 the d cancels) and measured (alpha_exp from phi(L) of the spheres),
+    and 1 + alpha/2."""
+    from ....fitting.scaling import z_ansatz
+    from ....geometry.measures import alpha_eff_window, fit_alpha_exp
+
+    glass = sorted((s for s in sec.preset.series(scale, alpha) if s.kind == "transmit"),
+                   key=lambda s: s.alpha)
+    fig, axes = _subplots(3, 3, size=(4.6, 3.6))
+    t = Table(sec.preset.id, sec.preset.title)
+    A, Z3, E3, Z2, E2, AX, AE = [], [], [], [], [], [], []
+    for j, s in enumerate(glass):
+        ser = res.T_series(s)
+        fr = _fit_z(ser)
+        g = geometry_series_dataset(res, Series(**{**s.__dict__, "kind": "geometry"}), scale)
+        ax_fit = fit_alpha_exp(g.L.values, g.phi.values)
+        sizes = s.sizes(scale)
+        ae = float(alpha_eff_window(s.alpha, min(sizes), max(sizes), d=3))
+        flat = Series(kind="transmit", alpha=s.alpha)  # fig:T_L_scale's 2D series
+        z2 = e2 = float("nan")
+        if res.has(flat):
+            f2 = _fit_z(res.T_series(flat))
+            z2, e2 = f2.z, f2.z_err
+        col = f"C{j % 10}"
+        axes[0].errorbar(ser["L"], ser["T"], ser["T_err"], fmt="o", ms=3, color=col, label=f"α = {s.alpha:g}")
+        axes[2].plot(g.L.values, g.phi.values, "o-", ms=3, color=col)
+        t.add({"alpha": s.alpha}, None, fr.z, fr.z_err, z_2d=z2, z_2d_err=e2,
+              ansatz_alpha_eff=float(z_ansatz(min(ae, 1.0))), alpha_eff=ae,
+              ansatz_alpha_exp=float(z_ansatz(min(ax_fit.alpha_exp, 1.0))), alpha_exp=ax_fit.alpha_exp,
+              alpha_exp_err=ax_fit.alpha_exp_err, one_plus_half_alpha=1 + s.alpha / 2,
+              L_max=float(ser["L"][-1]))
+        A.append(s.alpha), Z3.append(fr.z), E3.append(fr.z_err), Z2.append(z2), E2.append(e2)
+        AX.append(ax_fit.alpha_exp), AE.append(ae)
+        sec.data[f"T_{_slug(s.label())}"] = _T_dataset(ser, s)
+        sec.data[f"phi_{_slug(s.label())}"] = g
+    A, Z3, E3, Z2, E2, AX, AE = map(np.array, (A, Z3, E3, Z2, E2, AX, AE))
+    axes[0].set(xscale="log", yscale="log", xlabel="L = 6 r_max (units of r_min)", ylabel="T(L)",
+                title="T(L) of 3D slabs of spheres")
+    axes[0].legend(fontsize=6, ncol=2)
+    axes[1].errorbar(A, Z3, E3, fmt="o", label="z, 3D (spheres)")
+    if np.any(np.isfinite(Z2)):
+        axes[1].errorbar(A, Z2, E2, fmt="s", mfc="none", label="z, 2D (disks, fig:T_L_scale)")
+    aa = np.linspace(0.0, 2.0, 100)
+    axes[1].plot(aa, 1 + aa / 2, "k:", lw=0.8, label="1 + α/2 (Lévy walk)")
+    axes[1].plot(A, z_ansatz(np.minimum(AE, 1.0)), "kv", ms=4, mfc="none", label="2/(2 − α_eff), ansatz")
+    axes[1].plot(A, z_ansatz(np.minimum(AX, 1.0)), "k^", ms=4, mfc="none", label="2/(2 − α_exp), ansatz")
+    axes[1].axhline(2.0, color="gray", lw=0.5)
+    axes[1].set(xlabel="α", ylabel="z from T(L) ∝ L^−(z−1)", title="z(α) in 3D and 2D")
+    axes[1].legend(fontsize=6)
+    axes[2].set(xscale="log", yscale="log", xlabel="L (units of r_min)", ylabel="φ(L) = 1 − f",
+                title="turbid fraction of the 3D slabs")
+    fn = f"{_slug(sec.preset.id)}.png"
+    _fig(fig, out / fn)
+    sec.figures.append((fn, sec.preset.what))
+    sec.tables.append(t)
+    sec.numbers["z 3D"] = {f"{a:g}": [float(z), float(e)] for a, z, e in zip(A, Z3, E3)}
+    sec.numbers["z 3D - ansatz 2/(2 - alpha_eff)"] = {
+        f"{a:g}": float(z - z_ansatz(min(ae, 1.0))) for a, z, ae in zip(A, Z3, AE)}
+    sec.numbers["alpha_exp 3D"] = {f"{a:g}": float(x) for a, x in zip(A, AX)}
+    if np.any(np.isfinite(Z2)):
+        sec.numbers[THREE_D_KEY] = {f"{a:g}": [float(z3 - z2), float(np.hypot(e3, e2))]
+                                    for a, z3, e3, z2, e2 in zip(A, Z3, E3, Z2, E2) if np.isfinite(z2)}
+    sec.notes.append("'ours' is z of the 3D slabs ± its fit error; z_2d is the 2D z of the same rule "
+                     "at the 2D sizes (fig:T_L_scale), so the two series reach different L. "
+                     f"The 3D slabs are {', '.join(f'{6 * r:g}' for r in glass[0].sizes(scale))} thick "
+                     "(R_S = 6, Ly = Lz = 2 Lx) when the 2D ones reach "
+                     f"{6 * max(scale.r_max):g}.")

@@ -11,8 +11,8 @@ from ._common import _fit_z, _transmit_series_of, _zdict
 
 def _ours(scale, boxes) -> str:
     """Our periodic boxes, for a caption that repeats the paper's sizes."""
-    return ("Ours: " + "; ".join(f"{ss.label()}, L = R_S·r_max = {ss.rs * scale.spread_r_max:g} "
-                                f"(r_max = {scale.spread_r_max:g})" for ss in boxes)
+    return ("Ours: " + "; ".join(f"{ss.label()}, L = R_S·r_max = {ss.rs * ss.spread_r_max(scale):g} "
+                                f"(r_max = {ss.spread_r_max(scale):g})" for ss in boxes)
             + f", {scale.walkers:,} walkers.")
 from ..output import _fig, _slug, _subplots
 
@@ -124,7 +124,7 @@ def _prt_panel(sec, res, scale, ss, ax, alpha=None, tag="", ax_best=None):
             f"{ss.label()}: z = {z:.2f} ({src}), {cf.z:.2f} (best collapse), " if cf is not None else
             f"{ss.label()}: z = {z:.2f} ({src}), ")
         sec.notes[-1] += (f"{z_msd:.2f} from the MSD slope over t ≥ {tt.max() / 30:.3g} "
-                          f"(t_max = {tt.max():.3g}, r_max = {scale.spread_r_max:g}). The MSD is the second "
+                          f"(t_max = {tt.max():.3g}, r_max = {ss.spread_r_max(scale):g}). The MSD is the second "
                           "moment of P(r, t); if P = l⁻¹ f(r/l) with l = t^(1/z) it grows as t^(2/z) only "
                           "while f's second moment is finite, and the flights across the largest disks "
                           "(up to 2 r_max) weigh on it far more than on the bulk of P that the collapse fits.")
