@@ -562,7 +562,8 @@ _EXTENSIONS += [
                  "r_max": THREE_D_SIZES}),
     Preset("ext:3d_collapse", "figure", "Three dimensions: T(L, t) and P(r, t) of spheres",
            "Not in the paper: the collapse of T(L, t) at alpha = 1.2 (slabs of ext:3d) and of P(r, t) "
-           "with the MSD at alpha = 0.8 in a periodic cube of spheres, as fig:prt_T_t in 2D.",
+           "with the MSD at alpha = 0.8 in a periodic box of spheres (Lx = 6 r_max, Ly = Lz = 2 Lx), as "
+           "fig:prt_T_t in 2D.",
            "collapse",
            spec={"alphas": (1.2, 0.8), "kinds": ("transmit", "spread"), "t_alpha": 1.2,
                  "prt_alpha": 0.8, "dim": 3, "aspect": 2.0, "r_max": THREE_D_SIZES}),
