@@ -61,8 +61,12 @@ def load_packing_argument(path):
 
 
 def dimension_fields(packing) -> dict:
-    """The ``--json`` keys that say a packing is 3D (``dim``, ``lz``); none for 2D."""
-    return {"dim": 3, "lz": packing.lz} if packing.dim == 3 else {}
+    """The ``--json`` keys every transport command gives of its packing: ``n_disks`` (an
+    integer: its disks, or spheres in 3D), and ``dim`` and ``lz`` when it is 3D."""
+    out = {"n_disks": int(packing.n)}
+    if packing.dim == 3:
+        out.update(dim=3, lz=packing.lz)
+    return out
 
 
 def write_result(ds, output):

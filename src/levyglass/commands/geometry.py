@@ -291,7 +291,8 @@ def register(cli, plot):
     @click.option("--alpha", type=float, default=None,
                   help="Lévy exponent (> 0); required unless --packing files are given.")
     @click.option("--r-max", "r_max", type=float, multiple=True,
-                  help="Largest radius of each size: --r-max 10 20 50 (or repeat the option).")
+                  help="Largest radius of each size (>= 1, units of r_min): --r-max 10 20 50 (or repeat "
+                       "the option).")
     @click.argument("more_r_max", nargs=-1, type=float, metavar="[R_MAX]...")
     @click.option("--rs", type=float, default=6.0, show_default=True, help=RS_HELP)
     @click.option("--aspect", type=float, default=4.0, show_default=True, help="Ly / Lx.")

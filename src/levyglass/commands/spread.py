@@ -48,7 +48,8 @@ def register(cli, plot):
     @click.option("--walkers", type=Count(min=1), default=10_000, show_default=True,
                   help="Number of walkers.")
     @click.option("--times", "times", multiple=True, required=True,
-                  help="Sampling times: 1,10,100 or log:1:1e4:20 (repeatable).")
+                  help="Sampling times (units of r_min: speed 1, so a time is a path length): "
+                       "1,10,100 or log:1:1e4:20 (repeatable).")
     @click.option("--r-bins", type=Count(min=1), default=100, show_default=True,
                   help="Radial bins of P(r,t).")
     @transport_options

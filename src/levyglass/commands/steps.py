@@ -20,7 +20,8 @@ def register(cli, plot):
     @click.option("--rays", type=Count(min=1), default=10_000, show_default=True,
                   help="Rays (slab) or walkers (periodic box).")
     @click.option("--duration", type=float, default=None,
-                  help="Path length per walker in a periodic box (default 1000 mfp).")
+                  help="Path length per walker in a periodic box, units of r_min (speed 1: a "
+                       "path length is a time) (default 1000 mfp).")
     @transport_options
     def steps_cmd(packing, rays, duration, mfp, seed, threads, as_json, out):
         """Step lengths l = s + s̄ between scatterings in PACKING (paper Fig. ps_3lambda)."""
@@ -34,7 +35,8 @@ def register(cli, plot):
         if out:
             write_result(st.to_dataset(), out)
         if as_json:
-            emit_json(dict(packing=str(packing), n_steps=st.n, mean=st.mean, mean_error=st.mean_error,
+            emit_json(dict(packing=str(packing), n_rays=int(rays), n_steps=st.n, mean=st.mean,
+                           mean_error=st.mean_error,
                            seed=st.seed, mfp=mfp, edges=st.edges, counts=st.counts,
                            **dimension_fields(p)))
         else:
