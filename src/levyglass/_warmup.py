@@ -32,6 +32,14 @@ def warm_up() -> float:
     lg.steps(slab, 50, seed=1)
     lg.trajectories(slab, 2, seed=1)
     lg.annealed(24.0, 50, lg.StepLaw.pareto(1.0), seed=1)
+    # spheres: the 3D placement, index, overlap check and walker steps
+    slab3 = lg.pack(1.0, 3.0, rs=6, aspect=2, dim=3, attempts=50, seed=1)
+    box3 = lg.pack(1.0, 3.0, rs=6, aspect=1, dim=3, boundary="periodic", attempts=50, seed=1)
+    slab3.validate()
+    lg.transmit(slab3, 100, seed=1)
+    lg.spread(box3, 20, times=[5.0, 20.0], seed=1)
+    lg.steps(box3, 20, duration=20.0, seed=1)
+    lg.trajectories(slab3, 2, seed=1)
     return time.perf_counter() - t0
 
 

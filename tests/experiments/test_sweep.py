@@ -392,11 +392,10 @@ def test_local_cluster_polls_less():
         assert c.scheduler.address.startswith("tcp://127.0.0.1:")
         assert all(a.startswith("tcp://127.0.0.1:") for a in c.scheduler_info()["workers"])
         assert cluster.dashboard_link is None or "dashboard" not in str(cluster.dashboard_link)
-        assert "dashboard" not in c.run_on_scheduler(lambda dask_scheduler: list(dask_scheduler.services)) \
-            or c.run_on_scheduler(lambda dask_scheduler: dask_scheduler.http_server.address) == "127.0.0.1"
-        status = c.run_on_scheduler(lambda dask_scheduler: _get("http://127.0.0.1:%d/status"
-                                                                % dask_scheduler.http_server.port))
-        assert status == 404  # the dashboard's page is not served
+        host, port = c.run_on_scheduler(lambda dask_scheduler: (dask_scheduler.http_server.address,
+                                                                 dask_scheduler.http_server.port))
+        assert host == "127.0.0.1" and port != 8787
+        assert _get(f"http://127.0.0.1:{port}/status") == 404  # the dashboard's page is not served
     assert dask.config.get("distributed.worker.profile.enabled") is True
 
 

@@ -120,7 +120,8 @@ def test_spread_and_steps_datasets_are_cf(tmp_path):
     assert np.array_equal(s2.msd, s.msd) and s2.seed == 2 and s2.lost == s.lost
 
     for packing in (SLAB, BOX):
-        st = lg.steps(packing, 100, seed=4, mfp=2.0, duration=100.0)
+        st = lg.steps(packing, 100, seed=4, mfp=2.0,
+                      duration=100.0 if packing.boundary == "periodic" else None)
         d = _written(st.to_dataset(), tmp_path, f"st-{packing.boundary}.nc")
         assert set(d.data_vars) == STEP_VARS and set(d.coords) == STEP_COORDS
         assert_cf(d, "steps")
@@ -286,7 +287,8 @@ def test_transport_takes_a_packing_path(tmp_path):
     s1, s2 = lg.spread(box, 100, [1.0, 4.0], seed=2), lg.spread(BOX, 100, [1.0, 4.0], seed=2)
     assert np.array_equal(s1.p_rt, s2.p_rt) and np.array_equal(s1.sum_r2, s2.sum_r2)
     for pk, path in ((SLAB, slab), (BOX, box)):
-        u, v = lg.steps(path, 60, seed=3, duration=50.0), lg.steps(pk, 60, seed=3, duration=50.0)
+        dur = 50.0 if pk.boundary == "periodic" else None  # a slab's rays walk until they leave
+        u, v = lg.steps(path, 60, seed=3, duration=dur), lg.steps(pk, 60, seed=3, duration=dur)
         assert np.array_equal(u.counts, v.counts) and u.total == v.total
     p1, p2 = lg.trajectories(slab, 2, seed=4), lg.trajectories(SLAB, 2, seed=4)
     assert all(np.array_equal(x, y) for x, y in zip(p1, p2))
