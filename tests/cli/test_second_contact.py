@@ -89,3 +89,15 @@ def test_geometry_files_are_cf_and_json_counts_are_integers(capsys, tmp_path):
     assert run_cli(capsys, "pack", "--alpha", "1", "--r-max", "5", "--seed", "1", "-o", str(p))[0] == 0
     rc, _, err = run_cli(capsys, "geometry", "--packing", str(p), "--attempts", "10")
     assert_one_line_error(rc, err, "--attempts", "ignored for --packing")
+
+
+@pytest.mark.parametrize("argv,words", [
+    (["--strategy", "free", "--attempts", "100"], ["--attempts", "--strategy free"]),
+    (["--fill", "0.5", "--coverage", "2"], ["--coverage", "--fill"]),
+    (["--n", "100", "--coverage", "2"], ["--coverage", "--n"]),
+])
+def test_pack_refuses_options_it_would_ignore(capsys, tmp_path, argv, words):
+    rc, out, err = run_cli(capsys, "pack", "--alpha", "1", "--r-max", "5", *argv, "-o",
+                           str(tmp_path / "x.h5"))
+    assert_one_line_error(rc, err, *words)
+    assert not list(tmp_path.iterdir())

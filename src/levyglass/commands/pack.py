@@ -72,6 +72,23 @@ def _save(p, out, as_json):
     return s
 
 
+def _refuse_ignored(ctx, *, strategy, fill, n):
+    """An option given on the command line that this packing would not use is refused,
+    not dropped: --attempts without --strategy trials, --coverage with --fill or --n."""
+    from click.core import ParameterSource
+
+    def given(name):
+        return ctx.get_parameter_source(name) not in (ParameterSource.DEFAULT, None)
+
+    if given("attempts") and strategy != "trials":
+        raise ValueError(f"--attempts: trials a disk of --strategy trials; --strategy {strategy} "
+                         "makes none")
+    if given("coverage") and (fill is not None or n is not None):
+        other = "--fill" if fill is not None else "--n"
+        raise ValueError(f"--coverage: sets the number of radii at maximal filling; {other} "
+                         "sets it here")
+
+
 def register(cli, plot):
     """Add ``pack`` to ``cli`` and ``packing`` to the ``plot`` group."""
 
@@ -114,6 +131,7 @@ def register(cli, plot):
         from ..geometry.packing import pack
 
         quiet = bool((ctx.obj or {}).get("quiet"))
+        _refuse_ignored(ctx, strategy=strategy, fill=fill, n=n)
         p = pack(alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill, method=method,
                  n=n, coverage=coverage, seed=seed, strategy=strategy, attempts=attempts,
                  progress=not quiet, dim=dim)
