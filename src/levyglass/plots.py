@@ -235,7 +235,7 @@ def _disks(ax, x, y, r, **kw):
 
 # ----------------------------------------------------------------------------- geometry
 def plot_packing(packing, ax=None, images=True, color="tab:blue", image_color="tab:cyan",
-                 edgecolor="none", frame_color="k", title=None):
+                 edgecolor="none", frame_color="k", title=None, orientation="portrait", size=None):
     """Draw a packing like the paper's Fig. 3a: disks, their periodic images, the box frame.
 
     Parameters
@@ -248,6 +248,11 @@ def plot_packing(packing, ax=None, images=True, color="tab:blue", image_color="t
         slab; x and y for a periodic box), in ``image_color``, outside the frame.
     color, image_color, edgecolor, frame_color : matplotlib colours
     title : str, optional
+    orientation : {"portrait", "landscape"}
+        "portrait" draws x across and y up (the slab's periodic direction upright);
+        "landscape" turns it a quarter: y across, x up (a 1:4 slab fits a slide).
+    size : (width, height) in inches, optional
+        The figure's size when ``ax`` is not given (default: from the box's shape).
 
     Returns
     -------
@@ -255,26 +260,40 @@ def plot_packing(packing, ax=None, images=True, color="tab:blue", image_color="t
         With one collection for the disks, one for the images (if any and ``images``),
         and one Rectangle patch for the box frame.
     """
-    ax = new_axes(ax, figsize=(4.0, 4.0 * max(0.25, min(4.0, packing.ly / packing.lx))))
+    if orientation not in ("portrait", "landscape"):
+        raise ValueError(f"orientation must be 'portrait' or 'landscape', got {orientation!r}")
+    turn = orientation == "landscape"
+    shape = packing.ly / packing.lx
+    if size is None:
+        k = max(0.25, min(4.0, shape))
+        size = (4.0 * k, 4.0) if turn else (4.0, 4.0 * k)
+    ax = new_axes(ax, figsize=tuple(size))
     x, y, r = packing.x, packing.y, packing.r
     lx, ly = float(packing.lx), float(packing.ly)
     periodic_x = getattr(packing, "boundary", "slab") == "periodic"
-    _disks(ax, x, y, r, facecolors=color, edgecolors=edgecolor, linewidths=0.2)
+
+    def at(a, b):  # (across, up): x, y in portrait; y, x in landscape (a quarter turn)
+        return (b, a) if turn else (a, b)
+
+    _disks(ax, *at(x, y), r, facecolors=color, edgecolors=edgecolor, linewidths=0.2)
     pad_x = pad_y = 0.0
     if images:
         xi, yi, ri = periodic_images(x, y, r, lx, ly, periodic_x=periodic_x)
         if ri.size:
-            _disks(ax, xi, yi, ri, facecolors=image_color, edgecolors=edgecolor, linewidths=0.2,
-                   alpha=0.6)
+            _disks(ax, *at(xi, yi), ri, facecolors=image_color, edgecolors=edgecolor,
+                   linewidths=0.2, alpha=0.6)
             pad_y = float(ri.max())
             pad_x = pad_y if periodic_x else 0.0
-    ax.add_patch(Rectangle((0.0, 0.0), lx, ly, fill=False, edgecolor=frame_color, linewidth=1.2,
-                           zorder=3))
-    ax.set_xlim(-pad_x - 0.01 * lx, lx + pad_x + 0.01 * lx)
-    ax.set_ylim(-pad_y - 0.01 * ly, ly + pad_y + 0.01 * ly)
+    ax.add_patch(Rectangle((0.0, 0.0), *at(lx, ly), fill=False, edgecolor=frame_color,
+                           linewidth=1.2, zorder=3))
+    xlim = (-pad_x - 0.01 * lx, lx + pad_x + 0.01 * lx)
+    ylim = (-pad_y - 0.01 * ly, ly + pad_y + 0.01 * ly)
+    ax.set_xlim(*at(xlim, ylim)[0])
+    ax.set_ylim(*at(xlim, ylim)[1])
     ax.set_aspect("equal")
-    ax.set_xlabel(r"$x$ ($r_{\min}$)")
-    ax.set_ylabel(r"$y$ ($r_{\min}$)")
+    labels = at(r"$x$ ($r_{\min}$)", r"$y$ ($r_{\min}$)")
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
     if title is None:
         params = getattr(packing, "params", {}) or {}
         f = np.pi * np.sum(np.asarray(r) ** 2) / (lx * ly)

@@ -278,3 +278,31 @@ def test_plot_packing_title_names_the_packing():
     assert r"$\alpha = 1$" in t and r"$r_{\max} = 6$" in t and f"$N = {p.n}$" in t
     assert f"$f = {p.filling_fraction:.3f}$" in t and "periodic images" in t
     plt.close(ax.figure)
+
+
+def test_plot_packing_turns_and_takes_a_size(tmp_path, capsys):
+    """landscape: y across and x up, the same disks; --size sets the figure in inches."""
+    import matplotlib.pyplot as plt
+
+    from levyglass import pack
+    from levyglass.cli import main
+    from levyglass.plots import plot_packing
+
+    p = pack(1.0, 6.0, rs=4, aspect=3, seed=3)
+    up = plot_packing(p)
+    across = plot_packing(p, orientation="landscape", size=(9.0, 3.0))
+    assert up.get_xlim() == pytest.approx(across.get_ylim())
+    assert up.get_ylim() == pytest.approx(across.get_xlim())
+    assert "y" in across.get_xlabel() and "x" in across.get_ylabel()
+    assert tuple(across.figure.get_size_inches()) == pytest.approx((9.0, 3.0))
+    a = np.asarray(up.collections[0].get_offsets())
+    b = np.asarray(across.collections[0].get_offsets())
+    np.testing.assert_array_equal(a[:, ::-1], b)
+    plt.close("all")
+    f = p.save(tmp_path / "p.h5")
+    assert main(["plot", "packing", str(f), "-o", str(tmp_path / "a.png"), "--orientation", "landscape",
+                 "--size", "8", "3"]) == 0
+    assert main(["plot", "packing", str(f), "-o", str(tmp_path / "b.png"), "--size", "0", "3"]) == 2
+    assert "--size" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="orientation"):
+        plot_packing(p, orientation="sideways")

@@ -175,7 +175,12 @@ def register(cli, plot):
     @plot.command("packing")
     @click.argument("file", type=click.Path(dir_okay=False))
     @out_option(required=True, old_output=True, help="Image file to write (png, pdf, svg).")
-    def plot_packing_cmd(file, out):
+    @click.option("--orientation", type=click.Choice(["portrait", "landscape"]), default="portrait",
+                  show_default=True,
+                  help="portrait: x across, y up; landscape: y across, x up (a 1:4 slab on a slide).")
+    @click.option("--size", type=(float, float), default=None, metavar="W H",
+                  help="Figure size in inches [default: from the box's shape].")
+    def plot_packing_cmd(file, out, orientation, size):
         """Draw the disks of a packing file with their periodic images and the box."""
         from .._validation import check_not_input
 
@@ -187,5 +192,7 @@ def register(cli, plot):
         from ..plots import plot_packing, save_figure
 
         p = load_packing(file)
-        out = save_figure(plot_packing(p, ax=None), out)
+        if size is not None and not all(0.5 <= v <= 100 for v in size):
+            raise ValueError(f"--size: width and height in inches in [0.5, 100], got {size[0]:g} {size[1]:g}")
+        out = save_figure(plot_packing(p, ax=None, orientation=orientation, size=size), out)
         click.echo(str(out))
