@@ -11,27 +11,7 @@ from levyglass.geometry.box import make_box
 from levyglass.geometry.index import build_index, point_in_sphere
 from levyglass.geometry.packing import Packing, load_packing
 
-
-def _spheres(n_try, radii, lengths, periodic_x, seed):
-    """Spheres placed by plain rejection (an independent packer): each radius tries
-    ``n_try`` uniform centres and keeps the first free one."""
-    rng = np.random.default_rng(seed)
-    lx, ly, lz = lengths
-    period = np.array([lx if periodic_x else np.inf, ly, lz])
-    cs, rs = [], []
-    for r in radii:
-        for _ in range(n_try):
-            x = rng.uniform(0, lx) if periodic_x else rng.uniform(r, lx - r)
-            c = np.array([x, rng.uniform(0, ly), rng.uniform(0, lz)])
-            if cs:
-                d = np.abs(np.array(cs) - c)
-                d = np.minimum(d, np.where(np.isfinite(period), period - d, d))
-                if np.any(np.sum(d * d, axis=1) < (np.array(rs) + r) ** 2):
-                    continue
-            cs.append(c)
-            rs.append(r)
-            break
-    return np.array(cs), np.array(rs)
+from helpers.spheres import rejection_spheres
 
 
 def _kdtree_pairs(centers, r, box):
@@ -55,7 +35,7 @@ def spheres(request):
     periodic_x = request.param == "periodic"
     lengths = (24.0, 30.0, 27.0)
     radii = np.sort(np.random.default_rng(1).uniform(1.0, 5.0, 400))[::-1]
-    c, r = _spheres(200, radii, lengths, periodic_x, seed=2)
+    c, r = rejection_spheres(radii, lengths, periodic_x, n_try=200, seed=2)
     return c, r, make_box(lengths, (periodic_x, True, True))
 
 

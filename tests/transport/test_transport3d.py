@@ -17,35 +17,14 @@ from levyglass.geometry.index import point_in_sphere
 from levyglass.geometry.packing import Packing
 from levyglass.transport.space import disk_table, trace_segment
 
+from helpers.spheres import rejection_spheres
 from helpers.naive import empty_slab_transmission_3d, segment_spheres
-
-
-def _spheres(n_try, radii, lengths, periodic_x, seed):
-    """Spheres placed by plain rejection (an independent packer): each radius, largest
-    first, tries ``n_try`` uniform centres and keeps the first free one."""
-    rng = np.random.default_rng(seed)
-    lx, ly, lz = lengths
-    period = np.array([lx if periodic_x else np.inf, ly, lz])
-    cs, rs = [], []
-    for r in sorted(radii, reverse=True):
-        for _ in range(n_try):
-            x = rng.uniform(0, lx) if periodic_x else rng.uniform(r, lx - r)
-            c = np.array([x, rng.uniform(0, ly), rng.uniform(0, lz)])
-            if cs:
-                d = np.abs(np.array(cs) - c)
-                d = np.minimum(d, np.where(np.isfinite(period), period - d, d))
-                if np.any(np.sum(d * d, axis=1) < (np.array(rs) + r) ** 2):
-                    continue
-            cs.append(c)
-            rs.append(r)
-            break
-    return np.array(cs), np.array(rs)
 
 
 def _packing(boundary, lengths=(30.0, 36.0, 33.0), seed=2):
     periodic_x = boundary == "periodic"
     radii = [7.0, 6.0, 5.0] + [3.0] * 12 + [2.0] * 40 + [1.0] * 250
-    c, r = _spheres(300, radii, lengths, periodic_x, seed)
+    c, r = rejection_spheres(sorted(radii, reverse=True), lengths, periodic_x, n_try=300, seed=seed)
     return Packing.from_centers(c, r, make_box(lengths, (periodic_x, True, True)))
 
 
