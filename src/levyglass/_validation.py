@@ -10,6 +10,7 @@ import math
 from numbers import Integral, Real
 
 __all__ = [
+    "format_duration",
     "check_real",
     "check_int",
     "check_choice",
@@ -128,3 +129,18 @@ def check_not_input(out, inputs, name: str = "--out") -> None:
             same = False
         if same or o.resolve() == q.resolve():
             raise ValueError(f"{name} {o}: is the command's input {q}; write the output elsewhere")
+
+
+def format_duration(seconds: float) -> str:
+    """A duration for people: ``42 s``, ``12 min``, ``3.1 h``, ``4.2 days``, ``3.0 years``."""
+    if not math.isfinite(seconds):
+        return "forever"
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    if seconds < 2 * 86400:
+        return f"{seconds / 3600:.1f} h"
+    if seconds < 730 * 86400:
+        return f"{seconds / 86400:.1f} days"
+    return f"{seconds / (365 * 86400):.1f} years"

@@ -17,7 +17,7 @@ from scipy.spatial import cKDTree
 
 from levyglass.cli import main
 from levyglass.geometry.packing import FORMAT_NAME, FORMAT_VERSION, Packing, load_packing, pack
-from levyglass.geometry.params import OVERLAP_TOL
+from levyglass.geometry.params import OVERLAP_TOL, PackParams
 from levyglass.geometry.placement import place_radii
 from levyglass.geometry.radii import radii
 
@@ -612,3 +612,14 @@ def test_the_cli_warns_in_one_line(capsys, tmp_path):
     assert rc == 0
     lines = [ln for ln in err.splitlines() if "warning" in ln]
     assert len(lines) == 1 and lines[0].startswith("levyglass: warning: fill: requested f = 0.999")
+
+
+def test_an_ignored_parameter_is_refused_not_dropped():
+    """pack() refuses what a packing kind would ignore, as the CLI does."""
+    with pytest.raises(ValueError, match=r"attempts .* strategy 'free' makes none"):
+        pack(1.0, 10.0, strategy="free", attempts=500, seed=1)
+    with pytest.raises(ValueError, match=r"give n or coverage, not both"):
+        pack(1.0, 10.0, n=50, coverage=0.5, seed=1)
+    # the defaults a record carries load back: a free packing's file names attempts=10000
+    p = pack(1.0, 10.0, strategy="free", seed=1)
+    assert PackParams.check(**p.params).to_dict() == p.params

@@ -85,10 +85,16 @@ def register(cli, plot):
         sc = get_scale(scale, **overrides)
         if show_config:
             ids = ids or list(sc.presets) or preset_ids()
+            from ..experiments.cost import work_estimate
+
             tasks = rp.build_tasks(ids, sc, alpha=list(alphas) or None)
+            est = work_estimate(tasks)
             emit_json({"scale": sc.to_dict(), "presets": ids, "alpha": list(alphas) or None,
                        "n_tasks": len(tasks), "tasks_by_kind": {k: sum(t.kind == k for t in tasks)
-                                                                for k in sorted({t.kind for t in tasks})}})
+                                                                for k in sorted({t.kind for t in tasks})},
+                       "estimated_cpu_hours": round(est.seconds / 3600, 2),
+                       "estimated_cpu_hours_by_kind": {k: round(v / 3600, 2)
+                                                       for k, v in sorted(est.by_kind.items())}})
             return
         if out is None:
             output_dir(ctx, click.Option(["--out"]), f"results/{scale}")

@@ -372,7 +372,9 @@ def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=N
     Raises
     ------
     ValueError
-        Bad input: duplicate keys, a refused store, an unreachable scheduler.
+        Bad input: duplicate keys, a task or a sweep estimated beyond what is taken on
+        (:func:`levyglass.experiments.cost.check_work`), a refused store, an unreachable
+        scheduler.
     SweepError
         Some tasks raised; the others are stored, and a rerun retries the failed ones.
     """
@@ -384,6 +386,9 @@ def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=N
     if len(set(keys)) != len(keys):
         dup = next(k for k in keys if keys.count(k) > 1)
         raise ValueError(f"task key {dup} occurs more than once")
+    from .cost import check_work
+
+    check_work(tasks)
     if scheduler is not None:
         _check_address(scheduler)
         if security is None and scheduler.startswith("tls://"):
@@ -429,7 +434,12 @@ def _run(store, tasks, seed, *, client, scheduler, n_workers, progress, worker_t
             _wait_for_workers(c, worker_timeout)
         _check_worker_versions(c)
         n_w = len(c.scheduler_info().get("workers", {}))
-        log.info("running %d tasks on %d worker(s) at %s", len(todo), n_w, c.scheduler.address)
+        from .cost import work_estimate
+
+        est = work_estimate(todo)
+        (log.warning if est.wall(n_w) > 600 else log.info)(
+            "running %d tasks on %d worker(s) at %s: %s (Ctrl-C stops; a rerun resumes)",
+            len(todo), n_w, c.scheduler.address, est.describe(n_w))
         store.log_event("connected", run_id=run_id, workers=n_w, scheduler=c.scheduler.address)
         by_dask_key = {}
         seeds = {}

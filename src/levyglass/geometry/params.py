@@ -39,6 +39,17 @@ MAX_ATTEMPTS = 10**9
 OVERLAP_TOL = 1e-9
 
 
+def _check_ignored(strategy, attempts, n, coverage) -> None:
+    """Refuse a parameter the packing would ignore (rather than drop it): ``attempts`` other
+    than its default for a strategy that makes no trials, ``coverage`` beside ``n``."""
+    if strategy != "trials" and attempts != DEFAULT_ATTEMPTS:
+        raise ValueError(f"attempts is the number of uniform trials a disk of strategy 'trials'; "
+                         f"strategy {strategy!r} makes none (leave attempts out), got attempts={attempts}")
+    if n is not None and coverage != 1.0:
+        raise ValueError(f"coverage sets the number of radii at maximal filling and n gives it: "
+                         f"give n or coverage, not both (got n={n}, coverage={coverage})")
+
+
 @dataclass(frozen=True)
 class PackParams:
     """The parameters of one packing, validated (build with :meth:`check`).
@@ -135,6 +146,7 @@ class PackParams:
         if fill is not None and (n is not None or coverage != 1.0):
             raise ValueError("fill sets the number of radii (paper §V); give fill, or n/coverage, not both")
         attempts = check_int("attempts", attempts, lo=1, hi=MAX_ATTEMPTS)
+        _check_ignored(strategy, attempts, n, coverage)
         check_beta_span(alpha, r_max)
         lx = rs * r_max
         ly = aspect * lx
@@ -180,6 +192,7 @@ class PackParams:
         if fill is not None and (n is not None or coverage != 1.0):
             raise ValueError("fill sets the number of radii (paper §V); give fill, or n/coverage, not both")
         attempts = check_int("attempts", attempts, lo=1, hi=MAX_ATTEMPTS)
+        _check_ignored(strategy, attempts, n, coverage)
         check_beta_span(alpha, r_max, 3)
         lx = rs * r_max
         ly = aspect * lx

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._spacing import logspace
-from .._validation import check_choice, check_int, check_real
+from .._validation import check_choice, check_int, check_real, format_duration
 from ..geometry.box import cell_grid
 from ..geometry.budget import check_budget, index_cell
 from ..geometry.index import DiskIndex, build_index
@@ -489,20 +489,12 @@ def check_walk_work(name, t_max, n_walkers, mfp, turbid, max_steps, workers, wha
     seconds = n_walkers * per / (SCATTER_RATE * max(1, workers))
     if seconds > MAX_WALK_SECONDS:
         raise ValueError(f"{name}: {n_walkers} {what} to a path length of {t_max:.3g} is about "
-                         f"{n_walkers * per:.2g} scatterings, {seconds / 86400:.0f} days on {workers} "
-                         f"thread(s); at most {MAX_WALK_SECONDS / 86400:.0f} days of work are taken on")
+                         f"{n_walkers * per:.2g} scatterings, {format_duration(seconds)} on {workers} "
+                         f"thread(s); at most {format_duration(MAX_WALK_SECONDS)} of work are taken on")
     if seconds > 60:
         log.warning("%d %s to a path length of %.3g: about %.2g scatterings, %s on %d thread(s) "
-                    "(Ctrl-C stops)", n_walkers, what, t_max, n_walkers * per, _duration(seconds), workers)
+                    "(Ctrl-C stops)", n_walkers, what, t_max, n_walkers * per, format_duration(seconds), workers)
     return seconds
-
-
-def _duration(seconds: float) -> str:
-    if seconds < 5400:
-        return f"{seconds / 60:.0f} min"
-    if seconds < 2 * 86400:
-        return f"{seconds / 3600:.1f} h"
-    return f"{seconds / 86400:.1f} days"
 
 
 def _check_times(times):

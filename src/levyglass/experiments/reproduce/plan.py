@@ -65,24 +65,13 @@ def build_tasks(ids, scale: Scale, alpha=None):
 
     from ..tasks import packing_key
 
-    def cost(t):
-        p = t.params
-        if t.kind == "levy":
-            return p["n_rays"] * p["lx"] * 0.01
-        L = p["pack"]["rs"] * p["pack"]["r_max"]
-        if t.kind == "transmit":
-            return p["n_rays"] * L / p["mfp"] ** 0.5
-        if t.kind == "annealed":
-            return p["law_rays"] * L / p["mfp"] ** 0.5
-        if t.kind == "spread":
-            return p["n_walkers"] * max(p["times"]) / p["mfp"] ** 0.5
-        return L * L * p["pack"]["aspect"] * 0.3
+    from ..cost import work_estimate
 
     # tasks on one packing stay together (a worker builds it once), biggest groups first
     group = {}
     for t in tasks.values():
         g = packing_key(t.params["pack"], t.params["sample"]) if "pack" in t.params else t.key
         group.setdefault(g, []).append(t)
-    gcost = {g: sum(cost(t) for t in ts) for g, ts in group.items()}
+    gcost = {g: work_estimate(ts).seconds for g, ts in group.items()}
     return [t for g in sorted(group, key=lambda g: (-gcost[g], g))
             for t in sorted(group[g], key=lambda t: (t.kind != "geometry", t.key))]
