@@ -266,3 +266,41 @@ def test_every_preset_has_its_analysis_and_every_analysis_a_preset():
     named = {ps.get_preset(i).analysis for i in ps.preset_ids()}
     assert named == set(ANALYSES)
     assert all(callable(f) for f in ANALYSES.values())
+
+
+def test_ext_choices_changes_one_choice_at_a_time(tmp_path):
+    """ext:choices: six readings, each the default with one choice changed; the default's
+    tasks are fig:T_L_scale's (shared); injection reaches the rays' tasks."""
+    from levyglass.experiments.reproduce import build_tasks
+
+    sc = ps.get_scale("headline")
+    tasks = build_tasks(["ext:choices"], sc)
+    assert {t.kind for t in tasks} == {"transmit"}
+    inj = {t.params["options"].get("injection") for t in tasks}
+    assert inj == {None, "lambertian", "normal"}
+    readings = {(t.params["pack"].get("attempts"), t.params["pack"].get("coverage"),
+                 t.params["options"].get("injection")) for t in tasks}
+    assert readings == {(10_000, None, None), (10_000, None, "lambertian"), (10_000, None, "normal"),
+                        (1_000, None, None), (100_000, None, None), (10_000, 2.0, None)}
+    assert {t.params["pack"]["r_max"] for t in tasks} == {250.0, 320.0, 400.0}
+    base = {t.key for t in tasks if t.params["options"] == {} and t.params["pack"]["attempts"] == 10_000
+            and "coverage" not in t.params["pack"] and t.params["pack"]["r_max"] != 320.0}
+    assert base <= {t.key for t in build_tasks(["fig:T_L_scale"], sc)}
+
+
+@pytest.mark.slow
+def test_ext_choices_analysis(tmp_path):
+    """The ext:choices analysis end to end (quick sizes, few rays): z for every reading,
+    the weighting beside the whole series."""
+    from levyglass.experiments.reproduce import reproduce
+
+    res = reproduce("quick", only=["ext:choices", "fig:T_L_scale"], out=tmp_path / "rep",
+                    n_workers=1, progress=False, alpha=[1.2], rays=3000,
+                    r_max=(10, 14, 20, 28, 40))
+    rows = list(csv.DictReader(open(tmp_path / "rep" / "tables" / "ext_choices.csv")))
+    assert len(rows) == 6 and float(rows[0]["dz"]) == 0.0
+    for r in rows:
+        assert 1.0 < float(r["ours"]) < 2.6 and float(r["err"]) > 0
+    w = list(csv.DictReader(open(tmp_path / "rep" / "tables" / "ext_choices_weighting.csv")))
+    assert len(w) == 1 and abs(float(w[0]["dz"])) < 0.3
+    assert "ext:choices" in res.report.read_text()

@@ -253,6 +253,7 @@ class Series:
     coverage: float | None = None  # None: pack's (1: the radii's area equals the box's)
     law: str | None = None  # kind "levy": the step law ("pareto" of exponent alpha, "exponential")
     dim: int = 2  # 3: spheres in a 3D slab or box (Ly = Lz = aspect Lx)
+    injection: str | None = None  # kind "transmit": the first direction's rule (None: transmit's)
 
     def box(self) -> str:
         """The boundary of this series' packings: "slab" or "periodic"."""
@@ -277,6 +278,8 @@ class Series:
             s += f", {self.attempts:.0e} trials".replace("e+0", "e")
         if self.coverage is not None:
             s += f", coverage {self.coverage:g}"
+        if self.injection is not None:
+            s += f", {self.injection} injection"
         return s
 
     def rule(self, scale: Scale) -> tuple:
@@ -368,14 +371,17 @@ class Preset:
                         for strategy, attempts in sp.get("rules", ((None, None),)):
                             for method in sp.get("methods", ("random",)):
                                 for coverage in sp.get("coverages", (None,)):
-                                    out.append(Series(kind=kind, alpha=float(a), rs=float(rs),
-                                                      mfp=float(mfp), fill=fill, method=method,
-                                                      r_max=sp.get("r_max", {}).get(scale.name),
-                                                      strategy=strategy, attempts=attempts,
-                                                      boundary=boundary, coverage=coverage,
-                                                      law=sp.get("law", {}).get(float(a)),
-                                                      dim=int(sp.get("dim", 2)),
-                                                      aspect=float(sp.get("aspect", 4.0))))
+                                    # "variants": one choice changed at a time
+                                    for var in sp.get("variants", ({},)):
+                                        base = dict(kind=kind, alpha=float(a), rs=float(rs),
+                                                    mfp=float(mfp), fill=fill, method=method,
+                                                    r_max=sp.get("r_max", {}).get(scale.name),
+                                                    strategy=strategy, attempts=attempts,
+                                                    boundary=boundary, coverage=coverage,
+                                                    law=sp.get("law", {}).get(float(a)),
+                                                    dim=int(sp.get("dim", 2)),
+                                                    aspect=float(sp.get("aspect", 4.0)))
+                                        out.append(Series(**{**base, **var}))
         return out
 
 
@@ -553,6 +559,17 @@ _EXTENSIONS += [
            spec={"alpha_series": True, "kinds": ("transmit", "geometry"),
                  "rules": (("trials", PINNED_ATTEMPTS),)},
            paper={a: v for (a, rs), v in PAPER_TABLES["tab:z_d2r"].items() if rs == 6.0}),
+    Preset("ext:choices", "table", "The paper's unstated choices, one at a time, at one mid size",
+           "Not in the paper: z over r_max = 250, 320, 400 (the headline scale; L about 1900) at "
+           "alpha = 0.6 and 1.2, R_S = 6, lambda = 1, for the default reading and for each unstated "
+           "choice changed alone: the injection rule (lambertian, normal), 10^3 and 10^5 trials a disk, "
+           "coverage 2; and the fit's weighting (unweighted against weighted over the whole series).",
+           "choices",
+           spec={"alphas": (0.6, 1.2), "kinds": ("transmit",),
+                 "variants": ({}, {"injection": "lambertian"}, {"injection": "normal"},
+                              {"attempts": 1_000}, {"attempts": 100_000}, {"coverage": 2.0}),
+                 "r_max": {"quick": (20, 28, 40), "standard": (80, 113, 160),
+                           "headline": (250, 320, 400), "paper": (250, 320, 400)}}),
     Preset("ext:3d", "table", "Three dimensions: z(alpha) of spheres in a slab",
            "Not in the paper (its sec. IV expects the phenomenology to hold in 3D): spheres of "
            "eq. (1) with beta = alpha + 2, maximal filling by volume, R_S = 6, Ly = Lz = 2 Lx, "

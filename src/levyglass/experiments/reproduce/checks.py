@@ -44,8 +44,9 @@ def headline_checks(sections) -> dict:
         checks["max filling: z rises with alpha (Pearson r of z vs alpha)"] = (rho, bool(rho > th["z_alpha_corr"]))
         low = a <= 1.0
         k = th["z_below_2_sigmas"]
-        checks[f"max filling: z clearly below 2 for alpha <= 1 (max z + {k:g} sigma)"] = (
-            float(np.max(z[low] + k * e[low])), bool(np.all(z[low] + k * e[low] < 2)))
+        if low.any():  # an alpha override may leave none
+            checks[f"max filling: z clearly below 2 for alpha <= 1 (max z + {k:g} sigma)"] = (
+                float(np.max(z[low] + k * e[low])), bool(np.all(z[low] + k * e[low] < 2)))
         hi = a >= 1.6
         if hi.any() and np.any(a == 1.0):
             r = float((2 - z[hi].max()) / (2 - z[a == 1.0][0]))

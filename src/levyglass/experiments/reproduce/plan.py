@@ -25,8 +25,9 @@ def _series_tasks(s: Series, scale: Scale):
             elif s.kind == "transmit":
                 rays = scale.rays_small_mfp if s.mfp < 0.5 else scale.rays
                 per = max(1, rays // scale.batches)
+                opts = {} if s.injection is None else {"injection": s.injection}
                 for b in range(scale.batches):
-                    out.append(transmit_task(pk, mfp=s.mfp, n_rays=per, sample=sample, batch=b))
+                    out.append(transmit_task(pk, mfp=s.mfp, n_rays=per, sample=sample, batch=b, **opts))
             elif s.kind == "annealed":
                 # as many walkers as the glass has rays; its law from a tenth of them a batch
                 per = max(1, scale.rays // scale.batches)

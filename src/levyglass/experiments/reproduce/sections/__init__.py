@@ -15,7 +15,8 @@ map from those names to the functions (a test checks it against the presets).
 
 from __future__ import annotations
 
-from .extensions import (analyse_annealed, analyse_attempts, analyse_levy_walk, analyse_pinned,
+from .extensions import (analyse_annealed, analyse_attempts, analyse_choices, analyse_levy_walk,
+                         analyse_pinned,
                          analyse_pinning, analyse_three_d)
 from .fixed_filling import analyse_z_fix_table, analyse_z_L_fix, analyse_z_rs_fix_table
 from .geometry import (analyse_alpha_eff_curves, analyse_alpha_exp, analyse_alpha_exp_table, analyse_epsilon, analyse_phi,
@@ -61,6 +62,7 @@ ANALYSES = {
     "attempts": analyse_attempts,
     "pinning": analyse_pinning,
     "pinned": analyse_pinned,
+    "choices": analyse_choices,
     "annealed": analyse_annealed,
     "three_d": analyse_three_d,
     "levy_walk": analyse_levy_walk,

@@ -8,7 +8,8 @@ from __future__ import annotations
 import numpy as np
 
 from ...presets import Series
-from ._common import _T_dataset, _fit_z, _log_slope, _transmit_series_of, geometry_series_dataset
+from ._common import (_T_dataset, _fit_z, _log_slope, _transmit_series_of, _zdict,
+                      geometry_series_dataset)
 from ..output import _fig, _slug, _subplots
 from ..contents import Table
 
@@ -363,3 +364,94 @@ def analyse_three_d(sec, res, scale, out, alpha):
                      f"The 3D slabs are {', '.join(f'{6 * r:g}' for r in glass[0].sizes(scale))} thick "
                      "(R_S = 6, Ly = Lz = 2 Lx) when the 2D ones reach "
                      f"{6 * max(scale.r_max):g}.")
+
+
+#: The readings of ext:choices, each the default with one choice changed: (name, Series
+#: fields).  The first is the default itself (the paper's rule as levyglass reads it).
+CHOICES = (("default: isotropic injection, 10,000 trials, coverage 1", {}),
+           ("lambertian injection", {"injection": "lambertian"}),
+           ("normal injection", {"injection": "normal"}),
+           ("1,000 trials a disk", {"attempts": 1_000}),
+           ("100,000 trials a disk", {"attempts": 100_000}),
+           ("coverage 2", {"coverage": 2.0}))
+
+
+def _choice_of(s) -> str:
+    for name, var in CHOICES[1:]:
+        if all(getattr(s, k) == v for k, v in var.items()):
+            return name
+    return CHOICES[0][0]
+
+
+def analyse_choices(sec, res, scale, out, alpha):
+    """ext:choices: z over three sizes around one mid size for each of the paper's unstated
+    choices changed alone (injection rule, trials a disk, coverage), its difference from the
+    default reading; and the fit's weighting on the default's whole T(L) series."""
+    from ....fitting.fits import fit_power_law
+
+    ser = _transmit_series_of(sec.preset, scale, alpha)
+    alphas = sorted({s.alpha for s in ser})
+    names = [n for n, _ in CHOICES]
+    t = Table(sec.preset.id, sec.preset.title)
+    tw = Table(f"{sec.preset.id} weighting", "The fit's weighting, on the default's whole T(L) series")
+    fig, axes = _subplots(1, 1, size=(6.4, 3.8))
+    ax = axes[0]
+    for j, a in enumerate(alphas):
+        fits = {}
+        for s in (x for x in ser if x.alpha == a):
+            fits[_choice_of(s)] = (_fit_z(res.T_series(s)), res.T_series(s), s)
+        base, _, _ = fits[names[0]]
+        sizes = fits[names[0]][2].sizes(scale)
+        rows = []
+        for i, name in enumerate(names):
+            if name not in fits:
+                continue
+            fr, tser, s = fits[name]
+            dz = fr.z - base.z
+            dz_err = float(np.hypot(fr.z_err, base.z_err)) if i else 0.0
+            t.add({"alpha": a, "choice": name}, None, fr.z, fr.z_err, dz=dz, dz_err=dz_err,
+                  L_min=float(tser["L"][0]), L_max=float(tser["L"][-1]),
+                  T_L_max=float(tser["T"][-1]))
+            sec.numbers[f"alpha={a:g}: {name}"] = {**_zdict(fr), "dz": dz, "dz_err": dz_err}
+            sec.data[f"T_{_slug(s.label())}"] = _T_dataset(tser, s)
+            rows.append((i, dz, dz_err))
+        # the weighting: the default reading over the scale's whole series (fig:T_L_scale's)
+        whole = Series(kind="transmit", alpha=a)
+        if res.has(whole):
+            w = res.T_series(whole)
+            fw = _fit_z(w)
+            fu = fit_power_law(w["L"], w["T"])
+            zu = 1.0 - fu.exponent
+            name = "unweighted fit, whole series (default: weighted)"
+            tw.add({"alpha": a, "fit": name}, None, zu, fu.exponent_err, dz=zu - fw.z,
+                   z_weighted=fw.z, z_weighted_err=fw.z_err, L_min=float(w["L"][0]),
+                   L_max=float(w["L"][-1]))
+            sec.numbers[f"alpha={a:g}: {name}"] = {"z": zu, "z_err": fu.exponent_err,
+                                                    "z_weighted": fw.z, "dz": zu - fw.z}
+            rows.append((len(names), zu - fw.z, fu.exponent_err))
+        x = np.array([r[0] for r in rows]) + (j - (len(alphas) - 1) / 2) * 0.18
+        ax.errorbar(x, [r[1] for r in rows], [r[2] for r in rows], fmt="os^v"[j % 4], ms=5,
+                    capsize=2, label=f"α = {a:g} (default z = {base.z:.3f} ± {base.z_err:.3f}, "
+                                     f"r_max {sizes[0]:g}–{sizes[-1]:g})")
+    ax.axhline(0.0, color="k", lw=0.7)
+    labels = ["default", "lambertian", "normal", "10³ trials", "10⁵ trials", "coverage 2",
+              "unweighted\nwhole-range fit"]
+    ax.set_xticks(range(len(labels)), labels, fontsize=7)
+    ax.set(ylabel="z − z(default)", title="One unstated choice at a time: the change in z")
+    ax.legend(fontsize=6)
+    fn = f"{_slug(sec.preset.id)}.png"
+    _fig(fig, out / fn)
+    sec.figures.append((fn, sec.preset.what))
+    sec.tables.append(t)
+    if tw.rows:
+        sec.tables.append(tw)
+    big = [r for r in t.rows if r["choice"] != names[0] and r.get("dz_err")
+           and abs(r["dz"]) > 3 * r["dz_err"]]
+    sec.notes.append(
+        "Each reading changes one choice of the default and keeps the rest; z is the weighted fit "
+        "over the three sizes of the table (L_min to L_max). The injection readings use the default "
+        "readings' packings (only the rays differ), the trials and coverage readings their own "
+        "packings (one sample: their dz also holds the packing-to-packing spread, which the error "
+        "does not). " + ("More than 3 sigma from the default: " + "; ".join(
+            f"alpha = {r['alpha']:g}, {r['choice']}: dz = {r['dz']:+.3f} ± {r['dz_err']:.3f}"
+            for r in big) + "." if big else "No reading moves z by more than 3 sigma."))
