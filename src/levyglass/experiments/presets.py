@@ -206,7 +206,7 @@ SCALES = {
         geometry_alphas=(0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8),
         large_fit_points=6,
         presets=("fig:T_L_scale", "fig:z_L_fmax", "fig:z_alpha_eff", "fig:alpha_eff_exp",
-                 "ext:pinned", "ext:annealed", "ext:levy_walk"),
+                 "ext:pinned", "ext:choices", "ext:annealed", "ext:levy_walk"),
     ),
 }
 
