@@ -184,9 +184,31 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
                      + " (the 3D slabs are thinner than the 2D ones, so part of it is the size).")
         out.append(text)
     inj = _transmit_injection()
-    out.append(f"**Injection rule.** Rays enter at x = 0 by the rule `{inj}` (uniform in angle over the "
-               "inward half-plane when isotropic); the paper does not state its rule. "
-               "`transmit(..., injection=...)` offers the others; this report does not measure the difference.")
+    ch = [r for s in sections for t in s.tables if t.id == "ext:choices" for r in t.rows]
+    chw = [r for s in sections for t in s.tables if t.id == "ext:choices weighting" for r in t.rows]
+    text = (f"**Unstated choices.** Rays enter at x = 0 by the rule `{inj}` (uniform in angle over the "
+            "inward half-plane when isotropic); the paper does not state its rule. ")
+    if ch:
+        def dz(r):
+            return (f"α = {r['alpha']:g}: {r['dz']:+.3f} ± {r['dz_err']:.3f}"
+                    + (" (beyond 3σ)" if r["dz_err"] and abs(r["dz"]) > 3 * r["dz_err"] else ""))
+
+        groups = {}
+        for r in ch[1:]:
+            if not str(r["choice"]).startswith("default"):
+                groups.setdefault(r["choice"], []).append(dz(r))
+        lo, hi = ch[0]["L_min"], ch[0]["L_max"]
+        text += (f"`ext:choices` measures what each unstated choice changed alone does to z over "
+                 f"L = {lo:g} … {hi:g}: " + "; ".join(f"{k}: " + ", ".join(v) for k, v in groups.items())
+                 + ".")
+        if chw:
+            text += (" The fit's weighting (unweighted least squares in log-log against binomial weights, "
+                     "the whole series): " + ", ".join(f"α = {r['alpha']:g}: {r['dz']:+.3f}" for r in chw)
+                     + ".")
+    else:
+        text += ("`transmit(..., injection=...)` offers the others; `ext:choices` measures the "
+                 "difference (not run here).")
+    out.append(text)
     rs_box = sorted({ser.rs for s in sections for ser in s.preset.series(scale) if ser.kind == "spread"
                      and ser.rs < 3})
     if rs_box:
