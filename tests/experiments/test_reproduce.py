@@ -304,3 +304,18 @@ def test_ext_choices_analysis(tmp_path):
     w = list(csv.DictReader(open(tmp_path / "rep" / "tables" / "ext_choices_weighting.csv")))
     assert len(w) == 1 and abs(float(w[0]["dz"])) < 0.3
     assert "ext:choices" in res.report.read_text()
+
+
+def test_an_entry_at_the_papers_sizes_is_read_against_its_last_window():
+    """Where we differ at the paper's sizes: the whole-range fit against the last z(L) window."""
+    from levyglass.experiments.presets import SCALES
+    from levyglass.experiments.reproduce.report import _far_row
+
+    row = {"alpha": 1.0, "rs": 6.0, "mfp": 1.0, "ours": 1.617, "err": 0.014, "paper": 1.76,
+           "diff_sigma": -10.2, "L_max": 9000.0, "z_last_window": 1.74, "z_last_window_err": 0.018,
+           "last_window_L_mid": 5700.0}
+    text = _far_row("tab:z_d2r", row, SCALES["paper"])
+    assert "1.740 ± 0.018, -0.020 from it (-1.1σ)" in text and "reads as the large-L z(L)" in text
+    far = _far_row("tab:z_d2r", {**row, "z_last_window": 1.47, "z_last_window_err": 0.008},
+                   SCALES["paper"])
+    assert "not the large-L z(L) either" in far

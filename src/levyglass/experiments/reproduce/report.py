@@ -56,7 +56,15 @@ def _far_row(tid, r, paper) -> str:
     if r["ours"] > r["paper"] and L_max < L_paper:
         return head + (f"Above the paper's although our sizes are smaller (L ≤ {L_max:g}): not explained "
                        "by size; compare the z(L) figures and the packing rule (ext:attempts).")
-    return head + "At the paper's sizes: not explained by size."
+    tail = "At the paper's sizes: not explained by size."
+    zl, el, mid = r.get("z_last_window"), r.get("z_last_window_err"), r.get("last_window_L_mid")
+    if zl is not None and el and mid:
+        n = (zl - r["paper"]) / el
+        tail = (f"At the paper's sizes the whole-range fit is not the paper's; z(L) of the last window "
+                f"(L ≈ {mid:.3g}) is {zl:.3f} ± {el:.3f}, {zl - r['paper']:+.3f} from it ({n:+.1f}σ)"
+                + (": the paper's value reads as the large-L z(L)." if abs(n) <= 3 else
+                   ": not the large-L z(L) either."))
+    return head + tail
 
 
 def _paper_rs_pairs(alphas):
@@ -93,6 +101,18 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
                    + ("; whether the sizes explain the difference is measured at the paper's sizes by "
                       "`levyglass reproduce --scale headline` (docs/paper), not assumed here."
                       if smaller else "."))
+        win = [r for _, r in big if r.get("z_last_window") is not None and r.get("z_last_window_err")]
+        if win and not smaller:
+            near = [r for r in win if abs(r["z_last_window"] - r["paper"]) <= 3 * r["z_last_window_err"]]
+            dw = np.mean([r["z_last_window"] - r["paper"] for r in win])
+            out.append(f"**Whole range or large L.** The last z(L) window (around L ≈ "
+                       f"{np.median([r['last_window_L_mid'] for r in win]):.3g}) lies within 3σ of the paper's "
+                       f"value for {len(near)} of {len(win)} entries ({dw:+.3f} on average, against "
+                       f"{np.mean([r['ours'] - r['paper'] for r in win]):+.3f} for the fit over the whole range"
+                       + ("): the paper's numbers read as large-L values of z(L), not as fits over its "
+                          "whole range (the paper does not say which they are)."
+                          if len(near) >= 0.75 * len(win) else
+                          "): neither the whole-range fit nor the large-L z(L) gives the paper's numbers."))
         far = [(tid, r) for tid, r in big if abs(r["diff_sigma"]) > 3]
         if far:
             out.append("**Entries beyond 3σ**, each with its reason:")
