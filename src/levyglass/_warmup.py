@@ -23,7 +23,8 @@ def warm_up() -> float:
     t0 = time.perf_counter()
     for strategy in ("trials", "free"):
         for method in ("random", "close", "roll"):
-            lg.pack(1.0, 6.0, rs=4, aspect=2, method=method, strategy=strategy, attempts=50, seed=1)
+            lg.pack(1.0, 6.0, rs=4, aspect=2, method=method, strategy=strategy, seed=1,
+                    **({"attempts": 50} if strategy == "trials" else {}))
     slab = lg.pack(1.0, 6.0, rs=4, aspect=2, seed=1)
     box = lg.pack(1.0, 6.0, rs=4, aspect=1, boundary="periodic", seed=1)
     slab.validate()

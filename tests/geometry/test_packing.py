@@ -57,7 +57,7 @@ def check_geometry(p):
        strategy=st.sampled_from(["free", "trials"]), seed=st.integers(0, 10**6))
 def test_packings_are_valid(alpha, r_max, boundary, method, strategy, seed):
     p = pack(alpha, r_max, rs=4, aspect=2, boundary=boundary, method=method, strategy=strategy,
-             attempts=300, seed=seed)
+             seed=seed, **({"attempts": 300} if strategy == "trials" else {}))
     check_geometry(p)
     assert p.stats["placed"] + p.stats["skipped"] == p.stats["tried"] == p.stats["n_radii"]
     assert p.n == p.stats["placed"]
@@ -115,9 +115,10 @@ def test_fill_and_n_conflict():
 
 @pytest.mark.parametrize("strategy", ["free", "trials"])
 def test_same_seed_same_packing(strategy):
-    a = pack(1.0, 6.0, method="roll", strategy=strategy, attempts=500, seed=11)
-    b = pack(1.0, 6.0, method="roll", strategy=strategy, attempts=500, seed=11)
-    c = pack(1.0, 6.0, method="roll", strategy=strategy, attempts=500, seed=12)
+    kw = {"attempts": 500} if strategy == "trials" else {}
+    a = pack(1.0, 6.0, method="roll", strategy=strategy, seed=11, **kw)
+    b = pack(1.0, 6.0, method="roll", strategy=strategy, seed=11, **kw)
+    c = pack(1.0, 6.0, method="roll", strategy=strategy, seed=12, **kw)
     for k in "xyr":
         assert np.array_equal(getattr(a, k), getattr(b, k))
     assert not np.array_equal(a.x[: min(a.n, c.n)], c.x[: min(a.n, c.n)])
@@ -546,7 +547,7 @@ def test_narrow_periodic_boxes_are_valid(rs_extra, strategy, method, seed):
     r_max = 12.0
     rs = (2 * r_max + 4) / r_max + rs_extra
     p = pack(1.0, r_max, rs=rs, aspect=1.0, boundary="periodic", strategy=strategy, method=method,
-             attempts=300, seed=seed)
+             seed=seed, **({"attempts": 300} if strategy == "trials" else {}))
     check_geometry(p)
     assert p.filling_fraction > 0.75
 

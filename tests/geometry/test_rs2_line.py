@@ -27,7 +27,8 @@ IDS = ["literal", "cover", "cover-head0", "pixels", "free", "free-head0"]
 @pytest.mark.parametrize("fill", [None, 0.5])
 def test_rs2_packing_holds_its_largest_disk_on_the_midline(strategy, kw, fill):
     r_max = 6.0
-    p = lg.pack(1.0, r_max, rs=2.0, fill=fill, seed=11, strategy=strategy, attempts=200)
+    p = lg.pack(1.0, r_max, rs=2.0, fill=fill, seed=11, strategy=strategy,
+                **({"attempts": 200} if strategy == "trials" else {}))
     lx = p.lx
     assert lx == 2.0 * r_max
     big = np.flatnonzero(p.r == r_max)

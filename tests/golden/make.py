@@ -37,7 +37,9 @@ def packing_cases():
             for method in ("random", "close", "roll"):
                 for boundary in ("slab", "periodic"):
                     kw = dict(alpha=1.0, r_max=8.0, rs=4.0, aspect=2.0, boundary=boundary,
-                              method=method, strategy=strategy, attempts=2000, seed=seed)
+                              method=method, strategy=strategy, seed=seed)
+                    if strategy == "trials":  # "free" makes no trials: pack() refuses attempts
+                        kw["attempts"] = 2000
                     out.append((f"{strategy}-{method}-{boundary}-s{seed}", kw))
     out.append(("trials-fill0.7-s3", dict(alpha=0.8, r_max=12.0, fill=0.7, seed=3)))
     out.append(("trials-alpha2.8-s4", dict(alpha=2.8, r_max=10.0, seed=4)))
