@@ -1,0 +1,1 @@
+8cd4ddeffb48ddba212bf0b06dbebe265b7ce0d21cf4b64663bb233ed3ea31e6

@@ -1,0 +1,1 @@
+a7cc8ffc2b5c9154cbcaa6ac732bd3c7d09c68b8e1edf2d49ed6807e5d2a5da0

@@ -1,0 +1,1 @@
+8a04c2bbecbb56ce88f00cfeb5eaa62a0d6c49bc5b291f674fb99b65d0f1800f

@@ -1,0 +1,1 @@
+63bb785adc1f7eecfde2bd12be2dde6753bef5aa7cb96a73a92830a47d11dc0c

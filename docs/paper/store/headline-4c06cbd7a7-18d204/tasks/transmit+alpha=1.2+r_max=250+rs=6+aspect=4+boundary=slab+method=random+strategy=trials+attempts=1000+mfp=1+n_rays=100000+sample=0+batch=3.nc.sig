@@ -1,0 +1,1 @@
+3e6dac0372f3f8e5e15d99bc88efa073d9edb6f11d7041e5ac1f3dffa09c9afb

@@ -1,0 +1,1 @@
+0bb39d2e726fe12c76d9562b2cb3afaa27cdaf71a93cac29addd2056d4c0dd9c

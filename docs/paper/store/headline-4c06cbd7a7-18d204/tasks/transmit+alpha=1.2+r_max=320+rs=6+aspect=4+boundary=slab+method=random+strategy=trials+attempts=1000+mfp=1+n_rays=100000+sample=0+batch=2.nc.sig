@@ -1,0 +1,1 @@
+ac9b7f3ae9f1a864c47b7fcf06996cd8e59ef1e62cc71bfebedc340e02893bd3

@@ -1,0 +1,1 @@
+19dab3fce1b590da53cf0e99b7800e50bb0b146fefb060fbeaecdff75efd478f

@@ -1,0 +1,1 @@
+0d2121ffc3488ef19ac62cd68a10af8cffaf5d689a5cfcb2b3f92b84c5cbd442

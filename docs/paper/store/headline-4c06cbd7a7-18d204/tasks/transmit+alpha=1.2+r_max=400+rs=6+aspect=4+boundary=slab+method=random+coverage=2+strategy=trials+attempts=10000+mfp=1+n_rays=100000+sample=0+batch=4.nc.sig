@@ -1,0 +1,1 @@
+ee693bb81b28ed4cdf69a1fab9550f695b77dc78242b83dcab6dab22db5a5bbc

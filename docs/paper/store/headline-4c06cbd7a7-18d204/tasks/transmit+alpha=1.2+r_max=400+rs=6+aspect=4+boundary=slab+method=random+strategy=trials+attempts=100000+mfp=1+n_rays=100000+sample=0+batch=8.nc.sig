@@ -1,0 +1,1 @@
+0115dc2a90d47e93bbceba1422d62d31d89cb4ad434eab1e02be5cdabbeeeff3

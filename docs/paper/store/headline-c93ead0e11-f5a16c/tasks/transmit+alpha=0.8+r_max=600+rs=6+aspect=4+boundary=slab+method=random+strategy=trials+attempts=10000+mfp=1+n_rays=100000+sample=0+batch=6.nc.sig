@@ -1,0 +1,1 @@
+faf237de977aa77d68a8c250f03b439fddc4d86edf7dde69bbecd7cb8406e734

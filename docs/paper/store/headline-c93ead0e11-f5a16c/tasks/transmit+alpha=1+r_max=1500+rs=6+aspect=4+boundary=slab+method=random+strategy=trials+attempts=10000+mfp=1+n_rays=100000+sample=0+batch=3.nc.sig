@@ -1,0 +1,1 @@
+c4d2c3971dcce76d2cbd0919a3ac2a39ccedd3b53cdb85c0f6b1eaae17ba163b

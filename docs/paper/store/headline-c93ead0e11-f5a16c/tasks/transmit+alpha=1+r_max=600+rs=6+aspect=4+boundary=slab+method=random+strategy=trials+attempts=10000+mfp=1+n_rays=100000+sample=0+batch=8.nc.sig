@@ -1,0 +1,1 @@
+a9a46efe20a6f2ffde41bad91d237da33f8bf3dba4a6a29b696da0a29f860bc7

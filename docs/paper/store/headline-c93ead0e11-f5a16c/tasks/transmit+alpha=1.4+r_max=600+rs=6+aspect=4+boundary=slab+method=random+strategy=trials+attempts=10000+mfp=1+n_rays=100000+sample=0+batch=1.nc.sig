@@ -1,0 +1,1 @@
+48fb9132f9533b88ccbb280bfeffcfdaa378adc039ea9dda9c48b5d6242fdd95

@@ -1,0 +1,1 @@
+7ba37adc1fc99250ea02ef85d5ef6050ddd9bdcbbb15d112d9ad30311d4fc66e

@@ -1,0 +1,1 @@
+9ccba91ac3dad68ffdbc63dceac910fdb655d2051e8a45040eb045672a0feece
