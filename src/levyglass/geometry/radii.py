@@ -123,10 +123,11 @@ def radii(n: int, r_max: float, alpha: float, d: int = 2) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- n for a coverage
 @njit(cache=True, nogil=True, parallel=True)
-def _sum_r2_kernel(n, r_max, beta, chunk):
-    """sum_k r_k(n)^2 of eq. (1), in fixed chunks (deterministic whatever the threads)."""
+def _sum_rd_kernel(n, r_max, beta, chunk, d):
+    """sum_k r_k(n)^d of eq. (1) for d = 2 (areas) or 3 (volumes), in fixed chunks
+    (deterministic whatever the threads)."""
     if n == 1:
-        return r_max * r_max
+        return r_max * r_max if d == 2 else r_max * r_max * r_max
     span = _eq1_span_nb(beta, r_max)
     kmax = float(n - 1)
     nch = (n + chunk - 1) // chunk
@@ -142,7 +143,7 @@ def _sum_r2_kernel(n, r_max, beta, chunk):
                 t = 1.0
             else:
                 t = _eq1_nb(k, kmax, r_max, span, beta)
-            s += t * t
+            s += t * t if d == 2 else t * t * t
         part[c] = s
     tot = 0.0
     for c in range(nch):
@@ -153,7 +154,7 @@ def _sum_r2_kernel(n, r_max, beta, chunk):
 def sum_r2(n: int, r_max: float, alpha: float) -> float:
     """``sum(radii(n, r_max, alpha) ** 2)`` without storing the radii (an exact loop over
     the ``n`` terms in fixed chunks; :func:`sum_r2_closed` is the closed form)."""
-    return float(_sum_r2_kernel(int(n), float(r_max), beta_of(alpha), 1 << 20))
+    return float(_sum_rd_kernel(int(n), float(r_max), beta_of(alpha), 1 << 20, 2))
 
 
 #: Terms of eq. (1) summed exactly by :func:`sum_r2_closed` before its Euler-Maclaurin tail:
@@ -274,38 +275,10 @@ def _n_for_coverage(r_max: float, alpha: float, area: float) -> int:
 
 
 # ----------------------------------------------------------------------------- n for a volume (3D)
-@njit(cache=True, nogil=True, parallel=True)
-def _sum_r3_kernel(n, r_max, beta, chunk):
-    """sum_k r_k(n)^3 of eq. (1), in fixed chunks (deterministic whatever the threads)."""
-    if n == 1:
-        return r_max * r_max * r_max
-    span = _eq1_span_nb(beta, r_max)
-    kmax = float(n - 1)
-    nch = (n + chunk - 1) // chunk
-    part = np.zeros(nch)
-    for c in prange(nch):
-        k0 = c * chunk
-        k1 = min(n, k0 + chunk)
-        s = 0.0
-        for k in range(k0, k1):
-            if k == 0:
-                t = r_max
-            elif k == n - 1:
-                t = 1.0
-            else:
-                t = _eq1_nb(k, kmax, r_max, span, beta)
-            s += t * t * t
-        part[c] = s
-    tot = 0.0
-    for c in range(nch):
-        tot += part[c]
-    return tot
-
-
 def sum_r3(n: int, r_max: float, alpha: float) -> float:
     """``sum(radii(n, r_max, alpha, d=3) ** 3)`` without storing the radii (an exact loop
     over the ``n`` terms in fixed chunks, beta = alpha + 2)."""
-    return float(_sum_r3_kernel(int(n), float(r_max), beta_of(alpha, 3), 1 << 20))
+    return float(_sum_rd_kernel(int(n), float(r_max), beta_of(alpha, 3), 1 << 20, 3))
 
 
 def sum_r3_closed(n: int, r_max: float, alpha: float) -> float:
