@@ -50,6 +50,35 @@ def _check_ignored(strategy, attempts, n, coverage) -> None:
                          f"give n or coverage, not both (got n={n}, coverage={coverage})")
 
 
+def _check_fields(alpha, r_max, rs, aspect, boundary, fill, method, n, coverage, strategy,
+                  attempts, dim):
+    """The checks of :meth:`PackParams.check` that do not depend on the box's shape, in the
+    order their errors are raised; returns the fields validated."""
+    alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
+    r_max = check_real("r_max", r_max, lo=1.0)
+    rs = check_real("rs", rs, lo=0.0, lo_open=True)
+    aspect = check_real("aspect", aspect, lo=0.0, lo_open=True)
+    boundary = check_choice("boundary", boundary, BOUNDARIES)
+    method = check_choice("method", method, METHODS)
+    strategy = check_choice("strategy", strategy, STRATEGIES)
+    if dim == 3 and method != "random":
+        raise ValueError(f"method must be 'random' in 3D (close and roll are 2D only), got {method!r}")
+    if dim == 3 and strategy != "trials":
+        raise ValueError(f"strategy must be 'trials' in 3D (the paper's rule; 'free' is 2D only), "
+                         f"got {strategy!r}")
+    if fill is not None:
+        fill = check_real("fill", fill, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+    if n is not None:
+        n = check_int("n", n, lo=1)
+    coverage = check_real("coverage", coverage, lo=0.0, lo_open=True)
+    if fill is not None and (n is not None or coverage != 1.0):
+        raise ValueError("fill sets the number of radii (paper §V); give fill, or n/coverage, not both")
+    attempts = check_int("attempts", attempts, lo=1, hi=MAX_ATTEMPTS)
+    _check_ignored(strategy, attempts, n, coverage)
+    check_beta_span(alpha, r_max, dim)
+    return alpha, r_max, rs, aspect, boundary, fill, method, n, coverage, strategy, attempts
+
+
 @dataclass(frozen=True)
 class PackParams:
     """The parameters of one packing, validated (build with :meth:`check`).
@@ -131,23 +160,8 @@ class PackParams:
             return cls._check_3d(alpha, r_max, rs=rs, aspect=aspect, boundary=boundary, fill=fill,
                                  method=method, n=n, coverage=coverage, strategy=strategy,
                                  attempts=attempts, check_memory=check_memory)
-        alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
-        r_max = check_real("r_max", r_max, lo=1.0)
-        rs = check_real("rs", rs, lo=0.0, lo_open=True)
-        aspect = check_real("aspect", aspect, lo=0.0, lo_open=True)
-        boundary = check_choice("boundary", boundary, BOUNDARIES)
-        method = check_choice("method", method, METHODS)
-        strategy = check_choice("strategy", strategy, STRATEGIES)
-        if fill is not None:
-            fill = check_real("fill", fill, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
-        if n is not None:
-            n = check_int("n", n, lo=1)
-        coverage = check_real("coverage", coverage, lo=0.0, lo_open=True)
-        if fill is not None and (n is not None or coverage != 1.0):
-            raise ValueError("fill sets the number of radii (paper §V); give fill, or n/coverage, not both")
-        attempts = check_int("attempts", attempts, lo=1, hi=MAX_ATTEMPTS)
-        _check_ignored(strategy, attempts, n, coverage)
-        check_beta_span(alpha, r_max)
+        alpha, r_max, rs, aspect, boundary, fill, method, n, coverage, strategy, attempts = _check_fields(
+            alpha, r_max, rs, aspect, boundary, fill, method, n, coverage, strategy, attempts, dim)
         lx = rs * r_max
         ly = aspect * lx
         if not math.isfinite(lx * ly):
@@ -172,28 +186,8 @@ class PackParams:
     def _check_3d(cls, alpha, r_max, *, rs, aspect, boundary, fill, method, n, coverage,
                   strategy, attempts, check_memory) -> "PackParams":
         """:meth:`check` for ``dim=3``."""
-        alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
-        r_max = check_real("r_max", r_max, lo=1.0)
-        rs = check_real("rs", rs, lo=0.0, lo_open=True)
-        aspect = check_real("aspect", aspect, lo=0.0, lo_open=True)
-        boundary = check_choice("boundary", boundary, BOUNDARIES)
-        method = check_choice("method", method, METHODS)
-        strategy = check_choice("strategy", strategy, STRATEGIES)
-        if method != "random":
-            raise ValueError(f"method must be 'random' in 3D (close and roll are 2D only), got {method!r}")
-        if strategy != "trials":
-            raise ValueError(f"strategy must be 'trials' in 3D (the paper's rule; 'free' is 2D only), "
-                             f"got {strategy!r}")
-        if fill is not None:
-            fill = check_real("fill", fill, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
-        if n is not None:
-            n = check_int("n", n, lo=1)
-        coverage = check_real("coverage", coverage, lo=0.0, lo_open=True)
-        if fill is not None and (n is not None or coverage != 1.0):
-            raise ValueError("fill sets the number of radii (paper §V); give fill, or n/coverage, not both")
-        attempts = check_int("attempts", attempts, lo=1, hi=MAX_ATTEMPTS)
-        _check_ignored(strategy, attempts, n, coverage)
-        check_beta_span(alpha, r_max, 3)
+        alpha, r_max, rs, aspect, boundary, fill, method, n, coverage, strategy, attempts = _check_fields(
+            alpha, r_max, rs, aspect, boundary, fill, method, n, coverage, strategy, attempts, 3)
         lx = rs * r_max
         ly = aspect * lx
         if not math.isfinite(lx * ly * ly):
