@@ -399,7 +399,8 @@ def analyse_choices(sec, res, scale, out, alpha):
     for j, a in enumerate(alphas):
         fits = {}
         for s in (x for x in ser if x.alpha == a):
-            fits[_choice_of(s)] = (_fit_z(res.T_series(s)), res.T_series(s), s)
+            tser = res.T_series(s)
+            fits[_choice_of(s)] = (_fit_z(tser), tser, s)
         base, _, _ = fits[names[0]]
         sizes = fits[names[0]][2].sizes(scale)
         rows = []
