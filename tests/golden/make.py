@@ -30,7 +30,8 @@ def _h(*arrays) -> str:
 
 
 def packing_cases():
-    """(name, pack keywords): seeds x strategies x methods x boundaries, and fixed filling."""
+    """(name, pack keywords): disks: seeds x strategies x methods x boundaries, fixed filling;
+    spheres: both boundaries, fixed filling."""
     out = []
     for seed in (1, 2):
         for strategy in ("trials", "free"):
@@ -43,17 +44,24 @@ def packing_cases():
                     out.append((f"{strategy}-{method}-{boundary}-s{seed}", kw))
     out.append(("trials-fill0.7-s3", dict(alpha=0.8, r_max=12.0, fill=0.7, seed=3)))
     out.append(("trials-alpha2.8-s4", dict(alpha=2.8, r_max=10.0, seed=4)))
+    # spheres (dim=3): both boundaries, maximal and fixed filling by volume
+    for boundary in ("slab", "periodic"):
+        out.append((f"3d-trials-{boundary}-s1", dict(alpha=1.0, r_max=8.0, rs=4.0, aspect=1.0, dim=3,
+                                                     boundary=boundary, attempts=2000, seed=1)))
+    out.append(("3d-trials-fill0.3-s3", dict(alpha=0.8, r_max=6.0, fill=0.3, dim=3, seed=3)))
     return out
 
 
 def packing_digest(p) -> dict:
     stats = {k: v for k, v in sorted(p.stats.items()) if k not in _CLOCK}
-    return {"xyr": _h(p.x, p.y, p.r),
+    xyr = _h(p.x, p.y, p.r) if p.dim == 2 else _h(p.x, p.y, p.z, p.r)
+    return {"xyr": xyr,
             "stats": hashlib.sha256(json.dumps(stats, sort_keys=True, default=str).encode()).hexdigest()}
 
 
 def transport_cases():
-    """(name, function, keywords) on one slab and one periodic packing, 1 and 2 threads."""
+    """(name, function, keywords) on one slab and one periodic packing of disks and of spheres,
+    1 and 2 threads."""
     out = []
     for seed in (5, 6):
         for workers in (1, 2):
@@ -61,6 +69,10 @@ def transport_cases():
                         dict(n_rays=3000, mfp=1.0, seed=seed, workers=workers)))
             out.append((f"spread-s{seed}-w{workers}", "spread",
                         dict(n_walkers=500, times=[10.0, 100.0], mfp=1.0, seed=seed, workers=workers)))
+            out.append((f"transmit3d-s{seed}-w{workers}", "transmit3d",
+                        dict(n_rays=2000, mfp=1.0, seed=seed, workers=workers)))
+            out.append((f"spread3d-s{seed}-w{workers}", "spread3d",
+                        dict(n_walkers=300, times=[10.0, 100.0], mfp=1.0, seed=seed, workers=workers)))
     return out
 
 
@@ -100,11 +112,13 @@ def compute() -> dict:
         out["packings"][name] = packing_digest(lg.pack(**kw))
     slab = lg.pack(1.0, 10.0, rs=4.0, aspect=2.0, seed=7)
     box = lg.pack(1.0, 10.0, rs=4.0, aspect=1.0, boundary="periodic", seed=8)
+    slab3 = lg.pack(1.0, 6.0, rs=4.0, aspect=1.0, dim=3, seed=9)
+    box3 = lg.pack(1.0, 6.0, rs=4.0, aspect=1.0, dim=3, boundary="periodic", seed=10)
+    run = {"transmit": (lg.transmit, slab), "spread": (lg.spread, box),
+           "transmit3d": (lg.transmit, slab3), "spread3d": (lg.spread, box3)}
     for name, fn, kw in transport_cases():
-        if fn == "transmit":
-            res = lg.transmit(slab, **kw)
-        else:
-            res = lg.spread(box, **kw)
+        f, packing = run[fn]
+        res = f(packing, **kw)
         out["transport"][name] = transport_digest(res)
     return out
 
