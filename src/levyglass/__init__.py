@@ -52,6 +52,7 @@ _LAZY = {
     # fitting
     "fit_power_law": "levyglass.fitting.fits",
     "fit_z": "levyglass.fitting.fits",
+    "fit_z_extrapolated": "levyglass.fitting.fits",
     "z_windows": "levyglass.fitting.fits",
     # experiments
     "run_sweep": "levyglass.experiments.sweep",

@@ -319,3 +319,35 @@ def test_an_entry_at_the_papers_sizes_is_read_against_its_last_window():
     far = _far_row("tab:z_d2r", {**row, "z_last_window": 1.47, "z_last_window_err": 0.008},
                    SCALES["paper"])
     assert "not the large-L z(L) either" in far
+
+
+def _lambda_sections(dz_plain, dz_ext):
+    """One section as analyse_z_mfp_table leaves it: tab:z_mfp_max rows at lambda = 10 and
+    1 (alpha 1), and the fits with an extrapolation length."""
+    from types import SimpleNamespace
+
+    from levyglass.experiments.reproduce.contents import Table
+    from levyglass.experiments.reproduce.sections.transmission import LAMBDA_KEY
+
+    t = Table("tab:z_mfp_max", "z")
+    t.add({"alpha": 1.0, "rs": 6.0, "mfp": 10.0}, 1.76, 1.70 + dz_plain, 0.02, L_min=342.0, L_max=1920.0)
+    t.add({"alpha": 1.0, "rs": 6.0, "mfp": 1.0}, 1.78, 1.70, 0.02, L_min=342.0, L_max=1920.0)
+    ext = {"1": {"10": {"z": 1.75 + dz_ext, "z_err": 0.05, "L_e": 90.0, "L_e_err": 20.0, "L_range": [60, 1920]},
+                 "1": {"z": 1.75, "z_err": 0.05, "L_e": 3.0, "L_e_err": 10.0, "L_range": [60, 1920]}}}
+    return [SimpleNamespace(tables=[t], numbers={LAMBDA_KEY: ext})]
+
+
+def test_the_lambda_bullet_says_what_the_extrapolation_length_does():
+    """Where we differ on λ: the power-law difference, L_e, and a conclusion that follows
+    the numbers (drop removed, not removed, none to remove)."""
+    from levyglass.experiments.reproduce.report import _lambda_text
+
+    removed = _lambda_text(_lambda_sections(-0.10, 0.02))
+    assert "z(λ = 10) − z(λ = 1): α = 1: -0.100 ± 0.028" in removed
+    assert "90 ± 20 at λ = 10" in removed and "L_e ≈ 9 λ," in removed
+    assert "agrees with λ = 1 within 3σ at every α" in removed
+    kept = _lambda_text(_lambda_sections(-0.10, -0.30))
+    assert "does not remove the difference at α = 1" in kept
+    none = _lambda_text(_lambda_sections(-0.01, 0.01))
+    assert "Either way" in none
+    assert _lambda_text([]) is None

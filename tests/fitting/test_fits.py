@@ -392,3 +392,52 @@ def test_fit_z_samples_floor_bounds_the_error_bars():
     a = fit_z_samples(L, noisy)
     b = fit_z_samples(L, noisy, floor=1e-9 * T)
     assert a.z == b.z and a.z_err == b.z_err
+
+
+# ----------------------------------------------------------------------------- extrapolation length
+@pytest.mark.parametrize("z, L_e", [(1.8, 60.0), (1.5, 150.0), (1.7, 0.0)])
+def test_fit_z_extrapolated_recovers_z_and_L_e(z, L_e):
+    """Binomial counts drawn from A (L + L_e)^-(z-1): both parameters come back within
+    4σ of the truth; with L_e = 0 it is the plain power law."""
+    from levyglass.fitting.fits import fit_z_extrapolated
+
+    rng = np.random.default_rng(int(100 * z + L_e))
+    N = 400_000
+    T = 0.9 * ((L_SERIES + L_e) / (L_SERIES[0] + L_e)) ** -(z - 1)
+    Tm, Te = binomial_T(rng.binomial(N, T), N)
+    fr = fit_z_extrapolated(L_SERIES, Tm, Te)
+    assert abs(fr.z - z) < 4 * fr.z_err, fr
+    assert fr.dof == L_SERIES.size - 3
+    if L_e > 0:
+        assert abs(fr.L_e - L_e) < 4 * fr.L_e_err, fr
+        # the plain power law over the same sizes reads a z below the truth
+        assert fit_z(L_SERIES, Tm * N, N).z < z - 4 * fr.z_err
+    else:
+        assert fr.L_e < 4 * max(fr.L_e_err, 1.0)
+    assert np.allclose(fr.predict(L_SERIES), Tm, rtol=0.02)
+
+
+def test_fit_z_extrapolated_coverage():
+    """The 1σ interval of z holds the truth in about 68 % of 300 synthetic series."""
+    from levyglass.fitting.fits import fit_z_extrapolated
+
+    n, z, L_e, N = 300, 1.7, 80.0, 100_000
+    T = 0.9 * ((L_SERIES + L_e) / (L_SERIES[0] + L_e)) ** -(z - 1)
+    hits = 0
+    for seed in range(n):
+        Tm, Te = binomial_T(np.random.default_rng(seed).binomial(N, T), N)
+        fr = fit_z_extrapolated(L_SERIES, Tm, Te, scale_errors=False)
+        hits += abs(fr.z - z) < fr.z_err
+    lo, hi = _coverage_band(n)
+    assert lo < hits / n < hi
+
+
+def test_fit_z_extrapolated_bad_input():
+    from levyglass.fitting.fits import fit_z_extrapolated
+
+    with pytest.raises(ValueError, match="at least 4 distinct sizes"):
+        fit_z_extrapolated([10, 20, 40], [0.5, 0.3, 0.2], [0.01] * 3)
+    with pytest.raises(ValueError, match="same length"):
+        fit_z_extrapolated([10, 20, 40, 80], [0.5, 0.3, 0.2], [0.01] * 3)
+    with pytest.raises(ValueError, match="T_err"):
+        fit_z_extrapolated([10, 20, 40, 80], [0.5, 0.3, 0.2, 0.1], [0.01, 0.0, 0.01, 0.01])

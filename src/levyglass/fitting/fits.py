@@ -30,9 +30,12 @@ __all__ = [
     "FitResult",
     "ZFit",
     "ZWindows",
+    "ZExtrapolatedFit",
     "fit_power_law",
+    "fit_z_extrapolated",
     "fit_z",
     "fit_z_samples",
+    "samples_mean_sem",
     "binomial_T",
     "z_windows",
 ]
@@ -269,26 +272,11 @@ def fit_z(L, transmitted, n_rays, *, scale_errors=True) -> ZFit:
     return fr
 
 
-def fit_z_samples(L, T_samples, *, scale_errors=True, floor=None) -> ZFit:
-    """Fit ``T(L) ∝ L^-(z-1)`` over independent packing samples.
-
-    At each L the transmission of the ``m >= 2`` samples is averaged and its standard
-    error ``std(ddof=1) / sqrt(m)`` is the error bar, so sample-to-sample (quenched
-    disorder) fluctuations are included, not only the ray statistics.  ``floor`` (one
-    value per L, e.g. the counting error of all the rays at that L) is a lower bound of
-    each error bar: the counting error is part of the samples' variance, and with few
-    samples their scatter can come out far below it, or zero.
-
-    Parameters
-    ----------
-    L : array_like, shape (n,)
-    T_samples : array_like of shape (m, n), or a sequence of n 1-d arrays (ragged)
-        Transmission of each sample at each L; NaN entries are ignored.
-
-    Returns
-    -------
-    ZFit
-    """
+def samples_mean_sem(L, T_samples, *, floor=None):
+    """Mean transmission over independent samples at each L and its standard error
+    ``std(ddof=1) / sqrt(m)``, at least ``floor`` (one value per L) when given; NaN entries
+    are ignored.  ``T_samples``: shape (m, n) or n 1-d arrays (ragged), as in
+    :func:`fit_z_samples`.  Returns (mean, sem), each of shape (n,)."""
     L = _as_positive("L", L)
     if isinstance(T_samples, np.ndarray) and T_samples.ndim == 2:
         if T_samples.shape[1] != L.size:
@@ -316,6 +304,31 @@ def fit_z_samples(L, T_samples, *, scale_errors=True, floor=None) -> ZFit:
         sem = np.maximum(sem, np.broadcast_to(np.asarray(floor, dtype=float), sem.shape))
     if np.any(sem <= 0):
         raise ValueError("the samples at some L are all equal: no error bar can be estimated")
+    return mean, sem
+
+
+def fit_z_samples(L, T_samples, *, scale_errors=True, floor=None) -> ZFit:
+    """Fit ``T(L) ∝ L^-(z-1)`` over independent packing samples.
+
+    At each L the transmission of the ``m >= 2`` samples is averaged and its standard
+    error ``std(ddof=1) / sqrt(m)`` is the error bar, so sample-to-sample (quenched
+    disorder) fluctuations are included, not only the ray statistics.  ``floor`` (one
+    value per L, e.g. the counting error of all the rays at that L) is a lower bound of
+    each error bar: the counting error is part of the samples' variance, and with few
+    samples their scatter can come out far below it, or zero.
+
+    Parameters
+    ----------
+    L : array_like, shape (n,)
+    T_samples : array_like of shape (m, n), or a sequence of n 1-d arrays (ragged)
+        Transmission of each sample at each L; NaN entries are ignored.
+
+    Returns
+    -------
+    ZFit
+    """
+    L = _as_positive("L", L)
+    mean, sem = samples_mean_sem(L, T_samples, floor=floor)
     fr = fit_power_law(L, mean, sem, scale_errors=scale_errors, cls=ZFit)
     fr.method = "wls-loglog-samples" if floor is None else "wls-loglog-samples-floored"
     return fr
@@ -402,3 +415,124 @@ def z_windows(L, T, T_err, width=3, step=1, *, scale_errors=True) -> ZWindows:
     return ZWindows(L_mid=(lo_ + hi_) / 2.0, L_first=lo_, L_last=hi_,
                     z=np.array([f.z for f in fits]), z_err=np.array([f.z_err for f in fits]),
                     fits=fits)
+
+
+# ----------------------------------------------------------------------------- extrapolation length
+@dataclass
+class ZExtrapolatedFit:
+    """A fit of ``T(L) = A (L + L_e)^-(z-1)``: a power law in L shifted by an extrapolation
+    length ``L_e >= 0`` (the boundary layer of a slab, where the first and last steps
+    make T fall more slowly than the bulk's power law).
+
+    Attributes
+    ----------
+    z, z_err : float
+    L_e, L_e_err : float
+        Extrapolation length (units of r_min) and its 1-sigma error.
+    prefactor : float
+        ``A``.
+    cov : ndarray, shape (3, 3)
+        Covariance of ``(ln A, z, L_e)`` (after any scaling, as in :func:`fit_power_law`).
+    chi2, dof, p_value, n_points, x_range, scale, method
+        As in :class:`FitResult`; ``dof = n_points - 3``.
+    at_bound : bool
+        Whether L_e ended on its bound 0 (then its error is one-sided and the z of the
+        plain power law is the answer).
+    """
+
+    z: float
+    z_err: float
+    L_e: float
+    L_e_err: float
+    prefactor: float
+    cov: np.ndarray
+    chi2: float
+    dof: int
+    p_value: float
+    n_points: int
+    x_range: tuple
+    scale: float
+    method: str
+    at_bound: bool
+
+    @property
+    def chi2_red(self) -> float:
+        return self.chi2 / self.dof if self.dof > 0 else float("nan")
+
+    def predict(self, L):
+        """``A (L + L_e)^-(z-1)``."""
+        return self.prefactor * (np.asarray(L, float) + self.L_e) ** (1.0 - self.z)
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["cov"] = np.asarray(self.cov).tolist()
+        d["x_range"] = [float(v) for v in self.x_range]
+        d["chi2_red"] = self.chi2_red
+        return d
+
+
+def fit_z_extrapolated(L, T, T_err, *, scale_errors=True) -> ZExtrapolatedFit:
+    """Fit ``T(L) = A (L + L_e)^-(z-1)`` by weighted least squares of ``ln T``
+    (``sigma_ln T = T_err / T``), with ``L_e >= 0``.
+
+    The plain power law is the case L_e = 0.  A slab's transmission has this form in
+    diffusion theory (L_e twice the extrapolation length, a few transport mean free paths)
+    and the experiments on Lévy glasses fit their slabs with it; a power-law fit of data
+    with L_e > 0 over sizes L that are not far above L_e reads a z that is too small.
+
+    Parameters
+    ----------
+    L, T, T_err : array_like, shape (n,)
+        Sizes (n >= 4 distinct), transmissions in (0, 1] and their errors (> 0).
+    scale_errors : bool
+        Multiply the covariance by ``chi2/dof`` when that exceeds 1.
+
+    Returns
+    -------
+    ZExtrapolatedFit
+    """
+    from scipy.optimize import least_squares
+
+    L = _as_positive("L", L)
+    T = _as_positive("T", T)
+    T_err = _as_positive("T_err", T_err)
+    if not (L.size == T.size == T_err.size):
+        raise ValueError("L, T and T_err must have the same length")
+    if np.unique(L).size < 4:
+        raise ValueError(f"a fit with an extrapolation length needs at least 4 distinct sizes, "
+                         f"got {np.unique(L).size}")
+    lT, sig = np.log(T), T_err / T
+    start = fit_power_law(L, T, T_err, scale_errors=False)
+    hi_Le = 10.0 * float(L.max())
+
+    def resid(p):
+        return (lT - p[0] + (p[1] - 1.0) * np.log(L + p[2])) / sig
+
+    best = None
+    for le0 in (0.0, 0.1 * float(L.min()), float(L.min()), 3.0 * float(L.min())):
+        z0 = min(max(1.0 - start.exponent, 1.0 + 1e-6), 3.999)
+        ln0 = float(np.mean(lT + (z0 - 1.0) * np.log(L + le0)))
+        r = least_squares(resid, [ln0, z0, le0], bounds=([-np.inf, 1.0, 0.0], [np.inf, 4.0, hi_Le]),
+                          method="trf", x_scale=[1.0, 0.1, max(1.0, float(L.min()))])
+        if best is None or r.cost < best.cost:
+            best = r
+    p = best.x
+    J = best.jac
+    chi2 = float(np.sum(best.fun ** 2))
+    dof = L.size - 3
+    try:
+        cov = np.linalg.inv(J.T @ J)
+    except np.linalg.LinAlgError:
+        cov = np.full((3, 3), np.nan)
+    scale = 1.0
+    if scale_errors and dof > 0 and chi2 / dof > 1.0:
+        cov = cov * (chi2 / dof)
+        scale = math.sqrt(chi2 / dof)
+    at_bound = bool(p[2] <= 1e-9 * max(1.0, float(L.min())))
+    return ZExtrapolatedFit(
+        z=float(p[1]), z_err=float(math.sqrt(cov[1, 1])) if np.isfinite(cov[1, 1]) else float("nan"),
+        L_e=float(p[2]), L_e_err=float(math.sqrt(cov[2, 2])) if cov[2, 2] >= 0 else float("nan"),
+        prefactor=float(math.exp(p[0])), cov=cov, chi2=chi2, dof=dof,
+        p_value=float(stats.chi2.sf(chi2, dof)) if dof > 0 else float("nan"), n_points=int(L.size),
+        x_range=(float(L.min()), float(L.max())), scale=scale, method="wls-log-extrapolated",
+        at_bound=at_bound)

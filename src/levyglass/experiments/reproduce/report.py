@@ -14,6 +14,7 @@ from ..._files import atomic_write
 from ..presets import Scale
 from ..._provenance import provenance_line
 from .sections.extensions import ANNEALED_KEY, LEVY_KEY, PINNING_KEY, THREE_D_KEY
+from .sections.transmission import LAMBDA_KEY
 from .output import _jsonable, _slug
 
 
@@ -52,7 +53,9 @@ def _far_row(tid, r, paper) -> str:
     head = f"{tid} ({what}): {r['ours']:.3f} ± {r['err']:.3f} against {r['paper']:.2f} ({r['diff_sigma']:+.1f}σ). "
     if r["ours"] < r["paper"] and L_max < L_paper:
         return head + (f"Below the paper's; our fit reaches L = {L_max:g}, the paper's {L_paper:g}: the "
-                       "headline scale (docs/paper) measures what the larger sizes change.")
+                       "headline scale (docs/paper) measures what the larger sizes change"
+                       + ("; at λ > 1 the bullet on λ measures the slab's boundary layer too."
+                          if (r.get("mfp") or 1.0) > 1.0 else "."))
     if r["ours"] > r["paper"] and L_max < L_paper:
         return head + (f"Above the paper's although our sizes are smaller (L ≤ {L_max:g}): not explained "
                        "by size; compare the z(L) figures and the packing rule (ext:attempts).")
@@ -73,6 +76,69 @@ def _paper_rs_pairs(alphas):
 
     tab = PAPER_TABLES["tab:z_d2r"]
     return [(tab[(a, 2.0)], tab[(a, 6.0)]) for a in alphas if (a, 2.0) in tab and (a, 6.0) in tab]
+
+
+def _lambda_text(sections) -> str | None:
+    """The *Where we differ* bullet on λ: tab:z_mfp_max's differences from λ = 1, then the
+    same with an extrapolation length in the fit (measured, never assumed)."""
+    rows = [r for s in sections for t in s.tables if t.id == "tab:z_mfp_max" for r in t.rows]
+    z = {(r["alpha"], r["mfp"]): r for r in rows}
+    lams = sorted({m for _, m in z}, reverse=True)
+    if 1.0 not in lams or len(lams) < 2:
+        return None
+    others = [m for m in lams if m != 1.0]
+
+    def diffs(get):
+        out = {}
+        for m in others:
+            for a in sorted({a for a, _ in z}):
+                g, g1 = get(a, m), get(a, 1.0)
+                if g is not None and g1 is not None:
+                    out.setdefault(m, []).append((a, g[0] - g1[0], math.hypot(g[1], g1[1])))
+        return out
+
+    def fmt(d):
+        return "; ".join(f"z(λ = {m:g}) − z(λ = 1): " + ", ".join(
+            f"α = {a:g}: {v:+.3f} ± {e:.3f}" for a, v, e in vals) for m, vals in d.items())
+
+    def beyond(vals):
+        return [a for a, v, e in vals if e > 0 and abs(v) > 3 * e]
+
+    plain = diffs(lambda a, m: (z[a, m]["ours"], z[a, m]["err"]) if (a, m) in z else None)
+    r0 = rows[0]
+    text = (f"**λ (tab:z_mfp_max).** The paper finds z independent of λ at large L. Our fits at large L "
+            f"(L = {r0['L_min']:g} … {r0['L_max']:g}): {fmt(plain)}.")
+    ext = next((s.numbers[LAMBDA_KEY] for s in sections if LAMBDA_KEY in s.numbers), None)
+    if not ext:
+        return text
+    zx = {(float(a), float(m)): v for a, by in ext.items() for m, v in by.items()}
+    shifted = diffs(lambda a, m: (zx[a, m]["z"], zx[a, m]["z_err"]) if (a, m) in zx else None)
+    le = "; ".join(", ".join(
+        f"{zx[a, m]['L_e']:.0f} ± {zx[a, m]['L_e_err']:.0f}" for a in sorted({a for a, mm in zx if mm == m}))
+        + f" at λ = {m:g}" for m in lams if any(mm == m for _, mm in zx))
+    lo, hi = next(iter(zx.values()))["L_range"]
+    text += (f" With an extrapolation length in the fit, T = A (L + L_e)^−(z−1) over every size "
+             f"(L = {lo:g} … {hi:g}), L_e is {le} (α = "
+             f"{', '.join(f'{a:g}' for a in sorted({a for a, _ in zx}))}), and {fmt(shifted)}.")
+    big = max(others)
+    if big > 1.0 and big in plain and big in shifted:
+        before, after = beyond(plain[big]), beyond(shifted[big])
+        ratio = [zx[a, big]["L_e"] / big for a, _, _ in shifted[big]]
+        grow = np.median([e2 / e1 for (_, _, e1), (_, _, e2) in zip(plain[big], shifted[big]) if e1 > 0])
+        span = (f"{min(ratio):.0f}" if f"{min(ratio):.0f}" == f"{max(ratio):.0f}"
+                else f"{min(ratio):.0f}–{max(ratio):.0f}")
+        if before and not after:
+            text += (f" The drop of the power-law fits at λ = {big:g} is the slab's boundary layer "
+                     f"(L_e ≈ {span} λ, which our sizes are not far above): "
+                     f"with it in the fit, z at λ = {big:g} agrees with λ = 1 within 3σ at every α, "
+                     f"as the paper finds, with error bars {grow:.1f} times those of the power law "
+                     "(one more parameter).")
+        elif after:
+            text += (f" The extrapolation length does not remove the difference at α = "
+                     f"{', '.join(f'{a:g}' for a in after)} (beyond 3σ with it in the fit).")
+        else:
+            text += f" Either way, z at λ = {big:g} agrees with λ = 1 within 3σ."
+    return text
 
 
 def _differences(sections, scale: Scale, checks) -> list[str]:
@@ -118,6 +184,9 @@ def _differences(sections, scale: Scale, checks) -> list[str]:
             out.append("**Entries beyond 3σ**, each with its reason:")
             for tid, r in far:
                 out.append("  - " + _far_row(tid, r, paper))
+    lam = _lambda_text(sections)
+    if lam:
+        out.append(lam)
     out.append(f"**Ray counts.** {scale.rays:,} rays per size ({scale.rays_small_mfp:,} at λ = 0.1) against "
                f"the paper's {_sci(paper.rays)}; our error bars are the fits' own "
                "(binomial errors per point, scaled by √(χ²/dof) when the points scatter more than that, "

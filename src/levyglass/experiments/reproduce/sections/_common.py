@@ -32,6 +32,21 @@ def _fit_z(ser, lo=0):
     return fit_z(ser["L"][sl], ser["transmitted"][sl], ser["n_rays"][sl])
 
 
+def _fit_z_extrapolated(ser):
+    """z and the extrapolation length L_e from T = A (L + L_e)^-(z-1) over every size with
+    rays through, with the error bars of :func:`_fit_z` (over samples when there are
+    several, at least the counting error)."""
+    from ....fitting.fits import fit_z_extrapolated, samples_mean_sem
+
+    keep = np.flatnonzero(ser["transmitted"] > 0)
+    L = ser["L"][keep]
+    if ser["samples"] is not None:
+        T, err = samples_mean_sem(L, ser["samples"][keep].T, floor=ser["T_err"][keep])
+    else:
+        T, err = ser["T"][keep], ser["T_err"][keep]
+    return fit_z_extrapolated(L, T, err)
+
+
 def _large_lo(n, scale: Scale):
     """First index of the 'large L' fits: the scale's ``large_fit_points`` largest sizes."""
     k = scale.large_fit_points

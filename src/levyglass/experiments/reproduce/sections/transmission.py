@@ -10,8 +10,8 @@ import math
 import numpy as np
 
 from ...presets import Series
-from ._common import (_T_dataset, _break_point, _fit_z, _large_lo, _large_note, _table_z,
-                      _transmit_series_of, _zdict, geometry_series_dataset, transmission_series_panel)
+from ._common import (_T_dataset, _break_point, _fit_z, _fit_z_extrapolated, _large_lo, _large_note,
+                      _table_z, _transmit_series_of, _zdict, geometry_series_dataset, transmission_series_panel)
 from .geometry import _alpha_exp_and_eff
 from ..contents import Table
 from ..output import _fig, _slug, _subplots
@@ -164,10 +164,34 @@ def analyse_crossing(sec, res, scale, out, alpha):
                      "f = 0.7, alpha = 1, for three lambda.")
 
 
+#: Section number of tab:z_mfp_max: by alpha, by lambda, z and L_e of the fits with an
+#: extrapolation length (read by the report's *Where we differ*).
+LAMBDA_KEY = "z with an extrapolation length, by alpha and lambda"
+
+
 def analyse_z_mfp_table(sec, res, scale, out, alpha):
     _table_z(sec, res, scale, out, alpha, lambda s: s.alpha, lambda s: s.mfp, large=True,
              group=lambda s: f"lambda={s.mfp:g}")
     sec.notes.append(_large_note(scale, "'fits at large L', as the paper"))
+    # the same series with T = A (L + L_e)^-(z-1) over every size: the boundary layer of
+    # a few mean free paths that a power law over sizes not far above it cannot hold
+    t = Table("lambda: z with an extrapolation length",
+              "z from T = A (L + L_e)^-(z-1) over every size, R_S = 6, maximal filling")
+    by = {}
+    for s in _transmit_series_of(sec.preset, scale, alpha):
+        ser = res.T_series(s)
+        if np.count_nonzero(ser["transmitted"] > 0) < 4:
+            continue
+        fe = _fit_z_extrapolated(ser)
+        t.add({"alpha": s.alpha, "mfp": s.mfp}, sec.preset.paper.get((s.alpha, s.mfp)), fe.z, fe.z_err,
+              L_e=fe.L_e, L_e_err=fe.L_e_err, L_min=fe.x_range[0], L_max=fe.x_range[1],
+              chi2_red=fe.chi2_red)
+        by.setdefault(f"{s.alpha:g}", {})[f"{s.mfp:g}"] = {
+            "z": fe.z, "z_err": fe.z_err, "L_e": fe.L_e, "L_e_err": fe.L_e_err,
+            "chi2_red": fe.chi2_red, "L_range": list(fe.x_range)}
+    if t.rows:
+        sec.tables.append(t)
+        sec.numbers[LAMBDA_KEY] = by
 
 
 def analyse_z_rs_table(sec, res, scale, out, alpha):
