@@ -351,3 +351,24 @@ def test_the_lambda_bullet_says_what_the_extrapolation_length_does():
     none = _lambda_text(_lambda_sections(-0.01, 0.01))
     assert "Either way" in none
     assert _lambda_text([]) is None
+
+
+def test_headline_runs_p_rt_in_the_papers_box():
+    """fig:prt_T_t and fig:prt_lambda at headline scale: periodic boxes of L = R_S r_max =
+    6000 (the captions' size), the scale's walkers split over its batches, and the T(L) of
+    fig:prt_T_t's series read from fig:T_L_scale's tasks."""
+    from levyglass.experiments.reproduce import build_tasks
+
+    sc = ps.get_scale("headline")
+    assert {"fig:prt_T_t", "fig:prt_lambda"} <= set(sc.presets)
+    for pid in ("fig:prt_T_t", "fig:prt_lambda"):
+        tasks = build_tasks([pid], sc)
+        spread = [t for t in tasks if t.kind == "spread"]
+        assert spread, pid
+        for t in spread:
+            pk = t.params["pack"]
+            assert pk["boundary"] == "periodic" and pk["rs"] * pk["r_max"] == 6000.0
+        series = {(t.params["pack"]["alpha"], t.params["mfp"]) for t in spread}
+        assert sum(t.params["n_walkers"] for t in spread) == sc.walkers * len(series)
+    shared = {t.key for t in build_tasks(["fig:prt_T_t"], sc) if t.kind == "transmit"}
+    assert shared and shared <= {t.key for t in build_tasks(["fig:T_L_scale"], sc)}

@@ -201,12 +201,15 @@ SCALES = {
     "headline": Scale(
         name="headline",
         r_max=_PAPER_R_MAX, r_max_small_mfp=_PAPER_R_MAX,
-        rays=1_000_000, rays_small_mfp=1_000_000, samples=1, batches=10, walkers=100_000,
-        spread_r_max=1000, spread_t_max=1e6,
+        # P(r, t) in the paper's box of fig:prt_T_t and fig:prt_lambda (L = 6000): 2 10^4
+        # walkers to a path length of 10^5 (l(t) ~ 10^3), 2 10^9 scatterings at lambda = 1
+        rays=1_000_000, rays_small_mfp=1_000_000, samples=1, batches=10, walkers=20_000,
+        spread_r_max=1000, spread_t_max=1e5,
         geometry_alphas=(0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8),
         large_fit_points=6,
         presets=("fig:T_L_scale", "fig:z_L_fmax", "fig:z_alpha_eff", "fig:alpha_eff_exp",
-                 "ext:pinned", "ext:choices", "ext:annealed", "ext:levy_walk"),
+                 "fig:prt_T_t", "fig:prt_lambda", "ext:pinned", "ext:choices", "ext:annealed",
+                 "ext:levy_walk"),
     ),
 }
 
