@@ -250,26 +250,27 @@ def n_for_coverage(r_max: float, alpha: float, area: float) -> int:
     alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
     area = check_real("area", area, lo=0.0)
     check_beta_span(alpha, r_max)
-    return _n_for_coverage(float(r_max), float(alpha), float(area))
+    return _n_for_measure(float(r_max), float(alpha), float(area) / math.pi, 2)
 
 
 @functools.lru_cache(maxsize=65536)
-def _n_for_coverage(r_max: float, alpha: float, area: float) -> int:
-    """:func:`n_for_coverage` on checked arguments, remembered (a reproduction's plan asks
-    for the same few sizes thousands of times: every task checks its packing's memory)."""
-    target = area / math.pi
-    if r_max * r_max >= target:
+def _n_for_measure(r_max: float, alpha: float, target: float, d: int) -> int:
+    """The smallest ``n`` with ``sum(r_k(n)^d) >= target`` (radii of eq. (1) in dimension
+    ``d``) on checked arguments: bisection on the closed-form sum, confirmed with the exact
+    chunked sum where the closed form lies within 1e-11 of the target.  Remembered (a
+    reproduction's plan asks for the same few sizes thousands of times: every task checks
+    its packing's memory)."""
+    closed, exact = (sum_r2_closed, sum_r2) if d == 2 else (sum_r3_closed, sum_r3)
+    if r_max ** d >= target:
         return 1
-    n = _smallest_n(r_max, alpha, target, lambda m: sum_r2_closed(m, r_max, alpha))
+    n = _smallest_n(r_max, alpha, target, lambda m: closed(m, r_max, alpha))
     band = _CONFIRM_REL * target
-    near = (abs(sum_r2_closed(n, r_max, alpha) - target) < band
-            or (n > 2 and abs(sum_r2_closed(n - 1, r_max, alpha) - target) < band))
+    near = (abs(closed(n, r_max, alpha) - target) < band
+            or (n > 2 and abs(closed(n - 1, r_max, alpha) - target) < band))
     if near and n <= _CONFIRM_MAX_N:
-        def exact(m):
-            return sum_r2(m, r_max, alpha)
-        while exact(n) < target:
+        while exact(n, r_max, alpha) < target:
             n += 1
-        while n > 2 and exact(n - 1) >= target:
+        while n > 2 and exact(n - 1, r_max, alpha) >= target:
             n -= 1
     return int(n)
 
@@ -334,21 +335,6 @@ def n_for_volume(r_max: float, alpha: float, volume: float) -> int:
     alpha = check_real("alpha", alpha, lo=0.0, lo_open=True)
     volume = check_real("volume", volume, lo=0.0)
     check_beta_span(alpha, r_max, 3)
-    return _n_for_volume(float(r_max), float(alpha), float(volume))
+    return _n_for_measure(float(r_max), float(alpha), float(volume) / (4.0 * math.pi / 3.0), 3)
 
 
-@functools.lru_cache(maxsize=4096)
-def _n_for_volume(r_max: float, alpha: float, volume: float) -> int:
-    target = volume / (4.0 * math.pi / 3.0)
-    if r_max ** 3 >= target:
-        return 1
-    n = _smallest_n(r_max, alpha, target, lambda m: sum_r3_closed(m, r_max, alpha))
-    band = _CONFIRM_REL * target
-    near = (abs(sum_r3_closed(n, r_max, alpha) - target) < band
-            or (n > 2 and abs(sum_r3_closed(n - 1, r_max, alpha) - target) < band))
-    if near and n <= _CONFIRM_MAX_N:
-        while sum_r3(n, r_max, alpha) < target:
-            n += 1
-        while n > 2 and sum_r3(n - 1, r_max, alpha) >= target:
-            n -= 1
-    return int(n)
