@@ -122,6 +122,43 @@ def test_same_seed_same_packing_on_one_or_two_threads():
     assert not np.array_equal(a.centers[:5], c.centers[:5])
 
 
+@pytest.mark.parametrize("boundary", ["slab", "periodic"])
+def test_threaded_rebuild_equals_the_serial_one(boundary):
+    """The voxel bitmap rebuilt on 1 and 2 threads (each its own z layers, counts recounted)
+    equals the one marked sphere after sphere: tiles, block counts, Fenwick tree, x layers
+    and the open total, bit for bit, at several marking radii."""
+    import numba
+
+    from levyglass.geometry.budget import VOXEL, voxel_tiles
+    from levyglass.geometry.placement import spheres as S
+
+    p = pack(1.0, 6.0, dim=3, rs=4.0, aspect=1.0, boundary=boundary, seed=3, attempts=2000)
+    P = np.column_stack((p.x, p.y, p.z, p.r))
+    lengths = (p.lx, p.ly, p.lz)
+    tshape = voxel_tiles(lengths, VOXEL)
+    hsize = tuple(L / (4 * t) for L, t in zip(lengths, tshape))
+    nt = math.prod(tshape)
+    nb = (nt + (1 << S.BLOCK_SHIFT) - 1) >> S.BLOCK_SHIFT
+    perx = boundary == "periodic"
+
+    def state():
+        return (np.zeros(nt, np.uint64), np.zeros(nb, np.int64), np.zeros(nb + 1, np.int64),
+                np.zeros(0 if perx else 4 * tshape[0], np.int64), np.zeros(1, np.int64))
+
+    for rm, m in ((3.0, 10), (1.3, P.shape[0] // 4), (1.0, P.shape[0])):
+        ref = state()
+        S._rebuild(rm, m, P, *ref, tshape, hsize, perx, np.empty(4), np.empty(4), np.empty(4))
+        assert 0 < ref[4][0] < 64 * nt, (rm, m)
+        for threads in (1, 2):
+            numba.set_num_threads(threads)
+            got = state()
+            got[0][:] = 12345  # a stale bitmap is overwritten
+            S._rebuild_threads(rm, m, P, *got, tshape, hsize, perx, 4 * threads + 1)
+            for a, b in zip(ref, got):
+                assert np.array_equal(a, b), (rm, threads)
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+
+
 def test_fixed_filling_by_volume():
     p = pack(1.0, 4.0, dim=3, rs=4.0, aspect=1.0, fill=0.25, seed=5)
     V = 16.0 ** 3

@@ -35,8 +35,9 @@ sphere in the cells its boundary sphere may cross (O(r^2) of them) and records i
 sphere j that overlaps a new one of centre p either contains p (then p's cell is covered
 or lists j) or has its boundary cross the new sphere's boundary (then a cell that the new
 boundary crosses lists j): the test visits p's cell and the cells the new boundary may
-cross.  The kernel is serial (one stream a packing): a seed fixes the packing whatever the
-number of threads.
+cross.  The sphere loop is serial (one stream a packing); the bitmap rebuilds run on every
+thread, each marking the tiles of its own z layers, which gives the same bits and counts:
+a seed fixes the packing whatever the number of threads.
 """
 
 from __future__ import annotations
@@ -44,8 +45,9 @@ from __future__ import annotations
 import math
 import time
 
+import numba
 import numpy as np
-from numba import njit, uint64
+from numba import njit, prange, uint64
 
 from ...rng import bits_to_double, stream_states, xoshiro_step, store_state
 from ..budget import SPHERE_CELL, VOXEL, VOXEL_LIST_BYTES, sphere_grid_shape, voxel_tiles
@@ -522,7 +524,8 @@ def _list_compact(tiles, alist, la):
 # ----------------------------------------------------------------------------- the sphere loop
 @njit(cache=True, nogil=True)
 def _rebuild(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az):
-    """The bitmap for marking radius rm from the m spheres placed."""
+    """The bitmap for marking radius rm from the m spheres placed, one sphere after the
+    other (the reference of :func:`_rebuild_threads`)."""
     _vox_reset(tiles, blk, fen, layer, vs, tshape)
     for j in range(m):
         _vox_mark(P[j, 0], P[j, 1], P[j, 2], P[j, 3] + rm - OVERLAP_TOL - _EPS, tiles, blk, fen, layer, vs,
@@ -530,9 +533,119 @@ def _rebuild(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, 
 
 
 @njit(cache=True, nogil=True)
+def _mark_slab(x, y, z, reff, tiles, tshape, hsize, perx, wz_lo, wz_hi, ax, ay, az):
+    """The bits of :func:`_vox_mark` (no counts) in the tiles of z layers [wz_lo, wz_hi)."""
+    ntx, nty, ntz = tshape
+    hx, hy, hz = hsize
+    tx_, ty_, tz_ = 4.0 * hx, 4.0 * hy, 4.0 * hz
+    r2 = reff * reff
+    tx0 = int(math.floor((x - reff) / tx_))
+    tx1 = int(math.floor((x + reff) / tx_))
+    if not perx:
+        tx0 = max(tx0, 0)
+        tx1 = min(tx1, ntx - 1)
+    ty0 = int(math.floor((y - reff) / ty_))
+    ty1 = int(math.floor((y + reff) / ty_))
+    tz0 = int(math.floor((z - reff) / tz_))
+    tz1 = int(math.floor((z + reff) / tz_))
+    for kz in range(tz0, tz1 + 1):
+        wz = kz % ntz
+        if wz < wz_lo or wz >= wz_hi:
+            continue
+        for ky in range(ty0, ty1 + 1):
+            wy = ky % nty
+            for kx in range(tx0, tx1 + 1):
+                x0 = kx * tx_
+                y0 = ky * ty_
+                z0 = kz * tz_
+                d0, d1 = _box_dist2(x, y, z, x0, y0, z0, tx_, ty_, tz_)
+                if d0 >= r2:
+                    continue
+                t = (wz * nty + wy) * ntx + kx % ntx
+                old = tiles[t]
+                if old == _ONES:
+                    continue
+                if d1 < r2:
+                    tiles[t] = _ONES
+                    continue
+                for v in range(4):
+                    a = max(abs(x - x0 - v * hx), abs(x - x0 - (v + 1) * hx))
+                    ax[v] = a * a
+                    a = max(abs(y - y0 - v * hy), abs(y - y0 - (v + 1) * hy))
+                    ay[v] = a * a
+                    a = max(abs(z - z0 - v * hz), abs(z - z0 - (v + 1) * hz))
+                    az[v] = a * a
+                mask = uint64(0)
+                for vz in range(4):
+                    for vy in range(4):
+                        s = az[vz] + ay[vy]
+                        if s + ax[0] >= r2 and s + ax[3] >= r2 and s + ax[1] >= r2 and s + ax[2] >= r2:
+                            continue
+                        for vx in range(4):
+                            if s + ax[vx] < r2:
+                                mask |= uint64(1) << uint64((vz * 4 + vy) * 4 + vx)
+                tiles[t] = old | mask
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def _rebuild_threads(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, nch):
+    """:func:`_rebuild` on every thread, the same bitmap and counts bit for bit: each
+    thread marks the tiles of its own z layers (the marks of a tile are an OR, so their
+    order does not matter), then the open counts are recounted from the bitmap.  ``nch``:
+    chunks of z layers (a few a thread; any number gives the same result)."""
+    ntx, nty, ntz = tshape
+    nt = tiles.shape[0]
+    nch = min(ntz, max(1, nch))
+    for c in prange(nch):
+        lo = c * ntz // nch
+        hi = (c + 1) * ntz // nch
+        tiles[lo * nty * ntx: hi * nty * ntx] = 0
+        ax = np.empty(4)
+        ay = np.empty(4)
+        az = np.empty(4)
+        for j in range(m):
+            _mark_slab(P[j, 0], P[j, 1], P[j, 2], P[j, 3] + rm - OVERLAP_TOL - _EPS, tiles, tshape, hsize,
+                       perx, lo, hi, ax, ay, az)
+    nb = blk.shape[0]
+    for b in prange(nb):
+        o = 0
+        for t in range(b << BLOCK_SHIFT, min(nt, (b + 1) << BLOCK_SHIFT)):
+            o += 64 - _popcount(tiles[t])
+        blk[b] = o
+    fen[:] = 0
+    total = 0
+    for b in range(nb):  # O(nb) Fenwick build
+        total += blk[b]
+        i = b + 1
+        fen[i] += blk[b]
+        q = i + (i & (-i))
+        if q <= nb:
+            fen[q] += fen[i]
+    vs[0] = total
+    nl = layer.shape[0]
+    if nl > 0:
+        # open voxels per x layer: partial counts per chunk of z layers, then summed
+        part = np.zeros((nch, nl), dtype=np.int64)
+        col = uint64(0x1111111111111111)
+        for c in prange(nch):
+            for t in range((c * ntz // nch) * nty * ntx, ((c + 1) * ntz // nch) * nty * ntx):
+                w = ~tiles[t]
+                if w == 0:
+                    continue
+                wx = t % ntx
+                for v in range(4):
+                    part[c, 4 * wx + v] += _popcount(w & (col << uint64(v)))
+        for i in range(nl):
+            o = 0
+            for c in range(nch):
+                o += part[c, i]
+            layer[i] = o
+
+
+@njit(cache=True, nogil=True)
 def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
                    attempts, literal, state, tiles, blk, fen, layer, tshape, hsize, alist, list_from,
-                   stats):
+                   stats, nch):
     """Place the spheres of radii ``rad`` (descending) after the ``nfix`` fixed ones already
     in ``P``; returns (number of spheres in the box, the grid's entries array)."""
     nent = 0
@@ -555,13 +668,13 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
     lx = lengths[0]
     tile_x = 4.0 * hsize[0]
     if not literal:
-        _rebuild(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az)
+        _rebuild_threads(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, nch)
     for k in range(n):
         r = rad[k]
         stats[_PROGRESS] = k
         if not literal and r < rm:
             rm = rmin if r - rmin < LADDER_FLOOR else rmin + LADDER * (r - rmin)
-            _rebuild(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az)
+            _rebuild_threads(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, nch)
             stats[_REBUILDS] += 1
             la[0] = 0
         if not literal:
@@ -690,7 +803,7 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
     alist = np.empty(1 if literal else cap, dtype=np.int64)
     args = (rad, fx.shape[0], P, head, cover, ent, shape, size, (lx, ly, lz), perx, int(attempts),
             bool(literal), state, tiles, blk, fen, layer, tshape, hsize, alist, float(list_from),
-            stats)
+            stats, _chunks(numba.get_num_threads()))
     t0 = time.perf_counter()
     if progress or report is not None:
         m, ent = _watched(args, stats, rad.size, progress, report, t0)
@@ -704,6 +817,12 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
     del head, cover, ent, tiles, blk, fen
     centers = np.column_stack((P[:m, 0], P[:m, 1], P[:m, 2]))
     return centers, P[:m, 3].copy(), st
+
+
+def _chunks(threads: int) -> int:
+    """Chunks of z layers of a threaded bitmap rebuild: one on one thread, else a few a
+    thread (their marks are uneven where the large spheres lie)."""
+    return 1 if threads <= 1 else 4 * threads
 
 
 def _watched(args, stats, n, progress, report, t0):
