@@ -75,6 +75,9 @@ MARK_CAP = 10.0
 BLOCK_SHIFT = 3
 #: Below this open fraction of the voxels, the open voxels are drawn from a list of them.
 LIST_FROM = 0.02
+#: The trials in S of one sphere are drawn and tested in batches of 1, 2, 4, ... up to
+#: BATCH (a batch's tests on every thread).
+BATCH = 64
 #: Margins of the cell and voxel classifications (units of r_min), far above rounding.
 _EPS = 1e-7
 
@@ -417,13 +420,30 @@ def _literal_trials(r, attempts, state, P, head, cover, ent, shape, size, length
     return -1.0, 0.0, 0.0, attempts
 
 
+@njit(cache=True, nogil=True, parallel=True)
+def _test_batch(nb, buf, ok, tcount, r, P, head, cover, ent, shape, size, lengths, perx):
+    """The overlap tests of the batch's ``nb`` candidates (``buf[i, :3]``), on every thread:
+    ``ok[i]`` whether candidate i is free, ``tcount[i]`` the pair tests it took."""
+    for i in prange(nb):
+        tc = tcount[i: i + 1]
+        tc[0] = 0
+        ok[i] = _overlap(buf[i, 0], buf[i, 1], buf[i, 2], r, P, head, cover, ent, shape, size, lengths,
+                         perx, tc) == -1
+
+
 @njit(cache=True, nogil=True)
 def _counted_trials(r, attempts, state, P, head, cover, ent, shape, size, lengths,
                     perx, tests, tiles, blk, fen, layer, vs, tshape, hsize, nbits, drawn, alist,
-                    la):
+                    la, buf, sbuf, ok, tcount, threads):
     """The paper's rule for one sphere with the trials outside the open voxels S counted,
     not drawn (module docstring): same law of trials used and position as
-    :func:`_literal_trials`.  Returns (x, y, z, trials used), x = -1 if none was free."""
+    :func:`_literal_trials`.  Returns (x, y, z, trials used), x = -1 if none was free.
+
+    The trials in S are drawn in batches (1, 2, 4, ... up to ``buf``'s rows) and a batch's
+    overlap tests run on every thread (``threads > 1``); the first free candidate in the
+    order drawn is kept and the stream goes back to where it stood after drawing it
+    (``sbuf``), and the counters count up to it: the result, stream and counters are those
+    of drawing and testing one trial after the other."""
     lx, ly, lz = lengths
     ntx, nty, ntz = tshape
     hx, hy, hz = hsize
@@ -442,56 +462,86 @@ def _counted_trials(r, attempts, state, P, head, cover, ent, shape, size, length
     lq = math.log1p(-q) if q < 1.0 else -math.inf
     s0, s1, s2, s3 = state[0], state[1], state[2], state[3]
     a = 0
-    while True:
-        # trials in marked voxels (sure failures) before the next one in S
-        u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-        if q < 1.0:
-            g = math.log(1.0 - bits_to_double(u)) / lq
-            if g >= attempts - a:
+    bmax = buf.shape[0]
+    b = 1
+    done = False
+    while not done:
+        nb = 0
+        while nb < b:
+            # trials in marked voxels (sure failures) before the next one in S
+            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+            if q < 1.0:
+                g = math.log(1.0 - bits_to_double(u)) / lq
+                if g >= attempts - a:
+                    done = True
+                    break
+                a += int(g)
+            a += 1
+            # that trial: uniform over S ∩ D (drawn again, the same trial, while outside D)
+            while True:
+                u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+                if la[0] > 0:
+                    # a uniform entry of the open-voxel list, drawn again while it is stale
+                    # (marked since the list was made): uniform over the open voxels
+                    while True:
+                        v = alist[min(int(bits_to_double(u) * la[0]), la[0] - 1)]
+                        if not (tiles[v >> 6] >> uint64(v & 63)) & uint64(1):
+                            break
+                        u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+                    t = np.int64(v >> 6)
+                    bit = np.int64(v & 63)
+                else:
+                    tf, bf = _vox_draw(bits_to_double(u), tiles, blk, fen, vs, nbits)
+                    t = np.int64(tf)
+                    bit = np.int64(bf)
+                tx = t % ntx
+                ty = (t // ntx) % nty
+                tz = t // (ntx * nty)
+                u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+                px = (4 * tx + (bit & 3) + bits_to_double(u)) * hx
+                u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+                py = (4 * ty + ((bit >> 2) & 3) + bits_to_double(u)) * hy
+                u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+                pz = (4 * tz + (bit >> 4) + bits_to_double(u)) * hz
+                if px >= off and px <= hi:
+                    break
+            if px >= lx:
+                px -= lx
+            if py >= ly:
+                py -= ly
+            if pz >= lz:
+                pz -= lz
+            buf[nb, 0] = px
+            buf[nb, 1] = py
+            buf[nb, 2] = pz
+            buf[nb, 3] = a
+            sbuf[nb, 0] = s0
+            sbuf[nb, 1] = s1
+            sbuf[nb, 2] = s2
+            sbuf[nb, 3] = s3
+            nb += 1
+            if a >= attempts:
+                done = True
                 break
-            a += int(g)
-        a += 1
-        # that trial: uniform over S ∩ D (drawn again, the same trial, while outside D)
-        while True:
-            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-            if la[0] > 0:
-                # a uniform entry of the open-voxel list, drawn again while it is stale
-                # (marked since the list was made): uniform over the open voxels
-                while True:
-                    v = alist[min(int(bits_to_double(u) * la[0]), la[0] - 1)]
-                    if not (tiles[v >> 6] >> uint64(v & 63)) & uint64(1):
-                        break
-                    u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-                t = np.int64(v >> 6)
-                bit = np.int64(v & 63)
-            else:
-                tf, bf = _vox_draw(bits_to_double(u), tiles, blk, fen, vs, nbits)
-                t = np.int64(tf)
-                bit = np.int64(bf)
-            tx = t % ntx
-            ty = (t // ntx) % nty
-            tz = t // (ntx * nty)
-            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-            px = (4 * tx + (bit & 3) + bits_to_double(u)) * hx
-            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-            py = (4 * ty + ((bit >> 2) & 3) + bits_to_double(u)) * hy
-            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-            pz = (4 * tz + (bit >> 4) + bits_to_double(u)) * hz
-            if px >= off and px <= hi:
-                break
-        if px >= lx:
-            px -= lx
-        if py >= ly:
-            py -= ly
-        if pz >= lz:
-            pz -= lz
-        drawn[0] += 1
-        if _overlap(px, py, pz, r, P, head, cover, ent, shape, size, lengths, perx,
-                    tests) == -1:
-            store_state(state, s0, s1, s2, s3)
-            return px, py, pz, a
-        if a >= attempts:
+        if nb == 0:
             break
+        if threads > 1 and nb >= 4:
+            _test_batch(nb, buf, ok, tcount, r, P, head, cover, ent, shape, size, lengths, perx)
+            for i in range(nb):
+                tests[0] += tcount[i]
+                if ok[i]:
+                    drawn[0] += i + 1
+                    store_state(state, sbuf[i, 0], sbuf[i, 1], sbuf[i, 2], sbuf[i, 3])
+                    return buf[i, 0], buf[i, 1], buf[i, 2], int(buf[i, 3])
+            drawn[0] += nb
+        else:
+            for i in range(nb):
+                drawn[0] += 1
+                if _overlap(buf[i, 0], buf[i, 1], buf[i, 2], r, P, head, cover, ent, shape, size,
+                            lengths, perx, tests) == -1:
+                    store_state(state, sbuf[i, 0], sbuf[i, 1], sbuf[i, 2], sbuf[i, 3])
+                    return buf[i, 0], buf[i, 1], buf[i, 2], int(buf[i, 3])
+        b = min(2 * b, bmax)
     store_state(state, s0, s1, s2, s3)
     return -1.0, 0.0, 0.0, attempts
 
@@ -645,7 +695,7 @@ def _rebuild_threads(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, 
 @njit(cache=True, nogil=True)
 def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
                    attempts, literal, state, tiles, blk, fen, layer, tshape, hsize, alist, list_from,
-                   stats, nch):
+                   stats, nch, threads):
     """Place the spheres of radii ``rad`` (descending) after the ``nfix`` fixed ones already
     in ``P``; returns (number of spheres in the box, the grid's entries array)."""
     nent = 0
@@ -662,6 +712,12 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
     ax = np.empty(4)
     ay = np.empty(4)
     az = np.empty(4)
+    # a batch of trials in S: candidates (x, y, z, trials used), the stream after each,
+    # whether each is free and its pair tests
+    buf = np.empty((BATCH, 4))
+    sbuf = np.empty((BATCH, 4), dtype=np.uint64)
+    ok = np.zeros(BATCH, dtype=np.bool_)
+    tcount = np.zeros(BATCH, dtype=np.int64)
     nbits = 1
     while 2 * nbits <= fen.shape[0] - 1:
         nbits *= 2
@@ -692,7 +748,8 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
         else:
             px, py, pz, a = _counted_trials(r, attempts, state, P, head, cover, ent,
                                             shape, size, lengths, perx, tests, tiles, blk, fen,
-                                            layer, vs, tshape, hsize, nbits, drawn, alist, la)
+                                            layer, vs, tshape, hsize, nbits, drawn, alist, la,
+                                            buf, sbuf, ok, tcount, threads)
         stats[_TRIALS] += a
         if px < 0.0:
             stats[_SKIPPED] += 1
@@ -803,7 +860,7 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
     alist = np.empty(1 if literal else cap, dtype=np.int64)
     args = (rad, fx.shape[0], P, head, cover, ent, shape, size, (lx, ly, lz), perx, int(attempts),
             bool(literal), state, tiles, blk, fen, layer, tshape, hsize, alist, float(list_from),
-            stats, _chunks(numba.get_num_threads()))
+            stats, _chunks(numba.get_num_threads()), numba.get_num_threads())
     t0 = time.perf_counter()
     if progress or report is not None:
         m, ent = _watched(args, stats, rad.size, progress, report, t0)
