@@ -531,7 +531,7 @@ def fit_z_extrapolated(L, T, T_err, *, scale_errors=True) -> ZExtrapolatedFit:
     at_bound = bool(p[2] <= 1e-9 * max(1.0, float(L.min())))
     return ZExtrapolatedFit(
         z=float(p[1]), z_err=float(math.sqrt(cov[1, 1])) if np.isfinite(cov[1, 1]) else float("nan"),
-        L_e=float(p[2]), L_e_err=float(math.sqrt(cov[2, 2])) if cov[2, 2] >= 0 else float("nan"),
+        L_e=0.0 if at_bound else float(p[2]), L_e_err=float(math.sqrt(cov[2, 2])) if cov[2, 2] >= 0 else float("nan"),
         prefactor=float(math.exp(p[0])), cov=cov, chi2=chi2, dof=dof,
         p_value=float(stats.chi2.sf(chi2, dof)) if dof > 0 else float("nan"), n_points=int(L.size),
         x_range=(float(L.min()), float(L.max())), scale=scale, method="wls-log-extrapolated",
