@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import math
+
 import numpy as np
 import pytest
 
@@ -165,6 +167,23 @@ def test_trajectories_are_continuous_paths():
 def test_bad_input(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def test_walks_without_a_mean_free_path_merge():
+    """Lévy walks of Pareto steps have no mean free path (mfp NaN): two of them merge, as
+    the batches and samples of ext:levy_walk do; a NaN and a number do not."""
+    from levyglass.transport.annealed import StepLaw
+
+    law = StepLaw.pareto(1.0, 1.0)
+    a = lg.annealed(20.0, 300, law, seed=1)
+    b = lg.annealed(20.0, 400, law, seed=2)
+    assert math.isnan(a.mfp) and math.isnan(b.mfp)
+    m = a.merge(b)
+    assert m.n_rays == 700 and m.transmitted == a.transmitted + b.transmitted
+    c = lg.annealed(20.0, 300, StepLaw.exponential(1.0), seed=3)
+    if not math.isnan(c.mfp):
+        with pytest.raises(ValueError, match="mfp"):
+            a.merge(c)
 
 
 def test_merge_across_packing_samples_but_not_configurations():

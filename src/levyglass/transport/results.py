@@ -505,7 +505,8 @@ class Transmission:
         if not (np.array_equal(self.time_edges, other.time_edges)
                 and np.array_equal(self.step_edges, other.step_edges)):
             raise ValueError("cannot merge transmissions with different bins")
-        if self.mfp != other.mfp:
+        if self.mfp != other.mfp and not (math.isnan(self.mfp) and math.isnan(other.mfp)):
+            # NaN: walks with no mean free path (Lévy walks with Pareto steps) merge alike
             raise ValueError(f"cannot merge transmissions with different mfp ({self.mfp} vs {other.mfp})")
         params = _merge_params(self.params, other.params, "transmissions")
         sa = self.seed if isinstance(self.seed, tuple) else (self.seed,)
