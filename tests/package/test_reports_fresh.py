@@ -13,8 +13,7 @@ DOCS = Path(__file__).resolve().parents[2] / "docs"
 REPORTS = sorted(DOCS.glob("*/report.md"))
 #: Reports known to be stale, each with what rebuilds it.  strict: once rebuilt, the mark
 #: fails and must go.
-STALE = {"standard": "docs/standard predates the R_S = 2 fix; rebuild it with "
-                     "`levyglass reproduce --scale standard -o docs/standard` (about 2 h on 2 cores)"}
+STALE: dict = {}
 
 
 def _marked(p):
