@@ -253,6 +253,30 @@ def _fen_add(fen, b, d):
         i += i & (-i)
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _tile_mask(x, y, z, r2, x0, y0, z0, hx, hy, hz, ax, ay, az):
+    """The voxels of the tile at (x0, y0, z0) (4 x 4 x 4 voxels of sides hx, hy, hz) whose
+    farthest corner lies within sqrt(r2) of (x, y, z), as bits ``(vz * 4 + vy) * 4 + vx``;
+    ``ax``, ``ay``, ``az``: scratch of length 4."""
+    for v in range(4):
+        a = max(abs(x - x0 - v * hx), abs(x - x0 - (v + 1) * hx))
+        ax[v] = a * a
+        a = max(abs(y - y0 - v * hy), abs(y - y0 - (v + 1) * hy))
+        ay[v] = a * a
+        a = max(abs(z - z0 - v * hz), abs(z - z0 - (v + 1) * hz))
+        az[v] = a * a
+    mask = uint64(0)
+    for vz in range(4):
+        for vy in range(4):
+            s = az[vz] + ay[vy]
+            if s + ax[0] >= r2 and s + ax[3] >= r2 and s + ax[1] >= r2 and s + ax[2] >= r2:
+                continue
+            for vx in range(4):
+                if s + ax[vx] < r2:
+                    mask |= uint64(1) << uint64((vz * 4 + vy) * 4 + vx)
+    return mask
+
+
 @njit(cache=True, nogil=True)
 def _vox_mark(x, y, z, reff, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az):
     """Mark the voxels lying wholly within ``reff`` of (x, y, z); update the open counts
@@ -289,25 +313,7 @@ def _vox_mark(x, y, z, reff, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax
                 old = tiles[t]
                 if old == _ONES:
                     continue
-                if d1 < r2:
-                    mask = _ONES
-                else:
-                    for v in range(4):
-                        a = max(abs(x - x0 - v * hx), abs(x - x0 - (v + 1) * hx))
-                        ax[v] = a * a
-                        a = max(abs(y - y0 - v * hy), abs(y - y0 - (v + 1) * hy))
-                        ay[v] = a * a
-                        a = max(abs(z - z0 - v * hz), abs(z - z0 - (v + 1) * hz))
-                        az[v] = a * a
-                    mask = uint64(0)
-                    for vz in range(4):
-                        for vy in range(4):
-                            s = az[vz] + ay[vy]
-                            if s + ax[0] >= r2 and s + ax[3] >= r2 and s + ax[1] >= r2 and s + ax[2] >= r2:
-                                continue
-                            for vx in range(4):
-                                if s + ax[vx] < r2:
-                                    mask |= uint64(1) << uint64((vz * 4 + vy) * 4 + vx)
+                mask = _ONES if d1 < r2 else _tile_mask(x, y, z, r2, x0, y0, z0, hx, hy, hz, ax, ay, az)
                 new = mask & ~old
                 if new == 0:
                     continue
@@ -617,24 +623,8 @@ def _mark_slab(x, y, z, reff, tiles, tshape, hsize, perx, wz_lo, wz_hi, ax, ay, 
                     continue
                 if d1 < r2:
                     tiles[t] = _ONES
-                    continue
-                for v in range(4):
-                    a = max(abs(x - x0 - v * hx), abs(x - x0 - (v + 1) * hx))
-                    ax[v] = a * a
-                    a = max(abs(y - y0 - v * hy), abs(y - y0 - (v + 1) * hy))
-                    ay[v] = a * a
-                    a = max(abs(z - z0 - v * hz), abs(z - z0 - (v + 1) * hz))
-                    az[v] = a * a
-                mask = uint64(0)
-                for vz in range(4):
-                    for vy in range(4):
-                        s = az[vz] + ay[vy]
-                        if s + ax[0] >= r2 and s + ax[3] >= r2 and s + ax[1] >= r2 and s + ax[2] >= r2:
-                            continue
-                        for vx in range(4):
-                            if s + ax[vx] < r2:
-                                mask |= uint64(1) << uint64((vz * 4 + vy) * 4 + vx)
-                tiles[t] = old | mask
+                else:
+                    tiles[t] = old | _tile_mask(x, y, z, r2, x0, y0, z0, hx, hy, hz, ax, ay, az)
 
 
 @njit(cache=True, nogil=True, parallel=True)
