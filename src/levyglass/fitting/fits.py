@@ -149,6 +149,16 @@ def _as_positive(name, a, allow_zero=False):
     return a
 
 
+def _as_series(L, T, T_err):
+    """Sizes, transmissions and their errors, each positive, of one length."""
+    L = _as_positive("L", L)
+    T = _as_positive("T", T)
+    T_err = _as_positive("T_err", T_err)
+    if not (L.size == T.size == T_err.size):
+        raise ValueError("L, T and T_err must have the same length")
+    return L, T, T_err
+
+
 # ----------------------------------------------------------------------------- core fit
 def fit_power_law(x, y, yerr=None, *, scale_errors=True, cls=FitResult) -> FitResult:
     """Fit ``y = A x^b`` by (weighted) least squares of ``ln y`` against ``ln x``.
@@ -394,11 +404,7 @@ def z_windows(L, T, T_err, width=3, step=1, *, scale_errors=True) -> ZWindows:
     """
     from .._validation import check_int
 
-    L = _as_positive("L", L)
-    T = _as_positive("T", T)
-    T_err = _as_positive("T_err", T_err)
-    if not (L.size == T.size == T_err.size):
-        raise ValueError("L, T and T_err must have the same length")
+    L, T, T_err = _as_series(L, T, T_err)
     width = check_int("width", width, lo=2)
     step = check_int("step", step, lo=1)
     if width > L.size:
@@ -493,11 +499,7 @@ def fit_z_extrapolated(L, T, T_err, *, scale_errors=True) -> ZExtrapolatedFit:
     """
     from scipy.optimize import least_squares
 
-    L = _as_positive("L", L)
-    T = _as_positive("T", T)
-    T_err = _as_positive("T_err", T_err)
-    if not (L.size == T.size == T_err.size):
-        raise ValueError("L, T and T_err must have the same length")
+    L, T, T_err = _as_series(L, T, T_err)
     if np.unique(L).size < 4:
         raise ValueError(f"a fit with an extrapolation length needs at least 4 distinct sizes, "
                          f"got {np.unique(L).size}")
