@@ -329,3 +329,14 @@ def test_larger_packing_no_overlaps_kdtree():
     p = pack(1.0, 10.0, dim=3, rs=6.0, aspect=2.0, seed=3)
     c, r, lengths, periodic = _check_packing(p)
     assert _pairs_kdtree(c, r, lengths, periodic) == []
+
+
+
+def test_the_voxel_budget_keeps_tile_ids_within_uint32():
+    # the open-voxel list holds a voxel's tile as uint32: the bitmap's memory cap widens the
+    # voxels of any box before its tiles could reach 2**32
+    from levyglass.geometry.budget import VOXEL_BYTES, voxel_tiles
+
+    for lengths in ((100.0, 100.0, 100.0), (600.0, 1200.0, 1200.0), (6e4, 1.2e5, 1.2e5)):
+        nt = math.prod(voxel_tiles(lengths, 0.01))
+        assert 8 * nt <= 1.01 * VOXEL_BYTES and nt < 2 ** 32, (lengths, nt)

@@ -180,8 +180,8 @@ SPHERE_GRID_BYTES = 2_000_000_000
 VOXEL = 0.35
 #: Memory the voxel bitmap may take (one bit a voxel).
 VOXEL_BYTES = 2_500_000_000
-#: Memory the list of open voxels may take (8 bytes a voxel): the 3D kernel draws from it
-#: once the open voxels are fewer than it holds.
+#: Memory the list of open voxels may take (5 bytes a voxel: its tile and its bit): the 3D
+#: kernel draws from it once the open voxels are fewer than it holds.
 VOXEL_LIST_BYTES = 1_000_000_000
 #: Peak bytes per radius of eq. (1) in 3D: the radii (8), the kernel's x, y, z, r (32), the
 #: result's centres and radii (32), the grid's list entries (48, grown if need be) and
@@ -207,5 +207,5 @@ def pack_bytes_3d(n_radii: float, lengths) -> float:
     tile, with its counts) and the list of open voxels."""
     cells = float(math.prod(sphere_grid_shape(lengths, SPHERE_CELL)))
     tiles = float(math.prod(voxel_tiles(lengths, VOXEL)))
-    vlist = min(64.0 * tiles * 8.0 * 0.02, VOXEL_LIST_BYTES)
+    vlist = min(64.0 * tiles * 5.0 * 0.02, VOXEL_LIST_BYTES)
     return BYTES_PER_RADIUS_3D * float(n_radii) + 8.0 * cells + 10.1 * tiles + vlist

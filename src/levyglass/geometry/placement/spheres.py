@@ -439,8 +439,8 @@ def _test_batch(nb, buf, ok, tcount, r, P, head, cover, ent, shape, size, length
 
 @njit(cache=True, nogil=True)
 def _counted_trials(r, attempts, state, P, head, cover, ent, shape, size, lengths,
-                    perx, tests, tiles, blk, fen, layer, vs, tshape, hsize, nbits, drawn, alist,
-                    la, buf, sbuf, ok, tcount, threads):
+                    perx, tests, tiles, blk, fen, layer, vs, tshape, hsize, nbits, drawn, atile,
+                    abit, la, buf, sbuf, ok, tcount, threads):
     """The paper's rule for one sphere with the trials outside the open voxels S counted,
     not drawn (module docstring): same law of trials used and position as
     :func:`_literal_trials`.  Returns (x, y, z, trials used), x = -1 if none was free.
@@ -490,12 +490,12 @@ def _counted_trials(r, attempts, state, P, head, cover, ent, shape, size, length
                     # a uniform entry of the open-voxel list, drawn again while it is stale
                     # (marked since the list was made): uniform over the open voxels
                     while True:
-                        v = alist[min(int(bits_to_double(u) * la[0]), la[0] - 1)]
-                        if not (tiles[v >> 6] >> uint64(v & 63)) & uint64(1):
+                        e = min(int(bits_to_double(u) * la[0]), la[0] - 1)
+                        t = np.int64(atile[e])
+                        bit = np.int64(abit[e])
+                        if not (tiles[t] >> uint64(bit)) & uint64(1):
                             break
                         u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-                    t = np.int64(v >> 6)
-                    bit = np.int64(v & 63)
                 else:
                     tf, bf = _vox_draw(bits_to_double(u), tiles, blk, fen, vs, nbits)
                     t = np.int64(tf)
@@ -553,26 +553,30 @@ def _counted_trials(r, attempts, state, P, head, cover, ent, shape, size, length
 
 
 @njit(cache=True, nogil=True)
-def _list_fill(tiles, alist, la):
-    """The open-voxel list (voxel = 64 tile + bit) from the bitmap: every open voxel once."""
+def _list_fill(tiles, atile, abit, la):
+    """The open-voxel list (tile, bit in the tile: 5 bytes a voxel) from the bitmap: every
+    open voxel once."""
     na = 0
     for t in range(tiles.shape[0]):
         w = ~tiles[t]
         while w != 0:
-            alist[na] = 64 * t + _popcount((w & (~w + uint64(1))) - uint64(1))
+            atile[na] = t
+            abit[na] = _popcount((w & (~w + uint64(1))) - uint64(1))
             na += 1
             w &= w - uint64(1)
     la[0] = na
 
 
 @njit(cache=True, nogil=True)
-def _list_compact(tiles, alist, la):
+def _list_compact(tiles, atile, abit, la):
     """Drop the stale entries (voxels marked since) of the open-voxel list."""
     j = 0
     for i in range(la[0]):
-        v = alist[i]
-        if not (tiles[v >> 6] >> uint64(v & 63)) & uint64(1):
-            alist[j] = v
+        t = atile[i]
+        b = abit[i]
+        if not (tiles[t] >> uint64(b)) & uint64(1):
+            atile[j] = t
+            abit[j] = b
             j += 1
     la[0] = j
 
@@ -684,7 +688,7 @@ def _rebuild_threads(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, 
 
 @njit(cache=True, nogil=True)
 def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
-                   attempts, literal, state, tiles, blk, fen, layer, tshape, hsize, alist, list_from,
+                   attempts, literal, state, tiles, blk, fen, layer, tshape, hsize, atile, abit, list_from,
                    stats, nch, threads):
     """Place the spheres of radii ``rad`` (descending) after the ``nfix`` fixed ones already
     in ``P``; returns (number of spheres in the box, the grid's entries array)."""
@@ -724,11 +728,11 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
             stats[_REBUILDS] += 1
             la[0] = 0
         if not literal:
-            if la[0] == 0 and vs[0] <= alist.shape[0] and vs[0] <= list_from * 64.0 * tiles.shape[0]:
-                _list_fill(tiles, alist, la)
+            if la[0] == 0 and vs[0] <= atile.shape[0] and vs[0] <= list_from * 64.0 * tiles.shape[0]:
+                _list_fill(tiles, atile, abit, la)
                 stats[_LISTS] += 1
             elif la[0] > 0 and 2 * vs[0] < la[0]:
-                _list_compact(tiles, alist, la)
+                _list_compact(tiles, atile, abit, la)
                 stats[_LISTS] += 1
         if literal or (not perx and lx - 2.0 * r < tile_x):
             px, py, pz, a = _literal_trials(r, attempts, state, P, head, cover, ent,
@@ -738,7 +742,7 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
         else:
             px, py, pz, a = _counted_trials(r, attempts, state, P, head, cover, ent,
                                             shape, size, lengths, perx, tests, tiles, blk, fen,
-                                            layer, vs, tshape, hsize, nbits, drawn, alist, la,
+                                            layer, vs, tshape, hsize, nbits, drawn, atile, abit, la,
                                             buf, sbuf, ok, tcount, threads)
         stats[_TRIALS] += a
         if px < 0.0:
@@ -836,7 +840,7 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
     else:
         tshape = voxel_tiles((lx, ly, lz), VOXEL if voxel is None else float(voxel))
     hsize = (lx / (4 * tshape[0]), ly / (4 * tshape[1]), lz / (4 * tshape[2]))
-    nt = math.prod(tshape)
+    nt = math.prod(tshape)  # < 2**32 (VOXEL_BYTES): the open-voxel list keeps tiles as uint32
     tiles = np.zeros(nt, dtype=np.uint64)
     nb = (nt + (1 << BLOCK_SHIFT) - 1) >> BLOCK_SHIFT
     blk = np.zeros(nb, dtype=np.int64)
@@ -846,10 +850,11 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
     stats = np.zeros(len(SPHERE_STATS) + 1, dtype=np.int64)
     # the open-voxel list, used once the open voxels are few enough (pages never written
     # take no memory)
-    cap = min(64 * nt, int(VOXEL_LIST_BYTES // 8), int(list_from * 64 * nt) + 1)
-    alist = np.empty(1 if literal else cap, dtype=np.int64)
+    cap = min(64 * nt, int(VOXEL_LIST_BYTES // 5), int(list_from * 64 * nt) + 1)
+    atile = np.empty(1 if literal else cap, dtype=np.uint32)
+    abit = np.empty(1 if literal else cap, dtype=np.uint8)
     args = (rad, fx.shape[0], P, head, cover, ent, shape, size, (lx, ly, lz), perx, int(attempts),
-            bool(literal), state, tiles, blk, fen, layer, tshape, hsize, alist, float(list_from),
+            bool(literal), state, tiles, blk, fen, layer, tshape, hsize, atile, abit, float(list_from),
             stats, _chunks(numba.get_num_threads()), numba.get_num_threads())
     t0 = time.perf_counter()
     if progress or report is not None:
