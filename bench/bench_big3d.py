@@ -33,6 +33,9 @@ def main():
         print(f"packed: {st.get('placed')} placed, {st.get('skipped')} skipped, f = {p.filling_fraction:.5f}; "
               f"wall {time.time() - t:.1f} s, CPU {time.process_time() - c:.1f} s, peak RSS {_rss():.2f} GB",
               flush=True)
+        print("kernel: " + ", ".join(f"{k} {st.get(k)}" for k in
+                                     ("n_radii", "trials", "drawn", "tests", "rebuilds", "lists", "seconds")),
+              flush=True)
         p.save(a.file)
     t = time.time()
     p = lg.load_packing(a.file)

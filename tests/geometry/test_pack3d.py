@@ -118,6 +118,11 @@ def test_same_seed_same_packing_on_one_or_two_threads():
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     a, b = runs
     assert np.array_equal(a.centers, b.centers) and np.array_equal(a.r, b.r)
+    # the counters too: on two threads spheres try in pairs, and only the trials of the
+    # results kept are counted
+    keys = ("placed", "skipped", "trials", "drawn", "tests", "rebuilds", "lists")
+    assert {k: a.stats[k] for k in keys} == {k: b.stats[k] for k in keys}
+    assert a.stats["skipped"] > 0.3 * a.stats["placed"]  # pairs kept and thrown away
     c = pack(1.0, 4.0, dim=3, rs=4.0, aspect=1.0, boundary="periodic", seed=12, attempts=500)
     assert not np.array_equal(a.centers[:5], c.centers[:5])
 

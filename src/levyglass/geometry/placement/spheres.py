@@ -21,7 +21,7 @@ default (sure failures counted, not drawn)
     changes when a sphere is placed), every trial outside S is a sure failure, and trials
     are independent and uniform over D: so the number of trials a sphere uses, whether it
     is skipped, and where it lands (uniform over where it fits) have exactly the law of the
-    literal rule; only the random stream is spent differently.  ``r_mark`` follows the
+    literal rule; only the random streams are spent differently.  ``r_mark`` follows the
     radii down a ladder (:data:`LADDER`, from at most :data:`MARK_CAP`; the bitmap is
     rebuilt from the placed spheres when the radius falls below it), so that S stays tight
     for the larger radii too.
@@ -35,9 +35,15 @@ sphere in the cells its boundary sphere may cross (O(r^2) of them) and records i
 sphere j that overlaps a new one of centre p either contains p (then p's cell is covered
 or lists j) or has its boundary cross the new sphere's boundary (then a cell that the new
 boundary crosses lists j): the test visits p's cell and the cells the new boundary may
-cross.  The sphere loop is serial (one stream a packing); the bitmap rebuilds run on every
-thread, each marking the tiles of its own z layers, which gives the same bits and counts:
-a seed fixes the packing whatever the number of threads.
+cross.
+
+Threads.  Sphere k draws its trials in S from a stream of its own (SplitMix64 from one
+key of the packing's stream and k).  A skipped sphere changes nothing, so on two or more
+threads spheres k and k + 1 try side by side against the same packing: when k is
+skipped, k + 1's result is the one it would have had after k; when k is placed, k + 1 is
+thrown away (and stops early) and tried again after it.  The bitmap rebuilds run on every
+thread, each marking the tiles of its own z layers, which gives the same bits and counts.
+So a seed fixes the packing, and its counters, whatever the number of threads.
 """
 
 from __future__ import annotations
@@ -65,7 +71,7 @@ _PROGRESS = len(SPHERE_STATS)
 
 #: The marking radius r_mark steps down to r_min + LADDER (r - r_min) when the radius r
 #: falls below it (and to r_min once r - r_min < :data:`LADDER_FLOOR`).
-LADDER = 0.6
+LADDER = 0.7
 LADDER_FLOOR = 0.1
 #: ... and is never above MARK_CAP: the large spheres, which find room at once, are not
 #: worth rebuilding the bitmap for (nor marking their inflated balls (r_j + r)^3 wide).
@@ -75,9 +81,6 @@ MARK_CAP = 10.0
 BLOCK_SHIFT = 3
 #: Below this open fraction of the voxels, the open voxels are drawn from a list of them.
 LIST_FROM = 0.02
-#: The trials in S of one sphere are drawn and tested in batches of 1, 2, 4, ... up to
-#: BATCH (a batch's tests on every thread).
-BATCH = 64
 #: Margins of the cell and voxel classifications (units of r_min), far above rounding.
 _EPS = 1e-7
 
@@ -426,30 +429,35 @@ def _literal_trials(r, attempts, state, P, head, cover, ent, shape, size, length
     return -1.0, 0.0, 0.0, attempts
 
 
-@njit(cache=True, nogil=True, parallel=True)
-def _test_batch(nb, buf, ok, tcount, r, P, head, cover, ent, shape, size, lengths, perx):
-    """The overlap tests of the batch's ``nb`` candidates (``buf[i, :3]``), on every thread:
-    ``ok[i]`` whether candidate i is free, ``tcount[i]`` the pair tests it took."""
-    for i in prange(nb):
-        tc = tcount[i: i + 1]
-        tc[0] = 0
-        ok[i] = _overlap(buf[i, 0], buf[i, 1], buf[i, 2], r, P, head, cover, ent, shape, size, lengths,
-                         perx, tc) == -1
+@njit(cache=True, nogil=True, inline="always")
+def _splitmix(x):
+    """SplitMix64's output function (Steele, Lea and Flood 2014) of a 64-bit counter."""
+    z = (x ^ (x >> uint64(30))) * uint64(0xBF58476D1CE4E5B9)
+    z = (z ^ (z >> uint64(27))) * uint64(0x94D049BB133111EB)
+    return z ^ (z >> uint64(31))
+
+
+@njit(cache=True, nogil=True)
+def _sphere_state(key, k, st):
+    """The xoshiro256** state of sphere k's trials (``st``, 4 words): SplitMix64 from the
+    packing's ``key``, 4 words a sphere."""
+    g = uint64(0x9E3779B97F4A7C15)
+    x = key + uint64(4) * uint64(k) * g
+    st[0] = _splitmix(x + g)
+    st[1] = _splitmix(x + uint64(2) * g)
+    st[2] = _splitmix(x + uint64(3) * g)
+    st[3] = _splitmix(x + uint64(4) * g)
 
 
 @njit(cache=True, nogil=True)
 def _counted_trials(r, attempts, state, P, head, cover, ent, shape, size, lengths,
                     perx, tests, tiles, blk, fen, layer, vs, tshape, hsize, nbits, drawn, atile,
-                    abit, la, buf, sbuf, ok, tcount, threads):
+                    abit, la, stop):
     """The paper's rule for one sphere with the trials outside the open voxels S counted,
     not drawn (module docstring): same law of trials used and position as
-    :func:`_literal_trials`.  Returns (x, y, z, trials used), x = -1 if none was free.
-
-    The trials in S are drawn in batches (1, 2, 4, ... up to ``buf``'s rows) and a batch's
-    overlap tests run on every thread (``threads > 1``); the first free candidate in the
-    order drawn is kept and the stream goes back to where it stood after drawing it
-    (``sbuf``), and the counters count up to it: the result, stream and counters are those
-    of drawing and testing one trial after the other."""
+    :func:`_literal_trials`.  Returns (x, y, z, trials used), x = -1 if none was free;
+    x = -2 if ``stop[0]`` was raised meanwhile (another thread placed the sphere before
+    this one: the result would be thrown away)."""
     lx, ly, lz = lengths
     ntx, nty, ntz = tshape
     hx, hy, hz = hsize
@@ -468,88 +476,84 @@ def _counted_trials(r, attempts, state, P, head, cover, ent, shape, size, length
     lq = math.log1p(-q) if q < 1.0 else -math.inf
     s0, s1, s2, s3 = state[0], state[1], state[2], state[3]
     a = 0
-    bmax = buf.shape[0]
-    b = 1
-    done = False
-    while not done:
-        nb = 0
-        while nb < b:
-            # trials in marked voxels (sure failures) before the next one in S
-            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-            if q < 1.0:
-                g = math.log(1.0 - bits_to_double(u)) / lq
-                if g >= attempts - a:
-                    done = True
-                    break
-                a += int(g)
-            a += 1
-            # that trial: uniform over S ∩ D (drawn again, the same trial, while outside D)
-            while True:
-                u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-                if la[0] > 0:
-                    # a uniform entry of the open-voxel list, drawn again while it is stale
-                    # (marked since the list was made): uniform over the open voxels
-                    while True:
-                        e = min(int(bits_to_double(u) * la[0]), la[0] - 1)
-                        t = np.int64(atile[e])
-                        bit = np.int64(abit[e])
-                        if not (tiles[t] >> uint64(bit)) & uint64(1):
-                            break
-                        u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-                else:
-                    tf, bf = _vox_draw(bits_to_double(u), tiles, blk, fen, vs, nbits)
-                    t = np.int64(tf)
-                    bit = np.int64(bf)
-                tx = t % ntx
-                ty = (t // ntx) % nty
-                tz = t // (ntx * nty)
-                u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-                px = (4 * tx + (bit & 3) + bits_to_double(u)) * hx
-                u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-                py = (4 * ty + ((bit >> 2) & 3) + bits_to_double(u)) * hy
-                u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
-                pz = (4 * tz + (bit >> 4) + bits_to_double(u)) * hz
-                if px >= off and px <= hi:
-                    break
-            if px >= lx:
-                px -= lx
-            if py >= ly:
-                py -= ly
-            if pz >= lz:
-                pz -= lz
-            buf[nb, 0] = px
-            buf[nb, 1] = py
-            buf[nb, 2] = pz
-            buf[nb, 3] = a
-            sbuf[nb, 0] = s0
-            sbuf[nb, 1] = s1
-            sbuf[nb, 2] = s2
-            sbuf[nb, 3] = s3
-            nb += 1
-            if a >= attempts:
-                done = True
+    while True:
+        # trials in marked voxels (sure failures) before the next one in S
+        u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+        if q < 1.0:
+            g = math.log(1.0 - bits_to_double(u)) / lq
+            if g >= attempts - a:
                 break
-        if nb == 0:
+            a += int(g)
+        a += 1
+        # that trial: uniform over S ∩ D (drawn again, the same trial, while outside D)
+        while True:
+            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+            if la[0] > 0:
+                # a uniform entry of the open-voxel list, drawn again while it is stale
+                # (marked since the list was made): uniform over the open voxels
+                while True:
+                    e = min(int(bits_to_double(u) * la[0]), la[0] - 1)
+                    t = np.int64(atile[e])
+                    bit = np.int64(abit[e])
+                    if not (tiles[t] >> uint64(bit)) & uint64(1):
+                        break
+                    u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+            else:
+                tf, bf = _vox_draw(bits_to_double(u), tiles, blk, fen, vs, nbits)
+                t = np.int64(tf)
+                bit = np.int64(bf)
+            tx = t % ntx
+            ty = (t // ntx) % nty
+            tz = t // (ntx * nty)
+            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+            px = (4 * tx + (bit & 3) + bits_to_double(u)) * hx
+            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+            py = (4 * ty + ((bit >> 2) & 3) + bits_to_double(u)) * hy
+            u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
+            pz = (4 * tz + (bit >> 4) + bits_to_double(u)) * hz
+            if px >= off and px <= hi:
+                break
+        if px >= lx:
+            px -= lx
+        if py >= ly:
+            py -= ly
+        if pz >= lz:
+            pz -= lz
+        drawn[0] += 1
+        if _overlap(px, py, pz, r, P, head, cover, ent, shape, size, lengths, perx, tests) == -1:
+            store_state(state, s0, s1, s2, s3)
+            return px, py, pz, a
+        if a >= attempts:
             break
-        if threads > 1 and nb >= 4:
-            _test_batch(nb, buf, ok, tcount, r, P, head, cover, ent, shape, size, lengths, perx)
-            for i in range(nb):
-                tests[0] += tcount[i]
-                if ok[i]:
-                    drawn[0] += i + 1
-                    store_state(state, sbuf[i, 0], sbuf[i, 1], sbuf[i, 2], sbuf[i, 3])
-                    return buf[i, 0], buf[i, 1], buf[i, 2], int(buf[i, 3])
-            drawn[0] += nb
-        else:
-            for i in range(nb):
-                drawn[0] += 1
-                if _overlap(buf[i, 0], buf[i, 1], buf[i, 2], r, P, head, cover, ent, shape, size,
-                            lengths, perx, tests) == -1:
-                    store_state(state, sbuf[i, 0], sbuf[i, 1], sbuf[i, 2], sbuf[i, 3])
-                    return buf[i, 0], buf[i, 1], buf[i, 2], int(buf[i, 3])
-        b = min(2 * b, bmax)
+        if stop[0] != 0:
+            return -2.0, 0.0, 0.0, a
     store_state(state, s0, s1, s2, s3)
     return -1.0, 0.0, 0.0, attempts
+
+
+@njit(cache=True, nogil=True, parallel=True)
+def _counted_pair(k, rad, key, out, cnt, sts, stop, attempts, P, head, cover, ent, shape, size,
+                  lengths, perx, tiles, blk, fen, layer, vs, tshape, hsize, nbits, atile, abit, la):
+    """Spheres k and k + 1 against the same packing, one a thread: row i of ``out`` is
+    (x, y, z, trials used) of sphere k + i, row i of ``cnt`` its (pair tests, trials drawn).
+    Sphere k + 1's result stands only if sphere k is skipped; once sphere k is placed,
+    ``stop`` makes k + 1 give up."""
+    stop[0] = 0
+    for i in prange(2):
+        st = sts[i]
+        _sphere_state(key, k + i, st)
+        cnt[i, 0] = 0
+        cnt[i, 1] = 0
+        px, py, pz, a = _counted_trials(rad[k + i], attempts, st, P, head, cover, ent, shape,
+                                        size, lengths, perx, cnt[i, 0:1], tiles, blk, fen, layer,
+                                        vs, tshape, hsize, nbits, cnt[i, 1:2], atile, abit, la,
+                                        stop[i + 1: i + 2] if i == 0 else stop[0:1])
+        out[i, 0] = px
+        out[i, 1] = py
+        out[i, 2] = pz
+        out[i, 3] = a
+        if i == 0 and px >= 0.0:
+            stop[0] = 1
 
 
 @njit(cache=True, nogil=True)
@@ -579,6 +583,19 @@ def _list_compact(tiles, atile, abit, la):
             abit[j] = b
             j += 1
     la[0] = j
+
+
+@njit(cache=True, nogil=True)
+def _list_keep(tiles, atile, abit, la, vs, list_from):
+    """Before a sphere: make the open-voxel list once the open voxels are few enough, or
+    drop its stale entries once they are half of it; returns the lists made or compacted."""
+    if la[0] == 0 and vs[0] <= atile.shape[0] and vs[0] <= list_from * 64.0 * tiles.shape[0]:
+        _list_fill(tiles, atile, abit, la)
+        return 1
+    if la[0] > 0 and 2 * vs[0] < la[0]:
+        _list_compact(tiles, atile, abit, la)
+        return 1
+    return 0
 
 
 # ----------------------------------------------------------------------------- the sphere loop
@@ -706,12 +723,16 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
     ax = np.empty(4)
     ay = np.empty(4)
     az = np.empty(4)
-    # a batch of trials in S: candidates (x, y, z, trials used), the stream after each,
-    # whether each is free and its pair tests
-    buf = np.empty((BATCH, 4))
-    sbuf = np.empty((BATCH, 4), dtype=np.uint64)
-    ok = np.zeros(BATCH, dtype=np.bool_)
-    tcount = np.zeros(BATCH, dtype=np.int64)
+    # two spheres' trials side by side: their streams, results (x, y, z, trials used) and
+    # counts (pair tests, trials drawn); stop[0] raised when the first is placed
+    sts = np.zeros((2, 4), dtype=np.uint64)
+    out = np.zeros((2, 4))
+    cnt = np.zeros((2, 2), dtype=np.int64)
+    stop = np.zeros(2, dtype=np.int64)
+    key = uint64(0)
+    if not literal:
+        key, s0, s1, s2, s3 = xoshiro_step(state[0], state[1], state[2], state[3])
+        store_state(state, s0, s1, s2, s3)
     nbits = 1
     while 2 * nbits <= fen.shape[0] - 1:
         nbits *= 2
@@ -719,7 +740,8 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
     tile_x = 4.0 * hsize[0]
     if not literal:
         _rebuild_threads(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, nch)
-    for k in range(n):
+    k = 0
+    while k < n:
         r = rad[k]
         stats[_PROGRESS] = k
         if not literal and r < rm:
@@ -728,22 +750,38 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
             stats[_REBUILDS] += 1
             la[0] = 0
         if not literal:
-            if la[0] == 0 and vs[0] <= atile.shape[0] and vs[0] <= list_from * 64.0 * tiles.shape[0]:
-                _list_fill(tiles, atile, abit, la)
-                stats[_LISTS] += 1
-            elif la[0] > 0 and 2 * vs[0] < la[0]:
-                _list_compact(tiles, atile, abit, la)
-                stats[_LISTS] += 1
+            stats[_LISTS] += _list_keep(tiles, atile, abit, la, vs, list_from)
+        npair = 1
         if literal or (not perx and lx - 2.0 * r < tile_x):
             px, py, pz, a = _literal_trials(r, attempts, state, P, head, cover, ent,
                                             shape, size, lengths, perx, tests)
             if not literal:
                 drawn[0] += a
+        elif threads > 1 and k + 1 < n and rad[k + 1] >= rm and (perx or lx - 2.0 * rad[k + 1] >= tile_x):
+            # spheres k and k + 1 on two threads; k + 1's result stands if k is skipped
+            _counted_pair(k, rad, key, out, cnt, sts, stop, attempts, P, head, cover, ent, shape,
+                          size, lengths, perx, tiles, blk, fen, layer, vs, tshape, hsize, nbits,
+                          atile, abit, la)
+            px, py, pz, a = out[0, 0], out[0, 1], out[0, 2], int(out[0, 3])
+            tests[0] += cnt[0, 0]
+            drawn[0] += cnt[0, 1]
+            if px < 0.0:
+                stats[_TRIALS] += a
+                stats[_SKIPPED] += 1
+                stats[_LISTS] += _list_keep(tiles, atile, abit, la, vs, list_from)
+                k += 1
+                r = rad[k]
+                stats[_PROGRESS] = k
+                px, py, pz, a = out[1, 0], out[1, 1], out[1, 2], int(out[1, 3])
+                tests[0] += cnt[1, 0]
+                drawn[0] += cnt[1, 1]
         else:
-            px, py, pz, a = _counted_trials(r, attempts, state, P, head, cover, ent,
+            _sphere_state(key, k, sts[0])
+            px, py, pz, a = _counted_trials(r, attempts, sts[0], P, head, cover, ent,
                                             shape, size, lengths, perx, tests, tiles, blk, fen,
                                             layer, vs, tshape, hsize, nbits, drawn, atile, abit, la,
-                                            buf, sbuf, ok, tcount, threads)
+                                            stop[1:2])
+        k += 1
         stats[_TRIALS] += a
         if px < 0.0:
             stats[_SKIPPED] += 1
