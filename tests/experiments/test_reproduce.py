@@ -223,6 +223,35 @@ def test_tiny_reproduction_writes_report(tmp_path):
                 assert {"long_name", "units"} <= set(ds[name].attrs), (f.name, name)
 
 
+def test_a_store_resumes_whatever_other_stores_hold_by_then(tmp_path):
+    """A run's store is keyed by all its tasks, not by those other stores lacked when it
+    began: here the store of [tab:alpha_exp_2_4_6, ext:pinning] is made first, a store of
+    tab:alpha_exp_2_4_6 alone appears beside it, and a rerun of the pair reads both (before
+    this was refused as a store of another configuration)."""
+    import shutil
+
+    from levyglass.experiments.reproduce import reproduce
+
+    out = tmp_path / "rep"
+    kw = dict(out=out, n_workers=1, progress=False, alpha=[0.8], r_max=(8, 11, 16))
+    reproduce("quick", only=["tab:alpha_exp_2_4_6"], **kw)
+    (single,) = list((out / "store").iterdir())
+    shutil.move(single, tmp_path / single.name)
+    reproduce("quick", only=["tab:alpha_exp_2_4_6", "ext:pinning"], **kw)
+    (pair,) = list((out / "store").iterdir())
+    # the pair's run is stopped before one of the tasks only it holds is written
+    held = {f.name for f in (tmp_path / single.name / "tasks").glob("*.nc")}
+    last = sorted(f for f in (pair / "tasks").glob("*.nc") if f.name not in held)[-1]
+    for f in (pair / "tasks").glob(last.name + "*"):
+        f.unlink()
+    shutil.move(tmp_path / single.name, out / "store" / single.name)
+    res = reproduce("quick", only=["tab:alpha_exp_2_4_6", "ext:pinning"], **kw)
+    assert sorted(d.name for d in (out / "store").iterdir()) == sorted([single.name, pair.name])
+    n = len(list((pair / "tasks").glob("*.nc")))
+    assert n == 24 and last.is_file()  # 8 readings x 3 sizes: the lost one written again
+    assert "1 tasks run, 23 read from the stores of earlier runs" in res.report.read_text()
+
+
 def test_a_new_preset_reads_the_tasks_earlier_stores_hold(tmp_path):
     """Adding a preset runs only its new tasks: the others are read from the store of the
     earlier run (same root seed); here ext:pinning adds its readings (trials, coverage) to

@@ -331,7 +331,7 @@ def _run_one(kind, key, params, seed, stamp, fn):
 
 def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=None, scheduler=None,
               n_workers=None, progress: bool = True, worker_timeout: float = WORKER_TIMEOUT,
-              locality: bool = True, security=None) -> Store:
+              locality: bool = True, security=None, skip=()) -> Store:
     """Run the tasks not yet done in the store ``out_dir`` and return the store.
 
     Parameters
@@ -364,6 +364,9 @@ def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=N
     locality : bool
         Prefer one worker for all tasks on the same packing (loosely; see
         :func:`_preferred_workers`), so that it is built once rather than once per worker.
+    skip : collection of str
+        Keys of tasks not to run here (other stores hold them).  The store is still keyed
+        by the whole task list, so a rerun resumes it whatever the other stores hold.
 
     Returns
     -------
@@ -388,7 +391,8 @@ def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=N
         raise ValueError(f"task key {dup} occurs more than once")
     from .cost import check_work
 
-    check_work(tasks)
+    skip = frozenset(skip)
+    check_work([t for t in tasks if t.key not in skip])
     if scheduler is not None:
         _check_address(scheduler)
         if security is None and scheduler.startswith("tls://"):
@@ -411,12 +415,12 @@ def run_sweep(tasks, out_dir, config: dict | None = None, *, seed=None, client=N
     with store.lock():
         return _run(store, tasks, seed, client=client, scheduler=scheduler, n_workers=n_workers,
                     progress=progress, worker_timeout=worker_timeout, locality=locality,
-                    security=security)
+                    security=security, skip=skip)
 
 
 def _run(store, tasks, seed, *, client, scheduler, n_workers, progress, worker_timeout, locality,
-         security=None):
-    done = store.done_keys()
+         security=None, skip=frozenset()):
+    done = store.done_keys() | skip
     todo = [t for t in tasks if t.key not in done]
     log.info("%d of %d tasks done, %d to run (root seed %d)", len(tasks) - len(todo), len(tasks), len(todo), seed)
     if not todo:

@@ -126,8 +126,11 @@ def reproduce(scale="quick", *, only=None, out="results", seed=None, client=None
     n_stored = len(own | held)
     if held:
         log.info("%d tasks read from %s", len(held), ", ".join(str(st.path) for st in earlier))
-    store = run_sweep(todo, store_dir, cfg, seed=seed, client=client, scheduler=scheduler,
-                      n_workers=n_workers, progress=progress, security=security) if todo else None
+    # the store is keyed by the whole task list (what earlier stores hold is skipped), so
+    # that a rerun resumes it whatever the other stores hold by then
+    store = run_sweep(tasks, store_dir, cfg, seed=seed, client=client, scheduler=scheduler,
+                      n_workers=n_workers, progress=progress, security=security,
+                      skip=held) if todo else None
     res = Results([st for st in (store, *earlier) if st is not None], sc)
     sections = []
     for pid in ids:
