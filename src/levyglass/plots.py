@@ -502,16 +502,21 @@ def plot_z_alpha(alpha, z, z_err=None, ax=None, alpha_eff=None, label=None, theo
     return ax
 
 
-def draw_curves(ax, xs, ys, yerrs=None, labels=None, fmt=".-", loglog=True, **kw):
+def draw_curves(ax, xs, ys, yerrs=None, labels=None, fmt=".-", loglog=True, max_rel_err=None,
+                **kw):
     """Curves with their 1-sigma errors as shaded bands, where an error is at most half its
     value (on log axes a band reaching towards zero says nothing and swamps the scale).
-    ``kw`` go to ``plot``."""
+    ``max_rel_err``: points whose error exceeds that fraction of their value are not drawn
+    (histogram bins of a few counts, whose lines would zigzag).  ``kw`` go to ``plot``."""
     yerrs = [None] * len(xs) if yerrs is None else yerrs
     labels = [None] * len(xs) if labels is None else labels
     for x, y, e, lab in zip(xs, ys, yerrs, labels):
         x = np.asarray(x, float)
         y = np.asarray(y, float)
         m = (y > 0) & np.isfinite(y) if loglog else np.isfinite(y)
+        if max_rel_err is not None and e is not None:
+            ea = np.asarray(e, float)
+            m &= np.isfinite(ea) & (ea <= max_rel_err * np.abs(y))
         (line,) = ax.plot(x[m], y[m], fmt, label=lab, **kw)
         if e is not None:
             e = np.asarray(e, float)[m]
