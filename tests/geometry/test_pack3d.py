@@ -336,7 +336,6 @@ def test_larger_packing_no_overlaps_kdtree():
     assert _pairs_kdtree(c, r, lengths, periodic) == []
 
 
-
 def test_the_voxel_budget_keeps_tile_ids_within_uint32():
     # the open-voxel list holds a voxel's tile as uint32: the bitmap's memory cap widens the
     # voxels of any box before its tiles could reach 2**32

@@ -311,19 +311,12 @@ def test_plot_packing_turns_and_takes_a_size(tmp_path, capsys):
 def test_draw_curves_leaves_out_the_points_too_noisy_to_draw():
     # bins of a few counts (error above half the value) are left out when asked, so that
     # the line does not zigzag between them; the others are drawn as they are
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from levyglass.plots import draw_curves
-
     x = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
     y = np.array([1.0, 0.5, 0.0, 0.2, 0.1])
     e = np.array([0.1, 0.2, 0.0, 0.05, 0.2])
     fig, ax = plt.subplots()
-    draw_curves(ax, [x], [y], [e], ["all"])
-    draw_curves(ax, [x], [y], [e], ["clean"], max_rel_err=0.5)
+    plots.draw_curves(ax, [x], [y], [e], ["all"])
+    plots.draw_curves(ax, [x], [y], [e], ["clean"], max_rel_err=0.5)
     a, b = ax.get_lines()
     assert list(a.get_xdata()) == [1.0, 2.0, 4.0, 5.0]  # only the zero left out (log axes)
     assert list(b.get_xdata()) == [1.0, 2.0, 4.0] and list(b.get_ydata()) == [1.0, 0.5, 0.2]

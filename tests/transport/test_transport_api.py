@@ -180,10 +180,11 @@ def test_walks_without_a_mean_free_path_merge():
     assert math.isnan(a.mfp) and math.isnan(b.mfp)
     m = a.merge(b)
     assert m.n_rays == 700 and m.transmitted == a.transmitted + b.transmitted
-    c = lg.annealed(20.0, 300, StepLaw.exponential(1.0), seed=3)
-    if not math.isnan(c.mfp):
-        with pytest.raises(ValueError, match="mfp"):
-            a.merge(c)
+    import dataclasses
+
+    c = dataclasses.replace(b, mfp=1.0)  # the same walk, said to have a mean free path
+    with pytest.raises(ValueError, match="mfp"):
+        a.merge(c)
 
 
 def test_merge_across_packing_samples_but_not_configurations():

@@ -751,7 +751,6 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
             la[0] = 0
         if not literal:
             stats[_LISTS] += _list_keep(tiles, atile, abit, la, vs, list_from)
-        npair = 1
         if literal or (not perx and lx - 2.0 * r < tile_x):
             px, py, pz, a = _literal_trials(r, attempts, state, P, head, cover, ent,
                                             shape, size, lengths, perx, tests)

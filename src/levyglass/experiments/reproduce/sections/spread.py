@@ -101,11 +101,11 @@ def _prt_panel(sec, res, scale, ss, ax, alpha=None, tag="", ax_best=None):
     if ax_best is not None and cf is not None:
         panels.append((ax_best, collapse_prt(spr.r_edges, p_rt, times, cf.z, counts=True), cf.z, cf.z_err,
                        "minimising the collapse"))
+    import matplotlib
+
     for a, cc, zz, ee, how in panels:
         # one colour a time, in order (more times than the default cycle has colours); bins
         # of fewer than about four walkers (error above half the value) not drawn
-        import matplotlib
-
         a.set_prop_cycle(color=matplotlib.colormaps["viridis"](np.linspace(0.0, 0.92, len(cc.xs))))
         draw_curves(a, cc.xs, cc.ys, cc.yerrs, cc.labels, fmt="-", lw=0.7, max_rel_err=0.5)
         a.set(xscale="log", yscale="log", xlabel="r / t^(1/z)  (r, t in units of r_min)",
