@@ -336,11 +336,24 @@ def test_larger_packing_no_overlaps_kdtree():
     assert _pairs_kdtree(c, r, lengths, periodic) == []
 
 
-def test_the_voxel_budget_keeps_tile_ids_within_uint32():
-    # the open-voxel list holds a voxel's tile as uint32: the bitmap's memory cap widens the
-    # voxels of any box before its tiles could reach 2**32
+def test_the_voxel_budget_keeps_voxel_ids_within_the_list_entries():
+    # an open-voxel list entry holds a voxel as 64 * tile + bit in 5 bytes: the bitmap's
+    # memory cap widens the voxels of any box before its tiles could reach 2**32 (2**34 fit)
     from levyglass.geometry.budget import VOXEL_BYTES, voxel_tiles
 
     for lengths in ((100.0, 100.0, 100.0), (600.0, 1200.0, 1200.0), (6e4, 1.2e5, 1.2e5)):
         nt = math.prod(voxel_tiles(lengths, 0.01))
         assert 8 * nt <= 1.01 * VOXEL_BYTES and nt < 2 ** 32, (lengths, nt)
+
+
+def test_an_open_voxel_list_entry_keeps_every_voxel_id_of_five_bytes():
+    # the 5-byte entries against the values they hold, at the edges of each byte
+    from levyglass.geometry.placement.spheres import _ent_get, _ent_put
+
+    vals = np.array([0, 1, 63, 64, 255, 256, 2 ** 32 - 1, 2 ** 32, 64 * (2 ** 32 - 1) + 63,
+                     2 ** 40 - 1], dtype=np.int64)
+    buf = np.zeros(5 * vals.size + 5, dtype=np.uint8)
+    for e, v in enumerate(vals):
+        _ent_put(buf, e, v)
+    assert [_ent_get(buf, e) for e in range(vals.size)] == list(vals)
+    assert buf[-5:].tolist() == [0] * 5

@@ -110,8 +110,9 @@ def _box_dist2(px, py, pz, x0, y0, z0, sx, sy, sz):
 
 # ----------------------------------------------------------------------------- overlap grid
 @njit(cache=True, nogil=True)
-def _grid_add(j, P, head, cover, ent, nent, shape, size, perx):
-    """List sphere j in the cells its boundary may cross, and as ``cover`` of the cells it
+def _grid_add(j, P, hc, ent, nent, shape, size, perx):
+    """List sphere j in the cells its boundary may cross (``hc[c, 0]``: the head of cell c's
+    chain in ``ent``, pairs (sphere, next)), and as the cover (``hc[c, 1]``) of the cells it
     contains wholly (when they have none); returns (ent, nent), ``ent`` grown if need be."""
     nx, ny, nz = shape
     cx, cy, cz = size
@@ -137,16 +138,16 @@ def _grid_add(j, P, head, cover, ent, nent, shape, size, perx):
                     continue
                 c = (wz * ny + wy) * nx + (ix % nx)
                 if d1 < rm2:
-                    if cover[c] < 0:
-                        cover[c] = j
+                    if hc[c, 1] < 0:
+                        hc[c, 1] = j
                     continue
                 if 2 * nent + 2 > ent.shape[0]:
                     grown = np.empty(2 * ent.shape[0], dtype=np.int32)
                     grown[: ent.shape[0]] = ent
                     ent = grown
                 ent[2 * nent] = j
-                ent[2 * nent + 1] = head[c]
-                head[c] = nent
+                ent[2 * nent + 1] = hc[c, 0]
+                hc[c, 0] = nent
                 nent += 1
     return ent, nent
 
@@ -167,14 +168,14 @@ def _pair(j, px, py, pz, r, P, lengths, perx):
 
 
 @njit(cache=True, nogil=True)
-def _cell_hit(c, px, py, pz, r, P, head, cover, ent, lengths, perx, tests):
+def _cell_hit(c, px, py, pz, r, P, hc, ent, lengths, perx, tests):
     """A sphere of cell c (its cover, then its list) overlapping (p, r), or -1."""
-    j = cover[c]
+    j = hc[c, 1]
     if j >= 0:
         tests[0] += 1
         if _pair(j, px, py, pz, r, P, lengths, perx):
             return j
-    e = head[c]
+    e = hc[c, 0]
     while e >= 0:
         j = ent[2 * e]
         tests[0] += 1
@@ -185,7 +186,7 @@ def _cell_hit(c, px, py, pz, r, P, head, cover, ent, lengths, perx, tests):
 
 
 @njit(cache=True, nogil=True)
-def _overlap(px, py, pz, r, P, head, cover, ent, shape, size, lengths, perx, tests):
+def _overlap(px, py, pz, r, P, hc, ent, shape, size, lengths, perx, tests):
     """A placed sphere overlapping the sphere of centre p and radius r (not smaller than
     any placed one), or -1: p's cell, then the cells the boundary of (p, r) may cross."""
     nx, ny, nz = shape
@@ -194,7 +195,7 @@ def _overlap(px, py, pz, r, P, head, cover, ent, shape, size, lengths, perx, tes
     iy = min(int(py / cy), ny - 1)
     iz = min(int(pz / cz), nz - 1)
     c0 = (iz * ny + iy) * nx + ix
-    j = _cell_hit(c0, px, py, pz, r, P, head, cover, ent, lengths, perx, tests)
+    j = _cell_hit(c0, px, py, pz, r, P, hc, ent, lengths, perx, tests)
     if j >= 0:
         return j
     # the boundary of (p, r) crosses, in the column of cells (ky, kz), the cells whose x
@@ -240,7 +241,7 @@ def _overlap(px, py, pz, r, P, head, cover, ent, shape, size, lengths, perx, tes
                     c = (wz * ny + wy) * nx + (kx % nx)
                     if c == c0:
                         continue
-                    j = _cell_hit(c, px, py, pz, r, P, head, cover, ent, lengths, perx, tests)
+                    j = _cell_hit(c, px, py, pz, r, P, hc, ent, lengths, perx, tests)
                     if j >= 0:
                         return j
     return -1
@@ -405,7 +406,7 @@ def _open_in_d(r, layer, vs, hx, lx):
 
 # ----------------------------------------------------------------------------- one sphere
 @njit(cache=True, nogil=True)
-def _literal_trials(r, attempts, state, P, head, cover, ent, shape, size, lengths,
+def _literal_trials(r, attempts, state, P, hc, ent, shape, size, lengths,
                     perx, tests):
     """The paper's rule for one sphere, every trial drawn: up to ``attempts`` uniform
     positions over D, the first free of overlap kept.  Returns (x, y, z, trials used),
@@ -421,7 +422,7 @@ def _literal_trials(r, attempts, state, P, head, cover, ent, shape, size, length
         py = bits_to_double(u) * ly
         u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
         pz = bits_to_double(u) * lz
-        if _overlap(px, py, pz, r, P, head, cover, ent, shape, size, lengths, perx,
+        if _overlap(px, py, pz, r, P, hc, ent, shape, size, lengths, perx,
                     tests) == -1:
             store_state(state, s0, s1, s2, s3)
             return px, py, pz, a + 1
@@ -450,9 +451,9 @@ def _sphere_state(key, k, st):
 
 
 @njit(cache=True, nogil=True)
-def _counted_trials(r, attempts, state, P, head, cover, ent, shape, size, lengths,
-                    perx, tests, tiles, blk, fen, layer, vs, tshape, hsize, nbits, drawn, atile,
-                    abit, la, stop):
+def _counted_trials(r, attempts, state, P, hc, ent, shape, size, lengths,
+                    perx, tests, tiles, blk, fen, layer, vs, tshape, hsize, nbits, drawn, alist,
+                    la, stop):
     """The paper's rule for one sphere with the trials outside the open voxels S counted,
     not drawn (module docstring): same law of trials used and position as
     :func:`_literal_trials`.  Returns (x, y, z, trials used), x = -1 if none was free;
@@ -493,8 +494,9 @@ def _counted_trials(r, attempts, state, P, head, cover, ent, shape, size, length
                 # (marked since the list was made): uniform over the open voxels
                 while True:
                     e = min(int(bits_to_double(u) * la[0]), la[0] - 1)
-                    t = np.int64(atile[e])
-                    bit = np.int64(abit[e])
+                    v = _ent_get(alist, e)
+                    t = v >> 6
+                    bit = v & 63
                     if not (tiles[t] >> uint64(bit)) & uint64(1):
                         break
                     u, s0, s1, s2, s3 = xoshiro_step(s0, s1, s2, s3)
@@ -520,7 +522,7 @@ def _counted_trials(r, attempts, state, P, head, cover, ent, shape, size, length
         if pz >= lz:
             pz -= lz
         drawn[0] += 1
-        if _overlap(px, py, pz, r, P, head, cover, ent, shape, size, lengths, perx, tests) == -1:
+        if _overlap(px, py, pz, r, P, hc, ent, shape, size, lengths, perx, tests) == -1:
             store_state(state, s0, s1, s2, s3)
             return px, py, pz, a
         if a >= attempts:
@@ -532,8 +534,8 @@ def _counted_trials(r, attempts, state, P, head, cover, ent, shape, size, length
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def _counted_pair(k, rad, key, out, cnt, sts, stop, attempts, P, head, cover, ent, shape, size,
-                  lengths, perx, tiles, blk, fen, layer, vs, tshape, hsize, nbits, atile, abit, la):
+def _counted_pair(k, rad, key, out, cnt, sts, stop, attempts, P, hc, ent, shape, size,
+                  lengths, perx, tiles, blk, fen, layer, vs, tshape, hsize, nbits, alist, la):
     """Spheres k and k + 1 against the same packing, one a thread: row i of ``out`` is
     (x, y, z, trials used) of sphere k + i, row i of ``cnt`` its (pair tests, trials drawn).
     Sphere k + 1's result stands only if sphere k is skipped; once sphere k is placed,
@@ -544,9 +546,9 @@ def _counted_pair(k, rad, key, out, cnt, sts, stop, attempts, P, head, cover, en
         _sphere_state(key, k + i, st)
         cnt[i, 0] = 0
         cnt[i, 1] = 0
-        px, py, pz, a = _counted_trials(rad[k + i], attempts, st, P, head, cover, ent, shape,
+        px, py, pz, a = _counted_trials(rad[k + i], attempts, st, P, hc, ent, shape,
                                         size, lengths, perx, cnt[i, 0:1], tiles, blk, fen, layer,
-                                        vs, tshape, hsize, nbits, cnt[i, 1:2], atile, abit, la,
+                                        vs, tshape, hsize, nbits, cnt[i, 1:2], alist, la,
                                         stop[i + 1: i + 2] if i == 0 else stop[0:1])
         out[i, 0] = px
         out[i, 1] = py
@@ -556,44 +558,57 @@ def _counted_pair(k, rad, key, out, cnt, sts, stop, attempts, P, head, cover, en
             stop[0] = 1
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _ent_get(alist, e):
+    """Entry e of the open-voxel list: the voxel 64 * tile + bit, in 5 bytes (one load of a
+    cache line, where a tile array and a bit array beside it took two)."""
+    i = 5 * e
+    return (np.int64(alist[i]) | (np.int64(alist[i + 1]) << 8) | (np.int64(alist[i + 2]) << 16)
+            | (np.int64(alist[i + 3]) << 24) | (np.int64(alist[i + 4]) << 32))
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _ent_put(alist, e, v):
+    i = 5 * e
+    for b in range(5):
+        alist[i + b] = np.uint8((v >> (8 * b)) & 255)
+
+
 @njit(cache=True, nogil=True)
-def _list_fill(tiles, atile, abit, la):
-    """The open-voxel list (tile, bit in the tile: 5 bytes a voxel) from the bitmap: every
-    open voxel once."""
+def _list_fill(tiles, alist, la):
+    """The open-voxel list (:func:`_ent_get`, 5 bytes a voxel) from the bitmap: every open
+    voxel once."""
     na = 0
     for t in range(tiles.shape[0]):
         w = ~tiles[t]
         while w != 0:
-            atile[na] = t
-            abit[na] = _popcount((w & (~w + uint64(1))) - uint64(1))
+            _ent_put(alist, na, 64 * t + _popcount((w & (~w + uint64(1))) - uint64(1)))
             na += 1
             w &= w - uint64(1)
     la[0] = na
 
 
 @njit(cache=True, nogil=True)
-def _list_compact(tiles, atile, abit, la):
+def _list_compact(tiles, alist, la):
     """Drop the stale entries (voxels marked since) of the open-voxel list."""
     j = 0
     for i in range(la[0]):
-        t = atile[i]
-        b = abit[i]
-        if not (tiles[t] >> uint64(b)) & uint64(1):
-            atile[j] = t
-            abit[j] = b
+        v = _ent_get(alist, i)
+        if not (tiles[v >> 6] >> uint64(v & 63)) & uint64(1):
+            _ent_put(alist, j, v)
             j += 1
     la[0] = j
 
 
 @njit(cache=True, nogil=True)
-def _list_keep(tiles, atile, abit, la, vs, list_from):
+def _list_keep(tiles, alist, la, vs, list_from):
     """Before a sphere: make the open-voxel list once the open voxels are few enough, or
     drop its stale entries once they are half of it; returns the lists made or compacted."""
-    if la[0] == 0 and vs[0] <= atile.shape[0] and vs[0] <= list_from * 64.0 * tiles.shape[0]:
-        _list_fill(tiles, atile, abit, la)
+    if la[0] == 0 and 5 * vs[0] <= alist.shape[0] and vs[0] <= list_from * 64.0 * tiles.shape[0]:
+        _list_fill(tiles, alist, la)
         return 1
     if la[0] > 0 and 2 * vs[0] < la[0]:
-        _list_compact(tiles, atile, abit, la)
+        _list_compact(tiles, alist, la)
         return 1
     return 0
 
@@ -704,14 +719,14 @@ def _rebuild_threads(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, 
 
 
 @njit(cache=True, nogil=True)
-def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
-                   attempts, literal, state, tiles, blk, fen, layer, tshape, hsize, atile, abit, list_from,
+def _sphere_kernel(rad, nfix, P, hc, ent, shape, size, lengths, perx,
+                   attempts, literal, state, tiles, blk, fen, layer, tshape, hsize, alist, list_from,
                    stats, nch, threads):
     """Place the spheres of radii ``rad`` (descending) after the ``nfix`` fixed ones already
     in ``P``; returns (number of spheres in the box, the grid's entries array)."""
     nent = 0
     for j in range(nfix):
-        ent, nent = _grid_add(j, P, head, cover, ent, nent, shape, size, perx)
+        ent, nent = _grid_add(j, P, hc, ent, nent, shape, size, perx)
     m = nfix
     n = rad.shape[0]
     rmin = rad[n - 1] if n > 0 else 1.0
@@ -750,24 +765,24 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
             stats[_REBUILDS] += 1
             la[0] = 0
         if not literal:
-            stats[_LISTS] += _list_keep(tiles, atile, abit, la, vs, list_from)
+            stats[_LISTS] += _list_keep(tiles, alist, la, vs, list_from)
         if literal or (not perx and lx - 2.0 * r < tile_x):
-            px, py, pz, a = _literal_trials(r, attempts, state, P, head, cover, ent,
+            px, py, pz, a = _literal_trials(r, attempts, state, P, hc, ent,
                                             shape, size, lengths, perx, tests)
             if not literal:
                 drawn[0] += a
         elif threads > 1 and k + 1 < n and rad[k + 1] >= rm and (perx or lx - 2.0 * rad[k + 1] >= tile_x):
             # spheres k and k + 1 on two threads; k + 1's result stands if k is skipped
-            _counted_pair(k, rad, key, out, cnt, sts, stop, attempts, P, head, cover, ent, shape,
+            _counted_pair(k, rad, key, out, cnt, sts, stop, attempts, P, hc, ent, shape,
                           size, lengths, perx, tiles, blk, fen, layer, vs, tshape, hsize, nbits,
-                          atile, abit, la)
+                          alist, la)
             px, py, pz, a = out[0, 0], out[0, 1], out[0, 2], int(out[0, 3])
             tests[0] += cnt[0, 0]
             drawn[0] += cnt[0, 1]
             if px < 0.0:
                 stats[_TRIALS] += a
                 stats[_SKIPPED] += 1
-                stats[_LISTS] += _list_keep(tiles, atile, abit, la, vs, list_from)
+                stats[_LISTS] += _list_keep(tiles, alist, la, vs, list_from)
                 k += 1
                 r = rad[k]
                 stats[_PROGRESS] = k
@@ -776,9 +791,9 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
                 drawn[0] += cnt[1, 1]
         else:
             _sphere_state(key, k, sts[0])
-            px, py, pz, a = _counted_trials(r, attempts, sts[0], P, head, cover, ent,
+            px, py, pz, a = _counted_trials(r, attempts, sts[0], P, hc, ent,
                                             shape, size, lengths, perx, tests, tiles, blk, fen,
-                                            layer, vs, tshape, hsize, nbits, drawn, atile, abit, la,
+                                            layer, vs, tshape, hsize, nbits, drawn, alist, la,
                                             stop[1:2])
         k += 1
         stats[_TRIALS] += a
@@ -789,7 +804,7 @@ def _sphere_kernel(rad, nfix, P, head, cover, ent, shape, size, lengths, perx,
         P[m, 1] = py
         P[m, 2] = pz
         P[m, 3] = r
-        ent, nent = _grid_add(m, P, head, cover, ent, nent, shape, size, perx)
+        ent, nent = _grid_add(m, P, hc, ent, nent, shape, size, perx)
         if not literal:
             _vox_mark(px, py, pz, r + rm - OVERLAP_TOL - _EPS, tiles, blk, fen, layer, vs,
                       tshape, hsize, perx, ax, ay, az)
@@ -865,8 +880,8 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
             raise ValueError("fixed spheres must be no smaller than rad[0] (largest first)")
     shape = sphere_grid_shape((lx, ly, lz), SPHERE_CELL if cell is None else float(cell))
     size = (lx / shape[0], ly / shape[1], lz / shape[2])
-    head = np.full(math.prod(shape), -1, dtype=np.int32)
-    cover = np.full(math.prod(shape), -1, dtype=np.int32)
+    # a cell's list head and its cover side by side (a test reads both: one cache line)
+    hc = np.full((math.prod(shape), 2), -1, dtype=np.int32)
     n_out = rad.size + fx.shape[0]
     # x, y, z, r of a sphere side by side (the overlap test reads all four: one cache line)
     P = np.zeros((n_out, 4))
@@ -877,7 +892,7 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
     else:
         tshape = voxel_tiles((lx, ly, lz), VOXEL if voxel is None else float(voxel))
     hsize = (lx / (4 * tshape[0]), ly / (4 * tshape[1]), lz / (4 * tshape[2]))
-    nt = math.prod(tshape)  # < 2**32 (VOXEL_BYTES): the open-voxel list keeps tiles as uint32
+    nt = math.prod(tshape)  # < 2**32 (VOXEL_BYTES): an open-voxel list entry, 64 t + bit, fits 5 bytes
     tiles = np.zeros(nt, dtype=np.uint64)
     nb = (nt + (1 << BLOCK_SHIFT) - 1) >> BLOCK_SHIFT
     blk = np.zeros(nb, dtype=np.int64)
@@ -888,10 +903,9 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
     # the open-voxel list, used once the open voxels are few enough (pages never written
     # take no memory)
     cap = min(64 * nt, int(VOXEL_LIST_BYTES // 5), int(list_from * 64 * nt) + 1)
-    atile = np.empty(1 if literal else cap, dtype=np.uint32)
-    abit = np.empty(1 if literal else cap, dtype=np.uint8)
-    args = (rad, fx.shape[0], P, head, cover, ent, shape, size, (lx, ly, lz), perx, int(attempts),
-            bool(literal), state, tiles, blk, fen, layer, tshape, hsize, atile, abit, float(list_from),
+    alist = np.empty(5 if literal else 5 * cap, dtype=np.uint8)
+    args = (rad, fx.shape[0], P, hc, ent, shape, size, (lx, ly, lz), perx, int(attempts),
+            bool(literal), state, tiles, blk, fen, layer, tshape, hsize, alist, float(list_from),
             stats, _chunks(numba.get_num_threads()), numba.get_num_threads())
     t0 = time.perf_counter()
     if progress or report is not None:
@@ -903,7 +917,7 @@ def place_spheres(rad, lengths, boundary="slab", *, attempts=10_000, seed=0, lit
     st.update(seconds=secs, strategy="trials", sampler="literal" if literal else "voxels",
               method="random", n_radii=int(rad.size), cell=float(size[0]), grid=list(shape),
               voxel=float(hsize[0]), tiles=list(tshape))
-    del head, cover, ent, tiles, blk, fen
+    del hc, ent, tiles, blk, fen
     centers = np.column_stack((P[:m, 0], P[:m, 1], P[:m, 2]))
     return centers, P[:m, 3].copy(), st
 
