@@ -20,7 +20,7 @@ PACK = {"alpha": 1.0, "r_max": 20.0}
 def test_transmit_estimate_is_the_formula():
     t = transmit_task(PACK, mfp=2.0, n_rays=1000, sample=0)
     lx = 6.0 * 20.0
-    rays = TRANSMIT_SECONDS * 1000 * (lx / 2.0) * math.e
+    rays = TRANSMIT_SECONDS[2] * 1000 * (lx / 2.0) * math.e
     packing = PACK_SECONDS[2] * lx * lx * 4.0 * math.e
     assert task_seconds(t, with_packing=False) == pytest.approx(rays, rel=1e-12)
     assert task_seconds(t) == pytest.approx(rays + packing, rel=1e-12)
@@ -29,6 +29,10 @@ def test_transmit_estimate_is_the_formula():
     assert task_seconds(t2, with_packing=False) == pytest.approx(2 * rays, rel=1e-12)
     g3 = geometry_task({**PACK, "dim": 3, "aspect": 2.0}, sample=0)
     assert task_seconds(g3) == pytest.approx(PACK_SECONDS[3] * lx ** 3 * 4.0 * math.e, rel=1e-12)
+    # ... and its rays by the 3D constant
+    t3 = transmit_task({**PACK, "dim": 3, "aspect": 2.0}, mfp=2.0, n_rays=1000, sample=0)
+    assert task_seconds(t3, with_packing=False) == pytest.approx(
+        TRANSMIT_SECONDS[3] * 1000 * (lx / 2.0) * math.e, rel=1e-12)
 
 
 def test_walkers_and_levy_walks():

@@ -12,7 +12,7 @@ of the log).
 * rays (``transmit``, and the glass and walker rays of ``annealed``): a ray through a slab
   of thickness L scatters about L / mfp times before it leaves (reflection dominates; the
   fit of the logs gives the power 0.95), and more often in glasses of larger alpha:
-  ``TRANSMIT_SECONDS * n_rays * (L / mfp) * exp(alpha)``;
+  ``TRANSMIT_SECONDS[dim] * n_rays * (L / mfp) * exp(alpha)``;
 * packings (``geometry``, or the first transport task on a packing): the trials sampler
   costs in proportion to the box's area (volume in 3D): ``PACK_SECONDS[dim] * L^d *
   aspect^(d - 1) * exp(alpha)``, counted once per packing (a worker caches it);
@@ -37,9 +37,11 @@ __all__ = ["task_seconds", "work_estimate", "check_work", "WorkEstimate",
            "TRANSMIT_SECONDS", "PACK_SECONDS", "LEVY_SECONDS", "MAX_TASK_SECONDS",
            "MAX_SWEEP_SECONDS"]
 
-#: CPU seconds a ray per unit of thickness over mean free path, times exp(alpha)
-#: (measured 1.02e-8 median, 1.20e-8 at the 90th percentile, 602 transmit tasks).
-TRANSMIT_SECONDS = 1.2e-8
+#: CPU seconds a ray per unit of thickness over mean free path, times exp(alpha), by
+#: dimension: 2D measured 1.02e-8 median, 1.20e-8 at the 90th percentile (602 transmit
+#: tasks); 3D 3.7 and 7 times the 2D constant (median, 90th percentile of 80 transmit tasks
+#: of the quick 3D study: a ray in 3D scatters more often before it leaves).
+TRANSMIT_SECONDS = {2: 1.2e-8, 3: 8.4e-8}
 #: CPU seconds a packing per unit of area (2D) or volume (3D), times exp(alpha): 2D from
 #: 176 geometry tasks (2.2e-7 median, 2.8e-7 at the 90th percentile); 3D from the
 #: alpha = 1, r_max = 20 and 100 slabs of BENCHMARKS.md (6.9e-7 at r_max = 100).
@@ -63,7 +65,8 @@ def _pack_seconds(pack: dict) -> float:
 
 def _ray_seconds(pack: dict, mfp: float) -> float:
     lx = float(pack.get("rs", 6.0)) * float(pack["r_max"])
-    return TRANSMIT_SECONDS * (lx / float(mfp)) * math.exp(float(pack["alpha"]))
+    return TRANSMIT_SECONDS[int(pack.get("dim", 2))] * (lx / float(mfp)) \
+        * math.exp(float(pack["alpha"]))
 
 
 def task_seconds(task, *, with_packing: bool = True) -> float:
