@@ -118,11 +118,11 @@ def test_same_seed_same_packing_on_one_or_two_threads():
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     a, b = runs
     assert np.array_equal(a.centers, b.centers) and np.array_equal(a.r, b.r)
-    # the counters too: on two threads spheres try in pairs, and only the trials of the
-    # results kept are counted
-    keys = ("placed", "skipped", "trials", "drawn", "tests", "rebuilds", "lists")
+    # the counters too: on two threads the spheres of a group try side by side, on one
+    # after each other, with the same streams
+    keys = ("placed", "skipped", "trials", "drawn", "tests", "rebuilds", "lists", "regrouped")
     assert {k: a.stats[k] for k in keys} == {k: b.stats[k] for k in keys}
-    assert a.stats["skipped"] > 0.3 * a.stats["placed"]  # pairs kept and thrown away
+    assert a.stats["skipped"] > 0.3 * a.stats["placed"]
     c = pack(1.0, 4.0, dim=3, rs=4.0, aspect=1.0, boundary="periodic", seed=12, attempts=500)
     assert not np.array_equal(a.centers[:5], c.centers[:5])
 
@@ -202,7 +202,7 @@ def _runs(rad, lengths, boundary, seeds, attempts, literal, **kw):
         _, r, st = place_spheres(rad, lengths, boundary, attempts=attempts, seed=s, literal=literal,
                                  **kw)
         rows.append((st["placed"], st["trials"], 4 / 3 * np.pi * np.sum(r ** 3) / V, st["drawn"],
-                     st["lists"]))
+                     st["lists"], st.get("regrouped", 0)))
     return np.array(rows, dtype=float)
 
 
@@ -226,6 +226,9 @@ def test_counted_trials_keep_the_law_of_the_literal_rule(boundary, list_from):
     assert fast[:, 3].mean() < 0.5 * fast[:, 1].mean()  # most trials counted, not drawn
     if list_from == 1.0:
         assert fast[:, 4].min() > 0  # the open-voxel list drew trials in every run
+    # spheres of a group whose first free trial overlapped one placed before them in the
+    # group went on trying: that path is under the law too
+    assert fast[:, 5].sum() > 0.5 * n, fast[:, 5].sum()
     for col in range(3):
         d, tol = _agree(lit[:, col], fast[:, col])
         assert d < tol, (col, lit[:, col].mean(), fast[:, col].mean(), tol)

@@ -37,12 +37,19 @@ or lists j) or has its boundary cross the new sphere's boundary (then a cell tha
 boundary crosses lists j): the test visits p's cell and the cells the new boundary may
 cross.
 
-Threads.  Sphere k draws its trials in S from a stream of its own (SplitMix64 from one
-key of the packing's stream and k).  A skipped sphere changes nothing, so on two or more
-threads spheres k and k + 1 try side by side against the same packing: when k is
-skipped, k + 1's result is the one it would have had after k; when k is placed, k + 1 is
-thrown away (and stops early) and tried again after it.  The bitmap rebuilds run on every
-thread, each marking the tiles of its own z layers, which gives the same bits and counts.
+Groups, and threads.  Sphere k draws its trials in S from a stream of its own (SplitMix64
+from one key of the packing's stream and k).  Spheres go in groups of up to :data:`GROUP`
+consecutive ones, all of radius at least r_mark: every sphere of a group draws in the same
+S and tests against the same packing P (the spheres placed before the group); then, in
+order, each one's first trial free of P is tested against the spheres of the group placed
+before it, and should it overlap one, that sphere's next trials go on against P and them.
+This keeps the literal law: a trial outside S, or overlapping P, overlaps the larger
+packing as well, so the first trial free of it is the first of those free of P that
+misses the group's spheres; and trials are independent, so the sampler may change from
+one to the next.  The spheres of a group are shared among the threads (one after the
+other on one thread, with the same streams and the same results), and the bitmap rebuilds
+run on every thread, each marking the tiles of its own z layers, which gives the same
+bits and counts.
 So a seed fixes the packing, and its counters, whatever the number of threads.
 """
 
@@ -63,9 +70,12 @@ __all__ = ["place_spheres", "SPHERE_STATS", "LADDER", "LADDER_FLOOR"]
 
 #: Counters of the kernel's ``stats`` array, by slot: spheres placed and skipped, trials
 #: used (counted and drawn), trials drawn, exact overlap tests, bitmap rebuilds, list
-#: entries of the overlap grid, open-voxel lists made or compacted.
-SPHERE_STATS = ("placed", "skipped", "trials", "drawn", "tests", "rebuilds", "entries", "lists")
-(_PLACED, _SKIPPED, _TRIALS, _DRAWN, _TESTS, _REBUILDS, _ENTRIES, _LISTS) = range(len(SPHERE_STATS))
+#: entries of the overlap grid, open-voxel lists made or compacted, spheres of a group
+#: whose first free trial overlapped a sphere of the group placed before them.
+SPHERE_STATS = ("placed", "skipped", "trials", "drawn", "tests", "rebuilds", "entries", "lists",
+                "regrouped")
+(_PLACED, _SKIPPED, _TRIALS, _DRAWN, _TESTS, _REBUILDS, _ENTRIES, _LISTS,
+ _REGROUPED) = range(len(SPHERE_STATS))
 #: The slot after them: the radii gone through (read by a progress bar while the kernel runs).
 _PROGRESS = len(SPHERE_STATS)
 
@@ -79,6 +89,9 @@ MARK_CAP = 10.0
 #: The open counts are kept per block of 2**BLOCK_SHIFT tiles (a Fenwick tree over the
 #: blocks): a draw walks the tree, then the block's tiles.
 BLOCK_SHIFT = 3
+#: Spheres a group (module docstring): at most this many consecutive spheres, all of radius
+#: at least r_mark, try against the same packing, on every thread.
+GROUP = 8
 #: Below this open fraction of the voxels, the open voxels are drawn from a list of them.
 LIST_FROM = 0.02
 #: Margins of the cell and voxel classifications (units of r_min), far above rounding.
@@ -453,12 +466,10 @@ def _sphere_state(key, k, st):
 @njit(cache=True, nogil=True)
 def _counted_trials(r, attempts, state, P, hc, ent, shape, size, lengths,
                     perx, tests, tiles, blk, fen, layer, vs, tshape, hsize, nbits, drawn, alist,
-                    la, stop):
+                    la):
     """The paper's rule for one sphere with the trials outside the open voxels S counted,
     not drawn (module docstring): same law of trials used and position as
-    :func:`_literal_trials`.  Returns (x, y, z, trials used), x = -1 if none was free;
-    x = -2 if ``stop[0]`` was raised meanwhile (another thread placed the sphere before
-    this one: the result would be thrown away)."""
+    :func:`_literal_trials`.  Returns (x, y, z, trials used), x = -1 if none was free."""
     lx, ly, lz = lengths
     ntx, nty, ntz = tshape
     hx, hy, hz = hsize
@@ -527,35 +538,43 @@ def _counted_trials(r, attempts, state, P, hc, ent, shape, size, lengths,
             return px, py, pz, a
         if a >= attempts:
             break
-        if stop[0] != 0:
-            return -2.0, 0.0, 0.0, a
     store_state(state, s0, s1, s2, s3)
     return -1.0, 0.0, 0.0, attempts
 
 
 @njit(cache=True, nogil=True, parallel=True)
-def _counted_pair(k, rad, key, out, cnt, sts, stop, attempts, P, hc, ent, shape, size,
-                  lengths, perx, tiles, blk, fen, layer, vs, tshape, hsize, nbits, alist, la):
-    """Spheres k and k + 1 against the same packing, one a thread: row i of ``out`` is
-    (x, y, z, trials used) of sphere k + i, row i of ``cnt`` its (pair tests, trials drawn).
-    Sphere k + 1's result stands only if sphere k is skipped; once sphere k is placed,
-    ``stop`` makes k + 1 give up."""
-    stop[0] = 0
-    for i in prange(2):
-        st = sts[i]
-        _sphere_state(key, k + i, st)
-        cnt[i, 0] = 0
-        cnt[i, 1] = 0
-        px, py, pz, a = _counted_trials(rad[k + i], attempts, st, P, hc, ent, shape,
-                                        size, lengths, perx, cnt[i, 0:1], tiles, blk, fen, layer,
-                                        vs, tshape, hsize, nbits, cnt[i, 1:2], alist, la,
-                                        stop[i + 1: i + 2] if i == 0 else stop[0:1])
-        out[i, 0] = px
-        out[i, 1] = py
-        out[i, 2] = pz
-        out[i, 3] = a
-        if i == 0 and px >= 0.0:
-            stop[0] = 1
+def _counted_group(k, g, rad, key, out, cnt, sts, attempts, P, hc, ent, shape, size, lengths,
+                   perx, tiles, blk, fen, layer, vs, tshape, hsize, nbits, alist, la, threads):
+    """Spheres k ... k + g - 1 of a group against the same packing and the same open voxels,
+    on every thread (``threads > 1``) or one after the other: row i of ``out`` is (x, y, z,
+    trials used) of sphere k + i, row i of ``cnt`` its (pair tests, trials drawn); ``sts[i]``
+    is left at the state after its last trial."""
+    if threads > 1:
+        for i in prange(g):
+            _group_member(i, k, rad, key, out, cnt, sts, attempts, P, hc, ent, shape, size,
+                          lengths, perx, tiles, blk, fen, layer, vs, tshape, hsize, nbits, alist,
+                          la)
+    else:
+        for i in range(g):
+            _group_member(i, k, rad, key, out, cnt, sts, attempts, P, hc, ent, shape, size,
+                          lengths, perx, tiles, blk, fen, layer, vs, tshape, hsize, nbits, alist,
+                          la)
+
+
+@njit(cache=True, nogil=True)
+def _group_member(i, k, rad, key, out, cnt, sts, attempts, P, hc, ent, shape, size, lengths,
+                  perx, tiles, blk, fen, layer, vs, tshape, hsize, nbits, alist, la):
+    st = sts[i]
+    _sphere_state(key, k + i, st)
+    cnt[i, 0] = 0
+    cnt[i, 1] = 0
+    px, py, pz, a = _counted_trials(rad[k + i], attempts, st, P, hc, ent, shape, size, lengths,
+                                    perx, cnt[i, 0:1], tiles, blk, fen, layer, vs, tshape, hsize,
+                                    nbits, cnt[i, 1:2], alist, la)
+    out[i, 0] = px
+    out[i, 1] = py
+    out[i, 2] = pz
+    out[i, 3] = a
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -719,6 +738,21 @@ def _rebuild_threads(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, 
 
 
 @njit(cache=True, nogil=True)
+def _put(m, px, py, pz, r, rm, P, hc, ent, nent, shape, size, perx, tiles, blk, fen, layer, vs,
+         tshape, hsize, ax, ay, az):
+    """Place sphere m at p: its row of ``P``, its cells in the grid, its voxels in the bitmap
+    (marked for radii >= rm); returns (ent, nent)."""
+    P[m, 0] = px
+    P[m, 1] = py
+    P[m, 2] = pz
+    P[m, 3] = r
+    ent, nent = _grid_add(m, P, hc, ent, nent, shape, size, perx)
+    _vox_mark(px, py, pz, r + rm - OVERLAP_TOL - _EPS, tiles, blk, fen, layer, vs, tshape, hsize,
+              perx, ax, ay, az)
+    return ent, nent
+
+
+@njit(cache=True, nogil=True)
 def _sphere_kernel(rad, nfix, P, hc, ent, shape, size, lengths, perx,
                    attempts, literal, state, tiles, blk, fen, layer, tshape, hsize, alist, list_from,
                    stats, nch, threads):
@@ -738,12 +772,11 @@ def _sphere_kernel(rad, nfix, P, hc, ent, shape, size, lengths, perx,
     ax = np.empty(4)
     ay = np.empty(4)
     az = np.empty(4)
-    # two spheres' trials side by side: their streams, results (x, y, z, trials used) and
-    # counts (pair tests, trials drawn); stop[0] raised when the first is placed
-    sts = np.zeros((2, 4), dtype=np.uint64)
-    out = np.zeros((2, 4))
-    cnt = np.zeros((2, 2), dtype=np.int64)
-    stop = np.zeros(2, dtype=np.int64)
+    # a group's spheres: their streams, results (x, y, z, trials used) and counts (pair
+    # tests, trials drawn)
+    sts = np.zeros((GROUP, 4), dtype=np.uint64)
+    out = np.zeros((GROUP, 4))
+    cnt = np.zeros((GROUP, 2), dtype=np.int64)
     key = uint64(0)
     if not literal:
         key, s0, s1, s2, s3 = xoshiro_step(state[0], state[1], state[2], state[3])
@@ -771,43 +804,72 @@ def _sphere_kernel(rad, nfix, P, hc, ent, shape, size, lengths, perx,
                                             shape, size, lengths, perx, tests)
             if not literal:
                 drawn[0] += a
-        elif threads > 1 and k + 1 < n and rad[k + 1] >= rm and (perx or lx - 2.0 * rad[k + 1] >= tile_x):
-            # spheres k and k + 1 on two threads; k + 1's result stands if k is skipped
-            _counted_pair(k, rad, key, out, cnt, sts, stop, attempts, P, hc, ent, shape,
-                          size, lengths, perx, tiles, blk, fen, layer, vs, tshape, hsize, nbits,
-                          alist, la)
-            px, py, pz, a = out[0, 0], out[0, 1], out[0, 2], int(out[0, 3])
-            tests[0] += cnt[0, 0]
-            drawn[0] += cnt[0, 1]
-            if px < 0.0:
+        elif k + 1 < n and rad[k + 1] >= rm:
+            # a group: spheres k ... k + g - 1 draw in the same open voxels and test against
+            # the same packing (on every thread), then each one's first free trial is tested
+            # against the group's spheres placed before it (module docstring)
+            g = 2
+            while g < GROUP and k + g < n and rad[k + g] >= rm:
+                g += 1
+            _counted_group(k, g, rad, key, out, cnt, sts, attempts, P, hc, ent, shape, size,
+                           lengths, perx, tiles, blk, fen, layer, vs, tshape, hsize, nbits, alist,
+                           la, threads)
+            m0 = m
+            for i in range(g):
+                r = rad[k + i]
+                stats[_PROGRESS] = k + i
+                tests[0] += cnt[i, 0]
+                drawn[0] += cnt[i, 1]
+                px, py, pz, a = out[i, 0], out[i, 1], out[i, 2], int(out[i, 3])
+                hit = False
+                if px >= 0.0:
+                    for j in range(m0, m):
+                        tests[0] += 1
+                        if _pair(j, px, py, pz, r, P, lengths, perx):
+                            hit = True
+                            break
+                if hit:
+                    # that trial overlaps a sphere of the group: the next ones, against the
+                    # packing with it (trials are independent: their sampler may change
+                    # between two)
+                    stats[_REGROUPED] += 1
+                    if a >= attempts:
+                        px = -1.0
+                    else:
+                        px, py, pz, b = _counted_trials(r, attempts - a, sts[i], P, hc, ent,
+                                                        shape, size, lengths, perx, tests, tiles,
+                                                        blk, fen, layer, vs, tshape, hsize, nbits,
+                                                        drawn, alist, la)
+                        a += b
                 stats[_TRIALS] += a
-                stats[_SKIPPED] += 1
-                stats[_LISTS] += _list_keep(tiles, alist, la, vs, list_from)
-                k += 1
-                r = rad[k]
-                stats[_PROGRESS] = k
-                px, py, pz, a = out[1, 0], out[1, 1], out[1, 2], int(out[1, 3])
-                tests[0] += cnt[1, 0]
-                drawn[0] += cnt[1, 1]
+                if px < 0.0:
+                    stats[_SKIPPED] += 1
+                    continue
+                ent, nent = _put(m, px, py, pz, r, rm, P, hc, ent, nent, shape, size, perx,
+                                 tiles, blk, fen, layer, vs, tshape, hsize, ax, ay, az)
+                m += 1
+                stats[_PLACED] += 1
+            k += g
+            continue
         else:
             _sphere_state(key, k, sts[0])
             px, py, pz, a = _counted_trials(r, attempts, sts[0], P, hc, ent,
                                             shape, size, lengths, perx, tests, tiles, blk, fen,
-                                            layer, vs, tshape, hsize, nbits, drawn, alist, la,
-                                            stop[1:2])
+                                            layer, vs, tshape, hsize, nbits, drawn, alist, la)
         k += 1
         stats[_TRIALS] += a
         if px < 0.0:
             stats[_SKIPPED] += 1
             continue
-        P[m, 0] = px
-        P[m, 1] = py
-        P[m, 2] = pz
-        P[m, 3] = r
-        ent, nent = _grid_add(m, P, hc, ent, nent, shape, size, perx)
-        if not literal:
-            _vox_mark(px, py, pz, r + rm - OVERLAP_TOL - _EPS, tiles, blk, fen, layer, vs,
-                      tshape, hsize, perx, ax, ay, az)
+        if literal:
+            P[m, 0] = px
+            P[m, 1] = py
+            P[m, 2] = pz
+            P[m, 3] = r
+            ent, nent = _grid_add(m, P, hc, ent, nent, shape, size, perx)
+        else:
+            ent, nent = _put(m, px, py, pz, r, rm, P, hc, ent, nent, shape, size, perx,
+                             tiles, blk, fen, layer, vs, tshape, hsize, ax, ay, az)
         m += 1
         stats[_PLACED] += 1
     stats[_TESTS] = tests[0]
