@@ -295,9 +295,11 @@ def _tile_mask(x, y, z, r2, x0, y0, z0, hx, hy, hz, ax, ay, az):
 
 
 @njit(cache=True, nogil=True)
-def _vox_mark(x, y, z, reff, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az):
-    """Mark the voxels lying wholly within ``reff`` of (x, y, z); update the open counts
-    (per block of tiles and its Fenwick tree, per x layer of voxels, in total ``vs[0]``)."""
+def _mark_ball(x, y, z, reff, tiles, tshape, hsize, perx, wz_lo, wz_hi, counts, blk, fen, layer,
+               vs, ax, ay, az):
+    """Mark the voxels lying wholly within ``reff`` of (x, y, z) in the tiles of z layers
+    [wz_lo, wz_hi); with ``counts``, update the open counts too (per block of tiles and its
+    Fenwick tree, per x layer of voxels, in total ``vs[0]``)."""
     ntx, nty, ntz = tshape
     hx, hy, hz = hsize
     tx_, ty_, tz_ = 4.0 * hx, 4.0 * hy, 4.0 * hz
@@ -316,6 +318,8 @@ def _vox_mark(x, y, z, reff, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax
     col = uint64(0x1111111111111111)
     for kz in range(tz0, tz1 + 1):
         wz = kz % ntz
+        if wz < wz_lo or wz >= wz_hi:
+            continue
         for ky in range(ty0, ty1 + 1):
             wy = ky % nty
             for kx in range(tx0, tx1 + 1):
@@ -331,6 +335,9 @@ def _vox_mark(x, y, z, reff, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax
                 if old == _ONES:
                     continue
                 mask = _ONES if d1 < r2 else _tile_mask(x, y, z, r2, x0, y0, z0, hx, hy, hz, ax, ay, az)
+                if not counts:
+                    tiles[t] = old | mask
+                    continue
                 new = mask & ~old
                 if new == 0:
                     continue
@@ -351,6 +358,14 @@ def _vox_mark(x, y, z, reff, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax
     if cur >= 0 and delta != 0:
         blk[cur] -= delta
         _fen_add(fen, cur, -delta)
+
+
+@njit(cache=True, nogil=True)
+def _vox_mark(x, y, z, reff, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az):
+    """Mark the voxels lying wholly within ``reff`` of (x, y, z) and update the open counts
+    (:func:`_mark_ball` over every z layer)."""
+    _mark_ball(x, y, z, reff, tiles, tshape, hsize, perx, 0, tshape[2], True, blk, fen, layer, vs,
+               ax, ay, az)
 
 
 @njit(cache=True, nogil=True)
@@ -564,6 +579,7 @@ def _counted_group(k, g, rad, key, out, cnt, sts, attempts, P, hc, ent, shape, s
 @njit(cache=True, nogil=True)
 def _group_member(i, k, rad, key, out, cnt, sts, attempts, P, hc, ent, shape, size, lengths,
                   perx, tiles, blk, fen, layer, vs, tshape, hsize, nbits, alist, la):
+    """Sphere k + i of :func:`_counted_group`, from the start of its stream."""
     st = sts[i]
     _sphere_state(key, k + i, st)
     cnt[i, 0] = 0
@@ -643,45 +659,6 @@ def _rebuild(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, 
                   tshape, hsize, perx, ax, ay, az)
 
 
-@njit(cache=True, nogil=True)
-def _mark_slab(x, y, z, reff, tiles, tshape, hsize, perx, wz_lo, wz_hi, ax, ay, az):
-    """The bits of :func:`_vox_mark` (no counts) in the tiles of z layers [wz_lo, wz_hi)."""
-    ntx, nty, ntz = tshape
-    hx, hy, hz = hsize
-    tx_, ty_, tz_ = 4.0 * hx, 4.0 * hy, 4.0 * hz
-    r2 = reff * reff
-    tx0 = int(math.floor((x - reff) / tx_))
-    tx1 = int(math.floor((x + reff) / tx_))
-    if not perx:
-        tx0 = max(tx0, 0)
-        tx1 = min(tx1, ntx - 1)
-    ty0 = int(math.floor((y - reff) / ty_))
-    ty1 = int(math.floor((y + reff) / ty_))
-    tz0 = int(math.floor((z - reff) / tz_))
-    tz1 = int(math.floor((z + reff) / tz_))
-    for kz in range(tz0, tz1 + 1):
-        wz = kz % ntz
-        if wz < wz_lo or wz >= wz_hi:
-            continue
-        for ky in range(ty0, ty1 + 1):
-            wy = ky % nty
-            for kx in range(tx0, tx1 + 1):
-                x0 = kx * tx_
-                y0 = ky * ty_
-                z0 = kz * tz_
-                d0, d1 = _box_dist2(x, y, z, x0, y0, z0, tx_, ty_, tz_)
-                if d0 >= r2:
-                    continue
-                t = (wz * nty + wy) * ntx + kx % ntx
-                old = tiles[t]
-                if old == _ONES:
-                    continue
-                if d1 < r2:
-                    tiles[t] = _ONES
-                else:
-                    tiles[t] = old | _tile_mask(x, y, z, r2, x0, y0, z0, hx, hy, hz, ax, ay, az)
-
-
 @njit(cache=True, nogil=True, parallel=True)
 def _rebuild_threads(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, nch):
     """:func:`_rebuild` on every thread, the same bitmap and counts bit for bit: each
@@ -699,8 +676,8 @@ def _rebuild_threads(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, 
         ay = np.empty(4)
         az = np.empty(4)
         for j in range(m):
-            _mark_slab(P[j, 0], P[j, 1], P[j, 2], P[j, 3] + rm - OVERLAP_TOL - _EPS, tiles, tshape, hsize,
-                       perx, lo, hi, ax, ay, az)
+            _mark_ball(P[j, 0], P[j, 1], P[j, 2], P[j, 3] + rm - OVERLAP_TOL - _EPS, tiles, tshape,
+                       hsize, perx, lo, hi, False, blk, fen, layer, vs, ax, ay, az)
     nb = blk.shape[0]
     for b in prange(nb):
         o = 0
