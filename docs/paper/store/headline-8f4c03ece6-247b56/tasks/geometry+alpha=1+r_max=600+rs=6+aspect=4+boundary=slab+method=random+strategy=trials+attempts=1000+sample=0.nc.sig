@@ -1,0 +1,1 @@
+b8a857d18af0cdd8ca6237ffd580aeaa29cf7d16ee30a81ff0992cb13cd413fa

@@ -1,0 +1,1 @@
+ce3f89e3d98a41c71bfb0ebcdb279e5bde3f9cb743edd015bcea650175eb94da

@@ -1,0 +1,1 @@
+6334b68cdbcedefe5ea4f161b8c21e15cfec8090c86b8dd91ef5ff5b5070ecc1

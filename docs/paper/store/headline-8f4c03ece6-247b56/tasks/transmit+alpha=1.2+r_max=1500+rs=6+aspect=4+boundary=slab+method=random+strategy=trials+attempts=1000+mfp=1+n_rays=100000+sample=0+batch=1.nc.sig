@@ -1,0 +1,1 @@
+dd1e541adfb6c14df78676dbd1d89a48a0b32cec3395b013e251ddde7fd8b7fe

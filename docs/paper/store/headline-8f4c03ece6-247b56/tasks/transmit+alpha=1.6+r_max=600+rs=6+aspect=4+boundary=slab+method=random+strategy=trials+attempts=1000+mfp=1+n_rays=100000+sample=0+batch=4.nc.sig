@@ -1,0 +1,1 @@
+7ffb8f8eef00f42bf574d81359835faec46770c2e884affd4bf021f3bfaeefa8

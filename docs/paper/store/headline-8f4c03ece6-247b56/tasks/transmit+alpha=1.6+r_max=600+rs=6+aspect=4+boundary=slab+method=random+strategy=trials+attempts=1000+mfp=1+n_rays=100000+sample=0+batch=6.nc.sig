@@ -1,0 +1,1 @@
+15af9a8b5ab1ec80dcb1f4dca0887aed8f53aaa74c3d92b71702fa38d07eecd6

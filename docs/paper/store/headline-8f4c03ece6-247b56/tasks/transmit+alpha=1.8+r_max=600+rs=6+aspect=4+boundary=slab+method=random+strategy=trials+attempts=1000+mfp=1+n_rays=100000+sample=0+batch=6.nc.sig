@@ -1,0 +1,1 @@
+88db3af5abbfd6cb4ef6d2b87ac5a928ea85badfbee8b7e3392c6bc3a4cf8b0d
