@@ -1,0 +1,1 @@
+27c5d1587d67de8b1033d8ee3ea0947ccc2edc2ceb4afeeedb7db216c4528efc

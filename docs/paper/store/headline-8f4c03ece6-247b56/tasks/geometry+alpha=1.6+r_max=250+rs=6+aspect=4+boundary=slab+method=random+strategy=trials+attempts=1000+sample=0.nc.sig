@@ -1,0 +1,1 @@
+a5ec85b71e14f6e9fb65d3f3effaa028345c9e8a86fcd03d82a8b04bacbf1d7a

@@ -1,0 +1,1 @@
+8bd2f3950d32ffc54d19db7cb43feaaf9bfbeef0708f966badcedcebb541b8bd

@@ -1,0 +1,1 @@
+26aec1fccc8f460f899cfbb58028c983b4aace01f5dfdb2ceb1255ace87c89c8

@@ -1,0 +1,1 @@
+4f195cd8b4479bf82f6fbd98cfde24018aa472dca2afe8dc8aae03de4db29e0c

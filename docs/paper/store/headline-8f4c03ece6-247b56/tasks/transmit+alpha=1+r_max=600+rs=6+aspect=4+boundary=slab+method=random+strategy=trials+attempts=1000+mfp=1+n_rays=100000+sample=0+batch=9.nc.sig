@@ -1,0 +1,1 @@
+2dd56c3b759baae4c5bcf54cfbb03303eee04e95736abb185bcc90df68cf048f

@@ -1,0 +1,1 @@
+ffaabe9400a0d5dad8604f5f29dc51c88e289b4ecfaf82b46d18604af4eee99d

@@ -1,0 +1,1 @@
+f3c5ddedc0b8e930bfe128acec386138c4f86408078abbdcb0fb8f74cdf08e8c

@@ -1,0 +1,1 @@
+bd15d3f20ffd8fe23ce75fa3bc369e9b5dcd364b57ef53aabf3d5ecc37503abd

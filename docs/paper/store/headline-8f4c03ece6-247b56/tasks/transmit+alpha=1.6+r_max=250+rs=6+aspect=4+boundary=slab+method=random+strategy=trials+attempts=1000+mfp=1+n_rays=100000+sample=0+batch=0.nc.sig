@@ -1,0 +1,1 @@
+faeffe50a6cd5ca7dd959f351adbcd674185d92ec6f562d0f950a8fafa9f7f3b

@@ -1,0 +1,1 @@
+a9def3bb780ba648ccda3fac7fdc7e7c9c1b7e531de18f268fa6fee7691885a9

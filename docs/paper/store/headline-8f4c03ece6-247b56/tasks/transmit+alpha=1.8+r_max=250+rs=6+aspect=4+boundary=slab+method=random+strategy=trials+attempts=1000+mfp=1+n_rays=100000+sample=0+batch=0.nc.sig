@@ -1,0 +1,1 @@
+60187b3fb4cde0cbe87baeaab80aebdeda1ec5363a428aa90bff0d8d993586a8

@@ -1,0 +1,1 @@
+8eccf27e7d5dbac8f7ae8fd8bb3aed1f3caccb216f0134f93f0d701e90592f02

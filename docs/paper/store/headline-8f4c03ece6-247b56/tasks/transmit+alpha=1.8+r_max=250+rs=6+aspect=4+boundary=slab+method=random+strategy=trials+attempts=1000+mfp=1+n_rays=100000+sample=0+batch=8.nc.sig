@@ -1,0 +1,1 @@
+6acbc50eb60909a346e522d0e3c4bccc7c66d59a58db3fc8a92c24bce7ad1dbd
