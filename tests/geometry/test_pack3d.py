@@ -202,7 +202,7 @@ def _runs(rad, lengths, boundary, seeds, attempts, literal, **kw):
         _, r, st = place_spheres(rad, lengths, boundary, attempts=attempts, seed=s, literal=literal,
                                  **kw)
         rows.append((st["placed"], st["trials"], 4 / 3 * np.pi * np.sum(r ** 3) / V, st["drawn"],
-                     st["lists"], st.get("regrouped", 0)))
+                     st["lists"], st["regrouped"]))
     return np.array(rows, dtype=float)
 
 

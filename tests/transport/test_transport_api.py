@@ -3,6 +3,7 @@ trajectories, and refusal of bad input."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -180,8 +181,6 @@ def test_walks_without_a_mean_free_path_merge():
     assert math.isnan(a.mfp) and math.isnan(b.mfp)
     m = a.merge(b)
     assert m.n_rays == 700 and m.transmitted == a.transmitted + b.transmitted
-    import dataclasses
-
     c = dataclasses.replace(b, mfp=1.0)  # the same walk, said to have a mean free path
     with pytest.raises(ValueError, match="mfp"):
         a.merge(c)

@@ -715,17 +715,18 @@ def _rebuild_threads(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, 
 
 
 @njit(cache=True, nogil=True)
-def _put(m, px, py, pz, r, rm, P, hc, ent, nent, shape, size, perx, tiles, blk, fen, layer, vs,
-         tshape, hsize, ax, ay, az):
-    """Place sphere m at p: its row of ``P``, its cells in the grid, its voxels in the bitmap
-    (marked for radii >= rm); returns (ent, nent)."""
+def _put(m, px, py, pz, r, rm, P, hc, ent, nent, shape, size, perx, mark, tiles, blk, fen, layer,
+         vs, tshape, hsize, ax, ay, az):
+    """Place sphere m at p: its row of ``P``, its cells in the grid and, with ``mark``, its
+    voxels in the bitmap (marked for radii >= rm); returns (ent, nent)."""
     P[m, 0] = px
     P[m, 1] = py
     P[m, 2] = pz
     P[m, 3] = r
     ent, nent = _grid_add(m, P, hc, ent, nent, shape, size, perx)
-    _vox_mark(px, py, pz, r + rm - OVERLAP_TOL - _EPS, tiles, blk, fen, layer, vs, tshape, hsize,
-              perx, ax, ay, az)
+    if mark:
+        _vox_mark(px, py, pz, r + rm - OVERLAP_TOL - _EPS, tiles, blk, fen, layer, vs, tshape,
+                  hsize, perx, ax, ay, az)
     return ent, nent
 
 
@@ -822,7 +823,7 @@ def _sphere_kernel(rad, nfix, P, hc, ent, shape, size, lengths, perx,
                 if px < 0.0:
                     stats[_SKIPPED] += 1
                     continue
-                ent, nent = _put(m, px, py, pz, r, rm, P, hc, ent, nent, shape, size, perx,
+                ent, nent = _put(m, px, py, pz, r, rm, P, hc, ent, nent, shape, size, perx, True,
                                  tiles, blk, fen, layer, vs, tshape, hsize, ax, ay, az)
                 m += 1
                 stats[_PLACED] += 1
@@ -838,15 +839,8 @@ def _sphere_kernel(rad, nfix, P, hc, ent, shape, size, lengths, perx,
         if px < 0.0:
             stats[_SKIPPED] += 1
             continue
-        if literal:
-            P[m, 0] = px
-            P[m, 1] = py
-            P[m, 2] = pz
-            P[m, 3] = r
-            ent, nent = _grid_add(m, P, hc, ent, nent, shape, size, perx)
-        else:
-            ent, nent = _put(m, px, py, pz, r, rm, P, hc, ent, nent, shape, size, perx,
-                             tiles, blk, fen, layer, vs, tshape, hsize, ax, ay, az)
+        ent, nent = _put(m, px, py, pz, r, rm, P, hc, ent, nent, shape, size, perx, not literal,
+                         tiles, blk, fen, layer, vs, tshape, hsize, ax, ay, az)
         m += 1
         stats[_PLACED] += 1
     stats[_TESTS] = tests[0]
