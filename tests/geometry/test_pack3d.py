@@ -152,7 +152,7 @@ def test_threaded_rebuild_equals_the_serial_one(boundary):
 
     for rm, m in ((3.0, 10), (1.3, P.shape[0] // 4), (1.0, P.shape[0])):
         ref = state()
-        S._rebuild(rm, m, P, *ref, tshape, hsize, perx, np.empty(4), np.empty(4), np.empty(4))
+        S._rebuild(rm, m, P, *ref, tshape, hsize, perx, np.empty(16))
         assert 0 < ref[4][0] < 64 * nt, (rm, m)
         for threads in (1, 2):
             numba.set_num_threads(threads)

@@ -271,35 +271,41 @@ def _fen_add(fen, b, d):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _tile_mask(x, y, z, r2, x0, y0, z0, hx, hy, hz, ax, ay, az):
-    """The voxels of the tile at (x0, y0, z0) (4 x 4 x 4 voxels of sides hx, hy, hz) whose
-    farthest corner lies within sqrt(r2) of (x, y, z), as bits ``(vz * 4 + vy) * 4 + vx``;
-    ``ax``, ``ay``, ``az``: scratch of length 4."""
-    for v in range(4):
-        a = max(abs(x - x0 - v * hx), abs(x - x0 - (v + 1) * hx))
-        ax[v] = a * a
-        a = max(abs(y - y0 - v * hy), abs(y - y0 - (v + 1) * hy))
-        ay[v] = a * a
-        a = max(abs(z - z0 - v * hz), abs(z - z0 - (v + 1) * hz))
-        az[v] = a * a
+def _tile_mask(x, r2, x0, hx, srow):
+    """The voxels of a tile at x0 (4 x 4 x 4 voxels, of side hx in x) whose farthest corner
+    lies within sqrt(r2) of the centre, as bits ``(vz * 4 + vy) * 4 + vx``; ``srow[4 vz +
+    vy]``: the squared farthest (y, z) distance of the tile's row (vy, vz) of voxels."""
+    a = max(abs(x - x0), abs(x - x0 - hx))
+    a0 = a * a
+    a = max(abs(x - x0 - hx), abs(x - x0 - 2 * hx))
+    a1 = a * a
+    a = max(abs(x - x0 - 2 * hx), abs(x - x0 - 3 * hx))
+    a2 = a * a
+    a = max(abs(x - x0 - 3 * hx), abs(x - x0 - 4 * hx))
+    a3 = a * a
     mask = uint64(0)
-    for vz in range(4):
-        for vy in range(4):
-            s = az[vz] + ay[vy]
-            if s + ax[0] >= r2 and s + ax[3] >= r2 and s + ax[1] >= r2 and s + ax[2] >= r2:
-                continue
-            for vx in range(4):
-                if s + ax[vx] < r2:
-                    mask |= uint64(1) << uint64((vz * 4 + vy) * 4 + vx)
+    for i in range(16):
+        s = srow[i]
+        b = ((uint64(1) if s + a0 < r2 else uint64(0))
+             | (uint64(2) if s + a1 < r2 else uint64(0))
+             | (uint64(4) if s + a2 < r2 else uint64(0))
+             | (uint64(8) if s + a3 < r2 else uint64(0)))
+        mask |= b << uint64(4 * i)
     return mask
 
 
 @njit(cache=True, nogil=True)
 def _mark_ball(x, y, z, reff, tiles, tshape, hsize, perx, wz_lo, wz_hi, counts, blk, fen, layer,
-               vs, ax, ay, az):
+               vs, srow):
     """Mark the voxels lying wholly within ``reff`` of (x, y, z) in the tiles of z layers
     [wz_lo, wz_hi); with ``counts``, update the open counts too (per block of tiles and its
-    Fenwick tree, per x layer of voxels, in total ``vs[0]``)."""
+    Fenwick tree, per x layer of voxels, in total ``vs[0]``).  ``srow``: scratch of 16.
+
+    A tile is visited when its nearest point lies within reff, and marked whole when its
+    farthest does: the squared distances are the sums qx^2 + qy^2 + qz^2 of the nearest
+    (farthest) offsets on each axis, those of y and z taken once a row of tiles (a row
+    whose nearest (y, z) offset alone reaches r2 is passed over: the sum only grows with
+    qx^2)."""
     ntx, nty, ntz = tshape
     hx, hy, hz = hsize
     tx_, ty_, tz_ = 4.0 * hx, 4.0 * hy, 4.0 * hz
@@ -313,6 +319,7 @@ def _mark_ball(x, y, z, reff, tiles, tshape, hsize, perx, wz_lo, wz_hi, counts, 
     ty1 = int(math.floor((y + reff) / ty_))
     tz0 = int(math.floor((z - reff) / tz_))
     tz1 = int(math.floor((z + reff) / tz_))
+    wx0 = tx0 % ntx
     cur = -1
     delta = 0
     col = uint64(0x1111111111111111)
@@ -320,21 +327,49 @@ def _mark_ball(x, y, z, reff, tiles, tshape, hsize, perx, wz_lo, wz_hi, counts, 
         wz = kz % ntz
         if wz < wz_lo or wz >= wz_hi:
             continue
+        z0 = kz * tz_
+        qz = min(max(z, z0), z0 + tz_) - z
+        fz = max(abs(z - z0), abs(z - z0 - tz_))
+        qz2 = qz * qz
+        fz2 = fz * fz
         for ky in range(ty0, ty1 + 1):
+            y0 = ky * ty_
+            qy = min(max(y, y0), y0 + ty_) - y
+            qy2 = qy * qy
+            if qy2 + qz2 >= r2:
+                continue
+            fy = max(abs(y - y0), abs(y - y0 - ty_))
+            fy2 = fy * fy
             wy = ky % nty
+            base = (wz * nty + wy) * ntx
+            rows = False
+            wx = wx0
             for kx in range(tx0, tx1 + 1):
                 x0 = kx * tx_
-                y0 = ky * ty_
-                z0 = kz * tz_
-                d0, d1 = _box_dist2(x, y, z, x0, y0, z0, tx_, ty_, tz_)
-                if d0 >= r2:
+                qx = min(max(x, x0), x0 + tx_) - x
+                cwx = wx
+                t = base + wx
+                wx += 1
+                if wx == ntx:
+                    wx = 0
+                if qx * qx + qy2 + qz2 >= r2:
                     continue
-                wx = kx % ntx
-                t = (wz * nty + wy) * ntx + wx
                 old = tiles[t]
                 if old == _ONES:
                     continue
-                mask = _ONES if d1 < r2 else _tile_mask(x, y, z, r2, x0, y0, z0, hx, hy, hz, ax, ay, az)
+                fx = max(abs(x - x0), abs(x - x0 - tx_))
+                if fx * fx + fy2 + fz2 < r2:
+                    mask = _ONES
+                else:
+                    if not rows:
+                        # the row's squared farthest (y, z) offsets, voxel row by voxel row
+                        for vz in range(4):
+                            a = max(abs(z - z0 - vz * hz), abs(z - z0 - (vz + 1) * hz))
+                            for vy in range(4):
+                                b = max(abs(y - y0 - vy * hy), abs(y - y0 - (vy + 1) * hy))
+                                srow[4 * vz + vy] = a * a + b * b
+                        rows = True
+                    mask = _tile_mask(x, r2, x0, hx, srow)
                 if not counts:
                     tiles[t] = old | mask
                     continue
@@ -343,29 +378,29 @@ def _mark_ball(x, y, z, reff, tiles, tshape, hsize, perx, wz_lo, wz_hi, counts, 
                     continue
                 tiles[t] = old | new
                 k = _popcount(new)
-                b = t >> BLOCK_SHIFT
-                if b != cur:
+                b_ = t >> BLOCK_SHIFT
+                if b_ != cur:
                     if cur >= 0 and delta != 0:
                         blk[cur] -= delta
                         _fen_add(fen, cur, -delta)
-                    cur = b
+                    cur = b_
                     delta = 0
                 delta += k
                 vs[0] -= k
                 if layer.shape[0] > 0:
                     for v in range(4):
-                        layer[4 * wx + v] -= _popcount(new & (col << uint64(v)))
+                        layer[4 * cwx + v] -= _popcount(new & (col << uint64(v)))
     if cur >= 0 and delta != 0:
         blk[cur] -= delta
         _fen_add(fen, cur, -delta)
 
 
 @njit(cache=True, nogil=True)
-def _vox_mark(x, y, z, reff, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az):
+def _vox_mark(x, y, z, reff, tiles, blk, fen, layer, vs, tshape, hsize, perx, srow):
     """Mark the voxels lying wholly within ``reff`` of (x, y, z) and update the open counts
     (:func:`_mark_ball` over every z layer)."""
     _mark_ball(x, y, z, reff, tiles, tshape, hsize, perx, 0, tshape[2], True, blk, fen, layer, vs,
-               ax, ay, az)
+               srow)
 
 
 @njit(cache=True, nogil=True)
@@ -650,13 +685,13 @@ def _list_keep(tiles, alist, la, vs, list_from):
 
 # ----------------------------------------------------------------------------- the sphere loop
 @njit(cache=True, nogil=True)
-def _rebuild(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, ax, ay, az):
+def _rebuild(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, srow):
     """The bitmap for marking radius rm from the m spheres placed, one sphere after the
     other (the reference of :func:`_rebuild_threads`)."""
     _vox_reset(tiles, blk, fen, layer, vs, tshape)
     for j in range(m):
         _vox_mark(P[j, 0], P[j, 1], P[j, 2], P[j, 3] + rm - OVERLAP_TOL - _EPS, tiles, blk, fen, layer, vs,
-                  tshape, hsize, perx, ax, ay, az)
+                  tshape, hsize, perx, srow)
 
 
 @njit(cache=True, nogil=True, parallel=True)
@@ -672,12 +707,10 @@ def _rebuild_threads(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, 
         lo = c * ntz // nch
         hi = (c + 1) * ntz // nch
         tiles[lo * nty * ntx: hi * nty * ntx] = 0
-        ax = np.empty(4)
-        ay = np.empty(4)
-        az = np.empty(4)
+        srow = np.empty(16)
         for j in range(m):
             _mark_ball(P[j, 0], P[j, 1], P[j, 2], P[j, 3] + rm - OVERLAP_TOL - _EPS, tiles, tshape,
-                       hsize, perx, lo, hi, False, blk, fen, layer, vs, ax, ay, az)
+                       hsize, perx, lo, hi, False, blk, fen, layer, vs, srow)
     nb = blk.shape[0]
     for b in prange(nb):
         o = 0
@@ -716,7 +749,7 @@ def _rebuild_threads(rm, m, P, tiles, blk, fen, layer, vs, tshape, hsize, perx, 
 
 @njit(cache=True, nogil=True)
 def _put(m, px, py, pz, r, rm, P, hc, ent, nent, shape, size, perx, mark, tiles, blk, fen, layer,
-         vs, tshape, hsize, ax, ay, az):
+         vs, tshape, hsize, srow):
     """Place sphere m at p: its row of ``P``, its cells in the grid and, with ``mark``, its
     voxels in the bitmap (marked for radii >= rm); returns (ent, nent)."""
     P[m, 0] = px
@@ -726,7 +759,7 @@ def _put(m, px, py, pz, r, rm, P, hc, ent, nent, shape, size, perx, mark, tiles,
     ent, nent = _grid_add(m, P, hc, ent, nent, shape, size, perx)
     if mark:
         _vox_mark(px, py, pz, r + rm - OVERLAP_TOL - _EPS, tiles, blk, fen, layer, vs, tshape,
-                  hsize, perx, ax, ay, az)
+                  hsize, perx, srow)
     return ent, nent
 
 
@@ -747,9 +780,7 @@ def _sphere_kernel(rad, nfix, P, hc, ent, shape, size, lengths, perx,
     tests = np.zeros(1, dtype=np.int64)
     drawn = np.zeros(1, dtype=np.int64)
     la = np.zeros(1, dtype=np.int64)
-    ax = np.empty(4)
-    ay = np.empty(4)
-    az = np.empty(4)
+    srow = np.empty(16)
     # a group's spheres: their streams, results (x, y, z, trials used) and counts (pair
     # tests, trials drawn)
     sts = np.zeros((GROUP, 4), dtype=np.uint64)
@@ -824,7 +855,7 @@ def _sphere_kernel(rad, nfix, P, hc, ent, shape, size, lengths, perx,
                     stats[_SKIPPED] += 1
                     continue
                 ent, nent = _put(m, px, py, pz, r, rm, P, hc, ent, nent, shape, size, perx, True,
-                                 tiles, blk, fen, layer, vs, tshape, hsize, ax, ay, az)
+                                 tiles, blk, fen, layer, vs, tshape, hsize, srow)
                 m += 1
                 stats[_PLACED] += 1
             k += g
@@ -840,7 +871,7 @@ def _sphere_kernel(rad, nfix, P, hc, ent, shape, size, lengths, perx,
             stats[_SKIPPED] += 1
             continue
         ent, nent = _put(m, px, py, pz, r, rm, P, hc, ent, nent, shape, size, perx, not literal,
-                         tiles, blk, fen, layer, vs, tshape, hsize, ax, ay, az)
+                         tiles, blk, fen, layer, vs, tshape, hsize, srow)
         m += 1
         stats[_PLACED] += 1
     stats[_TESTS] = tests[0]
