@@ -164,6 +164,67 @@ def test_threaded_rebuild_equals_the_serial_one(boundary):
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
 
 
+@pytest.mark.parametrize("perx", [False, True])
+def test_ball_marks_are_the_voxels_wholly_within_the_ball(perx):
+    """One ball's marks (:func:`_vox_mark`) against their definition voxel by voxel: a voxel
+    is marked when its farthest corner lies within reff of the centre (or of its images
+    across the periodic axes); the open counts (total, per x layer, per block and in the
+    Fenwick tree) follow. Balls from a tenth of a voxel to wider than half the box, some
+    across the periodic edges."""
+    from levyglass.geometry.placement import spheres as S
+
+    tshape = (5, 6, 7)
+    hsize = (0.35, 0.36, 0.37)
+    nt = math.prod(tshape)
+    nb = (nt + (1 << S.BLOCK_SHIFT) - 1) >> S.BLOCK_SHIFT
+    lengths = np.array([4 * t * h for t, h in zip(tshape, hsize)])
+    edges = [np.arange(4 * t + 1) * h for t, h in zip(tshape, hsize)]
+    rng = np.random.default_rng(5)
+    full = part = empty = 0
+    for _ in range(60):
+        c = rng.uniform(0, 1, 3) * lengths
+        reff = rng.choice([rng.uniform(0.04, 0.6), rng.uniform(0.6, 3.0)])
+        tiles = np.zeros(nt, np.uint64)
+        blk = np.zeros(nb, np.int64)
+        fen = np.zeros(nb + 1, np.int64)
+        layer = np.zeros(0 if perx else 4 * tshape[0], np.int64)
+        vs = np.zeros(1, np.int64)
+        S._vox_reset(tiles, blk, fen, layer, vs, tshape)
+        S._vox_mark(c[0], c[1], c[2], reff, tiles, blk, fen, layer, vs, tshape, hsize, perx,
+                    np.empty(16))
+        # the definition: the farthest corner of each voxel from each image of the centre
+        far2 = np.full([4 * t for t in tshape], np.inf)
+        shifts = [(-1, 0, 1) if (a > 0 or perx) else (0,) for a in range(3)]
+        for sx in shifts[0]:
+            for sy in shifts[1]:
+                for sz in shifts[2]:
+                    q = c + lengths * np.array([sx, sy, sz])
+                    f = [np.maximum(np.abs(q[a] - e[:-1]), np.abs(q[a] - e[1:])) ** 2
+                         for a, e in enumerate(edges)]
+                    far2 = np.minimum(far2, f[0][:, None, None] + f[1][None, :, None]
+                                      + f[2][None, None, :])
+        want = far2 < reff * reff
+        # the kernel's bits: tile (tz, ty, tx), bit (vz * 4 + vy) * 4 + vx
+        bits = (tiles[:, None] >> np.arange(64, dtype=np.uint64)) & np.uint64(1)
+        got = bits.reshape(tshape[2], tshape[1], tshape[0], 4, 4, 4).astype(bool)
+        got = got.transpose(2, 5, 1, 4, 0, 3).reshape(want.shape)
+        assert np.array_equal(got, want), (c, reff)
+        full += int(np.sum(tiles == np.uint64(2**64 - 1)))
+        part += int(np.sum((tiles != 0) & (tiles != np.uint64(2**64 - 1))))
+        empty += int(not want.any())
+        assert vs[0] == want.size - want.sum()
+        if not perx:
+            assert np.array_equal(layer, (~want).sum(axis=(1, 2)))
+        open_t = 64 - np.array([bin(int(t)).count("1") for t in tiles])
+        assert np.array_equal(blk, np.add.reduceat(open_t, np.arange(0, nt, 1 << S.BLOCK_SHIFT)))
+        # the Fenwick tree: the open voxel of rank k is the k-th in (tile, bit) order
+        opened = [(t, b) for t in range(nt) for b in range(64) if not (int(tiles[t]) >> b) & 1]
+        nbits = 1 << (nb.bit_length() - 1)
+        for k in sorted({0, vs[0] // 3, vs[0] - 1}):
+            assert S._vox_draw((k + 0.5) / vs[0], tiles, blk, fen, vs, nbits) == opened[k]
+    assert full > 0 and part > 50 and 0 < empty < 60
+
+
 def test_fixed_filling_by_volume():
     p = pack(1.0, 4.0, dim=3, rs=4.0, aspect=1.0, fill=0.25, seed=5)
     V = 16.0 ** 3
