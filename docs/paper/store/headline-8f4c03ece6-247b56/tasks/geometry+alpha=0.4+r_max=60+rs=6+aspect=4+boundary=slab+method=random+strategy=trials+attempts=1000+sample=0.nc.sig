@@ -1,0 +1,1 @@
+9f0649e82b4f2a56b0ff887b750df8338b5f87eee73d8ac2c0facfb1ccdac95a

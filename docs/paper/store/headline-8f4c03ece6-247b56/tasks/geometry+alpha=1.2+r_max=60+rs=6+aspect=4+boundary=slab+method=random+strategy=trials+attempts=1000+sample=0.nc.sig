@@ -1,0 +1,1 @@
+c26ebe11ea4c7266e47ad6c25e2cdea53c1525daf887f84ef54f0b75d1f0dbbd

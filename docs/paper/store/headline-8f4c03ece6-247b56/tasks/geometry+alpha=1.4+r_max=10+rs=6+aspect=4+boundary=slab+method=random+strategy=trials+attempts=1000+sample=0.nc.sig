@@ -1,0 +1,1 @@
+b93dd86e05cc1f18dabe92b7650e8cc3b57cbae2530ff4e2ffe36ebae6d53003

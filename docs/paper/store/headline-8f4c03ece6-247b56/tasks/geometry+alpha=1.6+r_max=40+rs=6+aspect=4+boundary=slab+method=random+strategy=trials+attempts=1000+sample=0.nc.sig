@@ -1,0 +1,1 @@
+bb2f97dd1591ae7e8df591b77b49aba5d5e591cf19d5b25c9abb62cf6c2dd49a

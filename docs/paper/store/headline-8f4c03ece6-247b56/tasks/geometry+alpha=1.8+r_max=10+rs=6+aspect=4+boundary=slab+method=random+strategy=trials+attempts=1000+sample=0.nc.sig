@@ -1,0 +1,1 @@
+d9a77abedbd0fac009a039b25b73c17b17ec38d85dbedbcecd1e53b5c2caa46b

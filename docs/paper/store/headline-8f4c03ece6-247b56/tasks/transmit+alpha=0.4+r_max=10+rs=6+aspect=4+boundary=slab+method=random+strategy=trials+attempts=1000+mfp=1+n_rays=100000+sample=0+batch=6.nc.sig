@@ -1,0 +1,1 @@
+94103c1b1064c8efdad20435ad69bbbbde7b10efc7931fc5b74bb02e74faacf0

@@ -1,0 +1,1 @@
+329ecf6a0896fdbb1447b3609b40de90bd4bf2ffd3fcf7d5a8b7e8af4d8b84ac

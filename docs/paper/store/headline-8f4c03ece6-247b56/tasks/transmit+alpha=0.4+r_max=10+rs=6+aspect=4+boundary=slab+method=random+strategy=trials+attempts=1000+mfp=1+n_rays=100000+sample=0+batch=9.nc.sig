@@ -1,0 +1,1 @@
+925adc3f0022ad39da6ddfb6dd6f34312f2adb3239df03f1b1a4ab11d3ae57af

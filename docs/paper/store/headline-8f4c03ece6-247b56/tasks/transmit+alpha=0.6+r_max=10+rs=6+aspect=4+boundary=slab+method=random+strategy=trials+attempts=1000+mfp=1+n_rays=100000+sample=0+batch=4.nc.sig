@@ -1,0 +1,1 @@
+046ec28ea474e23e0b5c13dcfbd206ed7b45fd205c32ffa8bcfdccf5d617e410

@@ -1,0 +1,1 @@
+0936d0c0ebd38fbf344d7beb8543d1fbae2c840ead0dc3aef130a93ed3fa0659

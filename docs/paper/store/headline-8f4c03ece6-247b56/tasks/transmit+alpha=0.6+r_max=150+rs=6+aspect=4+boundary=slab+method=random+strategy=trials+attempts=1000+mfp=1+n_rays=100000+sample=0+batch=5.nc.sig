@@ -1,0 +1,1 @@
+ab1ea681d346e79bb9cc8bd82df6da561bdbaac939ce957ae060e83b24b19b1e

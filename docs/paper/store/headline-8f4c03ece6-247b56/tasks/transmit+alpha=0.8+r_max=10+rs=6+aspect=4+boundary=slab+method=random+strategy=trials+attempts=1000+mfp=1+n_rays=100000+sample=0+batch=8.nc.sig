@@ -1,0 +1,1 @@
+8a712a8afb1e3a49d0da6eb1b0424f90ad1cf1feb6e5fb828c1bbdbba9c0810b

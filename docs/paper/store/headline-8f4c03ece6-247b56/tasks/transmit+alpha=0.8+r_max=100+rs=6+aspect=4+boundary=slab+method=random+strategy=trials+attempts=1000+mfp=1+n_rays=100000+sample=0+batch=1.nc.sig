@@ -1,0 +1,1 @@
+457fe6bf63e380ce294c82a1b4dbe3f5ff0aafc4d05ea6d2d2c0abd2b49bf3e6

@@ -1,0 +1,1 @@
+d75c7ff48f6c3c4b6af3c998ed23011bedd07cf5dda752ef9db7d2ddc98984e8

@@ -1,0 +1,1 @@
+af0e7ab51cc3229a234cbf4b50dad131a6ec17f7c89c5fa9d4deb8a8a45d89e9

@@ -1,0 +1,1 @@
+a4c5fdaefcdc247b12e440eb2c52efad61f5336fb2dc47b44cecc35d02ee5b3b

@@ -1,0 +1,1 @@
+8b3331c51be2c3583c4aeee09adb1d4f19caeb044a1a8b72cfda93fa2bd6e4f3

@@ -1,0 +1,1 @@
+efc475bff41d419987a85bc51d0c06fc00742deb52b8ee31d5dba58ed4cd3ade

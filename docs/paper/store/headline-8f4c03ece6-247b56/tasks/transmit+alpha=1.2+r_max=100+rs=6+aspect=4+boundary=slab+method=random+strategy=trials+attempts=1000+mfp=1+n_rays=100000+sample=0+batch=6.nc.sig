@@ -1,0 +1,1 @@
+ff7a8349a9642bcb9accac1a5a3ff012b62cc27b15600bdba49fdbf1bd3ca948

@@ -1,0 +1,1 @@
+ea7c3038ea43bfa2ac81dac5c0ebdf0dcbf787ca6cb5f948e61e5d6a15fe7e1f

@@ -1,0 +1,1 @@
+fdccfec521c0f6adfffaeaabd62d790fbff0139843042eec3f14efaa1a6842ce

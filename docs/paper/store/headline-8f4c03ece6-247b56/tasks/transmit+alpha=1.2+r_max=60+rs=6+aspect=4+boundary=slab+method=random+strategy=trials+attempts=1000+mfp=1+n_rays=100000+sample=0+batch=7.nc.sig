@@ -1,0 +1,1 @@
+1aff80ebde0bbf3e2dd11bfed9a3f406058fa66c56d0719feda55051ac21d45b

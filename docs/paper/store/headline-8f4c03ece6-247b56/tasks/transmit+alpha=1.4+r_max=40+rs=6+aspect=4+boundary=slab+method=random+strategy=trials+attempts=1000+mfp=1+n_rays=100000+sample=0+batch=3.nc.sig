@@ -1,0 +1,1 @@
+215cbacbd7c2ea2a1bd946c4c1f3dd416e2e53ba4a454fdf54fb82ef0b00e99f

@@ -1,0 +1,1 @@
+7a5cfb84aca50afbf0321cabb12972ccd794f97a163fddb25dfb2d929ed2686e

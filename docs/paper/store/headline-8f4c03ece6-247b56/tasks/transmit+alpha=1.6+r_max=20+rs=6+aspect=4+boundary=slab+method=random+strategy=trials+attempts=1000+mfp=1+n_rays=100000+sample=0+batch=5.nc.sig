@@ -1,0 +1,1 @@
+12abc74c7fc16e9c3b7bd7d3ce4001dd81ab6bcaf9ea0fad1b70adcc467ee8cd

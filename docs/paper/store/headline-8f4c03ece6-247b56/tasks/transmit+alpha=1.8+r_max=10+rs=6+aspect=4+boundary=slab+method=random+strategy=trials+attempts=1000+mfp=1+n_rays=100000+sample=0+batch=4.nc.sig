@@ -1,0 +1,1 @@
+ef43d072f4bfde75a95f5bd8e0eaa6002abcca86481fbb088ec9713eedd0d754

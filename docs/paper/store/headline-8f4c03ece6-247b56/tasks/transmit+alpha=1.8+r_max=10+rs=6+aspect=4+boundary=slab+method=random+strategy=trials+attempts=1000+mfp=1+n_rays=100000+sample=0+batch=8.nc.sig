@@ -1,0 +1,1 @@
+3e88bacc355fbcf69eff9e08708349cae0db7eed45bdde37746dc7949fca10b1

@@ -1,0 +1,1 @@
+63ccfc5839ce584be16b5bebe27c8caa5b62c98b6a6acb4eaa5cd8cb4ba18ab6

@@ -1,0 +1,1 @@
+d3c15caffc0ff0384e65759ef504ea5c7b1ded6cf07f3ea63f000edb53af1e7b
