@@ -12,14 +12,12 @@ to the function whose code holds it.
 from __future__ import annotations
 
 import argparse
-import bisect
-import collections
 import os
-import re
-import subprocess
 import sys
 import tempfile
 import threading
+
+from _perf import jit_symbols, sample_self
 
 
 def main(argv=None) -> int:
@@ -41,34 +39,15 @@ def main(argv=None) -> int:
     ly = 4.0 * lx
     rad = radii(n_for_coverage(a.r_max, a.alpha, lx * ly), a.r_max, a.alpha)
     P.place_radii(rad[:100], lx / 10, ly / 10, "slab", strategy=a.strategy, seed=1)  # compile
-    syms = {}
-    for cres in P_kernel._pack_kernel.overloads.values():
-        lib = cres.library
-        for f in lib._final_module.functions:
-            if not f.is_declaration:
-                addr = lib._codegen._engine.get_function_address(f.name)
-                if addr:
-                    syms[f.name] = addr
+    items = jit_symbols([P_kernel._pack_kernel])
     th = threading.Thread(target=P.place_radii, args=(rad, lx, ly, "slab"),
                           kwargs=dict(strategy=a.strategy, seed=1), daemon=True)
     th.start()
     if a.delay > 0:
         th.join(a.delay)
-    data = os.path.join(os.environ["NUMBA_CACHE_DIR"], "perf.data")
-    subprocess.run(["perf", "record", "-F", "999", "-p", str(os.getpid()), "-o", data, "--",
-                    "sleep", str(a.seconds)], check=True, capture_output=True)
-    out = subprocess.run(["perf", "script", "-i", data, "-F", "ip"], check=True,
-                         capture_output=True, text=True).stdout.split()
-    items = sorted((addr, name) for name, addr in syms.items())
-    addrs = [x for x, _ in items]
-    cnt = collections.Counter()
-    for tok in out:
-        ip = int(tok, 16)
-        i = bisect.bisect_right(addrs, ip) - 1
-        name = items[i][1] if i >= 0 and ip - addrs[i] < 2_000_000 else "?"
-        m = re.search(r"placement\d+(_[a-z_]+)B", name) or re.search(r"\d([A-Za-z_]+)B\d", name)
-        cnt[m.group(1) if m else name[:40]] += 1
-    tot = max(1, len(out))
+    cnt, tot = sample_self(a.seconds, items, r"placement\d+(_[a-z_]+)B",
+                           os.environ["NUMBA_CACHE_DIR"], span=2_000_000)
+    tot = max(1, tot)
     for name, c in cnt.most_common(a.top):
         print(f"{100.0 * c / tot:5.1f} %  {name}")
     print(f"({tot} samples; '?' is code outside the kernel's module)", file=sys.stderr)

@@ -14,14 +14,12 @@ caller.
 from __future__ import annotations
 
 import argparse
-import bisect
-import collections
 import os
-import re
-import subprocess
 import sys
 import tempfile
 import threading
+
+from _perf import jit_symbols, sample_self
 
 
 def main(argv=None) -> int:
@@ -42,18 +40,8 @@ def main(argv=None) -> int:
     from levyglass.geometry.placement import spheres
 
     pack(1.0, 3.0, dim=3, rs=6, aspect=2, seed=0, attempts=10)  # compile
-    syms = {}
-    for name in dir(spheres):
-        disp = getattr(spheres, name)
-        if not isinstance(disp, numba.core.registry.CPUDispatcher):
-            continue
-        for cres in disp.overloads.values():
-            lib = cres.library
-            for f in lib._final_module.functions:
-                if not f.is_declaration:
-                    addr = lib._codegen._engine.get_function_address(f.name)
-                    if addr:
-                        syms[(f.name, addr)] = addr
+    items = jit_symbols(getattr(spheres, n) for n in dir(spheres)
+                        if isinstance(getattr(spheres, n), numba.core.registry.CPUDispatcher))
     done = threading.Event()
 
     def run():
@@ -64,21 +52,9 @@ def main(argv=None) -> int:
     th.start()
     if a.delay > 0:
         th.join(a.delay)
-    data = os.path.join(os.environ["NUMBA_CACHE_DIR"], "perf.data")
-    subprocess.run(["perf", "record", "-F", "499", "-p", str(os.getpid()), "-o", data, "--",
-                    "sleep", str(a.seconds)], check=True, capture_output=True)
-    out = subprocess.run(["perf", "script", "-i", data, "-F", "ip"], check=True,
-                         capture_output=True, text=True).stdout.split()
-    items = sorted((addr, key[0]) for key, addr in syms.items())
-    addrs = [x for x, _ in items]
-    cnt = collections.Counter()
-    for tok in out:
-        ip = int(tok, 16)
-        i = bisect.bisect_right(addrs, ip) - 1
-        name = items[i][1] if i >= 0 and ip - addrs[i] < 200_000 else "?"
-        m = re.search(r"spheres\d*(_[A-Za-z_]+?)\d*B", name) or re.search(r"\d([A-Za-z_]+)B\d", name)
-        cnt[m.group(1) if m else name[:50]] += 1
-    tot = max(1, len(out))
+    cnt, tot = sample_self(a.seconds, items, r"spheres\d*(_[A-Za-z_]+?)\d*B",
+                           os.environ["NUMBA_CACHE_DIR"], freq=499)
+    tot = max(1, tot)
     for name, c in cnt.most_common(a.top):
         print(f"{100.0 * c / tot:5.1f} %  {name}")
     print(f"({tot} samples over {a.seconds:g} s from {a.delay:g} s; the packing "

@@ -169,8 +169,8 @@ def test_ball_marks_are_the_voxels_wholly_within_the_ball(perx):
     """One ball's marks (:func:`_vox_mark`) against their definition voxel by voxel: a voxel
     is marked when its farthest corner lies within reff of the centre (or of its images
     across the periodic axes); the open counts (total, per x layer, per block and in the
-    Fenwick tree) follow. Balls from a tenth of a voxel to wider than half the box, some
-    across the periodic edges."""
+    Fenwick tree) follow. Balls of radius 0.04 to 3 (voxels of about 0.36, a box of
+    7.0 x 8.6 x 10.4), some across the periodic edges."""
     from levyglass.geometry.placement import spheres as S
 
     tshape = (5, 6, 7)

@@ -275,14 +275,20 @@ def _tile_mask(x, r2, x0, hx, srow):
     """The voxels of a tile at x0 (4 x 4 x 4 voxels, of side hx in x) whose farthest corner
     lies within sqrt(r2) of the centre, as bits ``(vz * 4 + vy) * 4 + vx``; ``srow[4 vz +
     vy]``: the squared farthest (y, z) distance of the tile's row (vy, vz) of voxels."""
-    a = max(abs(x - x0), abs(x - x0 - hx))
-    a0 = a * a
-    a = max(abs(x - x0 - hx), abs(x - x0 - 2 * hx))
-    a1 = a * a
-    a = max(abs(x - x0 - 2 * hx), abs(x - x0 - 3 * hx))
-    a2 = a * a
-    a = max(abs(x - x0 - 3 * hx), abs(x - x0 - 4 * hx))
-    a3 = a * a
+    # distances to the tile's five voxel faces across x, then each voxel's farthest
+    e0 = abs(x - x0)
+    e1 = abs(x - x0 - hx)
+    e2 = abs(x - x0 - 2 * hx)
+    e3 = abs(x - x0 - 3 * hx)
+    e4 = abs(x - x0 - 4 * hx)
+    a0 = max(e0, e1)
+    a1 = max(e1, e2)
+    a2 = max(e2, e3)
+    a3 = max(e3, e4)
+    a0 *= a0
+    a1 *= a1
+    a2 *= a2
+    a3 *= a3
     mask = uint64(0)
     for i in range(16):
         s = srow[i]
@@ -378,12 +384,12 @@ def _mark_ball(x, y, z, reff, tiles, tshape, hsize, perx, wz_lo, wz_hi, counts, 
                     continue
                 tiles[t] = old | new
                 k = _popcount(new)
-                b_ = t >> BLOCK_SHIFT
-                if b_ != cur:
+                bi = t >> BLOCK_SHIFT
+                if bi != cur:
                     if cur >= 0 and delta != 0:
                         blk[cur] -= delta
                         _fen_add(fen, cur, -delta)
-                    cur = b_
+                    cur = bi
                     delta = 0
                 delta += k
                 vs[0] -= k
